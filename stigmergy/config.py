@@ -1,0 +1,225 @@
+"""The frozen, validated configuration of a foraging world.
+
+Every number of the paper's world is a field here, with the paper's value as the
+default (a 50×50 arena inside walls, two 4×4 obstacles, 20 type-A and 10 type-B
+resources, goals of 10 cells along a wall, one robot). Variants come from
+:func:`dataclasses.replace` or :meth:`ForagingConfig.from_mapping`; an impossible
+world fails here, when the config is built, and never mid-episode.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
+from typing import Any
+
+LAYOUTS = ("uniform", "clustered")
+
+
+@dataclass(frozen=True)
+class ForagingConfig:
+    """Parameters of one foraging world.
+
+    Attributes:
+        n_robots: Robots in the arena (agent ids ``robot_0 … robot_{n-1}``).
+        width: Arena width in cells, walls excluded.
+        height: Arena height in cells, walls excluded.
+        n_obstacles: Square obstacles placed at random.
+        obstacle_size: Side of each obstacle, in cells.
+        n_type_a: Type-A resources (always targets).
+        n_type_b: Type-B resources (to be avoided unless ``collect_type_b``).
+        goal_length: Cells of each goal, a straight run along one wall.
+        layout: ``"uniform"`` (the paper: resources anywhere) or ``"clustered"``
+            (type A in ``n_clusters`` patches, type B anywhere).
+        n_clusters: Patches of type A in the clustered layout.
+        cluster_radius: Chebyshev radius of a patch, in cells.
+        collect_type_b: Make type B a target once every type A is delivered
+            (the paper's "later stages").
+        evaporation_rate: Share of every pheromone value lost per step, in [0, 1].
+        diffusion_rate: Share of a cell's pheromone spread to its 8 neighbours
+            per step, in [0, 1].
+        pheromone_floor: Values below this are set to zero after each step.
+        deposit_unit: Pheromone added by deposit level 1; level k adds k units.
+        n_deposit_levels: Deposit levels a robot can choose, 0 (none) included.
+        pheromone_radius: Radius of the pheromone window a robot senses; the
+            window is ``(2r+1) × (2r+1)`` cells.
+        laser_range: Longest distance the laser range finder reports, in cells.
+        colour_noise: Standard deviation of the colour sensors' noise, as a
+            share of their full scale (10).
+        thermal_noise: Half-width of the thermal sensor's uniform multiplicative
+            noise per cell (0.1 is ±10 %).
+        heat_radius: Distance (Euclidean, cells) beyond which a resource's heat
+            gradient is zero.
+        max_cycles: Steps after which an episode is truncated.
+    """
+
+    n_robots: int = 1
+    width: int = 50
+    height: int = 50
+    n_obstacles: int = 2
+    obstacle_size: int = 4
+    n_type_a: int = 20
+    n_type_b: int = 10
+    goal_length: int = 10
+    layout: str = "uniform"
+    n_clusters: int = 3
+    cluster_radius: int = 3
+    collect_type_b: bool = False
+    evaporation_rate: float = 0.01
+    diffusion_rate: float = 0.05
+    pheromone_floor: float = 1e-4
+    deposit_unit: float = 1.0
+    n_deposit_levels: int = 4
+    pheromone_radius: int = 1
+    laser_range: int = 6
+    colour_noise: float = 0.02
+    thermal_noise: float = 0.10
+    heat_radius: int = 4
+    max_cycles: int = 20_000
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            _check_type(f.name, getattr(self, f.name), f.type)
+        _at_least("n_robots", self.n_robots, 1)
+        _at_least("width", self.width, 3)
+        _at_least("height", self.height, 3)
+        _at_least("n_obstacles", self.n_obstacles, 0)
+        _at_least("obstacle_size", self.obstacle_size, 1)
+        _at_least("n_type_a", self.n_type_a, 1)
+        _at_least("n_type_b", self.n_type_b, 0)
+        _at_least("goal_length", self.goal_length, 1)
+        _at_least("n_clusters", self.n_clusters, 1)
+        _at_least("cluster_radius", self.cluster_radius, 0)
+        _at_least("n_deposit_levels", self.n_deposit_levels, 1)
+        _at_least("pheromone_radius", self.pheromone_radius, 0)
+        _at_least("laser_range", self.laser_range, 1)
+        _at_least("heat_radius", self.heat_radius, 1)
+        _at_least("max_cycles", self.max_cycles, 1)
+        for name in ("evaporation_rate", "diffusion_rate", "colour_noise", "thermal_noise"):
+            _in_unit_interval(name, getattr(self, name))
+        if self.pheromone_floor < 0:
+            raise ValueError(f"pheromone_floor={self.pheromone_floor!r}: must be >= 0")
+        if self.deposit_unit < 0:
+            raise ValueError(f"deposit_unit={self.deposit_unit!r}: must be >= 0")
+        if self.layout not in LAYOUTS:
+            raise ValueError(f"layout={self.layout!r}: must be one of {', '.join(LAYOUTS)}")
+        self._check_fits()
+
+    def _check_fits(self) -> None:
+        longest_wall = max(self.width, self.height)
+        if self.goal_length > longest_wall:
+            raise ValueError(
+                f"goal_length={self.goal_length}: longer than the longest wall "
+                f"({longest_wall} cells); must be <= {longest_wall}"
+            )
+        # Obstacles keep one free cell from the walls so that the border stays a ring
+        # of free cells, which is what keeps every free cell reachable.
+        room = min(self.width, self.height) - 2
+        if self.n_obstacles and self.obstacle_size > room:
+            raise ValueError(
+                f"obstacle_size={self.obstacle_size}: an obstacle must leave a free "
+                f"cell to every wall; must be <= {room} for a {self.width}×{self.height} arena"
+            )
+        goal_cells = 2 * self.goal_length
+        # Obstacles keep a free ring of one cell around each other too; a lattice of
+        # that pitch is the densest packing the generator is guaranteed to find.
+        capacity = obstacle_capacity(self.width, self.height, self.obstacle_size)
+        if self.n_obstacles > capacity:
+            raise ValueError(
+                f"n_obstacles={self.n_obstacles}: at most {capacity} obstacles of "
+                f"{self.obstacle_size}×{self.obstacle_size}, each with a free ring around "
+                f"it, fit a {self.width}×{self.height} arena"
+            )
+        free = self.width * self.height - self.n_obstacles * self.obstacle_size**2 - goal_cells
+        resources = self.n_type_a + self.n_type_b
+        if resources > free:
+            raise ValueError(
+                f"n_type_a + n_type_b = {resources}: more resources than free non-goal "
+                f"cells ({free})"
+            )
+        if self.n_robots > free - resources:
+            raise ValueError(
+                f"n_robots={self.n_robots}: more robots than the free cells left by goals "
+                f"and resources ({free - resources})"
+            )
+        if self.layout == "clustered":
+            patch = self.n_clusters * (2 * self.cluster_radius + 1) ** 2
+            if self.n_type_a > patch // 2:
+                raise ValueError(
+                    f"n_type_a={self.n_type_a}: {self.n_clusters} patches of radius "
+                    f"{self.cluster_radius} hold {patch} cells; at most half of them "
+                    f"({patch // 2}) may carry resources — raise n_clusters or cluster_radius"
+                )
+
+    @property
+    def n_targets(self) -> int:
+        """Resources that must be delivered before the episode ends."""
+        return self.n_type_a + (self.n_type_b if self.collect_type_b else 0)
+
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        return tuple(f.name for f in fields(cls))
+
+    @classmethod
+    def from_mapping(cls, params: Mapping[str, Any], *, source: str = "") -> ForagingConfig:
+        """Build a config from a mapping (a TOML table, keyword arguments).
+
+        Raises:
+            ValueError: for a key that is not a field (the message lists the valid
+                names and the closest match) or a value out of range.
+        """
+        check_keys(params, cls.field_names(), what="world parameter", source=source)
+        return cls(**dict(params))
+
+    def replace(self, **changes: Any) -> ForagingConfig:
+        """A copy with some fields changed, validated like a new config."""
+        check_keys(changes, self.field_names(), what="world parameter")
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+def obstacle_capacity(width: int, height: int, size: int) -> int:
+    """Obstacles of side ``size`` that fit with one free cell to the walls and each other."""
+    per_axis = [max((side - 2 - size) // (size + 1) + 1, 0) for side in (width, height)]
+    return per_axis[0] * per_axis[1]
+
+
+def check_keys(
+    params: Mapping[str, Any], valid: tuple[str, ...], *, what: str, source: str = ""
+) -> None:
+    """Raise a ValueError naming every key of ``params`` not in ``valid``."""
+    unknown = [key for key in params if key not in valid]
+    if not unknown:
+        return
+    where = f"{source}: " if source else ""
+    hints = []
+    for key in unknown:
+        close = difflib.get_close_matches(key, valid, n=1)
+        hints.append(f"{key!r}" + (f" (did you mean {close[0]!r}?)" if close else ""))
+    raise ValueError(
+        f"{where}unknown {what} {', '.join(hints)}; valid names are: {', '.join(valid)}"
+    )
+
+
+def _check_type(name: str, value: Any, annotation: Any) -> None:
+    expected = {"int": int, "float": (int, float), "bool": bool, "str": str}[str(annotation)]
+    if str(annotation) in ("int", "float") and isinstance(value, bool):
+        raise TypeError(f"{name}={value!r}: must be a number, not a bool")
+    if str(annotation) == "int" and isinstance(value, float) and value.is_integer():
+        raise TypeError(f"{name}={value!r}: must be an integer (write {int(value)})")
+    if not isinstance(value, expected):
+        raise TypeError(f"{name}={value!r}: must be of type {annotation}")
+
+
+def _at_least(name: str, value: int, low: int) -> None:
+    if value < low:
+        raise ValueError(f"{name}={value!r}: must be >= {low}")
+
+
+def _in_unit_interval(name: str, value: float) -> None:
+    if not 0.0 <= value <= 1.0:
+        raise ValueError(f"{name}={value!r}: must lie in [0, 1]")

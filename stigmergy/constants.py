@@ -1,0 +1,54 @@
+"""Action ids, headings and cell codes shared by the world, the sensors and the policies."""
+
+from __future__ import annotations
+
+from enum import IntEnum
+
+import numpy as np
+
+
+class Motion(IntEnum):
+    """The motion half of a robot's action."""
+
+    STAY = 0
+    FORWARD = 1
+    TURN_LEFT = 2  # 45° anticlockwise
+    TURN_RIGHT = 3  # 45° clockwise
+    GRAB = 4
+    DROP = 5
+
+
+N_MOTIONS = len(Motion)
+N_HEADINGS = 8
+
+#: Unit step of each heading as (d_row, d_col); heading 0 is north (up), then clockwise.
+HEADINGS = np.array(
+    [(-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1)], dtype=np.int64
+)
+HEADING_NAMES = ("N", "NE", "E", "SE", "S", "SW", "W", "NW")
+CARDINAL_HEADINGS = (0, 2, 4, 6)
+
+
+class Item(IntEnum):
+    """What a robot carries, and the type of a resource."""
+
+    NONE = 0
+    TYPE_A = 1
+    TYPE_B = 2
+
+
+class Surface(IntEnum):
+    """What the colour sensors can see under a robot."""
+
+    FLOOR = 0
+    TYPE_A = 1
+    TYPE_B = 2
+    GOAL_A = 3
+    GOAL_B = 4
+
+
+#: Noiseless [green, blue] colour-sensor readings of each Surface, full scale 10.
+COLOUR_SIGNATURES = np.array(
+    [(0.0, 0.0), (10.0, 0.0), (0.0, 10.0), (7.0, 4.0), (4.0, 7.0)], dtype=np.float32
+)
+COLOUR_FULL_SCALE = 10.0

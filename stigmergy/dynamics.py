@@ -1,0 +1,185 @@
+"""How actions change the world: motion, conflicts, grabbing, dropping, delivering.
+
+One step, for all robots at once (:func:`apply_motions`):
+
+* turns change the heading by 45°;
+* a forward move succeeds when the cell ahead is neither solid nor occupied at
+  the start of the step; robots aiming at the same free cell are settled by a
+  random priority drawn from the episode's tie-break stream, the highest wins.
+  A robot cannot step into a cell vacated in the same step, so two robots never
+  share or swap cells;
+* a robot that carries nothing grabs the resource lying under it, if any;
+* a robot that carries drops its load: on the goal of the load's type, while that
+  type is a target, the resource is delivered (reward +1); elsewhere it is left on
+  the floor, unless a resource already lies there (then the drop does nothing).
+
+Type A is always a target; with ``collect_type_b`` type B becomes one once every
+type A has been delivered.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from stigmergy.config import ForagingConfig
+from stigmergy.constants import HEADINGS, N_HEADINGS, Item, Motion
+from stigmergy.types import (
+    BLOCKED,
+    CARRIED,
+    COUNTERS,
+    DELIVERED,
+    DELIVERIES_A,
+    DROPS,
+    GRABS,
+    MOVES,
+    ON_FLOOR,
+    TURNS,
+    WorldLayout,
+    WorldState,
+)
+
+
+@dataclass(frozen=True)
+class StepEvents:
+    """What happened in one step.
+
+    Attributes:
+        rewards: (n,) float32 — +1 per target delivered by each robot.
+        floor_changed: whether a resource left or reached the floor (the heat
+            field must be recomputed).
+    """
+
+    rewards: np.ndarray
+    floor_changed: bool
+
+
+def initial_state(layout: WorldLayout) -> WorldState:
+    """A fresh state from a layout; the heat field is left at zero for the caller."""
+    shape = layout.shape
+    n_robots, n_resources = len(layout.robot_pos), len(layout.resource_pos)
+    floor = np.full(shape, -1, dtype=np.int64)
+    floor[layout.resource_pos[:, 0], layout.resource_pos[:, 1]] = np.arange(n_resources)
+    occupancy = np.full(shape, -1, dtype=np.int64)
+    occupancy[layout.robot_pos[:, 0], layout.robot_pos[:, 1]] = np.arange(n_robots)
+    return WorldState(
+        solid=layout.solid,
+        goal=layout.goal,
+        resource_type=layout.resource_type.copy(),
+        resource_status=np.full(n_resources, ON_FLOOR, dtype=np.int8),
+        floor=floor,
+        robot_pos=layout.robot_pos.copy(),
+        robot_heading=layout.robot_heading.copy(),
+        robot_load=np.full(n_robots, -1, dtype=np.int64),
+        occupancy=occupancy,
+        heat=np.zeros(shape, dtype=np.float32),
+        pheromone=np.zeros((n_robots, *shape), dtype=np.float32),
+        blocked=np.zeros(n_robots, dtype=bool),
+        counters=np.zeros((n_robots, len(COUNTERS)), dtype=np.int64),
+    )
+
+
+def type_b_is_target(state: WorldState, config: ForagingConfig) -> bool:
+    """Whether type B counts as a target now (staged collection)."""
+    return config.collect_type_b and state.delivered(Item.TYPE_A) == config.n_type_a
+
+
+def targets_left(state: WorldState, config: ForagingConfig) -> int:
+    delivered = state.delivered(Item.TYPE_A)
+    if config.collect_type_b:
+        delivered += state.delivered(Item.TYPE_B)
+    return config.n_targets - delivered
+
+
+def apply_motions(
+    state: WorldState, config: ForagingConfig, motion: np.ndarray, rng: np.random.Generator
+) -> StepEvents:
+    """Apply one motion per robot, in place.
+
+    Args:
+        state: The world, changed in place.
+        config: Its parameters.
+        motion: (n,) int64 — a :class:`~stigmergy.constants.Motion` per robot.
+        rng: The tie-break stream; drawn from only when two robots aim at one cell.
+    """
+    _turn(state, motion)
+    _move_forward(state, motion == Motion.FORWARD, rng)
+    floor_changed = _grab(state, motion == Motion.GRAB)
+    rewards, dropped = _drop(state, config, motion == Motion.DROP)
+    state.step += 1
+    return StepEvents(rewards=rewards, floor_changed=floor_changed or dropped)
+
+
+def _turn(state: WorldState, motion: np.ndarray) -> None:
+    change = (motion == Motion.TURN_RIGHT).astype(np.int64) - (motion == Motion.TURN_LEFT)
+    state.robot_heading = (state.robot_heading + change) % N_HEADINGS
+    state.counters[:, TURNS] += change != 0
+
+
+def _move_forward(state: WorldState, forward: np.ndarray, rng: np.random.Generator) -> None:
+    width = state.solid.shape[1]
+    target = state.robot_pos + HEADINGS[state.robot_heading]
+    rows, cols = target[:, 0], target[:, 1]
+    free = forward & ~state.solid[rows, cols] & (state.occupancy[rows, cols] < 0)
+    movers = np.flatnonzero(free)
+    if len(movers) > 1:
+        key = rows[movers] * width + cols[movers]
+        unique, counts = np.unique(key, return_counts=True)
+        if (counts > 1).any():
+            priority = rng.permutation(len(state.robot_pos))[movers]
+            order = np.lexsort((-priority, key))  # by cell, then highest priority first
+            first = np.ones(len(order), dtype=bool)
+            first[1:] = key[order][1:] != key[order][:-1]
+            movers = np.sort(movers[order[first]])
+    moved = np.zeros_like(forward)
+    moved[movers] = True
+    old = state.robot_pos[movers]
+    state.occupancy[old[:, 0], old[:, 1]] = -1
+    state.robot_pos[movers] = target[movers]
+    state.occupancy[target[movers, 0], target[movers, 1]] = movers
+    state.blocked = forward & ~moved
+    state.counters[:, MOVES] += moved
+    state.counters[:, BLOCKED] += state.blocked
+
+
+def _grab(state: WorldState, grab: np.ndarray) -> bool:
+    rows, cols = state.robot_pos[:, 0], state.robot_pos[:, 1]
+    lying = state.floor[rows, cols]
+    takers = np.flatnonzero(grab & (state.robot_load < 0) & (lying >= 0))
+    if len(takers) == 0:
+        return False
+    taken = lying[takers]
+    state.robot_load[takers] = taken
+    state.resource_status[taken] = CARRIED
+    state.floor[rows[takers], cols[takers]] = -1
+    state.counters[takers, GRABS] += 1
+    return True
+
+
+def _drop(
+    state: WorldState, config: ForagingConfig, drop: np.ndarray
+) -> tuple[np.ndarray, bool]:
+    rewards = np.zeros(len(state.robot_pos), dtype=np.float32)
+    droppers = np.flatnonzero(drop & (state.robot_load >= 0))
+    if len(droppers) == 0:
+        return rewards, False
+    load = state.robot_load[droppers]
+    kind = state.resource_type[load].astype(np.int64)
+    rows, cols = state.robot_pos[droppers, 0], state.robot_pos[droppers, 1]
+    target_kind = (kind == Item.TYPE_A) | (
+        (kind == Item.TYPE_B) & type_b_is_target(state, config)
+    )
+    deliver = target_kind & (state.goal[rows, cols] == kind)
+    leave = ~deliver & (state.floor[rows, cols] < 0)
+    done = deliver | leave
+
+    state.resource_status[load[deliver]] = DELIVERED
+    state.resource_status[load[leave]] = ON_FLOOR
+    state.floor[rows[leave], cols[leave]] = load[leave]
+    state.robot_load[droppers[done]] = -1
+    state.counters[droppers[done], DROPS] += 1
+    # Deliveries by type: column DELIVERIES_A for type 1, the next one for type 2.
+    np.add.at(state.counters, (droppers[deliver], DELIVERIES_A + kind[deliver] - 1), 1)
+    rewards[droppers[deliver]] = 1.0
+    return rewards, bool(leave.any())

@@ -1,0 +1,244 @@
+"""The foraging world as a PettingZoo parallel environment.
+
+## Description
+Robots forage in a walled grid (Kavanagh et al.'s foraging robot, extended to a
+swarm): type-A resources must be carried to the goal of type A, type-B resources
+are to be avoided (or, with ``collect_type_b``, collected after all of A). Every
+robot lays its own pheromone, which diffuses and evaporates each step.
+
+## Action Space
+``MultiDiscrete([6, n_deposit_levels])``: ``[motion, deposit_level]`` with motion
+0 stay, 1 forward, 2 turn left 45°, 3 turn right 45°, 4 grab, 5 drop; deposit
+level ``k`` adds ``k · deposit_unit`` pheromone at the robot's cell after it moves.
+
+## Observation Space
+A ``Dict`` of sensor readings (see :mod:`stigmergy.spaces`), or with
+``observation_form="flat"`` the same values as one float32 vector.
+
+## Rewards
++1 to the robot that delivers a target resource to the goal of its type.
+
+## Starting State
+A world generated from the seed of ``reset`` alone (:mod:`stigmergy.generator`),
+or a fixed hand-built ``world``; robots face a random cardinal heading.
+
+## Episode End
+Termination for every robot once every target is delivered; truncation after
+``max_cycles`` steps.
+
+## Arguments
+``config`` (a :class:`~stigmergy.config.ForagingConfig`) and/or any of its fields by
+name, ``render_mode`` (``"ansi"``, ``"rgb_array"``), ``observation_form``
+(``"dict"`` or ``"flat"``), ``world`` (a fixed :class:`~stigmergy.types.WorldLayout`).
+
+## Version History
+* v0: first release.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+
+from stigmergy import render as rendering
+from stigmergy.config import ForagingConfig
+from stigmergy.constants import N_MOTIONS
+from stigmergy.spaces import action_space, flat_space, flatten_batch, observation_space
+from stigmergy.types import COUNTERS, WorldLayout
+from stigmergy.world import Streams, World
+
+OBSERVATION_FORMS = ("dict", "flat")
+
+
+class ForagingParallelEnv(ParallelEnv):
+    """PettingZoo parallel adapter over :class:`~stigmergy.world.World`."""
+
+    metadata = {
+        "name": "stigmergy_foraging_v0",
+        "render_modes": ["ansi", "rgb_array"],
+        "render_fps": 10,
+        "is_parallelizable": True,
+    }
+
+    def __init__(
+        self,
+        config: ForagingConfig | None = None,
+        *,
+        render_mode: str | None = None,
+        observation_form: str = "dict",
+        world: WorldLayout | None = None,
+        **world_params: Any,
+    ) -> None:
+        base = config if config is not None else ForagingConfig()
+        self.config = base.replace(**world_params) if world_params else base
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode={render_mode!r}: must be one of {self.metadata['render_modes']}"
+            )
+        if observation_form not in OBSERVATION_FORMS:
+            raise ValueError(
+                f"observation_form={observation_form!r}: must be one of {OBSERVATION_FORMS}"
+            )
+        if world is not None and len(world.robot_pos) != self.config.n_robots:
+            raise ValueError(
+                f"the fixed world has {len(world.robot_pos)} robots; n_robots={self.config.n_robots}"
+            )
+        self.render_mode = render_mode
+        self.observation_form = observation_form
+        self.fixed_world = world
+        self.possible_agents = [f"robot_{i}" for i in range(self.config.n_robots)]
+        self.agents: list[str] = []
+        self._index = {agent: i for i, agent in enumerate(self.possible_agents)}
+        dict_space = observation_space(self.config)
+        self._observation_space = flat_space(dict_space) if observation_form == "flat" else dict_space
+        self._action_space = action_space(self.config)
+        h, w = self.config.height + 2, self.config.width + 2
+        self.state_space = spaces.Box(0, max(self.config.n_robots, 7), (6, h, w), dtype=np.int16)
+        self.world: World | None = None
+        self._seeder: np.random.Generator | None = None
+
+    def observation_space(self, agent: str) -> spaces.Space:
+        self._check_known(agent)
+        return self._observation_space
+
+    def action_space(self, agent: str) -> spaces.Space:
+        self._check_known(agent)
+        return self._action_space
+
+    def reset(
+        self, seed: int | None = None, options: dict | None = None
+    ) -> tuple[dict[str, Any], dict[str, dict]]:
+        """Start an episode; the world depends on ``seed`` alone.
+
+        Without a seed the episode's seed is drawn from the stream of the last
+        seeded reset (or from fresh entropy if there was none).
+        """
+        if seed is not None:
+            episode_seed = np.random.SeedSequence(seed)
+        elif self._seeder is not None:
+            episode_seed = np.random.SeedSequence(int(self._seeder.integers(2**63)))
+        else:
+            episode_seed = np.random.SeedSequence()
+        world_seed, next_seed = episode_seed.spawn(2)
+        self._seeder = np.random.default_rng(next_seed)
+        self.world = World(self.config, Streams.from_seed_sequence(world_seed), self.fixed_world)
+        self.agents = list(self.possible_agents)
+        infos = self._infos()
+        knowledge = self._knowledge()
+        for info in infos.values():
+            info.update(knowledge)
+        return self._observations(), infos
+
+    def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
+        """Apply one action per live robot; a robot missing from ``actions`` stays put."""
+        world = self._require_world()
+        motion, level = self._parse_actions(actions)
+        events = world.step(motion, level)
+        acting = list(self.agents)
+        finished = world.targets_left == 0
+        truncated = not finished and world.state.step >= self.config.max_cycles
+        observations = self._observations()
+        rewards = dict(zip(acting, events.rewards.tolist(), strict=True))
+        terminations = dict.fromkeys(acting, finished)
+        truncations = dict.fromkeys(acting, truncated)
+        infos = self._infos()
+        if finished or truncated:
+            self.agents = []
+        return observations, rewards, terminations, truncations, infos
+
+    def render(self) -> str | np.ndarray | None:
+        if self.render_mode is None:
+            return None
+        world = self._require_world()
+        if self.render_mode == "ansi":
+            return rendering.ansi(world.state)
+        return rendering.rgb_frame(world.state)
+
+    def close(self) -> None:
+        pass
+
+    def state(self) -> np.ndarray:
+        """(6, H, W) int16 global state; see :func:`stigmergy.render.state_channels`."""
+        return rendering.state_channels(self._require_world().state)
+
+    def pheromone_fields(self) -> np.ndarray:
+        """(n_robots, height, width) float32 copy of every robot's field, arena only."""
+        return self._require_world().state.pheromone[:, 1:-1, 1:-1].copy()
+
+    # -- helpers ---------------------------------------------------------------------
+
+    def _require_world(self) -> World:
+        if self.world is None:
+            raise RuntimeError("call reset() before step(), render() or state()")
+        return self.world
+
+    def _check_known(self, agent: str) -> None:
+        if agent not in self._index:
+            raise KeyError(f"unknown robot {agent!r}; robots are robot_0 … robot_{self.config.n_robots - 1}")
+
+    def _parse_actions(self, actions: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+        """(n,) motions and deposit levels; raises before anything changes."""
+        if not self.agents:
+            raise RuntimeError("the episode is over; call reset() to start another")
+        n = self.config.n_robots
+        motion = np.zeros(n, dtype=np.int64)
+        level = np.zeros(n, dtype=np.int64)
+        if not actions:
+            return motion, level
+        for agent in actions:
+            if agent not in self._index:
+                self._check_known(agent)
+            if agent not in self.agents:
+                raise ValueError(f"{agent} has finished its episode and takes no action")
+        index = np.fromiter((self._index[a] for a in actions), dtype=np.int64, count=len(actions))
+        try:
+            given = np.asarray(list(actions.values()), dtype=np.int64).reshape(len(actions), 2)
+        except (TypeError, ValueError) as error:
+            raise ValueError(
+                f"actions must be [motion, deposit_level] pairs of integers: {error}"
+            ) from None
+        bad = ~((given[:, 0] >= 0) & (given[:, 0] < N_MOTIONS))
+        bad |= ~((given[:, 1] >= 0) & (given[:, 1] < self.config.n_deposit_levels))
+        if bad.any():
+            agent = list(actions)[int(np.argmax(bad))]
+            raise ValueError(
+                f"action {actions[agent]!r} of {agent} is outside {self._action_space}: motion "
+                f"must be 0…{N_MOTIONS - 1}, deposit level 0…{self.config.n_deposit_levels - 1}"
+            )
+        motion[index], level[index] = given[:, 0], given[:, 1]
+        return motion, level
+
+    def _observations(self) -> dict[str, Any]:
+        batch = self._require_world().observe()
+        if self.observation_form == "flat":
+            flat = flatten_batch(batch)
+            return {agent: flat[i] for i, agent in enumerate(self.possible_agents)}
+        return {
+            agent: {key: value[i] for key, value in batch.items()}
+            for i, agent in enumerate(self.possible_agents)
+        }
+
+    def _infos(self) -> dict[str, dict]:
+        state = self._require_world().state
+        counters = state.counters.tolist()
+        return {
+            agent: {**dict(zip(COUNTERS, counters[i], strict=True)), "step": state.step}
+            for i, agent in enumerate(self.possible_agents)
+        }
+
+    def _knowledge(self) -> dict[str, Any]:
+        """What a robot knows a priori (paper §3): the goal lies along a wall, and
+        how many resources must be collected; plus its own sensors' ranges."""
+        c = self.config
+        return {
+            "n_targets": c.n_targets,
+            "collect_type_b": c.collect_type_b,
+            "goal_along_wall": True,
+            "laser_range": c.laser_range,
+            "heat_radius": c.heat_radius,
+            "n_deposit_levels": c.n_deposit_levels,
+            "pheromone_radius": c.pheromone_radius,
+        }

@@ -1,0 +1,164 @@
+"""Random worlds, generated from a seeded generator alone.
+
+Obstacles keep a free ring of one cell to the walls and to each other, so the free
+cells always form one 4-connected region (checked once more with
+:func:`scipy.ndimage.label`). Goals are straight runs of cells along a wall;
+resources and robots sit on distinct free non-goal cells.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage
+
+from stigmergy.config import ForagingConfig
+from stigmergy.constants import CARDINAL_HEADINGS, Item
+from stigmergy.types import WorldLayout
+
+_FOUR_CONNECTED = ndimage.generate_binary_structure(2, 1)
+
+
+def generate_layout(config: ForagingConfig, rng: np.random.Generator) -> WorldLayout:
+    """Draw a world for ``config``.
+
+    Args:
+        config: The world parameters.
+        rng: The episode's world-generation stream; nothing else is read.
+
+    Returns:
+        A layout whose grids have shape ``(height + 2, width + 2)``.
+    """
+    shape = (config.height + 2, config.width + 2)
+    solid = np.zeros(shape, dtype=bool)
+    solid[[0, -1], :] = True
+    solid[:, [0, -1]] = True
+    for top, left in _obstacle_corners(config, rng):
+        solid[top : top + config.obstacle_size, left : left + config.obstacle_size] = True
+    if not is_connected(solid):  # unreachable by construction; guards future changes
+        raise RuntimeError("generated obstacles split the arena")
+
+    goal = _place_goals(config, shape, rng)
+    free = ~solid & (goal == 0)
+    resource_cells, resource_type = _place_resources(config, free, rng)
+    free.flat[resource_cells] = False
+    robot_cells = rng.choice(np.flatnonzero(free), size=config.n_robots, replace=False)
+    heading = rng.choice(np.array(CARDINAL_HEADINGS), size=config.n_robots)
+    return WorldLayout(
+        solid=solid,
+        goal=goal,
+        resource_pos=_cells_to_pos(resource_cells, shape),
+        resource_type=resource_type,
+        robot_pos=_cells_to_pos(robot_cells, shape),
+        robot_heading=heading.astype(np.int64),
+    )
+
+
+def is_connected(solid: np.ndarray) -> bool:
+    """Whether the non-solid cells form a single 4-connected region."""
+    _, regions = ndimage.label(~solid, structure=_FOUR_CONNECTED)
+    return regions <= 1
+
+
+def _obstacle_corners(config: ForagingConfig, rng: np.random.Generator) -> list[tuple[int, int]]:
+    """Top-left cells of the obstacles, in grid coordinates.
+
+    Tries random placement first; when that paints itself into a corner (dense
+    worlds), falls back to a random subset of the densest lattice, which the config
+    has already checked to be large enough.
+    """
+    size, n = config.obstacle_size, config.n_obstacles
+    if n == 0:
+        return []
+    # Arena cells are 1..height; an obstacle keeps a free cell to the wall.
+    rows = np.arange(2, config.height - size + 1)
+    cols = np.arange(2, config.width - size + 1)
+    for _attempt in range(20):
+        corners: list[tuple[int, int]] = []
+        for _ in range(200 * n):
+            top, left = int(rng.choice(rows)), int(rng.choice(cols))
+            # A gap of at least one cell in the Chebyshev sense between squares.
+            if all(
+                abs(top - t) > size or abs(left - c) > size for t, c in corners
+            ):
+                corners.append((top, left))
+                if len(corners) == n:
+                    return corners
+    lattice = [(int(t), int(c)) for t in rows[:: size + 1] for c in cols[:: size + 1]]
+    chosen = rng.choice(len(lattice), size=n, replace=False)
+    return [lattice[i] for i in chosen]
+
+
+def _wall_runs(config: ForagingConfig) -> list[np.ndarray]:
+    """The arena cells along each wall as (L, 2) arrays: north, east, south, west."""
+    h, w = config.height, config.width
+    cols, rows = np.arange(1, w + 1), np.arange(1, h + 1)
+    return [
+        np.stack([np.ones_like(cols), cols], axis=1),
+        np.stack([rows, np.full_like(rows, w)], axis=1),
+        np.stack([np.full_like(cols, h), cols], axis=1),
+        np.stack([rows, np.ones_like(rows)], axis=1),
+    ]
+
+
+def _place_goals(
+    config: ForagingConfig, shape: tuple[int, int], rng: np.random.Generator
+) -> np.ndarray:
+    goal = np.zeros(shape, dtype=np.int8)
+    length = config.goal_length
+    runs = [run for run in _wall_runs(config) if len(run) >= length]
+    for item in (Item.TYPE_A, Item.TYPE_B):
+        for _ in range(1000):
+            run = runs[rng.integers(len(runs))]
+            start = int(rng.integers(len(run) - length + 1))
+            cells = run[start : start + length]
+            if not goal[cells[:, 0], cells[:, 1]].any():
+                goal[cells[:, 0], cells[:, 1]] = item
+                break
+        else:
+            raise RuntimeError(f"no room for two goals of {length} cells along the walls")
+    return goal
+
+
+def _place_resources(
+    config: ForagingConfig, free: np.ndarray, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """Flat cell indices and types of the resources (type A first)."""
+    if config.layout == "clustered":
+        cells_a = _clustered_cells(config, free, rng)
+    else:
+        cells_a = rng.choice(np.flatnonzero(free), size=config.n_type_a, replace=False)
+    remaining = free.copy()
+    remaining.flat[cells_a] = False
+    cells_b = rng.choice(np.flatnonzero(remaining), size=config.n_type_b, replace=False)
+    cells = np.concatenate([cells_a, cells_b]).astype(np.int64)
+    types = np.repeat(
+        np.array([Item.TYPE_A, Item.TYPE_B], dtype=np.int8), [config.n_type_a, config.n_type_b]
+    )
+    return cells, types
+
+
+def _clustered_cells(
+    config: ForagingConfig, free: np.ndarray, rng: np.random.Generator
+) -> np.ndarray:
+    """Type-A cells inside ``n_clusters`` square patches around random centres."""
+    radius = config.cluster_radius
+    free_cells = np.flatnonzero(free)
+    rows, cols = np.indices(free.shape)
+    while True:
+        for _ in range(50):
+            centres = _cells_to_pos(
+                rng.choice(free_cells, size=config.n_clusters, replace=False), free.shape
+            )
+            near = np.zeros(free.shape, dtype=bool)
+            for r, c in centres:
+                near |= (np.abs(rows - r) <= radius) & (np.abs(cols - c) <= radius)
+            candidates = np.flatnonzero(near & free)
+            if len(candidates) >= 2 * config.n_type_a:
+                return rng.choice(candidates, size=config.n_type_a, replace=False)
+        radius += 1  # patches cut by walls and obstacles: widen them until they fit
+
+
+def _cells_to_pos(cells: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    return np.stack(np.unravel_index(np.asarray(cells, dtype=np.int64), shape), axis=1).astype(
+        np.int64
+    )

@@ -1,0 +1,96 @@
+"""The heat field: what the thermal sensor reads.
+
+Each resource on the floor emits a gradient that falls linearly from 1 on its own
+cell to 0 at ``heat_radius + 1`` cells (Euclidean), and reaches only the cells it
+has a line of sight to: walls and obstacles cast shadows. Gradients add. Carried
+resources sit in the robot's cooler and emit nothing.
+
+The field changes only when a resource is grabbed or dropped, so the environment
+recomputes it on those steps alone; the stamp of each cell (gradient × line of
+sight) depends only on the static obstacles and is memoised per layout.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def gradient_offsets(radius: int) -> tuple[np.ndarray, np.ndarray]:
+    """Offsets within ``radius`` of a source and the gradient at each.
+
+    Returns:
+        offsets: (K, 2) int64 — (d_row, d_col), the source's own cell included.
+        gradient: (K,) float32 — ``1 - distance / (radius + 1)``.
+    """
+    span = np.arange(-radius, radius + 1)
+    d_row, d_col = (a.ravel() for a in np.meshgrid(span, span, indexing="ij"))
+    distance = np.hypot(d_row, d_col)
+    inside = distance <= radius
+    offsets = np.stack([d_row[inside], d_col[inside]], axis=1).astype(np.int64)
+    gradient = (1.0 - distance[inside] / (radius + 1)).astype(np.float32)
+    return offsets, gradient
+
+
+def line_of_sight(solid: np.ndarray, source: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+    """Whether each ``source + offset`` cell sees the source past the solid cells.
+
+    The segment between the two cell centres is sampled at twice its Chebyshev
+    length; the cells it passes through, endpoints excluded, must all be free.
+
+    Args:
+        solid: (H, W) bool.
+        source: (2,) int — the emitting cell.
+        offsets: (K, 2) int — target offsets from the source.
+
+    Returns:
+        (K,) bool; a target outside the grid or on a solid cell is never visible.
+    """
+    height, width = solid.shape
+    target = source + offsets
+    inside = (target[:, 0] >= 0) & (target[:, 0] < height) & (target[:, 1] >= 0)
+    inside &= target[:, 1] < width
+    steps = 2 * max(int(np.abs(offsets).max(initial=0)), 1)
+    t = np.arange(1, steps) / steps  # (S,) interior sample points of the segment
+    points = np.rint(source + t[None, :, None] * offsets[:, None, :]).astype(np.int64)
+    points[..., 0] = points[..., 0].clip(0, height - 1)
+    points[..., 1] = points[..., 1].clip(0, width - 1)
+    shadowed = solid[points[..., 0], points[..., 1]].any(axis=1)
+    clipped = target.clip(0, [height - 1, width - 1])
+    return inside & ~shadowed & ~solid[clipped[:, 0], clipped[:, 1]]
+
+
+class HeatModel:
+    """Heat stamps of one static layout, and the field they add up to.
+
+    Args:
+        solid: (H, W) bool — walls and obstacles.
+        radius: ``heat_radius`` of the config.
+    """
+
+    def __init__(self, solid: np.ndarray, radius: int) -> None:
+        self.solid = solid
+        self.radius = radius
+        self.offsets, self.gradient = gradient_offsets(radius)
+        self._width = solid.shape[1]
+        self._stamps: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+    def stamp(self, cell: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Flat indices of the cells a source at ``cell`` heats, and their heat."""
+        key = int(cell[0]) * self._width + int(cell[1])
+        found = self._stamps.get(key)
+        if found is None:
+            visible = line_of_sight(self.solid, np.asarray(cell), self.offsets)
+            target = np.asarray(cell) + self.offsets[visible]
+            found = (target[:, 0] * self._width + target[:, 1], self.gradient[visible])
+            self._stamps[key] = found
+        return found
+
+    def field(self, sources: np.ndarray) -> np.ndarray:
+        """(H, W) float32 heat of sources at the (M, 2) cells ``sources``."""
+        if len(sources) == 0:
+            return np.zeros(self.solid.shape, dtype=np.float32)
+        stamps = [self.stamp(cell) for cell in sources]
+        index = np.concatenate([s[0] for s in stamps])
+        value = np.concatenate([s[1] for s in stamps])
+        heat = np.bincount(index, weights=value, minlength=self.solid.size)
+        return heat.astype(np.float32).reshape(self.solid.shape)

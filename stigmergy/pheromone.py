@@ -1,0 +1,116 @@
+"""Pheromone physics: deposit, diffusion and evaporation over the whole stack.
+
+A stack holds one field per robot, shape ``(n, H, W)``, on the walled grid of
+:mod:`stigmergy.types`. One step of the physics, applied to every field at once:
+
+1. **Diffusion** (NetLogo's ``diffuse``): each free cell gives the share
+   ``diffusion_rate`` of its value to its 8 neighbours in equal parts. Nothing
+   flows into a wall or an obstacle; the part meant for one stays where it was, so
+   diffusion alone conserves every field's total.
+2. **Evaporation**: every value is multiplied by ``1 - evaporation_rate``.
+3. **Floor**: values below ``pheromone_floor`` become 0 — they carry no signal, and
+   denormal floats would slow the arithmetic many times.
+
+:func:`step_reference` is the definition, written with :func:`scipy.ndimage.convolve`;
+:class:`PheromonePhysics` is the fast path the environment uses, and tests hold the
+two equal.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage
+
+#: Weights of the 8 neighbours of a cell.
+NEIGHBOURS = np.array([[1, 1, 1], [1, 0, 1], [1, 1, 1]], dtype=np.float64)
+
+
+def free_neighbours(solid: np.ndarray) -> np.ndarray:
+    """(H, W) float64 — how many of each cell's 8 neighbours are free."""
+    return ndimage.convolve((~solid).astype(np.float64), NEIGHBOURS, mode="constant")
+
+
+def step_reference(
+    fields: np.ndarray,
+    solid: np.ndarray,
+    diffusion_rate: float,
+    evaporation_rate: float,
+    floor: float = 0.0,
+) -> np.ndarray:
+    """One physics step by convolution, in float64; the definition of the physics.
+
+    Args:
+        fields: (n, H, W) pheromone stack, zero on solid cells.
+        solid: (H, W) bool — walls and obstacles.
+        diffusion_rate: Share of each cell's value spread to its neighbours.
+        evaporation_rate: Share of every value lost.
+        floor: Values below it become 0.
+
+    Returns:
+        (n, H, W) float64, a new array.
+    """
+    free = ~solid
+    values = np.where(free, fields, 0.0).astype(np.float64)
+    inflow = ndimage.convolve(values, NEIGHBOURS[None], mode="constant") * (diffusion_rate / 8)
+    outflow = values * (diffusion_rate / 8) * free_neighbours(solid)
+    diffused = np.where(free, values - outflow + inflow, 0.0)
+    evaporated = diffused * (1.0 - evaporation_rate)
+    return np.where(evaporated < floor, 0.0, evaporated)
+
+
+class PheromonePhysics:
+    """The physics of one static layout, with its per-cell weights precomputed.
+
+    Writes new values into the stack in place with shifted slices: no Python loop
+    over robots or cells, and one scratch buffer reused across steps.
+
+    Args:
+        solid: (H, W) bool — walls and obstacles. The border must be solid.
+        diffusion_rate: Share of each cell's value spread to its neighbours.
+        evaporation_rate: Share of every value lost per step.
+        floor: Values below it become 0.
+    """
+
+    def __init__(
+        self, solid: np.ndarray, diffusion_rate: float, evaporation_rate: float, floor: float
+    ) -> None:
+        if not (solid[[0, -1], :].all() and solid[:, [0, -1]].all()):
+            raise ValueError("the border of the grid must be solid")
+        decay = 1.0 - evaporation_rate
+        interior = ~solid[1:-1, 1:-1]
+        kept = 1.0 - diffusion_rate * free_neighbours(solid)[1:-1, 1:-1] / 8
+        # Evaporation and the obstacle mask fold into the weights of the stencil.
+        self._keep = np.where(interior, kept * decay, 0.0).astype(np.float32)
+        self._share = np.where(interior, diffusion_rate / 8 * decay, 0.0).astype(np.float32)
+        self.floor = np.float32(floor)
+        self._scratch: np.ndarray | None = None
+
+    def step(self, fields: np.ndarray) -> None:
+        """Advance the (n, H, W) float32 stack ``fields`` by one step, in place."""
+        if self._scratch is None or self._scratch.shape[0] != fields.shape[0]:
+            self._scratch = np.empty(fields[:, 1:-1, 1:-1].shape, dtype=np.float32)
+        acc = self._scratch
+        np.add(fields[:, :-2, :-2], fields[:, :-2, 1:-1], out=acc)
+        np.add(acc, fields[:, :-2, 2:], out=acc)
+        np.add(acc, fields[:, 1:-1, :-2], out=acc)
+        np.add(acc, fields[:, 1:-1, 2:], out=acc)
+        np.add(acc, fields[:, 2:, :-2], out=acc)
+        np.add(acc, fields[:, 2:, 1:-1], out=acc)
+        np.add(acc, fields[:, 2:, 2:], out=acc)
+        np.multiply(acc, self._share, out=acc)
+        centre = fields[:, 1:-1, 1:-1]
+        np.multiply(centre, self._keep, out=centre)
+        np.add(centre, acc, out=centre)
+        centre[centre < self.floor] = 0.0
+
+
+def deposit(fields: np.ndarray, robot_pos: np.ndarray, amount: np.ndarray) -> None:
+    """Add ``amount[i]`` to field ``i`` at robot ``i``'s cell, in place.
+
+    Args:
+        fields: (n, H, W) float32 stack.
+        robot_pos: (n, 2) int — robot cells (distinct).
+        amount: (n,) float — pheromone each robot lays this step.
+    """
+    robots = np.arange(len(robot_pos))
+    fields[robots, robot_pos[:, 0], robot_pos[:, 1]] += amount.astype(fields.dtype)

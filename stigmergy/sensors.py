@@ -1,0 +1,133 @@
+"""The robots' sensors (paper §3–4), read for every robot at once after all moves.
+
+Each sensor is a pure function of the world state (and, for the noisy ones, the
+episode's sensor-noise generator) that returns one row per robot:
+
+* laser range finder — free cells straight ahead before a wall, an obstacle or a
+  robot, 0 … ``laser_range``, no error;
+* colour sensors — a [green, blue] pair, 0 … 10, of what lies under the robot,
+  with Gaussian noise of ``colour_noise`` of full scale;
+* thermal sensor — the 3×3 cells in front of the robot, turned with its heading,
+  rows far to near and columns left to right, each with ±``thermal_noise``
+  multiplicative noise;
+* pheromone sensor — the robot's own field and the sum of the others' fields in a
+  ``(2r+1)²`` window centred on it, turned with its heading (row 0 ahead).
+
+Egocentric grids use the robot's forward step ``f`` and its right-hand step ``r``
+(the heading turned 90° clockwise); the cell at row ``i``, column ``j`` is
+``pos + d_i·f + c_j·r``. For a diagonal heading these cells form a diamond, the
+grid's version of a turned square.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+from stigmergy.constants import COLOUR_FULL_SCALE, COLOUR_SIGNATURES, HEADINGS, N_HEADINGS, Surface
+from stigmergy.types import WorldState
+
+THERMAL_DEPTH = 3
+
+
+@lru_cache(maxsize=16)
+def egocentric_offsets(ahead: tuple[int, ...], across: tuple[int, ...]) -> np.ndarray:
+    """(8, len(ahead) * len(across), 2) int64 cell offsets per heading, row-major."""
+    forward = HEADINGS
+    right = HEADINGS[(np.arange(N_HEADINGS) + 2) % N_HEADINGS]
+    d = np.repeat(np.array(ahead), len(across))
+    c = np.tile(np.array(across), len(ahead))
+    offsets = d[None, :, None] * forward[:, None, :] + c[None, :, None] * right[:, None, :]
+    offsets.setflags(write=False)
+    return offsets
+
+
+def _gather_cells(state: WorldState, offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rows and columns of ``pos + offsets[heading]`` per robot, clipped to the grid.
+
+    Clipping is exact here: every border cell is a wall, solid and without heat or
+    pheromone, and any cell beyond it reads the same as the wall itself.
+    """
+    height, width = state.solid.shape
+    cells = state.robot_pos[:, None, :] + offsets[state.robot_heading]
+    return cells[..., 0].clip(0, height - 1), cells[..., 1].clip(0, width - 1)
+
+
+def laser(state: WorldState, laser_range: int) -> np.ndarray:
+    """(n,) int64 — free cells ahead before the first wall, obstacle or robot."""
+    offsets = egocentric_offsets(tuple(range(1, laser_range + 1)), (0,))
+    rows, cols = _gather_cells(state, offsets)
+    hit = state.solid[rows, cols] | (state.occupancy[rows, cols] >= 0)
+    return np.where(hit.any(axis=1), hit.argmax(axis=1), laser_range).astype(np.int64)
+
+
+def surface_under(state: WorldState) -> np.ndarray:
+    """(n,) int64 Surface code of each robot's cell; a resource hides the goal."""
+    rows, cols = state.robot_pos[:, 0], state.robot_pos[:, 1]
+    resource = state.floor[rows, cols]
+    lying = np.where(resource >= 0, state.resource_type[np.maximum(resource, 0)], 0)
+    goal = state.goal[rows, cols].astype(np.int64)
+    goal_surface = np.where(goal > 0, goal + (Surface.GOAL_A - 1), Surface.FLOOR)
+    return np.where(lying > 0, lying, goal_surface).astype(np.int64)
+
+
+def colour(surface: np.ndarray, noise: float, rng: np.random.Generator) -> np.ndarray:
+    """(n, 2) float32 [green, blue] readings of the given surfaces."""
+    clean = COLOUR_SIGNATURES[surface]
+    noisy = clean + rng.normal(0.0, noise * COLOUR_FULL_SCALE, size=clean.shape)
+    return noisy.clip(0.0, COLOUR_FULL_SCALE).astype(np.float32)
+
+
+def classify_colour(reading: np.ndarray) -> np.ndarray:
+    """Surface codes from [green, blue] readings, by the paper's thresholds.
+
+    Both sensors above a third of full scale means a goal (the paper's half-scale
+    threshold, lowered so that the goals' mixed colours clear it with noise); the
+    stronger channel tells which goal. Otherwise one channel above half scale is a
+    resource of that colour.
+
+    Args:
+        reading: (..., 2) array of [green, blue].
+
+    Returns:
+        (...) int64 array of :class:`~stigmergy.constants.Surface` values.
+    """
+    reading = np.asarray(reading, dtype=np.float64)
+    green, blue = reading[..., 0], reading[..., 1]
+    half, third = COLOUR_FULL_SCALE / 2, COLOUR_FULL_SCALE / 3
+    goal = (green > third) & (blue > third)
+    return np.select(
+        [goal & (green >= blue), goal, green > half, blue > half],
+        [Surface.GOAL_A, Surface.GOAL_B, Surface.TYPE_A, Surface.TYPE_B],
+        default=Surface.FLOOR,
+    ).astype(np.int64)
+
+
+def thermal(state: WorldState, noise: float, rng: np.random.Generator) -> np.ndarray:
+    """(n, 3, 3) float32 heat ahead; rows far to near, columns left to right."""
+    offsets = egocentric_offsets(tuple(range(THERMAL_DEPTH, 0, -1)), (-1, 0, 1))
+    rows, cols = _gather_cells(state, offsets)
+    heat = state.heat[rows, cols]
+    if noise:
+        heat = heat * rng.uniform(1.0 - noise, 1.0 + noise, size=heat.shape)
+    return heat.reshape(-1, THERMAL_DEPTH, 3).astype(np.float32)
+
+
+def pheromone_window(state: WorldState, radius: int) -> tuple[np.ndarray, np.ndarray]:
+    """Own and others' pheromone around each robot.
+
+    Returns:
+        own: (n, k, k) float32, k = 2·radius + 1 — the robot's own field.
+        others: (n, k, k) float32 — the sum of every other robot's field.
+    """
+    span = tuple(range(-radius, radius + 1))
+    offsets = egocentric_offsets(span[::-1], span)
+    rows, cols = _gather_cells(state, offsets)  # (n, k²)
+    n, side = state.n_robots, 2 * radius + 1
+    every = state.pheromone[:, rows, cols]  # (fields, n, k²)
+    own = every[np.arange(n), np.arange(n)]
+    others = every.sum(axis=0, dtype=np.float32) - own
+    # Subtraction can leave tiny negatives where others are zero.
+    np.maximum(others, 0.0, out=others)
+    return own.reshape(n, side, side), others.reshape(n, side, side)

@@ -1,0 +1,88 @@
+"""Observation and action spaces, built once per config.
+
+An action is ``[motion, deposit_level]`` in ``MultiDiscrete([6, n_deposit_levels])``.
+An observation is a :class:`gymnasium.spaces.Dict` of the sensor readings below, or
+(``observation_form="flat"``) the same values concatenated, in this order, into one
+float32 :class:`~gymnasium.spaces.Box`.
+
+========================  =======  ========  ===================================================
+key                       dtype    shape     meaning
+========================  =======  ========  ===================================================
+``laser``                 int64    (1,)      free cells ahead, 0 … laser_range
+``colour``                float32  (2,)      [green, blue] under the robot, 0 … 10
+``thermal``               float32  (3, 3)    heat ahead; rows far → near, columns left → right
+``heading``               int64    (1,)      compass, 0 = north … 7 = north-west (clockwise)
+``carrying``              int64    (1,)      0 nothing, 1 type A, 2 type B
+``blocked``               int64    (1,)      1 if this step's forward move was blocked
+``stage``                 int64    (1,)      1 once type B has become a target
+``pheromone_own``         float32  (k, k)    own field around the robot, row 0 ahead
+``pheromone_others``      float32  (k, k)    sum of the other robots' fields, same window
+========================  =======  ========  ===================================================
+
+``k = 2 · pheromone_radius + 1``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from gymnasium import spaces
+
+from stigmergy.config import ForagingConfig
+from stigmergy.constants import COLOUR_FULL_SCALE, N_HEADINGS, N_MOTIONS
+from stigmergy.sensors import THERMAL_DEPTH
+
+OBSERVATION_KEYS = (
+    "laser",
+    "colour",
+    "thermal",
+    "heading",
+    "carrying",
+    "blocked",
+    "stage",
+    "pheromone_own",
+    "pheromone_others",
+)
+
+
+def action_space(config: ForagingConfig) -> spaces.MultiDiscrete:
+    return spaces.MultiDiscrete([N_MOTIONS, config.n_deposit_levels])
+
+
+def observation_space(config: ForagingConfig) -> spaces.Dict:
+    side = 2 * config.pheromone_radius + 1
+    max_heat = (config.n_type_a + config.n_type_b) * (1.0 + config.thermal_noise)
+
+    def integer(high: int) -> spaces.Box:
+        return spaces.Box(0, high, shape=(1,), dtype=np.int64)
+
+    def real(high: float, shape: tuple[int, ...]) -> spaces.Box:
+        return spaces.Box(0.0, high, shape=shape, dtype=np.float32)
+
+    return spaces.Dict(
+        {
+            "laser": integer(config.laser_range),
+            "colour": real(COLOUR_FULL_SCALE, (2,)),
+            "thermal": real(max_heat, (THERMAL_DEPTH, 3)),
+            "heading": integer(N_HEADINGS - 1),
+            "carrying": integer(2),
+            "blocked": integer(1),
+            "stage": integer(1),
+            "pheromone_own": real(np.inf, (side, side)),
+            "pheromone_others": real(np.inf, (side, side)),
+        }
+    )
+
+
+def flat_space(dict_space: spaces.Dict) -> spaces.Box:
+    """The float32 Box of a Dict space's values concatenated in OBSERVATION_KEYS order."""
+    low = np.concatenate([dict_space[k].low.ravel() for k in OBSERVATION_KEYS])
+    high = np.concatenate([dict_space[k].high.ravel() for k in OBSERVATION_KEYS])
+    return spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
+
+
+def flatten_batch(batch: dict[str, np.ndarray]) -> np.ndarray:
+    """(n, D) float32 — per-robot arrays of a batch concatenated in OBSERVATION_KEYS order."""
+    n = len(batch["laser"])
+    return np.concatenate([batch[k].reshape(n, -1) for k in OBSERVATION_KEYS], axis=1).astype(
+        np.float32
+    )
