@@ -1,0 +1,91 @@
+"""The policy interface: what drives one robot.
+
+A policy is reset at the start of every episode with its robot's id, spaces, a
+seeded generator and the robot's a-priori knowledge, then asked for one action per
+observation. It sees only its own robot's sensor readings; a policy that reads the
+world state says so with ``privileged = True`` and gets ``env.state()`` as well.
+
+A complete custom policy::
+
+    import numpy as np
+    from agents import Policy
+    from stigmergy.constants import Motion
+
+    class Straight(Policy):
+        name = "straight"
+
+        def act(self, observation):
+            if observation["laser"][0] == 0:          # wall ahead: turn
+                self.behaviour = "turn"
+                return np.array([Motion.TURN_RIGHT, 0])
+            self.behaviour = "forward"
+            return np.array([Motion.FORWARD, 1])       # move and lay pheromone
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any, ClassVar
+
+import numpy as np
+from gymnasium import spaces
+
+
+class Policy:
+    """Base class of policies; subclasses override :meth:`act` and maybe :meth:`reset`.
+
+    Attributes:
+        name: Registry name of the policy.
+        behaviour: Label of what the policy did on its last step, for the status
+            panel and the experiments (e.g. ``"wander"``, ``"return to goal"``).
+        privileged: True only for baselines that read the world state.
+        robot_id, observation_space, action_space, rng, knowledge: set by
+            :meth:`reset`.
+    """
+
+    name: ClassVar[str] = "policy"
+    privileged: ClassVar[bool] = False
+
+    def __init__(self, **params: Any) -> None:
+        if params:
+            raise TypeError(f"{type(self).__name__} takes no parameters; got {sorted(params)}")
+        self.behaviour = "idle"
+
+    def reset(
+        self,
+        robot_id: str,
+        observation_space: spaces.Space,
+        action_space: spaces.Space,
+        rng: np.random.Generator,
+        knowledge: Mapping[str, Any],
+    ) -> None:
+        """Prepare for a new episode.
+
+        Args:
+            robot_id: The robot this instance drives, e.g. ``"robot_3"``.
+            observation_space: The robot's (Dict) observation space.
+            action_space: The robot's ``MultiDiscrete([6, n_deposit_levels])`` space.
+            rng: The policy's own generator, seeded from the episode seed.
+            knowledge: The robot's a-priori knowledge (the env's reset infos).
+        """
+        self.robot_id = robot_id
+        self.observation_space = observation_space
+        self.action_space = action_space
+        self.rng = rng
+        self.knowledge = dict(knowledge)
+        self.behaviour = "idle"
+
+    def act(self, observation: Mapping[str, np.ndarray]) -> np.ndarray:
+        """The action ``[motion, deposit_level]`` for this step's observation."""
+        raise NotImplementedError
+
+
+class PrivilegedPolicy(Policy):
+    """A baseline that also reads the global state (``env.state()``) each step."""
+
+    privileged: ClassVar[bool] = True
+
+    def act(  # type: ignore[override]
+        self, observation: Mapping[str, np.ndarray], state: np.ndarray
+    ) -> np.ndarray:
+        raise NotImplementedError

@@ -1,0 +1,23 @@
+"""``random``: uniform random actions from the policy's own seeded generator."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from agents.base import Policy
+from stigmergy.constants import N_MOTIONS
+
+
+class RandomPolicy(Policy):
+    """Uniform random motion and deposit level each step."""
+
+    name = "random"
+
+    def act(self, observation: Mapping[str, np.ndarray]) -> np.ndarray:
+        self.behaviour = "random"
+        levels = int(self.action_space.nvec[1])
+        return np.array(
+            [self.rng.integers(N_MOTIONS), self.rng.integers(levels)], dtype=np.int64
+        )

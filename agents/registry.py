@@ -1,0 +1,99 @@
+"""Finding policies by name or import spec, and building teams.
+
+A spec is one of:
+
+* a built-in name: ``"random"``, ``"reactive"``, ``"stigmergic"``,
+  ``"privileged_planner"``;
+* an import spec ``"package.module:ClassName"`` naming a :class:`~agents.base.Policy`
+  subclass (or any class with ``reset`` and ``act``);
+* a mapping ``{"policy": <name or import spec>, **params}`` (a TOML table);
+* a Policy class or instance.
+
+The same strings work from Python, TOML files and the command line.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from agents.base import Policy
+
+#: Built-in policies: name → "module:Class", imported on first use.
+BUILTINS: dict[str, str] = {
+    "random": "agents.random_policy:RandomPolicy",
+}
+
+
+def register(name: str, target: str) -> None:
+    """Make ``name`` a built-in spec for the class at import path ``target``."""
+    BUILTINS[name] = target
+
+
+def resolve(spec: str | type) -> type:
+    """The policy class a name or import spec refers to.
+
+    Raises:
+        ValueError: for an unknown name, or an import spec that does not import.
+    """
+    if isinstance(spec, type):
+        return spec
+    target = BUILTINS.get(spec, spec)
+    if ":" not in target:
+        raise ValueError(
+            f"unknown policy {spec!r}: use a built-in name ({', '.join(sorted(BUILTINS))}) "
+            f"or an import spec 'package.module:ClassName'"
+        )
+    module_name, _, attribute = target.partition(":")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as error:
+        raise ValueError(f"policy {spec!r}: cannot import module {module_name!r}: {error}") from None
+    try:
+        cls = getattr(module, attribute)
+    except AttributeError:
+        raise ValueError(f"policy {spec!r}: module {module_name!r} has no {attribute!r}") from None
+    if not (isinstance(cls, type) and callable(getattr(cls, "act", None))):
+        raise ValueError(f"policy {spec!r}: {target} is not a policy class (no act method)")
+    return cls
+
+
+def make(spec: Any, **params: Any) -> Policy:
+    """A new policy instance from a spec (see the module docstring)."""
+    if isinstance(spec, Mapping):
+        spec = dict(spec)
+        if "policy" not in spec:
+            raise ValueError(f"policy table {spec!r} has no 'policy' key")
+        name = spec.pop("policy")
+        return make(name, **{**spec, **params})
+    if not isinstance(spec, (str, type)):
+        if params:
+            raise ValueError("parameters cannot be given with a policy instance")
+        return spec  # an instance already
+    cls = resolve(spec)
+    try:
+        return cls(**params)
+    except TypeError as error:
+        raise ValueError(f"policy {spec!r}: bad parameters {sorted(params)}: {error}") from None
+
+
+def make_team(team: Any, agent_ids: Sequence[str]) -> dict[str, Policy]:
+    """One policy instance per robot.
+
+    Args:
+        team: One spec for every robot, a sequence of one spec per robot, or a
+            mapping robot id → spec.
+        agent_ids: The env's ``possible_agents``.
+    """
+    if isinstance(team, Mapping) and "policy" not in team:
+        missing = [a for a in agent_ids if a not in team]
+        unknown = [a for a in team if a not in agent_ids]
+        if missing or unknown:
+            raise ValueError(f"team mapping: missing robots {missing}, unknown robots {unknown}")
+        return {a: make(team[a]) for a in agent_ids}
+    if isinstance(team, Sequence) and not isinstance(team, str):
+        if len(team) != len(agent_ids):
+            raise ValueError(f"team lists {len(team)} policies for {len(agent_ids)} robots")
+        return {a: make(spec) for a, spec in zip(agent_ids, team, strict=True)}
+    return {a: make(team) for a in agent_ids}
