@@ -64,7 +64,7 @@ class Policy:
         Args:
             robot_id: The robot this instance drives, e.g. ``"robot_3"``.
             observation_space: The robot's (Dict) observation space.
-            action_space: The robot's ``MultiDiscrete([6, n_deposit_levels])`` space.
+            action_space: The robot's ``Discrete(6 · n_deposit_levels)`` space.
             rng: The policy's own generator, seeded from the episode seed.
             knowledge: The robot's a-priori knowledge (the env's reset infos).
         """

@@ -4,6 +4,10 @@ Entry points:
     parallel_env(**kwargs): the PettingZoo parallel environment.
     env(**kwargs): the same world in PettingZoo's AEC form.
     ForagingConfig: the frozen, validated parameters behind both.
+    gymnasium.make("stigmergy/Foraging-v0"): one robot as a Gymnasium env.
+
+Where the installed PettingZoo has a registry (1.28 and later), the same id makes
+the parallel and AEC forms: ``pettingzoo.make("parallel", "stigmergy/Foraging-v0")``.
 """
 
 from __future__ import annotations
@@ -11,6 +15,7 @@ from __future__ import annotations
 from importlib.metadata import PackageNotFoundError, version
 from typing import Any
 
+import gymnasium
 from pettingzoo.utils.conversions import parallel_to_aec
 
 from stigmergy.config import ForagingConfig
@@ -22,6 +27,19 @@ except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0.0.0"
 
 __all__ = ["ForagingConfig", "ForagingParallelEnv", "env", "parallel_env", "__version__"]
+
+
+ENV_ID = "stigmergy/Foraging-v0"
+
+gymnasium.register(id=ENV_ID, entry_point="stigmergy.gym_adapter:SingleRobotEnv")
+try:  # PettingZoo ≥ 1.28 keeps a registry of its own
+    from pettingzoo.env_registry import registration as _pettingzoo_registry
+except ImportError:  # older PettingZoo: environments are imported by module
+    _pettingzoo_registry = None
+else:
+    if ENV_ID not in _pettingzoo_registry.parallel_registry:
+        _pettingzoo_registry.register("parallel", ENV_ID, entry_point="stigmergy:parallel_env")
+        _pettingzoo_registry.register("aec", ENV_ID, entry_point="stigmergy:env")
 
 
 def parallel_env(**kwargs: Any) -> ForagingParallelEnv:

@@ -11,9 +11,12 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import numbers
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from typing import Any
+
+import numpy as np
 
 LAYOUTS = ("uniform", "clustered")
 
@@ -81,7 +84,8 @@ class ForagingConfig:
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            _check_type(f.name, getattr(self, f.name), f.type)
+            # Plain Python values keep configs hashable, comparable and JSON-ready.
+            object.__setattr__(self, f.name, _normalised(f.name, getattr(self, f.name), f.type))
         _at_least("n_robots", self.n_robots, 1)
         _at_least("width", self.width, 3)
         _at_least("height", self.height, 3)
@@ -205,14 +209,28 @@ def check_keys(
     )
 
 
-def _check_type(name: str, value: Any, annotation: Any) -> None:
-    expected = {"int": int, "float": (int, float), "bool": bool, "str": str}[str(annotation)]
-    if str(annotation) in ("int", "float") and isinstance(value, bool):
+def _normalised(name: str, value: Any, annotation: Any) -> Any:
+    """``value`` as the plain Python type of the field, or a TypeError naming it."""
+    kind = str(annotation)
+    if kind == "bool":
+        if isinstance(value, (bool, np.bool_)):
+            return bool(value)
+        raise TypeError(f"{name}={value!r}: must be true or false")
+    if kind == "str":
+        if isinstance(value, str):
+            return value
+        raise TypeError(f"{name}={value!r}: must be a string")
+    if isinstance(value, (bool, np.bool_)):
         raise TypeError(f"{name}={value!r}: must be a number, not a bool")
-    if str(annotation) == "int" and isinstance(value, float) and value.is_integer():
-        raise TypeError(f"{name}={value!r}: must be an integer (write {int(value)})")
-    if not isinstance(value, expected):
-        raise TypeError(f"{name}={value!r}: must be of type {annotation}")
+    if kind == "int":
+        if isinstance(value, numbers.Integral):
+            return int(value)
+        if isinstance(value, float) and value.is_integer():
+            raise TypeError(f"{name}={value!r}: must be an integer (write {int(value)})")
+        raise TypeError(f"{name}={value!r}: must be an integer")
+    if isinstance(value, numbers.Real):
+        return float(value)
+    raise TypeError(f"{name}={value!r}: must be a number")
 
 
 def _at_least(name: str, value: int, low: int) -> None:

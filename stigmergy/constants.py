@@ -19,6 +19,18 @@ class Motion(IntEnum):
 
 
 N_MOTIONS = len(Motion)
+
+
+def encode_action(motion: int, deposit_level: int = 0) -> int:
+    """The Discrete action id of a motion with a deposit level."""
+    return int(motion) + N_MOTIONS * int(deposit_level)
+
+
+def decode_action(action: int) -> tuple[int, int]:
+    """``(motion, deposit_level)`` of a Discrete action id."""
+    level, motion = divmod(int(action), N_MOTIONS)
+    return motion, level
+
 N_HEADINGS = 8
 
 #: Unit step of each heading as (d_row, d_col); heading 0 is north (up), then clockwise.

@@ -7,9 +7,10 @@ are to be avoided (or, with ``collect_type_b``, collected after all of A). Every
 robot lays its own pheromone, which diffuses and evaporates each step.
 
 ## Action Space
-``MultiDiscrete([6, n_deposit_levels])``: ``[motion, deposit_level]`` with motion
+``Discrete(6 · n_deposit_levels)``: action ``motion + 6 · deposit_level`` with motion
 0 stay, 1 forward, 2 turn left 45°, 3 turn right 45°, 4 grab, 5 drop; deposit
 level ``k`` adds ``k · deposit_unit`` pheromone at the robot's cell after it moves.
+A ``(motion, deposit_level)`` pair is accepted too.
 
 ## Observation Space
 A ``Dict`` of sensor readings (see :mod:`stigmergy.spaces`), or with
@@ -194,22 +195,41 @@ class ForagingParallelEnv(ParallelEnv):
             if agent not in self.agents:
                 raise ValueError(f"{agent} has finished its episode and takes no action")
         index = np.fromiter((self._index[a] for a in actions), dtype=np.int64, count=len(actions))
-        try:
-            given = np.asarray(list(actions.values()), dtype=np.int64).reshape(len(actions), 2)
-        except (TypeError, ValueError) as error:
-            raise ValueError(
-                f"actions must be [motion, deposit_level] pairs of integers: {error}"
-            ) from None
+        given = self._action_pairs(list(actions.values()))
         bad = ~((given[:, 0] >= 0) & (given[:, 0] < N_MOTIONS))
         bad |= ~((given[:, 1] >= 0) & (given[:, 1] < self.config.n_deposit_levels))
         if bad.any():
             agent = list(actions)[int(np.argmax(bad))]
             raise ValueError(
-                f"action {actions[agent]!r} of {agent} is outside {self._action_space}: motion "
-                f"must be 0…{N_MOTIONS - 1}, deposit level 0…{self.config.n_deposit_levels - 1}"
+                f"action {actions[agent]!r} of {agent} is outside {self._action_space}: give "
+                f"an integer 0…{self._action_space.n - 1} or a (motion, deposit_level) pair "
+                f"with motion 0…{N_MOTIONS - 1} and level 0…{self.config.n_deposit_levels - 1}"
             )
         motion[index], level[index] = given[:, 0], given[:, 1]
         return motion, level
+
+    @staticmethod
+    def _action_pairs(values: list[Any]) -> np.ndarray:
+        """(k, 2) int64 (motion, level) rows from integer ids or pairs."""
+        try:
+            raw = np.asarray(values)
+            if raw.dtype.kind not in "iu" and not (
+                raw.dtype.kind == "f" and np.array_equal(raw, np.round(raw))
+            ):
+                raise TypeError(f"dtype {raw.dtype}")
+            raw = raw.astype(np.int64)
+        except (TypeError, ValueError) as error:
+            raise ValueError(
+                f"actions must be integers or (motion, deposit_level) pairs: {error}"
+            ) from None
+        if raw.ndim == 1:
+            level, motion = np.divmod(raw, N_MOTIONS)
+            # A negative id must not wrap into a valid motion.
+            level[raw < 0] = -1
+            return np.stack([motion, level], axis=1)
+        if raw.ndim == 2 and raw.shape[1] == 2:
+            return raw
+        raise ValueError(f"actions must be integers or (motion, deposit_level) pairs; got shape {raw.shape}")
 
     def _observations(self) -> dict[str, Any]:
         batch = self._require_world().observe()

@@ -1,6 +1,9 @@
 """Observation and action spaces, built once per config.
 
-An action is ``[motion, deposit_level]`` in ``MultiDiscrete([6, n_deposit_levels])``.
+An action is one integer of ``Discrete(6 · n_deposit_levels)``: ``motion + 6 ·
+deposit_level`` (:func:`~stigmergy.constants.encode_action`), so that the first six
+ids are the bare motions. The environment also takes a ``(motion, deposit_level)``
+pair.
 An observation is a :class:`gymnasium.spaces.Dict` of the sensor readings below, or
 (``observation_form="flat"``) the same values concatenated, in this order, into one
 float32 :class:`~gymnasium.spaces.Box`.
@@ -44,12 +47,19 @@ OBSERVATION_KEYS = (
 )
 
 
-def action_space(config: ForagingConfig) -> spaces.MultiDiscrete:
-    return spaces.MultiDiscrete([N_MOTIONS, config.n_deposit_levels])
+def action_space(config: ForagingConfig) -> spaces.Discrete:
+    return spaces.Discrete(N_MOTIONS * config.n_deposit_levels)
 
 
 def observation_space(config: ForagingConfig) -> spaces.Dict:
     side = 2 * config.pheromone_radius + 1
+    # A field never holds more than all that its robot has laid and not lost:
+    # at most d per step, kept for 1/evaporation_rate steps on average.
+    laid = (config.n_deposit_levels - 1) * config.deposit_unit
+    kept_steps = config.max_cycles
+    if config.evaporation_rate > 0:
+        kept_steps = min(kept_steps, 1.0 / config.evaporation_rate)
+    max_own = max(1.01 * laid * kept_steps, 1.0)
     max_heat = (config.n_type_a + config.n_type_b) * (1.0 + config.thermal_noise)
 
     def integer(high: int) -> spaces.Box:
@@ -67,8 +77,8 @@ def observation_space(config: ForagingConfig) -> spaces.Dict:
             "carrying": integer(2),
             "blocked": integer(1),
             "stage": integer(1),
-            "pheromone_own": real(np.inf, (side, side)),
-            "pheromone_others": real(np.inf, (side, side)),
+            "pheromone_own": real(max_own, (side, side)),
+            "pheromone_others": real(max_own * max(config.n_robots - 1, 1), (side, side)),
         }
     )
 

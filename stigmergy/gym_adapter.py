@@ -1,0 +1,55 @@
+"""A single-robot Gymnasium view of the foraging world, for single-agent RL libraries.
+
+``gymnasium.make("stigmergy/Foraging-v0")`` builds it (registered on import of
+:mod:`stigmergy`). It accepts the same arguments as :func:`stigmergy.parallel_env`
+except ``n_robots``, which is 1.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from stigmergy.env import ForagingParallelEnv
+
+ROBOT = "robot_0"
+
+
+class SingleRobotEnv(gym.Env):
+    """One robot in the foraging world, as a :class:`gymnasium.Env`."""
+
+    def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
+        if kwargs.get("n_robots", 1) != 1:
+            raise ValueError("SingleRobotEnv drives one robot; use parallel_env for teams")
+        self._env = ForagingParallelEnv(render_mode=render_mode, **kwargs)
+        self.metadata = dict(self._env.metadata)
+        self.render_mode = render_mode
+        self.observation_space = self._env.observation_space(ROBOT)
+        self.action_space = self._env.action_space(ROBOT)
+
+    @property
+    def config(self):
+        return self._env.config
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        observations, infos = self._env.reset(seed=seed, options=options)
+        return observations[ROBOT], infos[ROBOT]
+
+    def step(self, action: np.ndarray):
+        observations, rewards, terminations, truncations, infos = self._env.step({ROBOT: action})
+        return (
+            observations[ROBOT],
+            rewards[ROBOT],
+            terminations[ROBOT],
+            truncations[ROBOT],
+            infos[ROBOT],
+        )
+
+    def render(self):
+        return self._env.render()
+
+    def close(self) -> None:
+        self._env.close()
