@@ -1,0 +1,50 @@
+"""The ``stigmergy`` command: a dispatcher over subcommands, one module each.
+
+A subcommand module in :mod:`experiments.commands` defines ``register(subparsers)``,
+which adds its parser and sets ``handler`` (a function ``(args) -> exit code``). A new
+subcommand is a new module named in :data:`COMMANDS`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from experiments.episode import code_version
+
+COMMANDS = (
+    "experiments.commands.run",
+    "experiments.commands.scale",
+    "experiments.commands.sweep",
+    "experiments.commands.report",
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="stigmergy",
+        description="Foraging robot swarms coordinating through virtual pheromones.",
+    )
+    parser.add_argument("--version", action="version", version=f"stigmergy {code_version()}")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for name in COMMANDS:
+        importlib.import_module(name).register(subparsers)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the console script; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.handler(args) or 0)
+    except (ValueError, FileNotFoundError, KeyError) as error:
+        message = error.args[0] if isinstance(error, KeyError) and error.args else error
+        print(f"stigmergy {args.command}: error: {message}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

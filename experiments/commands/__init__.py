@@ -1,0 +1,1 @@
+"""Subcommands of the ``stigmergy`` command line, one module each (see :mod:`experiments.cli`)."""

@@ -1,0 +1,39 @@
+"""``stigmergy report RESULTS``: tables, plots and the report from stored results."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from experiments.report import results_text, write_report
+from experiments.store import ResultStore
+from experiments.tables import load
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "report", help="tables and plots of stored results, without running anything",
+        description="Print the tables of a stored study and rewrite its figures and report.",
+    )  # fmt: skip
+    parser.add_argument("results", type=Path, metavar="RESULTS", help="results folder")
+    parser.add_argument("--study", default=None, help="study name or id (default: latest run)")
+    parser.add_argument("--out", type=Path, default=None, help="output folder (default: RESULTS)")
+    parser.add_argument("--list", action="store_true", help="list the stored studies")
+    parser.add_argument(
+        "--snapshot", action="store_true",
+        help="also re-run one stored episode to draw its final pheromone fields",
+    )  # fmt: skip
+    parser.set_defaults(handler=handle)
+
+
+def handle(args: argparse.Namespace) -> int:
+    if args.list:
+        with ResultStore(args.results, create=False) as store:
+            for study in store.studies():
+                print(f"{study['study_id']}  {study['name']}  last run {study['last_run_at']}")
+        return 0
+    results = load(args.results, args.study)
+    print(results_text(results))
+    path = write_report(results, args.out or args.results, snapshot=args.snapshot)
+    print(f"\nreport: {path}")
+    return 0

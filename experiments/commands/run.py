@@ -1,0 +1,59 @@
+"""``stigmergy run``: one episode with a chosen world, team and seed."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from experiments.commands.common import add_world_options, parse_assignment, world_params
+from experiments.episode import run_episode
+from experiments.team import team_label
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "run", help="run one episode and print its summary",
+        description="Run one episode and print a summary (or its full record with --json).",
+    )  # fmt: skip
+    add_world_options(parser)
+    parser.add_argument(
+        "--team", action="append", default=None, metavar="POLICY",
+        help="policy of every robot, or repeat once per robot (default: random)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--param", type=parse_assignment, action="append", default=[], metavar="KEY=VALUE",
+        help="policy parameter given to every robot's policy (repeatable)",
+    )  # fmt: skip
+    parser.add_argument("--robots", type=int, default=None, help="team size (sets n_robots)")
+    parser.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
+    parser.add_argument("--json", action="store_true", help="print the episode record as JSON")
+    parser.set_defaults(handler=handle)
+
+
+def handle(args: argparse.Namespace) -> int:
+    world = world_params(args)
+    if args.robots is not None:
+        world["n_robots"] = args.robots
+    params = dict(args.param)
+    names = args.team or ["random"]
+    specs = [{"policy": name} | params for name in names]
+    if len(specs) > 1:
+        world.setdefault("n_robots", len(specs))
+    record = run_episode(world, specs if len(specs) > 1 else specs[0], args.seed)
+    if args.json:
+        print(json.dumps(record.to_dict(), indent=2))
+        return 0
+    status = "completed" if record.completed else "truncated (max_cycles reached)"
+    print(
+        f"{team_label(record.team)} × {record.n_robots} on a {record.config['width']}×"
+        f"{record.config['height']} world, seed {record.seed}: {status} after {record.steps} "
+        f"steps; delivered {record.delivered}/{record.n_targets}; moves {record.total('moves')}, "
+        f"turns {record.total('turns')} ({record.wall_time_s:.2f} s)"
+    )
+    print(f"{'robot':<10} {'moves':>7} {'turns':>7} {'blocked':>8} {'A':>4} {'B':>4}")
+    for robot in record.robots:
+        print(
+            f"{robot.robot_id:<10} {robot.moves:>7} {robot.turns:>7} {robot.blocked_moves:>8} "
+            f"{robot.deliveries_a:>4} {robot.deliveries_b:>4}"
+        )
+    return 0

@@ -1,0 +1,91 @@
+"""``stigmergy scale``: single- versus multi-robot scaling on the paper's world.
+
+Team sizes 1, 2, 4, 8 and 16 by default, each policy on the same replicate seeds; every
+policy is compared with the first (``reactive``) at the same team size.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from experiments.commands.common import (
+    add_run_options,
+    add_world_options,
+    execute_and_report,
+    world_params,
+)
+from experiments.spec import Study, build_study
+
+DEFAULT_TEAMS = (1, 2, 4, 8, 16)
+DEFAULT_POLICIES = ("reactive", "stigmergic")
+DEFAULT_REPLICATES = 5
+DEFAULT_MAX_CYCLES = 6000
+DEFAULT_RESULTS = "results/scale"
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "scale", help="single- versus multi-robot scaling on the paper's world",
+        description="Run each policy with each team size on the paper's world (flags change "
+        "the world), print the results table, and write plots and a Markdown report.",
+    )  # fmt: skip
+    parser.add_argument(
+        "--teams", type=int, nargs="+", default=list(DEFAULT_TEAMS), metavar="N",
+        help=f"team sizes (default: {' '.join(map(str, DEFAULT_TEAMS))})",
+    )  # fmt: skip
+    parser.add_argument(
+        "--policies", nargs="+", default=list(DEFAULT_POLICIES), metavar="POLICY",
+        help="policies; the first is the baseline (default: reactive stigmergic)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--replicates", type=int, default=DEFAULT_REPLICATES,
+        help=f"seeds per configuration (default: {DEFAULT_REPLICATES})",
+    )  # fmt: skip
+    parser.add_argument(
+        "--max-cycles", type=int, default=DEFAULT_MAX_CYCLES,
+        help=f"steps before an episode is truncated (default: {DEFAULT_MAX_CYCLES})",
+    )  # fmt: skip
+    parser.add_argument("--root-seed", type=int, default=2026, help="root of the replicate seeds")
+    add_world_options(parser)
+    add_run_options(parser, default_results=DEFAULT_RESULTS)
+    parser.set_defaults(handler=handle)
+
+
+def scaling_study(
+    teams: list[int],
+    policies: list[str],
+    *,
+    replicates: int = DEFAULT_REPLICATES,
+    root_seed: int = 2026,
+    world: dict[str, Any] | None = None,
+) -> Study:
+    """The scaling study: ``policies × teams`` on ``world`` (the paper's by default)."""
+    if len(set(policies)) > 1:
+        baseline: dict[str, Any] = {"policy": policies[0]}
+    else:
+        baseline = {"n_robots": min(teams)}
+    table = {
+        "name": "scale",
+        "description": (
+            "Single- versus multi-robot foraging: steps to deliver every target and "
+            "deliveries per robot-step against team size."
+        ),
+        "root_seed": root_seed,
+        "replicates": replicates,
+        "metric": "steps",
+        "baseline": baseline,
+        "world": dict(world or {}),
+        "team": policies[0],
+        "grid": {"policy": list(dict.fromkeys(policies)), "n_robots": sorted(set(teams))},
+    }
+    return build_study(table, source="stigmergy scale")
+
+
+def handle(args: argparse.Namespace) -> int:
+    world = {"max_cycles": args.max_cycles} | world_params(args)
+    study = scaling_study(
+        args.teams, args.policies, replicates=args.replicates, root_seed=args.root_seed, world=world
+    )
+    return execute_and_report(study, args, args.results or Path(DEFAULT_RESULTS))

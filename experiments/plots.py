@@ -1,0 +1,203 @@
+"""Figures of a study, written as PNG files.
+
+Figures are built on :class:`matplotlib.figure.Figure` directly, never through pyplot,
+so nothing here chooses a process-wide backend or keeps figures alive: it works headless
+and inside worker processes alike.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.colors import ListedColormap
+from matplotlib.figure import Figure
+
+from experiments import stats
+from experiments.tables import Results
+
+METRIC_TITLES = {
+    "steps": "steps to completion",
+    "efficiency": "deliveries per 1000 robot-steps",
+    "moves": "moves (team total)",
+    "turns": "turns (team total)",
+    "delivered_share": "share of targets delivered",
+    "completed": "completion rate",
+}
+
+
+def _save(figure: Figure, path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path, dpi=110, bbox_inches="tight")
+    return path
+
+
+def _values(results: Results, label: str, metric: str) -> np.ndarray:
+    frame = results.episodes
+    if frame.empty:
+        return np.array([])
+    return frame.loc[frame["label"] == label, metric].to_numpy(dtype=float)
+
+
+def _series_name(coords: dict[str, Any], without: str) -> str:
+    rest = {k: v for k, v in coords.items() if k != without}
+    return ", ".join(f"{v}" if k in ("policy", "variant") else f"{k}={v}" for k, v in rest.items())
+
+
+def scaling_plot(results: Results, path: Path, x: str = "n_robots") -> Path:
+    """Steps to completion and per-robot efficiency against team size: mean with its
+    bootstrap 95 % CI, one line per other coordinate (the policy)."""
+    lines: dict[str, list[tuple[float, Any]]] = {}
+    for point in results.study.points:
+        if x in point.coords:
+            name = _series_name(point.coords, x) or "all"
+            lines.setdefault(name, []).append((point.coords[x], point.label))
+    figure = Figure(figsize=(10, 4))
+    axes = figure.subplots(1, 2)
+    for ax, metric in zip(axes, ("steps", "efficiency"), strict=True):
+        for name, members in lines.items():
+            members.sort()
+            sizes, means, lows, highs = [], [], [], []
+            for size, label in members:
+                summary = stats.summarise(_values(results, label, metric))
+                if summary.n:
+                    sizes.append(size)
+                    means.append(summary.mean)
+                    lows.append(summary.mean - summary.ci_low)
+                    highs.append(summary.ci_high - summary.mean)
+            ax.errorbar(sizes, means, yerr=[lows, highs], marker="o", capsize=3, label=name)
+        ax.set_xscale("log", base=2)
+        ax.set_xticks(sorted({s for m in lines.values() for s, _ in m}))
+        ax.get_xaxis().set_major_formatter("{x:.0f}")
+        ax.set_xlabel("robots in the team")
+        ax.set_ylabel(METRIC_TITLES[metric] + " (mean, 95 % CI)")
+        ax.grid(alpha=0.3)
+    axes[0].legend()
+    figure.suptitle(f"{results.study.name}: scaling with team size")
+    return _save(figure, path)
+
+
+def box_plots(results: Results, path: Path, metric: str | None = None) -> Path:
+    """One box of ``metric`` (the study's by default) per configuration."""
+    metric = metric or results.study.metric
+    labels = [p.label for p in results.study.points]
+    data = [_values(results, label, metric) for label in labels]
+    figure = Figure(figsize=(max(5.0, 0.6 * len(labels) + 2), 4.5))
+    ax = figure.subplots()
+    ax.boxplot([d if d.size else [np.nan] for d in data], showmeans=True)
+    ax.set_xticks(range(1, len(labels) + 1), labels, rotation=60, ha="right", fontsize=8)
+    ax.set_ylabel(METRIC_TITLES.get(metric, metric))
+    ax.set_title(f"{results.study.name}: {METRIC_TITLES.get(metric, metric)} per configuration")
+    ax.grid(axis="y", alpha=0.3)
+    return _save(figure, path)
+
+
+def heatmap(
+    results: Results,
+    path: Path,
+    x: str,
+    y: str,
+    metric: str | None = None,
+    fixed: dict[str, Any] | None = None,
+) -> Path:
+    """Median of ``metric`` over two swept dimensions, the others held at ``fixed``."""
+    metric = metric or results.study.metric
+    fixed = fixed or {}
+    points = [
+        p for p in results.study.points if all(p.coords.get(k) == v for k, v in fixed.items())
+    ]
+    xs = list(dict.fromkeys(p.coords[x] for p in points))
+    ys = list(dict.fromkeys(p.coords[y] for p in points))
+    grid = np.full((len(ys), len(xs)), np.nan)
+    for p in points:
+        values = _values(results, p.label, metric)
+        if values.size:
+            grid[ys.index(p.coords[y]), xs.index(p.coords[x])] = np.median(values)
+    figure = Figure(figsize=(1.1 * len(xs) + 3, 0.8 * len(ys) + 2.5))
+    ax = figure.subplots()
+    image = ax.imshow(grid, cmap="viridis", aspect="auto", origin="lower")
+    for (row, col), value in np.ndenumerate(grid):
+        if not np.isnan(value):
+            ax.text(col, row, f"{value:.4g}", ha="center", va="center", color="w", fontsize=8)
+    ax.set_xticks(range(len(xs)), [str(v) for v in xs])
+    ax.set_yticks(range(len(ys)), [str(v) for v in ys])
+    ax.set_xlabel(x)
+    ax.set_ylabel(y)
+    figure.colorbar(image, ax=ax, label=f"median {METRIC_TITLES.get(metric, metric)}")
+    title = ", ".join(f"{k}={v}" for k, v in fixed.items())
+    ax.set_title(f"{results.study.name}" + (f" ({title})" if title else ""))
+    return _save(figure, path)
+
+
+def collection_curves(results: Results, path: Path, labels: Sequence[str] | None = None) -> Path:
+    """Mean share of targets delivered against time, one curve per configuration."""
+    labels = list(labels or [p.label for p in results.study.points])
+    figure = Figure(figsize=(7, 4.5))
+    ax = figure.subplots()
+    frame = results.episodes
+    for label in labels:
+        keys = frame.loc[frame["label"] == label, "key"].tolist() if not frame.empty else []
+        if not keys:
+            continue
+        records = [results.records[k] for k in keys]
+        horizon = max(r.config["max_cycles"] for r in records)
+        steps = np.linspace(0, horizon, 400)
+        shares = [
+            np.searchsorted([d[0] for d in r.deliveries], steps, side="right") / r.n_targets
+            for r in records
+        ]
+        ax.plot(steps, np.mean(shares, axis=0), label=label)
+    ax.set_xlabel("step")
+    ax.set_ylabel("share of targets delivered (mean over seeds)")
+    ax.set_ylim(0, 1.02)
+    ax.grid(alpha=0.3)
+    if len(labels) <= 12:
+        ax.legend(fontsize=7)
+    ax.set_title(f"{results.study.name}: collection curves")
+    return _save(figure, path)
+
+
+def pheromone_snapshot(env: Any, path: Path, title: str = "") -> Path:
+    """Every robot's pheromone field at the env's current step, summed, over the arena's
+    obstacles (grey), goals and remaining resources; one small panel per robot (≤ 8)."""
+    fields = np.asarray(env.pheromone_fields(), dtype=float)  # (n_robots, H, W)
+    state = np.asarray(env.state())[:, 1:-1, 1:-1]  # (6, H, W), walls cut off
+    solid, goals, resources = state[0] > 0, state[1], state[2]
+    panels = min(len(fields), 8)
+    figure = Figure(figsize=(4.5 + 2.2 * (panels if panels > 1 else 0), 4.5))
+    grid = figure.add_gridspec(2, 1 + (panels + 1) // 2 if panels > 1 else 1)
+    ax = figure.add_subplot(grid[:, 0])
+    image = _draw_field(ax, fields.sum(axis=0), solid, goals, resources)
+    figure.colorbar(image, ax=ax, fraction=0.046, label="pheromone (all robots)")
+    ax.set_title(title or f"pheromone at step {int(env_step(env))}")
+    if panels > 1:
+        for index in range(panels):
+            small = figure.add_subplot(grid[index % 2, 1 + index // 2])
+            _draw_field(small, fields[index], solid, goals, resources, marks=False)
+            small.set_title(f"robot_{index}", fontsize=8)
+    return _save(figure, path)
+
+
+def env_step(env: Any) -> int:
+    """The env's step counter, read from its infos when it has one."""
+    infos = getattr(env, "infos", None) or {}
+    return next((int(info.get("step", 0)) for info in infos.values()), 0)
+
+
+def _draw_field(ax: Any, field: np.ndarray, solid, goals, resources, marks: bool = True) -> Any:
+    masked = np.ma.masked_where(solid, field)
+    image = ax.imshow(masked, cmap="magma", interpolation="nearest")
+    ax.imshow(
+        np.ma.masked_where(~solid, solid), cmap=ListedColormap(["0.55"]), interpolation="nearest"
+    )
+    if marks:
+        for code, colour in ((1, "tab:green"), (2, "tab:blue")):
+            rows, cols = np.nonzero(goals == code)
+            ax.scatter(cols, rows, s=10, marker="s", c=colour, label=f"goal {'AB'[code - 1]}")
+            rows, cols = np.nonzero(resources == code)
+            ax.scatter(cols, rows, s=14, marker="o", edgecolors="w", c=colour, linewidths=0.5)
+    ax.set_xticks([])
+    ax.set_yticks([])
+    return image

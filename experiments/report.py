@@ -1,0 +1,200 @@
+"""The Markdown report of a study, its tables in the terminal, and the figures it links.
+
+:func:`write_report` needs only stored results; :func:`write_snapshot` re-runs one stored
+episode (deterministically) to draw the pheromone fields at its end.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from experiments import plots, tables
+from experiments.episode import simulate
+from experiments.tables import Results
+
+SUMMARY_COLUMNS = (
+    ("label", "configuration"),
+    ("episodes", "n"),
+    ("completion_rate", "completed"),
+    ("steps_median", "steps median"),
+    ("steps_iqr", "IQR"),
+    ("steps_mean", "mean"),
+    ("steps_ci", "95 % CI"),
+    ("efficiency_median", "deliveries/1000 robot-steps"),
+    ("moves_mean", "moves"),
+    ("turns_mean", "turns"),
+)
+COMPARISON_COLUMNS = (
+    ("label", "configuration"),
+    ("baseline", "baseline"),
+    ("median", "median"),
+    ("median_baseline", "baseline median"),
+    ("a12", "A12"),
+    ("effect", "effect"),
+    ("p", "p"),
+    ("p_holm", "p (Holm)"),
+)
+
+
+def _cell(value: Any) -> str:
+    if isinstance(value, float):
+        if math.isnan(value):
+            return "–"
+        if value.is_integer() and abs(value) < 1e9:
+            return f"{value:.0f}"
+        return f"{value:.3g}" if abs(value) < 1 else f"{value:.1f}"
+    return str(value)
+
+
+def markdown_table(frame: pd.DataFrame, columns: Sequence[tuple[str, str]]) -> str:
+    """A Markdown table of ``frame``'s ``(column, heading)`` pairs that exist in it."""
+    present = [(c, h) for c, h in columns if c in frame.columns]
+    lines = ["| " + " | ".join(h for _, h in present) + " |"]
+    lines.append("|" + "|".join("---" for _ in present) + "|")
+    for row in frame.to_dict("records"):
+        lines.append("| " + " | ".join(_cell(row[c]) for c, _ in present) + " |")
+    return "\n".join(lines)
+
+
+def summary_for_display(results: Results) -> pd.DataFrame:
+    table = tables.summary_table(results)
+    if "steps_ci_low" in table.columns:
+        table["steps_ci"] = [
+            f"{_cell(lo)}–{_cell(hi)}"
+            for lo, hi in zip(table.steps_ci_low, table.steps_ci_high, strict=True)
+        ]
+    return table
+
+
+def results_text(results: Results) -> str:
+    """The summary and comparison tables, as printed by the CLI."""
+    parts = [markdown_table(summary_for_display(results), SUMMARY_COLUMNS)]
+    comparison = tables.comparison_table(results)
+    if not comparison.empty:
+        parts.append(
+            f"Against the baseline on {results.study.metric} (Mann–Whitney U two-sided, "
+            "Holm-adjusted; A12 = P(configuration > baseline)):"
+        )
+        parts.append(markdown_table(comparison, COMPARISON_COLUMNS))
+    if results.missing:
+        parts.append(f"{results.missing} episodes of this study are not stored yet.")
+    return "\n\n".join(parts)
+
+
+def write_figures(results: Results, folder: Path) -> list[Path]:
+    """Every figure the study's dimensions allow; returns the files written."""
+    study = results.study
+    figures = folder / "figures"
+    written = [plots.box_plots(results, figures / "box_plots.png")]
+    written.append(plots.collection_curves(results, figures / "collection_curves.png"))
+    if "n_robots" in study.dims:
+        written.append(plots.scaling_plot(results, figures / "scaling.png"))
+    swept = [d for d in study.dims if len({str(p.coords[d]) for p in study.points}) > 1]
+    numeric = [d for d in swept if all(_is_number(p.coords[d]) for p in study.points)]
+    if len(numeric) >= 2:
+        x, y = numeric[:2]
+        others = [d for d in swept if d not in (x, y)]
+        values = [list(dict.fromkeys(p.coords[d] for p in study.points)) for d in others]
+        for combination in itertools.islice(itertools.product(*values), 6):
+            fixed = dict(zip(others, combination, strict=True))
+            suffix = "".join(f"_{k}-{v}" for k, v in fixed.items()).replace(" ", "")
+            written.append(
+                plots.heatmap(results, figures / f"heatmap{suffix}.png", x, y, fixed=fixed)
+            )
+    return written
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def snapshot_label(results: Results) -> str | None:
+    """The configuration whose pheromone fields are worth drawing: the largest team that
+    deposits (a stigmergic policy), else the largest team."""
+    stored = set(results.episodes["label"]) if not results.episodes.empty else set()
+    points = [p for p in results.study.points if p.label in stored]
+    if not points:
+        return None
+    depositing = [p for p in points if any("stigmergic" in s["policy"] for s in p.team)]
+    return max(depositing or points, key=lambda p: len(p.team)).label
+
+
+def write_snapshot(results: Results, folder: Path, label: str | None = None) -> Path | None:
+    """Re-run the first stored episode of ``label`` and draw its final pheromone fields.
+
+    Raises:
+        RuntimeError: if the re-run does not reproduce the stored record.
+    """
+    label = label or snapshot_label(results)
+    if label is None:
+        return None
+    row = results.episodes[results.episodes["label"] == label].iloc[0]
+    stored = results.records[row["key"]]
+    record, env = simulate(stored.config, stored.team, stored.seed)
+    try:
+        if record != stored:
+            raise RuntimeError(f"re-running {label!r} seed {stored.seed} gave another record")
+        ending = "completed" if record.completed else "truncated"
+        title = f"{label}, seed {record.seed}: {ending} at step {record.steps}"
+        return plots.pheromone_snapshot(env, folder / "figures" / "pheromone_snapshot.png", title)
+    finally:
+        env.close()
+
+
+def write_report(results: Results, folder: Path, *, snapshot: bool = True) -> Path:
+    """Export tables, draw figures and write ``report.md`` into ``folder``; returns its path."""
+    folder.mkdir(parents=True, exist_ok=True)
+    tables.export(results, folder / "tables")
+    figures = write_figures(results, folder)
+    if snapshot and (picture := write_snapshot(results, folder)) is not None:
+        figures.append(picture)
+    study = results.study
+    lines = [f"# {study.name}", ""]
+    if study.description:
+        lines += [study.description, ""]
+    lines += [
+        f"{len(study.points)} configurations × {study.replicates} replicate seeds "
+        f"(root seed {study.root_seed}); {len(results.episodes)} episodes stored. "
+        "Truncated episodes count as not completed and enter the step statistics at "
+        "max_cycles. CIs are bootstrap 95 % intervals of the mean.",
+        "",
+        "## Results",
+        "",
+        results_text(results),
+        "",
+    ]
+    if study.reference:
+        lines += ["## Against the published figures", "", _reference_text(results), ""]
+    lines += ["## Figures", ""]
+    lines += [f"![{p.stem}](figures/{p.name})" for p in figures]
+    lines += ["", "Tables (CSV, Parquet): `tables/`. Study id: `" + study.study_id + "`.", ""]
+    path = folder / "report.md"
+    path.write_text("\n".join(lines), encoding="utf-8")
+    return path
+
+
+def _reference_text(results: Results) -> str:
+    frame = results.episodes
+    rows = []
+    for point in results.study.points:
+        episodes = frame[frame["label"] == point.label] if not frame.empty else frame
+        for metric, value in results.study.reference.items():
+            ours = (
+                float(episodes[metric].mean()) if len(episodes) and metric in episodes else math.nan
+            )
+            rows.append({"label": point.label, "metric": metric, "ours": ours, "published": value})
+    return markdown_table(
+        pd.DataFrame(rows),
+        (
+            ("label", "configuration"),
+            ("metric", "figure"),
+            ("ours", "mean here"),
+            ("published", "published"),
+        ),  # fmt: skip
+    )

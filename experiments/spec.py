@@ -1,0 +1,353 @@
+"""Study specs: a TOML file (or a mapping) → a validated :class:`Study` of points × seeds.
+
+A spec names a base world and team, then sweeps any world field or policy parameter::
+
+    name = "pheromone-sweep"
+    root_seed = 2026
+    replicates = 10
+    metric = "steps"                       # the figure compared against the baseline
+    baseline = { evaporation_rate = 0.01 }  # or the name of a variant
+
+    [world]                                 # ForagingConfig fields
+    width = 30
+    [team]                                  # or team = "reactive" / team = ["a", "b"]
+    policy = "stigmergic"
+    [grid]                                  # Cartesian product of every list
+    evaporation_rate = [0.0, 0.01, 0.1]
+    policy = ["reactive", "stigmergic"]     # the team's policy
+    "team.deposit_level" = [1, 3]           # a policy parameter
+    [[variants]]                            # optional named variants, × the grid
+    name = "no-obstacles"
+    world = { n_obstacles = 0 }
+    [reference]                             # published figures shown beside the study's
+    moves = 3041
+
+Every point's baseline is the point with the same coordinates except those the
+``baseline`` table fixes. Everything is checked when the spec is loaded — unknown keys,
+bad values, policies that do not import — and every error names the file and the key.
+"""
+
+from __future__ import annotations
+
+import itertools
+import tomllib
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from experiments.canonical import plain, stable_hash
+from experiments.episode import episode_key
+from experiments.seeds import replicate_seed
+from experiments.team import PolicySpec, canonical_team, team_label
+
+TOP_LEVEL_KEYS = (
+    "name", "description", "root_seed", "replicates", "metric", "baseline",
+    "world", "team", "grid", "variants", "reference",
+)  # fmt: skip
+VARIANT_KEYS = ("name", "world", "team")
+METRICS = (
+    "steps", "completed", "delivered", "delivered_share", "efficiency", "moves", "turns",
+    "blocked_moves", "grabs", "drops", "deliveries_a", "deliveries_b",
+)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Point:
+    """One configuration of a study.
+
+    Attributes:
+        label: Unique readable name, e.g. ``"policy=reactive, n_robots=4"``.
+        coords: Value of each swept dimension at this point.
+        config: Every world parameter.
+        team: Canonical policy spec of each robot.
+    """
+
+    label: str
+    coords: dict[str, Any]
+    config: dict[str, Any]
+    team: tuple[PolicySpec, ...]
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One episode to run: a point and a replicate seed."""
+
+    key: str
+    label: str
+    replicate: int
+    seed: int
+    config: dict[str, Any]
+    team: tuple[PolicySpec, ...]
+
+
+@dataclass(frozen=True)
+class Study:
+    """A validated batch of episodes: points × replicate seeds, and how to compare them."""
+
+    name: str
+    points: tuple[Point, ...]
+    dims: tuple[str, ...]
+    root_seed: int = 0
+    replicates: int = 10
+    metric: str = "steps"
+    baseline: dict[str, Any] | None = None
+    description: str = ""
+    reference: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def study_id(self) -> str:
+        """Stable hash of the whole study; names its set of episodes in the store."""
+        return stable_hash(self.to_dict())
+
+    def seeds(self) -> tuple[int, ...]:
+        return tuple(replicate_seed(self.root_seed, i) for i in range(self.replicates))
+
+    def trials(self) -> list[Trial]:
+        """Every episode of the study, replicate-major so that early results cover every point."""
+        return [
+            Trial(
+                key=episode_key(point.config, point.team, seed),
+                label=point.label,
+                replicate=replicate,
+                seed=seed,
+                config=point.config,
+                team=point.team,
+            )
+            for replicate, seed in enumerate(self.seeds())
+            for point in self.points
+        ]
+
+    def point(self, label: str) -> Point:
+        for point in self.points:
+            if point.label == label:
+                return point
+        raise KeyError(label)
+
+    def baseline_of(self, point: Point) -> Point | None:
+        """The point this one is compared against (itself for a baseline point)."""
+        if not self.baseline:
+            return None
+        wanted = point.coords | self.baseline
+        for candidate in self.points:
+            if candidate.coords == wanted:
+                return candidate
+        return None
+
+    def to_dict(self) -> dict[str, Any]:
+        return plain(
+            {
+                "name": self.name,
+                "description": self.description,
+                "root_seed": self.root_seed,
+                "replicates": self.replicates,
+                "metric": self.metric,
+                "baseline": self.baseline,
+                "reference": self.reference,
+                "dims": list(self.dims),
+                "points": [
+                    {"label": p.label, "coords": p.coords, "config": p.config, "team": list(p.team)}
+                    for p in self.points
+                ],
+            }
+        )
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Study:
+        points = tuple(
+            Point(p["label"], dict(p["coords"]), dict(p["config"]), tuple(p["team"]))
+            for p in data["points"]
+        )
+        return cls(
+            name=data["name"],
+            points=points,
+            dims=tuple(data["dims"]),
+            root_seed=data["root_seed"],
+            replicates=data["replicates"],
+            metric=data["metric"],
+            baseline=data["baseline"],
+            description=data.get("description", ""),
+            reference=dict(data.get("reference", {})),
+        )
+
+
+def load_study(path: str | Path, *, replicates: int | None = None) -> Study:
+    """Read and validate a TOML spec; ``replicates`` overrides the file's value."""
+    path = Path(path)
+    try:
+        with path.open("rb") as handle:
+            table = tomllib.load(handle)
+    except tomllib.TOMLDecodeError as error:
+        raise ValueError(f"{path}: not valid TOML: {error}") from None
+    if replicates is not None:
+        table["replicates"] = replicates
+    table.setdefault("name", path.stem)
+    return build_study(table, source=str(path))
+
+
+def build_study(table: Mapping[str, Any], *, source: str = "<spec>") -> Study:
+    """Validate a spec mapping (a parsed TOML file) and expand it into a :class:`Study`."""
+    from stigmergy.config import check_keys
+
+    check_keys(table, TOP_LEVEL_KEYS, what="spec key", source=source)
+    name = _typed(table, "name", str, source, "study")
+    root_seed = _typed(table, "root_seed", int, source, 0)
+    replicates = _typed(table, "replicates", int, source, 10)
+    if root_seed < 0 or replicates < 1:
+        raise ValueError(f"{source}: root_seed must be >= 0 and replicates >= 1")
+    metric = _typed(table, "metric", str, source, "steps")
+    if metric not in METRICS:
+        raise ValueError(f"{source}: metric={metric!r}: must be one of {', '.join(METRICS)}")
+    world = _typed(table, "world", dict, source, {})
+    team = table.get("team", "random")
+    grid = _typed(table, "grid", dict, source, {})
+    _check_grid(grid, source)
+    variants = _variants(table.get("variants", []), source)
+    dims = (("variant",) if variants else ()) + tuple(grid)
+    points = []
+    for variant in variants or [{}]:
+        for values in itertools.product(*grid.values()):
+            coords = ({"variant": variant["name"]} if variant else {}) | dict(
+                zip(grid, values, strict=True)
+            )
+            points.append(_point(world, team, variant, coords, source))
+    _check_policies(points, source)
+    baseline = _baseline(table.get("baseline"), dims, points, source)
+    reference = _typed(table, "reference", dict, source, {})
+    return Study(
+        name=name,
+        points=tuple(points),
+        dims=dims,
+        root_seed=root_seed,
+        replicates=replicates,
+        metric=metric,
+        baseline=baseline,
+        description=_typed(table, "description", str, source, ""),
+        reference={str(k): float(v) for k, v in reference.items()},
+    )
+
+
+def _typed(table: Mapping[str, Any], key: str, kind: type, source: str, default: Any) -> Any:
+    value = table.get(key, default)
+    if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
+        raise ValueError(f"{source}: {key}={value!r}: must be a {kind.__name__}")
+    return value
+
+
+def _check_grid(grid: Mapping[str, Any], source: str) -> None:
+    from stigmergy import ForagingConfig
+
+    world_names = ForagingConfig.field_names()
+    for key, values in grid.items():
+        if not (key in world_names or key == "policy" or key.startswith("team.")):
+            from stigmergy.config import check_keys
+
+            check_keys({key: values}, (*world_names, "policy", "team.<param>"), what="grid key",
+                       source=f"{source}: [grid]")  # fmt: skip
+        if not isinstance(values, list) or not values:
+            raise ValueError(f"{source}: [grid] {key}={values!r}: must be a non-empty list")
+        if len({stable_hash(v) for v in values}) != len(values):
+            raise ValueError(f"{source}: [grid] {key}={values!r}: repeats a value")
+
+
+def _variants(variants: Any, source: str) -> list[dict[str, Any]]:
+    from stigmergy.config import check_keys
+
+    if not isinstance(variants, list):
+        raise ValueError(f"{source}: variants must be an array of tables ([[variants]])")
+    names = set()
+    for index, variant in enumerate(variants):
+        where = f"{source}: variants[{index}]"
+        if not isinstance(variant, dict):
+            raise ValueError(f"{where}: must be a table")
+        check_keys(variant, VARIANT_KEYS, what="variant key", source=where)
+        if not isinstance(variant.get("name"), str) or variant["name"] in names:
+            raise ValueError(f"{where}: needs a unique string 'name'")
+        names.add(variant["name"])
+    return variants
+
+
+def _point(
+    world: Mapping[str, Any],
+    team: Any,
+    variant: Mapping[str, Any],
+    coords: Mapping[str, Any],
+    source: str,
+) -> Point:
+    from stigmergy import ForagingConfig
+
+    params = dict(world) | dict(variant.get("world", {}))
+    team = variant.get("team", team)
+    for key, value in coords.items():
+        if key == "policy":
+            team = _with_policy(team, value)
+        elif key.startswith("team."):
+            team = _with_param(team, key.removeprefix("team."), value)
+        elif key != "variant":
+            params[key] = value
+    label = ", ".join(f"{k}={v}" if k != "variant" else str(v) for k, v in coords.items())
+    where = f"{source}: point {label or 'base'!r}"
+    try:
+        config = ForagingConfig.from_mapping(params, source=where)
+        specs = canonical_team(team, config.n_robots)
+    except (TypeError, ValueError) as error:
+        message = str(error)
+        raise ValueError(message if message.startswith(source) else f"{where}: {message}") from None
+    return Point(label or team_label(specs), dict(coords), config.to_dict(), specs)
+
+
+def _with_policy(team: Any, policy: Any) -> Any:
+    if isinstance(team, Mapping) and "policy" in team:
+        return dict(team) | {"policy": policy}
+    return policy if isinstance(policy, str | Mapping) else team
+
+
+def _with_param(team: Any, name: str, value: Any) -> Any:
+    if isinstance(team, str):
+        return {"policy": team, name: value}
+    if isinstance(team, Mapping) and "policy" in team:
+        return dict(team) | {name: value}
+    if isinstance(team, Sequence):
+        return [_with_param(spec, name, value) for spec in team]
+    return {robot: _with_param(spec, name, value) for robot, spec in team.items()}
+
+
+def _check_policies(points: Sequence[Point], source: str) -> None:
+    """Build every distinct policy once, so a bad spec fails before any episode runs."""
+    import agents
+
+    seen = set()
+    for point in points:
+        for spec in point.team:
+            key = stable_hash(spec)
+            if key in seen:
+                continue
+            seen.add(key)
+            params = {k: v for k, v in spec.items() if k != "policy"}
+            try:
+                agents.make(spec["policy"], **params)
+            except Exception as error:  # noqa: BLE001 - any failure to build is the user's to fix
+                raise ValueError(
+                    f"{source}: team policy {spec!r} (point {point.label!r}) cannot be built: "
+                    f"{type(error).__name__}: {error}"
+                ) from None
+
+
+def _baseline(
+    baseline: Any, dims: Sequence[str], points: Sequence[Point], source: str
+) -> dict[str, Any] | None:
+    if baseline is None:
+        return None
+    if isinstance(baseline, str):
+        baseline = {"variant": baseline}
+    if not isinstance(baseline, dict) or not baseline:
+        raise ValueError(f"{source}: baseline={baseline!r}: must be a variant name or a table")
+    for key, value in baseline.items():
+        if key not in dims:
+            raise ValueError(
+                f"{source}: baseline key {key!r} is not swept; swept dimensions: "
+                f"{', '.join(dims) or 'none'}"
+            )
+        if all(point.coords[key] != value for point in points):
+            raise ValueError(f"{source}: baseline {key}={value!r} is not one of the swept values")
+    return dict(baseline)

@@ -1,0 +1,213 @@
+"""Stored results as pandas tables: per-episode rows, per-configuration summaries,
+comparisons with the baseline, and tidy long exports (CSV, and Parquet with pyarrow)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from experiments import stats
+from experiments.episode import EpisodeRecord
+from experiments.spec import Study
+from experiments.store import ResultStore
+from experiments.team import team_label
+
+
+@dataclass
+class Results:
+    """A study with its stored episodes.
+
+    Attributes:
+        study: The study.
+        episodes: One row per stored episode of the study (see :func:`episode_frame`).
+        records: Those episodes' records by key.
+        missing: Episodes of the study not stored yet.
+    """
+
+    study: Study
+    episodes: pd.DataFrame
+    records: dict[str, EpisodeRecord]
+    missing: int
+
+
+def load(results: str | Path, study: str | None = None) -> Results:
+    """Read a study (the latest by default) and its stored episodes from a results folder."""
+    with ResultStore(results, create=False) as store:
+        chosen = store.study(study)
+        members = store.members(chosen)
+        records = store.records(m["key"] for m in members if m["stored"])
+    frame = episode_frame(chosen, members, records)
+    missing = sum(not m["stored"] for m in members)
+    return Results(chosen, frame, records, missing)
+
+
+def load_results(results: str | Path, study: str | None = None) -> pd.DataFrame:
+    """One row per stored episode of a study: coordinates, parameters and figures."""
+    return load(results, study).episodes
+
+
+def episode_frame(
+    study: Study, members: list[dict[str, Any]], records: dict[str, EpisodeRecord]
+) -> pd.DataFrame:
+    rows = []
+    for member in members:
+        record = records.get(member["key"])
+        if record is None:
+            continue
+        point = study.point(member["label"])
+        rows.append(
+            {"study": study.name, "label": member["label"]}
+            | {f"coord.{k}": v for k, v in point.coords.items()}
+            | {
+                "replicate": member["replicate"],
+                "seed": record.seed,
+                "key": record.key,
+                "n_robots": record.n_robots,
+                "team": team_label(record.team),
+                "truncated": record.truncated,
+            }
+            | record.metrics()
+            | {"wall_time_s": record.wall_time_s}
+        )
+    frame = pd.DataFrame(rows)
+    if not frame.empty:
+        order = {p.label: i for i, p in enumerate(study.points)}
+        frame = frame.sort_values(["label", "replicate"], key=_by(order)).reset_index(drop=True)
+    return frame
+
+
+def _by(order: dict[str, int]) -> Any:
+    return lambda column: column.map(order) if column.name == "label" else column
+
+
+def summary_table(results: Results, metrics: tuple[str, ...] | None = None) -> pd.DataFrame:
+    """Per configuration: episodes, completion rate, and median, IQR, mean and 95 % CI
+    of each metric (the study's metric first, then efficiency, moves and turns)."""
+    study, frame = results.study, results.episodes
+    metrics = metrics or tuple(
+        dict.fromkeys((study.metric, "steps", "efficiency", "moves", "turns"))
+    )
+    rows = []
+    for point in study.points:
+        episodes = frame[frame["label"] == point.label] if not frame.empty else frame
+        row: dict[str, Any] = {"label": point.label} | {
+            f"coord.{k}": v for k, v in point.coords.items()
+        }
+        row["episodes"] = len(episodes)
+        row["completion_rate"] = stats.completion_rate(
+            episodes["completed"].astype(bool) if len(episodes) else []
+        )
+        for metric in metrics:
+            summary = stats.summarise(episodes[metric] if len(episodes) else [])
+            row |= {
+                f"{metric}_median": summary.median,
+                f"{metric}_iqr": summary.iqr,
+                f"{metric}_mean": summary.mean,
+                f"{metric}_ci_low": summary.ci_low,
+                f"{metric}_ci_high": summary.ci_high,
+            }
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def comparison_table(results: Results) -> pd.DataFrame:
+    """Every non-baseline configuration against its baseline on the study's metric:
+    Mann–Whitney U, two-sided p, Holm-adjusted p over the family, A12 and its magnitude."""
+    study, frame = results.study, results.episodes
+    metric = study.metric
+    rows = []
+    for point in study.points:
+        baseline = study.baseline_of(point)
+        if baseline is None or baseline.label == point.label or frame.empty:
+            continue
+        x = frame.loc[frame["label"] == point.label, metric].to_numpy()
+        y = frame.loc[frame["label"] == baseline.label, metric].to_numpy()
+        u, p = stats.mann_whitney(x, y)
+        effect = stats.a12(x, y)
+        rows.append(
+            {
+                "label": point.label,
+                "baseline": baseline.label,
+                "metric": metric,
+                "n": len(x),
+                "n_baseline": len(y),
+                "median": float(pd.Series(x).median()) if len(x) else float("nan"),
+                "median_baseline": float(pd.Series(y).median()) if len(y) else float("nan"),
+                "U": u,
+                "p": p,
+                "a12": effect,
+                "effect": stats.effect_magnitude(effect),
+            }
+        )
+    table = pd.DataFrame(rows)
+    if not table.empty:
+        table.insert(table.columns.get_loc("p") + 1, "p_holm", stats.holm(table["p"].tolist()))
+    return table
+
+
+def long_frame(results: Results) -> pd.DataFrame:
+    """Tidy long form: one row per (episode, robot, figure); ``robot`` is ``"team"`` for
+    the team's totals and ``robot_i`` for one robot's counters."""
+    rows = []
+    coords = [c for c in results.episodes.columns if c.startswith("coord.")]
+    for episode in results.episodes.to_dict("records"):
+        base = {c: episode[c] for c in ("label", *coords, "replicate", "seed", "key")}
+        record = results.records[episode["key"]]
+        for name, value in record.metrics().items():
+            rows.append(base | {"robot": "team", "metric": name, "value": value})
+        for robot in record.robots:
+            for name in ("moves", "turns", "blocked_moves", "grabs", "drops", "deliveries"):
+                value = float(getattr(robot, name))
+                rows.append(base | {"robot": robot.robot_id, "metric": name, "value": value})
+    return pd.DataFrame(rows)
+
+
+def deliveries_frame(results: Results) -> pd.DataFrame:
+    """One row per delivery: label, replicate, step, robot index and item type (1 A, 2 B)."""
+    rows = [
+        {
+            "label": e.label,
+            "replicate": e.replicate,
+            "key": e.key,
+            "step": step,
+            "robot": robot,
+            "item": item,
+        }  # fmt: skip
+        for e in results.episodes.itertuples(index=False)
+        for step, robot, item in results.records[e.key].deliveries
+    ]
+    return pd.DataFrame(rows, columns=["label", "replicate", "key", "step", "robot", "item"])
+
+
+def export(results: Results, folder: str | Path) -> list[Path]:
+    """Write the episodes, tidy long records, deliveries, summary and comparison tables as
+    CSV (and Parquet when pyarrow is installed). Returns the files written."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    tables = {
+        "episodes": results.episodes,
+        "records_long": long_frame(results),
+        "deliveries": deliveries_frame(results),
+        "summary": summary_table(results),
+        "comparison": comparison_table(results),
+    }
+    written = []
+    parquet = _has_pyarrow()
+    for name, table in tables.items():
+        written.append(folder / f"{name}.csv")
+        table.to_csv(written[-1], index=False)
+        if parquet and name in ("episodes", "records_long", "deliveries"):
+            written.append(folder / f"{name}.parquet")
+            table.to_parquet(written[-1], index=False)
+    return written
+
+
+def _has_pyarrow() -> bool:
+    try:
+        import pyarrow  # noqa: F401
+    except ImportError:
+        return False
+    return True
