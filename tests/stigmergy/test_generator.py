@@ -1,0 +1,89 @@
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from stigmergy import ForagingConfig
+from stigmergy.constants import CARDINAL_HEADINGS
+from stigmergy.generator import generate_layout, is_connected
+
+
+def layout(seed, **params):
+    return generate_layout(ForagingConfig(**params), np.random.default_rng(seed))
+
+
+def test_same_seed_same_world_and_different_seeds_differ():
+    a, b, c = layout(7), layout(7), layout(8)
+    for field in ("solid", "goal", "resource_pos", "resource_type", "robot_pos", "robot_heading"):
+        assert np.array_equal(getattr(a, field), getattr(b, field))
+    assert not (np.array_equal(a.solid, c.solid) and np.array_equal(a.resource_pos, c.resource_pos))
+
+
+def test_default_world_matches_the_paper():
+    world = layout(0)
+    assert world.shape == (52, 52)
+    assert world.solid[[0, -1], :].all() and world.solid[:, [0, -1]].all()
+    assert world.solid[1:-1, 1:-1].sum() == 2 * 16
+    assert (world.goal == 1).sum() == 10 and (world.goal == 2).sum() == 10
+    assert (world.resource_type == 1).sum() == 20 and (world.resource_type == 2).sum() == 10
+
+
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    width=st.integers(8, 40),
+    height=st.integers(8, 40),
+    n_obstacles=st.integers(0, 6),
+    obstacle_size=st.integers(1, 4),
+    n_robots=st.integers(1, 8),
+    layout_name=st.sampled_from(["uniform", "clustered"]),
+)
+def test_generated_worlds_keep_their_invariants(
+    seed, width, height, n_obstacles, obstacle_size, n_robots, layout_name
+):
+    params = dict(width=width, height=height, n_obstacles=n_obstacles, obstacle_size=obstacle_size,
+                  n_robots=n_robots, n_type_a=6, n_type_b=3, goal_length=min(width, height) // 2,
+                  layout=layout_name, n_clusters=2, cluster_radius=2)
+    try:
+        config = ForagingConfig(**params)
+    except ValueError:
+        return  # impossible configs are rejected at build time, tested elsewhere
+    world = generate_layout(config, np.random.default_rng(seed))
+    solid, goal = world.solid, world.goal
+    assert is_connected(solid)
+    # Obstacles never cover goals; goals lie along a wall.
+    assert not (solid & (goal > 0)).any()
+    rows, cols = np.nonzero(goal)
+    assert np.all((rows == 1) | (rows == height) | (cols == 1) | (cols == width))
+    assert (goal == 1).sum() == config.goal_length == (goal == 2).sum()
+    # Resources and robots on distinct free non-goal cells.
+    cells = np.concatenate([world.resource_pos, world.robot_pos])
+    assert len({tuple(c) for c in cells}) == len(cells)
+    assert not solid[cells[:, 0], cells[:, 1]].any()
+    assert not goal[cells[:, 0], cells[:, 1]].any()
+    assert set(world.robot_heading.tolist()) <= set(CARDINAL_HEADINGS)
+
+
+def test_clustered_layout_puts_type_a_in_patches():
+    def spread(name):
+        sizes = []
+        for seed in range(20):
+            world = layout(seed, layout=name)
+            a = world.resource_pos[world.resource_type == 1]
+            distance = np.abs(a[:, None, :] - a[None, :, :]).max(axis=2)
+            np.fill_diagonal(distance, 10**6)
+            sizes.append(distance.min(axis=1).mean())
+        return np.mean(sizes)
+
+    assert spread("clustered") < 0.5 * spread("uniform")
+
+
+def test_dense_obstacles_fall_back_to_the_lattice():
+    world = layout(3, width=20, height=20, n_obstacles=9, obstacle_size=4, n_type_a=3,
+                   n_type_b=0, goal_length=3)
+    assert world.solid[1:-1, 1:-1].sum() == 9 * 16
+    assert is_connected(world.solid)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_one_robot_starts_on_a_cardinal_heading(seed):
+    assert layout(seed).robot_heading[0] in CARDINAL_HEADINGS
