@@ -9,7 +9,8 @@ episode's sensor-noise generator) that returns one row per robot:
   with Gaussian noise of ``colour_noise`` of full scale;
 * thermal sensor — the 3×3 cells in front of the robot, turned with its heading,
   rows far to near and columns left to right, each with ±``thermal_noise``
-  multiplicative noise;
+  multiplicative noise. A cell hidden from the robot by a wall or an obstacle
+  reads 0, so a resource behind an obstacle goes unseen (paper §4);
 * pheromone sensor — the robot's own field and the sum of the others' fields in a
   ``(2r+1)²`` window centred on it, turned with its heading (row 0 ahead).
 
@@ -104,11 +105,36 @@ def classify_colour(reading: np.ndarray) -> np.ndarray:
     ).astype(np.int64)
 
 
+@lru_cache(maxsize=1)
+def _thermal_sightlines() -> np.ndarray:
+    """(8, 9, S, 2) offsets of the cells between the robot and each thermal cell.
+
+    Sampled like :func:`stigmergy.heat.line_of_sight`; padded with the robot's own
+    cell, which is never solid.
+    """
+    offsets = egocentric_offsets(tuple(range(THERMAL_DEPTH, 0, -1)), (-1, 0, 1))
+    steps = 2 * THERMAL_DEPTH
+    t = np.arange(1, steps) / steps
+    between = np.rint(t[None, None, :, None] * offsets[:, :, None, :]).astype(np.int64)
+    # The cell itself is not in the way of its own reading.
+    own = (between == offsets[:, :, None, :]).all(axis=-1)
+    between[own] = 0
+    between.setflags(write=False)
+    return between
+
+
 def thermal(state: WorldState, noise: float, rng: np.random.Generator) -> np.ndarray:
     """(n, 3, 3) float32 heat ahead; rows far to near, columns left to right."""
     offsets = egocentric_offsets(tuple(range(THERMAL_DEPTH, 0, -1)), (-1, 0, 1))
     rows, cols = _gather_cells(state, offsets)
     heat = state.heat[rows, cols]
+    sight = _thermal_sightlines()[state.robot_heading]  # (n, 9, S, 2)
+    height, width = state.solid.shape
+    between = state.robot_pos[:, None, None, :] + sight
+    hidden = state.solid[
+        between[..., 0].clip(0, height - 1), between[..., 1].clip(0, width - 1)
+    ].any(axis=2)
+    heat = np.where(hidden, 0.0, heat)
     if noise:
         heat = heat * rng.uniform(1.0 - noise, 1.0 + noise, size=heat.shape)
     return heat.reshape(-1, THERMAL_DEPTH, 3).astype(np.float32)
