@@ -140,7 +140,8 @@ class ResultStore:
     def studies(self) -> list[dict[str, Any]]:
         """Stored studies, the most recently run last."""
         rows = self._db.execute(
-            "SELECT study_id, name, started_at, last_run_at FROM studies ORDER BY last_run_at"
+            "SELECT study_id, name, started_at, last_run_at FROM studies "
+            "ORDER BY last_run_at, rowid"
         ).fetchall()
         return [
             dict(zip(("study_id", "name", "started_at", "last_run_at"), r, strict=True))

@@ -1,55 +1,24 @@
-"""Shared small worlds and studies: every episode here takes milliseconds."""
+"""Fixtures of the experiments' tests; shared worlds and policies are in experiment_helpers."""
 
 from __future__ import annotations
 
 import os
+import sys
 from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[2]
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parents[1]
 
-# Worker processes (spawned pools, Dask workers, the CLI in a subprocess) must import the
-# project even when it is run from a source tree that is not installed.
+# Tests import experiment_helpers, and so must worker processes (spawned pools, Dask
+# workers, the CLI run as a subprocess), also from a source tree that is not installed.
+sys.path.insert(0, str(HERE))
 os.environ["PYTHONPATH"] = os.pathsep.join(
-    p for p in (str(REPO), os.environ.get("PYTHONPATH", "")) if p
+    p for p in (str(REPO), str(HERE), os.environ.get("PYTHONPATH", "")) if p
 )
 
-#: A 4×4 arena with one resource: random robots finish some episodes and not others.
-TINY_WORLD = {
-    "width": 4,
-    "height": 4,
-    "n_type_a": 1,
-    "n_type_b": 0,
-    "n_obstacles": 0,
-    "goal_length": 2,
-    "max_cycles": 400,
-}
-
-#: A 20×20 arena, few resources: episodes of a few hundred steps.
-SMALL_WORLD = {
-    "width": 20,
-    "height": 20,
-    "n_type_a": 3,
-    "n_type_b": 2,
-    "n_obstacles": 1,
-    "goal_length": 4,
-    "max_cycles": 300,
-}
-
-
-def tiny_study_table(**changes) -> dict:
-    """A study of random teams of 1 and 2 robots on the tiny world, 3 seeds each."""
-    table = {
-        "name": "tiny",
-        "root_seed": 11,
-        "replicates": 3,
-        "baseline": {"n_robots": 1},
-        "world": dict(TINY_WORLD),
-        "team": "random",
-        "grid": {"n_robots": [1, 2]},
-    }
-    return table | changes
+from experiment_helpers import tiny_study_table  # noqa: E402
 
 
 @pytest.fixture

@@ -1,0 +1,119 @@
+"""Small worlds, studies and policies shared by the experiments' tests.
+
+Importable as ``experiment_helpers`` (conftest puts this folder on ``sys.path`` and on
+``PYTHONPATH`` for worker processes), so ``"experiment_helpers:FirstDrawPolicy"`` is a
+policy spec that workers can import too.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from agents.base import Policy, PrivilegedPolicy
+
+#: A 4×4 arena with one resource: random robots finish some episodes and not others.
+TINY_WORLD = {
+    "width": 4,
+    "height": 4,
+    "n_type_a": 1,
+    "n_type_b": 0,
+    "n_obstacles": 0,
+    "goal_length": 2,
+    "max_cycles": 400,
+}
+
+#: A 20×20 arena, few resources: episodes of a few hundred steps.
+SMALL_WORLD = {
+    "width": 20,
+    "height": 20,
+    "n_type_a": 3,
+    "n_type_b": 2,
+    "n_obstacles": 1,
+    "goal_length": 4,
+    "max_cycles": 300,
+}
+
+
+def tiny_study_table(**changes) -> dict:
+    """A study of random teams of 1 and 2 robots on the tiny world, 3 seeds each."""
+    table = {
+        "name": "tiny",
+        "root_seed": 11,
+        "replicates": 3,
+        "baseline": {"n_robots": 1},
+        "world": dict(TINY_WORLD),
+        "team": WANDER,
+        "grid": {"n_robots": [1, 2]},
+    }
+    return table | changes
+
+
+class StateReadingPolicy(PrivilegedPolicy):
+    """Stays still and counts the robots it sees in the world state it is handed."""
+
+    name = "state_reading"
+    seen: list[int] = []
+
+    def act(self, observation, state):
+        self.behaviour = "look"
+        StateReadingPolicy.seen.append(int(np.count_nonzero(state[3])))
+        return 0  # STAY, no deposit
+
+
+class FirstDrawPolicy(Policy):
+    """Stays still and records the first number its generator draws."""
+
+    name = "first_draw"
+    draws: list[float] = []
+
+    def reset(self, robot_id, observation_space, action_space, rng, knowledge):
+        super().reset(robot_id, observation_space, action_space, rng, knowledge)
+        FirstDrawPolicy.draws.append(float(rng.random()))
+
+    def act(self, observation):
+        self.behaviour = "still"
+        return 0  # STAY, no deposit
+
+
+class Wanderer(Policy):
+    """Uniform random actions from the policy's generator, whatever the action space's form
+    (tests do not depend on the built-in ``random`` policy's details)."""
+
+    name = "wanderer"
+
+    def act(self, observation):
+        self.behaviour = "wander"
+        n = getattr(self.action_space, "n", None)
+        if n is not None:
+            return int(self.rng.integers(int(n)))
+        return self.rng.integers(self.action_space.nvec).astype(np.int64)
+
+
+#: Policy spec of :class:`Wanderer`, importable in worker processes too.
+WANDER = "experiment_helpers:Wanderer"
+
+
+class Crasher(Policy):
+    """Raises on its first step: an episode that cannot finish."""
+
+    name = "crasher"
+
+    def act(self, observation):
+        raise RuntimeError("this policy always fails")
+
+
+class InterruptingRunner:
+    """A trial runner that runs ``before`` trials, then raises KeyboardInterrupt as Ctrl-C
+    would in the coordinating process."""
+
+    def __init__(self, before: int) -> None:
+        self.before = before
+        self.calls = 0
+
+    def __call__(self, payload):
+        from experiments.execute import run_trial
+
+        self.calls += 1
+        if self.calls > self.before:
+            raise KeyboardInterrupt
+        return run_trial(payload)
