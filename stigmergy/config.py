@@ -87,8 +87,8 @@ class ForagingConfig:
             # Plain Python values keep configs hashable, comparable and JSON-ready.
             object.__setattr__(self, f.name, _normalised(f.name, getattr(self, f.name), f.type))
         _at_least("n_robots", self.n_robots, 1)
-        _at_least("width", self.width, 3)
-        _at_least("height", self.height, 3)
+        _at_least("width", self.width, 2)
+        _at_least("height", self.height, 2)
         _at_least("n_obstacles", self.n_obstacles, 0)
         _at_least("obstacle_size", self.obstacle_size, 1)
         _at_least("n_type_a", self.n_type_a, 1)

@@ -29,7 +29,9 @@ Termination for every robot once every target is delivered; truncation after
 
 ## Arguments
 ``config`` (a :class:`~stigmergy.config.ForagingConfig`) and/or any of its fields by
-name, ``render_mode`` (``"ansi"``, ``"rgb_array"``), ``observation_form``
+name, ``render_mode`` (``"human"``: a pygame window of the paper's panels, see
+:mod:`stigmergy.viewer`; ``"rgb_array"``: the same picture as an array; ``"ansi"``:
+text), ``observation_form``
 (``"dict"`` or ``"flat"``), ``world`` (a fixed :class:`~stigmergy.types.WorldLayout`).
 
 ## Version History
@@ -38,7 +40,7 @@ name, ``render_mode`` (``"ansi"``, ``"rgb_array"``), ``observation_form``
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from gymnasium import spaces
@@ -51,6 +53,9 @@ from stigmergy.spaces import action_space, flat_space, flatten_batch, observatio
 from stigmergy.types import COUNTERS, WorldLayout
 from stigmergy.world import Streams, World
 
+if TYPE_CHECKING:
+    from stigmergy.viewer import Viewer
+
 OBSERVATION_FORMS = ("dict", "flat")
 
 
@@ -59,7 +64,7 @@ class ForagingParallelEnv(ParallelEnv):
 
     metadata = {
         "name": "stigmergy_foraging_v0",
-        "render_modes": ["ansi", "rgb_array"],
+        "render_modes": ["human", "rgb_array", "ansi"],
         "render_fps": 10,
         "is_parallelizable": True,
     }
@@ -100,6 +105,8 @@ class ForagingParallelEnv(ParallelEnv):
         self.state_space = spaces.Box(0, max(self.config.n_robots, 7), (6, h, w), dtype=np.int16)
         self.world: World | None = None
         self._seeder: np.random.Generator | None = None
+        self._viewer: Viewer | None = None
+        self._behaviours: tuple[World | None, dict[str, str]] = (None, {})
 
     def observation_space(self, agent: str) -> spaces.Space:
         self._check_known(agent)
@@ -151,15 +158,47 @@ class ForagingParallelEnv(ParallelEnv):
         return observations, rewards, terminations, truncations, infos
 
     def render(self) -> str | np.ndarray | None:
+        """The world in ``render_mode``: a window (``"human"``, returns None), an
+        (height, width, 3) uint8 array of the same picture, or text (``"ansi"``)."""
         if self.render_mode is None:
             return None
         world = self._require_world()
         if self.render_mode == "ansi":
             return rendering.ansi(world.state)
-        return rendering.rgb_frame(world.state)
+        labels_world, labels = self._behaviours
+        behaviours = labels if labels_world is world else {}
+        if self.render_mode == "human":
+            self.viewer.show(world.state, behaviours)
+            return None
+        return self.viewer.frame(world.state, behaviours)
+
+    def annotate(self, behaviours: dict[str, str]) -> None:
+        """Label what each robot's policy is doing, for the status panel.
+
+        Args:
+            behaviours: ``robot_id → label`` (e.g. ``"return to goal"``), usually each
+                policy's ``behaviour`` after its ``act``. The labels hold until the next
+                call or the next ``reset``.
+        """
+        self._behaviours = (self.world, {str(k): str(v) for k, v in behaviours.items()})
+
+    @property
+    def viewer(self) -> Viewer:
+        """The :class:`~stigmergy.viewer.Viewer` behind ``"human"`` and ``"rgb_array"``;
+        built on first use (needs pygame). Its ``selected`` and ``overlay`` pick the
+        robot and the pheromone shown."""
+        if self._viewer is None:
+            from stigmergy.viewer import Viewer
+
+            self._viewer = Viewer(
+                self.config, window=self.render_mode == "human", fps=self.metadata["render_fps"]
+            )
+        return self._viewer
 
     def close(self) -> None:
-        pass
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None
 
     def state(self) -> np.ndarray:
         """(6, H, W) int16 global state; see :func:`stigmergy.render.state_channels`."""

@@ -20,11 +20,12 @@ ROBOT = "robot_0"
 class SingleRobotEnv(gym.Env):
     """One robot in the foraging world, as a :class:`gymnasium.Env`."""
 
+    metadata = ForagingParallelEnv.metadata
+
     def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
         if kwargs.get("n_robots", 1) != 1:
             raise ValueError("SingleRobotEnv drives one robot; use parallel_env for teams")
         self._env = ForagingParallelEnv(render_mode=render_mode, **kwargs)
-        self.metadata = dict(self._env.metadata)
         self.render_mode = render_mode
         self.observation_space = self._env.observation_space(ROBOT)
         self.action_space = self._env.action_space(ROBOT)

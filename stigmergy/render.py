@@ -1,15 +1,18 @@
-"""Pictures of the world: a text grid, an RGB raster and the global state array.
+"""Pictures of the world: a text grid, the colours of cells and the global state array.
 
 Colours follow the paper's figure 2: walls and obstacles black, type A green,
-type B blue, goals teal; each robot has a colour of its own and a dark tick on
-the side it faces; a robot that carries shows its load's colour in its centre.
+type B blue, goals teal; each robot has a colour of its own and a dark line from
+its centre towards the way it faces; a robot that carries shows its load's colour
+in its centre.
+The picture itself is drawn by :mod:`stigmergy.viewer` from these colours; this
+module needs nothing beyond numpy.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from stigmergy.constants import HEADINGS, Item
+from stigmergy.constants import Item
 from stigmergy.types import WorldState
 
 FLOOR_RGB = (255, 255, 255)
@@ -20,8 +23,16 @@ GOAL_A_RGB = (0, 128, 128)
 GOAL_B_RGB = (90, 190, 190)
 #: Robot colours, cycled for large teams (matplotlib's tab10 without its green and blue).
 ROBOT_RGB = np.array(
-    [(214, 39, 40), (255, 127, 14), (148, 103, 189), (140, 86, 75), (227, 119, 194),
-     (127, 127, 127), (188, 189, 34), (23, 190, 207)],
+    [
+        (214, 39, 40),
+        (255, 127, 14),
+        (148, 103, 189),
+        (140, 86, 75),
+        (227, 119, 194),
+        (127, 127, 127),
+        (188, 189, 34),
+        (23, 190, 207),
+    ],
     dtype=np.uint8,
 )
 ITEM_RGB = {Item.TYPE_A: TYPE_A_RGB, Item.TYPE_B: TYPE_B_RGB}
@@ -40,46 +51,48 @@ def ansi(state: WorldState) -> str:
     grid[lying] = np.where(kinds == Item.TYPE_A, "a", "b")
     grid[state.solid] = "#"
     carried = state.robot_load >= 0
-    for (row, col), heading, loaded in zip(state.robot_pos, state.robot_heading, carried, strict=True):
+    for (row, col), heading, loaded in zip(
+        state.robot_pos, state.robot_heading, carried, strict=True
+    ):
         grid[row, col] = "R" if loaded else _HEADING_CHARS[heading]
     return "\n".join("".join(line) for line in grid)
 
 
-def cell_colours(state: WorldState) -> np.ndarray:
-    """(H, W, 3) uint8 — the colour of every cell, robots excluded."""
+def background_colours(state: WorldState) -> np.ndarray:
+    """(H, W, 3) uint8 — floor, goals and solid cells; resources and robots excluded.
+
+    The viewer lays the pheromone heat map over this and draws resources and robots
+    on top, so that a trail never hides what lies on the floor.
+    """
     image = np.empty((*state.solid.shape, 3), dtype=np.uint8)
     image[:] = FLOOR_RGB
     image[state.goal == Item.TYPE_A] = GOAL_A_RGB
     image[state.goal == Item.TYPE_B] = GOAL_B_RGB
-    lying = state.floor >= 0
-    kinds = state.resource_type[state.floor]
-    image[lying & (kinds == Item.TYPE_A)] = TYPE_A_RGB
-    image[lying & (kinds == Item.TYPE_B)] = TYPE_B_RGB
     image[state.solid] = SOLID_RGB
     return image
 
 
-def rgb_frame(state: WorldState, cell_px: int = 8) -> np.ndarray:
-    """(H·cell_px, W·cell_px, 3) uint8 picture of the world."""
-    image = np.repeat(np.repeat(cell_colours(state), cell_px, axis=0), cell_px, axis=1)
-    carried = state.carried_type()
-    inset = max(cell_px // 4, 1)
-    for i, ((row, col), heading) in enumerate(zip(state.robot_pos, state.robot_heading, strict=True)):
-        top, left = row * cell_px, col * cell_px
-        image[top : top + cell_px, left : left + cell_px] = ROBOT_RGB[i % len(ROBOT_RGB)]
-        if carried[i]:
-            image[top + inset : top + cell_px - inset, left + inset : left + cell_px - inset] = (
-                ITEM_RGB[Item(carried[i])]
-            )
-        # A dark tick on the cell's edge in the direction the robot faces.
-        d_row, d_col = HEADINGS[heading]
-        centre = (cell_px - 1) / 2
-        r0 = int(round(centre + d_row * centre))
-        c0 = int(round(centre + d_col * centre))
-        rows = slice(top + max(r0 - inset // 2, 0), top + min(r0 + inset // 2 + 1, cell_px))
-        cols = slice(left + max(c0 - inset // 2, 0), left + min(c0 + inset // 2 + 1, cell_px))
-        image[rows, cols] = SOLID_RGB
+def resource_cells(state: WorldState) -> np.ndarray:
+    """(H, W) int8 — type of the resource lying on each cell, 0 for none."""
+    kinds = np.zeros(state.solid.shape, dtype=np.int8)
+    lying = state.floor >= 0
+    kinds[lying] = state.resource_type[state.floor[lying]]
+    return kinds
+
+
+def cell_colours(state: WorldState) -> np.ndarray:
+    """(H, W, 3) uint8 — the colour of every cell, resources included, robots excluded."""
+    image = background_colours(state)
+    kinds = resource_cells(state)
+    image[kinds == Item.TYPE_A] = TYPE_A_RGB
+    image[kinds == Item.TYPE_B] = TYPE_B_RGB
     return image
+
+
+def robot_rgb(index: int) -> tuple[int, int, int]:
+    """The colour of robot ``index`` (the palette repeats for teams larger than it)."""
+    r, g, b = ROBOT_RGB[index % len(ROBOT_RGB)]
+    return int(r), int(g), int(b)
 
 
 def state_channels(state: WorldState) -> np.ndarray:

@@ -55,7 +55,7 @@ def test_replace_validates_and_rejects_unknown_names():
           "goal_length": 2, "n_robots": 20}, "n_robots=20"),
         ({"layout": "spiral"}, "layout='spiral'"),
         ({"layout": "clustered", "n_clusters": 1, "cluster_radius": 1}, "n_type_a=20"),
-        ({"width": 2}, "width=2"),
+        ({"width": 1}, "width=1"),
     ],
 )
 def test_impossible_worlds_fail_when_built(params, fragment):
