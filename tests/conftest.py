@@ -1,6 +1,10 @@
-"""Shared test settings: Hypothesis profiles sized for a 2-core CI machine."""
+"""Shared test settings: headless drawing, Hypothesis profiles sized for a 2-core CI machine."""
 
 import os
+
+# No screen on CI: pygame draws into a dummy video driver, matplotlib into Agg.
+os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+os.environ.setdefault("MPLBACKEND", "Agg")
 
 from hypothesis import HealthCheck, settings
 

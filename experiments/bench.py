@@ -1,0 +1,317 @@
+"""Speed of the simulator, measured side by side in one process run.
+
+Every figure of a table comes from the same run, so ratios between them hold even
+on a shared, noisy machine. :func:`run_bench` returns the rows; the ``bench``
+command prints them and can write them into ``BENCHMARKS.md``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import platform
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+
+import stigmergy
+from stigmergy.pheromone import PheromonePhysics, step_reference
+
+
+@dataclass(frozen=True)
+class Row:
+    """One measurement: what was timed and its cost."""
+
+    group: str
+    name: str
+    agents: int
+    us_per_step: float
+    note: str = ""
+
+    @property
+    def agent_steps_per_s(self) -> float:
+        return self.agents / self.us_per_step * 1e6 if self.us_per_step else math.inf
+
+
+@dataclass
+class BenchResult:
+    rows: list[Row] = field(default_factory=list)
+    facts: dict[str, Any] = field(default_factory=dict)
+
+    def find(self, group: str, name: str, agents: int | None = None) -> Row | None:
+        for row in self.rows:
+            if row.group == group and row.name == name and (agents is None or row.agents == agents):
+                return row
+        return None
+
+
+def _time_steps(step: Callable[[], Any], steps: int, repeats: int = 3) -> float:
+    """Best-of-``repeats`` microseconds per call of ``step``."""
+    step()
+    best = math.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        for _ in range(steps):
+            step()
+        best = min(best, (time.perf_counter() - start) / steps)
+    return best * 1e6
+
+
+class TrivialParallelEnv(ParallelEnv):
+    """The PettingZoo parallel API with no world behind it: the floor of the API.
+
+    It keeps the same contract as the foraging env — a Dict observation with the
+    same keys and shapes per agent, in fresh arrays, a step counter, truncation and
+    per-agent infos — and does nothing else.
+    """
+
+    metadata = {"name": "trivial_v0", "render_modes": []}
+
+    def __init__(self, n_agents: int, max_cycles: int = 10**9) -> None:
+        self.possible_agents = [f"agent_{i}" for i in range(n_agents)]
+        template = stigmergy.parallel_env(n_robots=max(n_agents, 1))
+        self._obs_space = template.observation_space("robot_0")
+        self._act_space = template.action_space("robot_0")
+        self._zeros = {key: np.zeros((n_agents, *space.shape), dtype=space.dtype)
+                       for key, space in self._obs_space.items()}
+        self.max_cycles = max_cycles
+
+    def observation_space(self, agent: str) -> spaces.Space:
+        return self._obs_space
+
+    def action_space(self, agent: str) -> spaces.Space:
+        return self._act_space
+
+    def _observe(self) -> dict:
+        batch = {key: value.copy() for key, value in self._zeros.items()}
+        return {a: {key: value[i] for key, value in batch.items()}
+                for i, a in enumerate(self.possible_agents)}
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        self.agents = list(self.possible_agents)
+        self.steps = 0
+        return self._observe(), {a: {"step": 0} for a in self.agents}
+
+    def step(self, actions: dict):
+        agents = self.agents
+        self.steps += 1
+        truncated = self.steps >= self.max_cycles
+        if truncated:
+            self.agents = []
+        return (
+            self._observe(),
+            dict.fromkeys(agents, 0.0),
+            dict.fromkeys(agents, False),
+            dict.fromkeys(agents, truncated),
+            {a: {"step": self.steps} for a in agents},
+        )
+
+
+def _env_stepper(env: ParallelEnv, seed: int = 0) -> Callable[[], None]:
+    """A closure stepping ``env`` with pre-drawn random actions, resetting when done."""
+    env.reset(seed=seed)
+    n_actions = env.action_space(env.possible_agents[0]).n
+    table = np.random.default_rng(seed).integers(n_actions, size=(512, len(env.possible_agents)))
+    agents = list(env.possible_agents)
+    counter = [0]
+
+    def step() -> None:
+        if not env.agents:
+            env.reset()
+        row = table[counter[0] % len(table)].tolist()
+        counter[0] += 1
+        env.step(dict(zip(env.agents, row[: len(env.agents)], strict=False)))
+
+    del agents
+    return step
+
+
+def world_params(robots: int, side: int) -> dict[str, Any]:
+    """The paper's world scaled to a ``side × side`` arena (obstacles and resources kept)."""
+    return {"n_robots": robots, "width": side, "height": side, "max_cycles": 10**9}
+
+
+def bench_random(result: BenchResult, robots: list[int], sides: list[int], steps: int) -> None:
+    for side in sides:
+        for n in robots:
+            env = stigmergy.parallel_env(**world_params(n, side))
+            us = _time_steps(_env_stepper(env), max(steps // max(n // 8, 1), 20))
+            result.rows.append(Row("env, random actions", f"{side}×{side}", n, us))
+
+
+def bench_floor(result: BenchResult, robots: list[int], steps: int) -> None:
+    for n in robots:
+        env = TrivialParallelEnv(n)
+        result.rows.append(Row("API floor", "trivial parallel env", n, _time_steps(_env_stepper_trivial(env), steps)))
+
+
+def _env_stepper_trivial(env: TrivialParallelEnv) -> Callable[[], None]:
+    env.reset()
+    actions = dict.fromkeys(env.possible_agents, 0)
+    return lambda: env.step(actions)
+
+
+def bench_policies(result: BenchResult, robots: list[int], steps: int) -> None:
+    """Env step plus every robot's decision, and the decision alone."""
+    import agents
+
+    for name in ("reactive", "stigmergic"):
+        if name not in agents.BUILTINS:
+            continue
+        for n in robots:
+            env = stigmergy.parallel_env(n_robots=n, max_cycles=10**9)
+            team = agents.make_team(name, env.possible_agents)
+            observations, infos = env.reset(seed=0)
+            for i, (robot, policy) in enumerate(team.items()):
+                policy.reset(robot, env.observation_space(robot), env.action_space(robot),
+                             np.random.default_rng(i), infos[robot])
+            act_time = [0.0]
+            state = {"obs": observations}
+
+            def step() -> None:
+                if not env.agents:
+                    state["obs"], _ = env.reset()
+                start = time.perf_counter()
+                actions = {r: team[r].act(state["obs"][r]) for r in env.agents}
+                act_time[0] += time.perf_counter() - start
+                state["obs"] = env.step(actions)[0]
+
+            for _ in range(200):  # leave the start-up phase (goal finding) behind
+                step()
+            act_time[0] = 0.0
+            count = max(steps // max(n // 8, 1), 20)
+            start = time.perf_counter()
+            for _ in range(count):
+                step()
+            total = (time.perf_counter() - start) / count * 1e6
+            decide = act_time[0] / count * 1e6
+            result.rows.append(Row(f"env + {name} policy", "50×50", n, total))
+            result.rows.append(Row(f"{name} decision alone", "50×50", n, decide,
+                                   note=f"{decide / n:.2f} µs per robot-step"))
+
+
+def bench_pheromone(result: BenchResult, cases: list[tuple[int, int]], steps: int) -> None:
+    """The pheromone update against copying the same arrays, and its agreement with scipy."""
+    rng = np.random.default_rng(0)
+    for n, side in cases:
+        solid = np.zeros((side + 2, side + 2), dtype=bool)
+        solid[[0, -1], :] = solid[:, [0, -1]] = True
+        fields = (rng.random((n, side + 2, side + 2)) * ~solid).astype(np.float32)
+        physics = PheromonePhysics(solid, 0.05, 0.01, 1e-4)
+        work = fields.copy()
+        expected = step_reference(work, solid, 0.05, 0.01, 1e-4)
+        physics.step(work)
+        error = float(np.abs(work - expected).max() / np.abs(expected).max())
+        work = fields.copy()
+        update = _time_steps(lambda: physics.step(work), steps)
+        target = np.empty_like(fields)
+        copy = _time_steps(lambda: np.copyto(target, fields), steps)
+        label = f"{n} × {side}×{side}"
+        result.rows.append(Row("pheromone update", label, n, update,
+                               note=f"{update / copy:.1f}× copy; max rel. error vs scipy {error:.1e}"))
+        result.rows.append(Row("copy of the same arrays", label, n, copy))
+        scipy_us = _time_steps(lambda: step_reference(fields, solid, 0.05, 0.01, 1e-4), max(steps // 10, 3), 1)
+        result.rows.append(Row("scipy reference update", label, n, scipy_us))
+
+
+def bench_others(result: BenchResult, steps: int) -> None:
+    """PettingZoo's pursuit and MAgent2 at matching agent counts, when installed."""
+    try:
+        from pettingzoo.sisl import pursuit_v4 as _  # noqa: F401
+    except Exception:  # deprecated modules raise on import; find the newest below
+        pass
+    try:
+        from pettingzoo.sisl import pursuit_v6 as pursuit
+    except Exception:
+        pursuit = None
+    if pursuit is not None:
+        for n, side in ((8, 16), (64, 50)):
+            env = pursuit.parallel_env(n_pursuers=n, n_evaders=max(n // 2, 2), x_size=side,
+                                       y_size=side, max_cycles=10**9)
+            us = _time_steps(_env_stepper(env), max(steps // 10, 20), 2)
+            result.rows.append(Row("PettingZoo pursuit", f"{side}×{side}", n, us))
+    try:
+        from magent2.environments import battle_v4
+    except Exception:
+        return
+    for map_size in (15, 45):
+        env = battle_v4.parallel_env(map_size=map_size, max_cycles=10**9)
+        env.reset(seed=0)
+        n = len(env.possible_agents)
+        us = _time_steps(_env_stepper(env), max(steps // 4, 20), 2)
+        result.rows.append(Row("MAgent2 battle", f"{map_size}×{map_size}", n, us))
+
+
+def measure_peak_memory(robots: int, side: int, steps: int = 50) -> dict[str, float]:
+    """Peak resident size of a fresh process stepping a large world, in MB."""
+    code = (
+        "import resource, numpy as np, stigmergy\n"
+        f"env = stigmergy.parallel_env(n_robots={robots}, width={side}, height={side})\n"
+        "env.reset(seed=0)\n"
+        "rng = np.random.default_rng(0)\n"
+        f"for _ in range({steps}):\n"
+        "    env.step({a: int(rng.integers(24)) for a in env.agents})\n"
+        "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)\n"
+    )
+    output = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            check=True).stdout
+    fields_mb = robots * (side + 2) ** 2 * 4 / 2**20
+    return {"peak_mb": float(output.strip().splitlines()[-1]), "pheromone_mb": fields_mb}
+
+
+def fitted_exponent(sizes: list[float], times: list[float]) -> float:
+    """Slope of log(time) against log(size): 1 is linear growth."""
+    slope, _ = np.polyfit(np.log(sizes), np.log(times), 1)
+    return float(slope)
+
+
+def run_bench(quick: bool = False, others: bool = True) -> BenchResult:
+    """All measurements; ``quick`` shrinks them to a smoke run of a few seconds."""
+    result = BenchResult()
+    steps = 30 if quick else 600
+    robots = [1, 8] if quick else [1, 8, 64, 256]
+    sides = [50] if quick else [50, 200]
+    bench_floor(result, [1, 8, 64] if not quick else [1], steps * 5)
+    bench_random(result, robots, sides, steps)
+    bench_policies(result, [1, 8] if quick else [1, 8, 64], steps)
+    bench_pheromone(result, [(8, 50)] if quick else [(8, 50), (64, 200)], steps)
+    if others and not quick:
+        bench_others(result, steps)
+    # Growth of step time with robots, and with cells (8 robots).
+    by_robots = [result.find("env, random actions", "50×50", n) for n in robots if n >= 8]
+    if len(by_robots) >= 2:
+        result.facts["exponent_robots"] = fitted_exponent(
+            [r.agents for r in by_robots], [r.us_per_step for r in by_robots])
+    cell_sides = [50, 100] if quick else [50, 100, 200, 400]
+    cell_times = []
+    for side in cell_sides:
+        env = stigmergy.parallel_env(**world_params(8, side))
+        cell_times.append(_time_steps(_env_stepper(env), max(steps // 3, 10)))
+        result.rows.append(Row("env, 8 robots, growth with cells", f"{side}×{side}", 8, cell_times[-1]))
+    result.facts["exponent_cells"] = fitted_exponent([s * s for s in cell_sides], cell_times)
+    if not quick:
+        result.facts["memory"] = measure_peak_memory(256, 200)
+    result.facts["machine"] = f"{platform.machine()}, {platform.python_implementation()} " \
+                              f"{platform.python_version()}, numpy {np.__version__}"
+    return result
+
+
+def format_table(result: BenchResult) -> str:
+    lines = ["| measurement | world | agents | µs per step | agent-steps/s | note |",
+             "|---|---|---:|---:|---:|---|"]
+    for row in result.rows:
+        lines.append(f"| {row.group} | {row.name} | {row.agents} | {row.us_per_step:,.1f} | "
+                     f"{row.agent_steps_per_s:,.0f} | {row.note} |")
+    return "\n".join(lines)
+
+
+def to_json(result: BenchResult) -> str:
+    return json.dumps({"rows": [row.__dict__ for row in result.rows], "facts": result.facts},
+                      indent=2)
