@@ -182,7 +182,7 @@ def _dask_results(payloads: list[dict[str, Any]], address: str, runner: Runner) 
             client.submit(runner, payload, key=f"stigmergy-episode-{payload['key']}")
             for payload in payloads
         ]
-        for future in as_completed(futures):
+        for future in as_completed(futures, loop=client.loop):
             try:
                 yield future.result()
             except Exception:  # noqa: BLE001 - e.g. KilledWorker after repeated worker deaths

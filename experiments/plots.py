@@ -160,23 +160,26 @@ def collection_curves(results: Results, path: Path, labels: Sequence[str] | None
 
 
 def pheromone_snapshot(env: Any, path: Path, title: str = "") -> Path:
-    """Every robot's pheromone field at the env's current step, summed, over the arena's
-    obstacles (grey), goals and remaining resources; one small panel per robot (≤ 8)."""
+    """Every robot's pheromone field at the env's current step, summed, with the arena's
+    obstacles (grey), goals (squares), resources left (dots; green A, blue B) and robots
+    (triangles); beside it one small panel per robot's own field (at most 8)."""
     fields = np.asarray(env.pheromone_fields(), dtype=float)  # (n_robots, H, W)
     state = np.asarray(env.state())[:, 1:-1, 1:-1]  # (6, H, W), walls cut off
-    solid, goals, resources = state[0] > 0, state[1], state[2]
-    panels = min(len(fields), 8)
-    figure = Figure(figsize=(4.5 + 2.2 * (panels if panels > 1 else 0), 4.5))
-    grid = figure.add_gridspec(2, 1 + (panels + 1) // 2 if panels > 1 else 1)
+    solid, goals, resources, robots = state[0] > 0, state[1], state[2], state[3]
+    panels = min(len(fields), 8) if len(fields) > 1 else 0
+    columns = (panels + 1) // 2
+    figure = Figure(figsize=(5.5 + 1.8 * columns, 4.8), layout="constrained")
+    grid = figure.add_gridspec(2, 1 + columns, width_ratios=[3.0] + [1.0] * columns)
     ax = figure.add_subplot(grid[:, 0])
     image = _draw_field(ax, fields.sum(axis=0), solid, goals, resources)
+    rows, cols = np.nonzero(robots)
+    ax.scatter(cols, rows, s=40, marker="^", c="w", edgecolors="k", linewidths=0.5, label="robot")
     figure.colorbar(image, ax=ax, fraction=0.046, label="pheromone (all robots)")
-    ax.set_title(title or f"pheromone at step {int(env_step(env))}")
-    if panels > 1:
-        for index in range(panels):
-            small = figure.add_subplot(grid[index % 2, 1 + index // 2])
-            _draw_field(small, fields[index], solid, goals, resources, marks=False)
-            small.set_title(f"robot_{index}", fontsize=8)
+    figure.suptitle(title or f"pheromone at step {env_step(env)}", fontsize=9)
+    for index in range(panels):
+        small = figure.add_subplot(grid[index % 2, 1 + index // 2])
+        _draw_field(small, fields[index], solid, goals, resources, marks=False)
+        small.set_title(f"robot_{index}", fontsize=8)
     return _save(figure, path)
 
 

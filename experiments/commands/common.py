@@ -10,11 +10,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from experiments.execute import RunSummary, run_study
-from experiments.report import results_text, write_report
 from experiments.spec import Study
-from experiments.store import ResultStore
-from experiments.tables import load
 
 EXIT_FAILED = 1
 EXIT_INTERRUPTED = 130
@@ -77,6 +73,13 @@ def add_run_options(parser: argparse.ArgumentParser, default_results: str | None
 
 def execute_and_report(study: Study, args: argparse.Namespace, results: Path) -> int:
     """Run what the study lacks, print its tables, write figures and report."""
+    # Imported here: pandas and matplotlib are slow to import, and `stigmergy --version`
+    # or `stigmergy run` need neither.
+    from experiments.execute import run_study
+    from experiments.report import results_text, write_report
+    from experiments.store import ResultStore
+    from experiments.tables import load
+
     started = time.perf_counter()
     with ResultStore(results) as store:
         summary = run_study(
@@ -97,7 +100,7 @@ def execute_and_report(study: Study, args: argparse.Namespace, results: Path) ->
     return EXIT_FAILED if summary.failures else 0
 
 
-def _summary_line(study: Study, summary: RunSummary, elapsed: float, results: Path) -> str:
+def _summary_line(study: Study, summary: Any, elapsed: float, results: Path) -> str:
     return (
         f"{study.name}: {summary.total} episodes ({len(study.points)} configurations × "
         f"{study.replicates} seeds): {summary.ran} run, {summary.skipped} already stored, "

@@ -5,9 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from experiments.report import results_text, write_report
 from experiments.store import ResultStore
-from experiments.tables import load
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -27,6 +25,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def handle(args: argparse.Namespace) -> int:
+    from experiments.report import results_text, write_report  # pandas, matplotlib: slow
+    from experiments.tables import load
+
     if args.list:
         with ResultStore(args.results, create=False) as store:
             for study in store.studies():

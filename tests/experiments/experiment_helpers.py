@@ -117,3 +117,60 @@ class InterruptingRunner:
         if self.calls > self.before:
             raise KeyboardInterrupt
         return run_trial(payload)
+
+
+#: A study whose episodes take about a tenth of a second: long enough to stop it part-way.
+SLOW_SPEC = """
+name = "resumable"
+root_seed = 5
+replicates = 12
+team = "experiment_helpers:Wanderer"
+baseline = { n_robots = 1 }
+
+[world]
+width = 20
+height = 20
+n_type_a = 3
+n_type_b = 2
+n_obstacles = 1
+goal_length = 4
+max_cycles = 300
+
+[grid]
+n_robots = [1, 2, 3, 4]
+"""
+
+
+def stored_count(database) -> int:
+    """Episodes committed in a results database, read through a connection of its own."""
+    import sqlite3
+
+    if not database.exists():
+        return 0
+    db = sqlite3.connect(f"file:{database}?mode=ro", uri=True, timeout=10)
+    try:
+        return db.execute("SELECT COUNT(*) FROM episodes").fetchone()[0]
+    except sqlite3.OperationalError:  # the schema is not written yet
+        return 0
+    finally:
+        db.close()
+
+
+def finished_at(database) -> dict[str, str]:
+    import sqlite3
+
+    db = sqlite3.connect(f"file:{database}?mode=ro", uri=True, timeout=10)
+    try:
+        return dict(db.execute("SELECT key, finished_at FROM episodes").fetchall())
+    finally:
+        db.close()
+
+
+class Sitter(Policy):
+    """Never moves: every episode is truncated."""
+
+    name = "sitter"
+
+    def act(self, observation):
+        self.behaviour = "sit"
+        return 0

@@ -1,0 +1,146 @@
+"""The command line end to end: run, scale, sweep and report on tiny worlds."""
+
+import json
+import re
+
+import matplotlib.image
+import pandas as pd
+import pytest
+from experiment_helpers import TINY_WORLD, WANDER
+
+from experiments.cli import main
+from experiments.episode import run_episode
+from experiments.store import ResultStore
+
+TINY_SETS = [f"--set={key}={value}" for key, value in TINY_WORLD.items()]
+SITTER = "experiment_helpers:Sitter"
+
+SWEEP_SPEC = f"""
+name = "tiny-sweep"
+root_seed = 4
+replicates = 3
+baseline = {{ evaporation_rate = 0.01, n_robots = 1 }}
+team = "{WANDER}"
+
+[world]
+{chr(10).join(f"{k} = {v}" for k, v in (TINY_WORLD | {"max_cycles": 1500}).items())}
+
+[grid]
+evaporation_rate = [0.0, 0.01]
+n_robots = [1, 2]
+"""
+
+
+def assert_png(path):
+    assert path.exists() and path.stat().st_size > 2000, path
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    height, width, _ = matplotlib.image.imread(path).shape
+    assert height > 100 and width > 100
+
+
+def test_version(capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(["--version"])
+    assert exit_.value.code == 0
+    assert re.fullmatch(r"stigmergy \S+\n", capsys.readouterr().out)
+
+
+def test_run_prints_a_summary_per_robot(capsys):
+    assert main(["run", *TINY_SETS, "--team", WANDER, "--robots", "2", "--seed", "3"]) == 0
+    out = capsys.readouterr().out
+    record = run_episode(TINY_WORLD | {"n_robots": 2}, WANDER, 3)
+    assert f"after {record.steps} steps" in out
+    assert ("completed" in out) == record.completed
+    for robot in record.robots:
+        assert re.search(rf"{robot.robot_id}\s+{robot.moves}\s+{robot.turns}\s", out)
+
+
+def test_run_json_prints_the_record(capsys):
+    assert main(["run", *TINY_SETS, "--team", WANDER, "--team", SITTER, "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    expected = run_episode(TINY_WORLD | {"n_robots": 2}, [WANDER, SITTER], 0)
+    assert data | {"wall_time_s": 0} == expected.to_dict() | {"wall_time_s": 0}
+
+
+def test_scale_end_to_end(tmp_path, capsys):
+    results = tmp_path / "scale"
+    argv = ["scale", "--teams", "1", "2", "--policies", SITTER, WANDER, "--replicates", "3",
+            "--max-cycles", "300", *TINY_SETS[:-1], "--results", str(results),
+            "--workers", "1"]  # fmt: skip
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "12 episodes (4 configurations × 3 seeds): 12 run" in out
+    with ResultStore(results) as store:
+        study = store.study("scale")
+        records = store.records()
+    assert len(records) == 12
+    assert {r.config["max_cycles"] for r in records.values()} == {300}
+    for name in ("scaling", "box_plots", "collection_curves", "pheromone_snapshot"):
+        assert_png(results / "figures" / f"{name}.png")
+    summary = pd.read_csv(results / "tables" / "summary.csv")
+    sitting = summary[summary["label"].str.contains("Sitter")]
+    assert list(sitting["completion_rate"]) == [0.0, 0.0]  # truncated episodes are counted
+    assert list(sitting["steps_median"]) == [300.0, 300.0]
+    comparison = pd.read_csv(results / "tables" / "comparison.csv")
+    assert set(comparison["baseline"]) == {p.label for p in study.points if SITTER in p.label}
+    report = (results / "report.md").read_text()
+    assert "![scaling](figures/scaling.png)" in report
+    assert all(p.label in report for p in study.points)
+
+
+def test_sweep_then_report_without_rerunning(tmp_path, capsys):
+    spec = tmp_path / "tiny.toml"
+    spec.write_text(SWEEP_SPEC, encoding="utf-8")
+    results = tmp_path / "out"
+    assert main(["sweep", str(spec), "--results", str(results), "--workers", "2"]) == 0
+    with ResultStore(results) as store:
+        records = store.records()
+    assert len(records) == 4 * 3
+    for name in ("box_plots", "collection_curves", "heatmap", "scaling", "pheromone_snapshot"):
+        assert_png(results / "figures" / f"{name}.png")
+    episodes = pd.read_csv(results / "tables" / "episodes.csv")
+    assert sorted(episodes["key"]) == sorted(records)
+    long = pd.read_parquet(results / "tables" / "records_long.parquet")
+    assert set(long["robot"]) == {"team", "robot_0", "robot_1"}
+    steps = long[(long.robot == "team") & (long.metric == "steps")].set_index("key")["value"]
+    assert all(steps[key] == record.steps for key, record in records.items())
+    comparison = pd.read_csv(results / "tables" / "comparison.csv")
+    assert len(comparison) == 3 and (comparison["p_holm"] >= comparison["p"]).all()
+    capsys.readouterr()
+
+    for figure in (results / "figures").iterdir():
+        figure.unlink()
+    (results / "report.md").unlink()
+    assert main(["report", str(results)]) == 0
+    out = capsys.readouterr().out
+    assert "evaporation_rate=0.0, n_robots=2" in out and "A12" in out
+    assert_png(results / "figures" / "heatmap.png")
+    assert (results / "report.md").exists()
+    assert not (results / "figures" / "pheromone_snapshot.png").exists()  # nothing re-run
+    with ResultStore(results) as store:
+        assert store.records() == records
+
+
+def test_sweep_dry_run_lists_configurations(tmp_path, capsys):
+    spec = tmp_path / "tiny.toml"
+    spec.write_text(SWEEP_SPEC, encoding="utf-8")
+    assert main(["sweep", str(spec), "--dry-run"]) == 0
+    out = capsys.readouterr().out
+    assert "4 configurations × 3 seeds" in out
+    assert not (tmp_path / "results").exists()
+
+
+def test_a_bad_spec_is_reported_before_anything_runs(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    spec = tmp_path / "bad.toml"
+    spec.write_text(SWEEP_SPEC.replace("evaporation_rate = [", "evaporation = ["), encoding="utf-8")
+    assert main(["sweep", str(spec)]) == 2
+    error = capsys.readouterr().err
+    assert str(spec) in error and "unknown grid key 'evaporation'" in error
+    assert "evaporation_rate" in error  # the suggestion
+    assert not (tmp_path / "results").exists()
+
+
+def test_report_of_a_missing_folder_fails_clearly(tmp_path, capsys):
+    assert main(["report", str(tmp_path / "nowhere")]) == 2
+    assert "no results stored there" in capsys.readouterr().err
