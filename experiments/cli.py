@@ -19,6 +19,7 @@ COMMANDS = (
     "experiments.commands.scale",
     "experiments.commands.sweep",
     "experiments.commands.report",
+    "experiments.commands.play",
     "experiments.commands.bench",
 )
 

@@ -1,0 +1,140 @@
+"""``stigmergy play``: watch an episode in a window, drive robots by hand, or film it.
+
+Takes the world and team options of ``stigmergy run``; with the same seed and no
+manual control it shows the very episode ``run`` records. ``--record out.gif`` (or
+``.mp4``) films it without opening a window.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from experiments.commands.common import add_world_options, parse_assignment, world_params
+from experiments.controls import DEFAULT_SPEED, KEYS, Controls, keys_help
+from experiments.recording import DEFAULT_MAX_FRAMES, record
+from experiments.session import Session
+
+#: Frames per second of the window; the world steps at its own speed (see the keys).
+WINDOW_FPS = 60
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "play", help="watch an episode in a window, take over robots, or record a GIF/MP4",
+        description=(
+            "Watch one episode in a window of the paper's panels (map, pheromone overlay,\n"
+            "legend, status, compass); take manual control of any robot at any moment; or,\n"
+            "with --record, film the episode to a GIF or MP4 without opening a window.\n"
+            "Needs pygame: pip install 'stigmergy[ui]'."
+        ),
+        epilog="keys in the window:\n" + keys_help(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )  # fmt: skip
+    add_world_options(parser)
+    parser.add_argument(
+        "--team", action="append", default=None, metavar="POLICY",
+        help="policy of every robot, or repeat once per robot (default: random)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--param", type=parse_assignment, action="append", default=[], metavar="KEY=VALUE",
+        help="policy parameter given to every robot's policy (repeatable)",
+    )  # fmt: skip
+    parser.add_argument("--robots", type=int, default=None, help="team size (sets n_robots)")
+    parser.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
+    view = parser.add_argument_group("view")
+    view.add_argument(
+        "--overlay", choices=("off", "own", "all"), default="off",
+        help="pheromone overlay: none, the selected robot's field, every field (default off)",
+    )  # fmt: skip
+    view.add_argument("--select", type=int, default=0, metavar="N", help="select robot_N first")
+    view.add_argument(
+        "--speed", type=float, default=DEFAULT_SPEED,
+        help=f"steps per second in the window (default {DEFAULT_SPEED})",
+    )  # fmt: skip
+    view.add_argument("--paused", action="store_true", help="open the window paused")
+    film = parser.add_argument_group("recording")
+    film.add_argument(
+        "--record", type=Path, default=None, metavar="FILE",
+        help="write the episode to FILE.gif or FILE.mp4 (MP4 needs imageio-ffmpeg); no window",
+    )  # fmt: skip
+    film.add_argument("--fps", type=float, default=10, help="playback frames per second (10)")
+    film.add_argument("--every", type=int, default=1, help="film every N-th step (default 1)")
+    film.add_argument(
+        "--max-frames", type=int, default=DEFAULT_MAX_FRAMES,
+        help=f"stop filming after this many frames (default {DEFAULT_MAX_FRAMES})",
+    )  # fmt: skip
+    parser.set_defaults(handler=handle)
+
+
+def world_and_team(args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
+    """The world parameters and team the options describe, read as ``stigmergy run`` does."""
+    world = world_params(args)
+    if args.robots is not None:
+        world["n_robots"] = args.robots
+    params = dict(args.param)
+    specs = [{"policy": name} | params for name in (args.team or ["random"])]
+    if len(specs) > 1:
+        world.setdefault("n_robots", len(specs))
+    return world, specs if len(specs) > 1 else specs[0]
+
+
+def handle(args: argparse.Namespace) -> int:
+    world, team = world_and_team(args)
+    if args.record is not None:
+        return film(args, world, team)
+    session = Session(world, team, args.seed, render_mode="human")
+    try:
+        watch(session, args)
+    finally:
+        session.close()
+    return 0
+
+
+def film(args: argparse.Namespace, world: dict[str, Any], team: Any) -> int:
+    session = Session(world, team, args.seed, render_mode="rgb_array")
+    try:
+        result = record(
+            session, args.record, fps=args.fps, every=args.every, max_frames=args.max_frames,
+            overlay=args.overlay, selected=args.select,
+        )  # fmt: skip
+    finally:
+        session.close()
+    ending = (
+        "the episode's end"
+        if result.episode_over
+        else "--max-frames (raise it, or film --every N-th step)"
+    )
+    print(
+        f"{result.path}: {result.frames} frames of steps 0…{result.last_step} at {args.fps:g} fps;"
+        f" stopped at {ending}"
+    )
+    return 0
+
+
+def watch(session: Session, args: argparse.Namespace) -> None:
+    """The window's loop: read keys and clicks, step the world at its speed, draw."""
+    from stigmergy.viewer import import_pygame
+
+    pygame = import_pygame()
+    viewer = session.env.viewer
+    viewer.fps = WINDOW_FPS
+    viewer.title = f"stigmergy play — seed {session.seed}"
+    viewer.set_keys(KEYS)
+    controls = Controls(
+        session, viewer, speed=args.speed, paused=args.paused, overlay=args.overlay,
+        selected=args.select,
+    )  # fmt: skip
+    last = time.perf_counter()
+    while not controls.quit:
+        session.env.render()  # draws, then pumps events; read them below
+        for event in pygame.event.get():
+            controls.handle_event(event)
+        now = time.perf_counter()
+        controls.advance(now - last)
+        last = now
+        controls.sync_viewer()
+    print(controls.status(), file=sys.stderr)

@@ -1,0 +1,141 @@
+"""One episode advanced a step at a time, with any robot under manual control.
+
+:class:`Session` is what ``stigmergy play`` watches and what recordings film. It
+builds the team exactly as :func:`experiments.episode.simulate` does (the env reset
+with the episode seed, policy ``i`` seeded with ``policy_rng(seed, i)``), so a session
+left to its policies replays the very episode that ``stigmergy run`` records. A
+robot taken under manual control follows the actions queued for it (one per step,
+``STAY`` when the queue is empty) and goes back to its policy when released.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Mapping
+from typing import Any
+
+from experiments.episode import resolve_world
+from experiments.seeds import policy_rng
+from experiments.team import PolicySpec, canonical_team
+
+#: Status labels of manual actions, by motion id.
+MANUAL_LABELS = ("wait", "forward", "turn left", "turn right", "grab", "drop")
+
+
+def make_policies(env: Any, specs: tuple[PolicySpec, ...], seed: int, infos: Mapping) -> dict:
+    """``robot_id → policy``, built and reset as :func:`experiments.episode.simulate` does."""
+    import agents
+
+    policies = {}
+    for index, (robot_id, spec) in enumerate(zip(env.possible_agents, specs, strict=True)):
+        params = {k: v for k, v in spec.items() if k != "policy"}
+        policy = agents.make(spec["policy"], **params)
+        policy.reset(
+            robot_id,
+            env.observation_space(robot_id),
+            env.action_space(robot_id),
+            policy_rng(seed, index),
+            dict(infos[robot_id]),
+        )
+        policies[robot_id] = policy
+    return policies
+
+
+class Session:
+    """An episode of ``world`` played by ``team`` from ``seed``, one :meth:`step` at a time.
+
+    Args:
+        world: A ``ForagingConfig`` or a mapping of its parameters.
+        team: A team spec (see :mod:`experiments.team`).
+        seed: Episode seed.
+        render_mode: Passed to the env (``"human"`` for a window, ``"rgb_array"`` to film).
+
+    Attributes:
+        env: The parallel env, left in its current state.
+        policies: ``robot_id → policy``.
+        manual: Robots under manual control.
+        steps: Steps taken so far.
+        completed, truncated: How the episode ended, once it has.
+    """
+
+    def __init__(self, world: Any, team: Any, seed: int, *, render_mode: str | None = None) -> None:
+        import stigmergy
+
+        config = resolve_world(world)
+        self.specs = canonical_team(team, config.n_robots)
+        self.seed = int(seed)
+        self.env = stigmergy.parallel_env(config=config, render_mode=render_mode)
+        self.observations, infos = self.env.reset(seed=self.seed)
+        self.infos = dict(infos)
+        self.policies = make_policies(self.env, self.specs, self.seed, infos)
+        self.manual: set[str] = set()
+        self._queued: dict[str, deque[tuple[int, int]]] = {}
+        self.steps = 0
+        self.completed = self.truncated = False
+
+    @property
+    def done(self) -> bool:
+        return self.completed or self.truncated
+
+    @property
+    def robots(self) -> list[str]:
+        return list(self.env.possible_agents)
+
+    def take_control(self, robot_id: str) -> None:
+        """Put ``robot_id`` under manual control from the next step on."""
+        self._check(robot_id)
+        self.manual.add(robot_id)
+
+    def release(self, robot_id: str) -> None:
+        """Hand ``robot_id`` back to its policy; queued manual actions are dropped."""
+        self.manual.discard(robot_id)
+        self._queued.pop(robot_id, None)
+
+    def queue(self, robot_id: str, motion: int, deposit_level: int = 0) -> None:
+        """Queue a manual action for ``robot_id`` (taking control of it if need be)."""
+        self.take_control(robot_id)
+        level = min(int(deposit_level), self.env.config.n_deposit_levels - 1)
+        self._queued.setdefault(robot_id, deque()).append((int(motion), level))
+
+    def queued(self, robot_id: str) -> int:
+        """Manual actions still waiting for ``robot_id``."""
+        return len(self._queued.get(robot_id, ()))
+
+    def step(self) -> None:
+        """Advance one step: each policy acts, manual robots take their next queued action."""
+        from stigmergy.constants import Motion, encode_action
+
+        if self.done:
+            return
+        env = self.env
+        privileged = any(getattr(self.policies[r], "privileged", False) for r in env.agents)
+        state = env.state() if privileged else None
+        actions, labels = {}, {}
+        for robot_id in env.agents:
+            if robot_id in self.manual:
+                queue = self._queued.get(robot_id)
+                motion, level = queue.popleft() if queue else (Motion.STAY, 0)
+                actions[robot_id] = encode_action(motion, level)
+                deposit = f", deposit {level}" if level else ""
+                labels[robot_id] = f"manual: {MANUAL_LABELS[motion]}{deposit}"
+                continue
+            policy = self.policies[robot_id]
+            observation = self.observations[robot_id]
+            if getattr(policy, "privileged", False):
+                actions[robot_id] = policy.act(observation, state)
+            else:
+                actions[robot_id] = policy.act(observation)
+            labels[robot_id] = str(getattr(policy, "behaviour", ""))
+        env.annotate(labels)
+        self.observations, _, terminations, truncations, infos = env.step(actions)
+        self.infos = dict(infos)
+        self.steps += 1
+        self.completed = any(terminations.values())
+        self.truncated = not self.completed and any(truncations.values())
+
+    def close(self) -> None:
+        self.env.close()
+
+    def _check(self, robot_id: str) -> None:
+        if robot_id not in self.env.possible_agents:
+            raise KeyError(f"unknown robot {robot_id!r}")
