@@ -305,7 +305,8 @@ class Viewer:
             pygame.draw.circle(self.surface, SOLID_RGB, centre, radius, 1)
         d_row, d_col = HEADINGS[heading]
         norm = math.hypot(d_row, d_col)
-        tip = (centre[0] + d_col / norm * size / 2, centre[1] + d_row / norm * size / 2)
+        reach = size / 2 - 1  # to the cell's edge, not into the next cell
+        tip = (centre[0] + d_col / norm * reach, centre[1] + d_row / norm * reach)
         pygame.draw.line(self.surface, SOLID_RGB, centre, tip, max(2, round(size / 7)))
         if carrying:
             side = max(2, round(0.36 * size))
