@@ -23,6 +23,9 @@ from agents.base import Policy
 #: Built-in policies: name → "module:Class", imported on first use.
 BUILTINS: dict[str, str] = {
     "random": "agents.random_policy:RandomPolicy",
+    "reactive": "agents.reactive:ReactivePolicy",
+    "stigmergic": "agents.stigmergic:StigmergicPolicy",
+    "privileged_planner": "agents.planner:PrivilegedPlanner",
 }
 
 

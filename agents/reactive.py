@@ -1,0 +1,657 @@
+"""``reactive``: the paper's foraging robot (Kavanagh et al., §4 and Appendix A).
+
+The robot senses only its own laser, colour, thermal, compass and load readings,
+knows a priori that the goal lies along a wall, and keeps one piece of
+deliberative state, as the paper's robot does: its position by dead reckoning.
+Each call of :meth:`ReactivePolicy.act` reads the observation once, before any
+rule runs, so no rule acts on stale readings (the paper's own bug, §6).
+
+## Behaviours, highest priority first
+1. ``detect_goal`` — carrying a target and standing on its goal: drop it there.
+2. ``detect_reward`` — carrying nothing and standing on a target (type A; type B
+   too in the staged mode once the observation's ``stage`` is 1): grab it.
+3. ``detect_avoid`` — standing on a type B that is not a target: remember the
+   cell (it is left where it lies, and its heat is discounted from now on).
+4. A manoeuvre already under way (a turn of 90° is two 45° actions; avoiding an
+   obstacle is "turn 90°, move two cells") continues, unless its next forward
+   move is blocked, which cancels it.
+5. ``move_to_goal`` — carrying: reduce the row and column offsets to the nearest
+   known cell of the load's goal; ``detect_obstacle`` runs before every forward
+   move.
+6. ``detect_object`` — the thermal rule: sum the 3×3 reading; if it is not zero, the
+   column with the largest sum gives the direction (middle: forward); for a side
+   column whose near (third) row is hotter than its far (first) row the robot
+   turns sharply (90° now), otherwise it moves forward and then turns.
+7. ``wander`` — an S-shaped sweep from the nearest corner (:mod:`agents.sweep`).
+
+Before all of them, once: ``find_goal`` — move in the facing direction until
+blocked, turn 90° left, repeat until the colour sensors see goal A; the cell where
+that happens is the goal's (0, 0).
+
+## Choices where the paper is silent or ambiguous
+* **A lap of the walls.** After finding the goal the robot keeps following the
+  walls until it is back at (0, 0). The lap teaches it the arena's extent (the
+  bounding box of the cells visited) and the whole goal, which the sweep's
+  corners and lanes need, and which the paper's robot had as constants.
+  Type A met on the way is grabbed and dropped when the lap reaches the goal.
+* **Cardinal headings only.** All turns are by 90° (two actions), so the robot
+  moves along rows and columns and the thermal window is always a square; the
+  paper notes that 45° turns overshoot resources (§6).
+* **Thermal rule, grid version.** A window cell reading at least
+  ``resource_heat`` (a resource's own cell reads 1 ± noise, a neighbour at most
+  0.8 + noise) is taken to be a resource and becomes a target cell, reached by
+  the navigator: this is what stops the circling that the column rule alone
+  produces on a grid. The column rule steers only while no such cell is in view,
+  for at most ``heat_patience`` consecutive decisions. Heat that known type-B
+  cells would emit (``1 − d/(heat_radius+1)``) is subtracted first.
+* **Obstacle avoidance.** "An obstacle 1–3 ahead" means a laser reading of 0–2;
+  it only counts when the obstacle lies before the navigation target, which
+  resolves the paper's conflict with the wall behind the goal. The robot turns
+  toward the side where its target lies (or keeps the side it chose last time,
+  so that consecutive avoidances do not undo each other) and moves two cells,
+  one more for each avoidance in quick succession (the paper's "increasing the
+  amount of perturbation").
+* **Wander.** Lanes are ``2 · heat_radius + 1`` cells apart (the thermal
+  window reaches one column to either side, and heat spreads ``heat_radius``
+  cells), so a resource anywhere between two lanes warms one of them. The first
+  sweep runs parallel to the goal's wall; after a complete sweep the next one has
+  the other orientation. After each delivery the sweep restarts from the corner
+  nearest the robot, as the paper's robot does.
+* **Wall following waits.** The laser also sees robots; before turning at a
+  reading of 0 the robot waits ``wall_wait`` steps (staying costs no move or
+  turn), so that a passing robot is not taken for a wall.
+* **Watchdog** (:mod:`agents.watchdog`). A state ``(row, col, heading)`` visited
+  ``watchdog_repeats`` times without a grab or a drop is a loop. The robot then
+  gives up what it was heading for (a heat target, the goal cell, the waypoint),
+  turns a random multiple of 90° and moves a few cells, more at each successive
+  detection.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+from agents.base import Policy
+from agents.odometry import (
+    DROP,
+    FORWARD,
+    GRAB,
+    STAY,
+    STEP,
+    TURN_LEFT,
+    TURN_RIGHT,
+    Navigator,
+    readonly_actions,
+    surface,
+    turn_towards,
+)
+from agents.sweep import Bounds, Sweep
+from agents.watchdog import LoopWatchdog
+from stigmergy.constants import Surface
+
+_GOAL_SURFACE = {1: Surface.GOAL_A, 2: Surface.GOAL_B}
+_MOVING = (FORWARD, TURN_LEFT, TURN_RIGHT)
+
+FIND_GOAL, LAP, FORAGE = "find goal", "follow walls", "forage"
+
+
+def _check_int(name: str, value: Any, low: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise ValueError(f"{name}={value!r}: must be an integer >= {low}")
+    if value < low:
+        raise ValueError(f"{name}={value!r}: must be >= {low}")
+    return int(value)
+
+
+def _check_float(name: str, value: Any, low: float, high: float = float("inf")) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise ValueError(f"{name}={value!r}: must be a number in [{low}, {high}]")
+    if not low <= value <= high:
+        raise ValueError(f"{name}={value!r}: must lie in [{low}, {high}]")
+    return float(value)
+
+
+class ReactivePolicy(Policy):
+    """The paper's reactive robot; see the module docstring for the rules.
+
+    Args:
+        watchdog: Detect loops and perturb the robot out of them.
+        watchdog_repeats: Visits of one ``(row, col, heading)`` state, without a
+            grab or drop, that count as a loop.
+        watchdog_window: Steps after which the watchdog forgets old visits.
+        lane_spacing: Cells between sweep lanes; default ``2 · heat_radius + 1``.
+        waypoint_step: Cells between waypoints along a lane.
+        resource_heat: Thermal reading taken to mean "a resource lies on that cell".
+        min_heat: Total thermal reading below which nothing is sensed.
+        heat_patience: Consecutive column-rule decisions before heat without a
+            target cell is ignored for a while.
+        wall_wait: Steps to wait at a laser reading of 0 before turning while
+            following walls.
+    """
+
+    name = "reactive"
+
+    def __init__(
+        self,
+        *,
+        watchdog: bool = True,
+        watchdog_repeats: int = 4,
+        watchdog_window: int = 800,
+        lane_spacing: int | None = None,
+        waypoint_step: int = 4,
+        resource_heat: float = 0.89,
+        min_heat: float = 0.1,
+        heat_patience: int = 12,
+        wall_wait: int = 1,
+    ) -> None:
+        super().__init__()
+        if not isinstance(watchdog, bool):
+            raise ValueError(f"watchdog={watchdog!r}: must be true or false")
+        self.use_watchdog = watchdog
+        self.watchdog_repeats = _check_int("watchdog_repeats", watchdog_repeats, 2)
+        self.watchdog_window = _check_int("watchdog_window", watchdog_window, self.watchdog_repeats)
+        self.lane_spacing = None if lane_spacing is None else _check_int(
+            "lane_spacing", lane_spacing, 1
+        )
+        self.waypoint_step = _check_int("waypoint_step", waypoint_step, 1)
+        self.resource_heat = _check_float("resource_heat", resource_heat, 0.0)
+        self.min_heat = _check_float("min_heat", min_heat, 0.0)
+        self.heat_patience = _check_int("heat_patience", heat_patience, 0)
+        self.wall_wait = _check_int("wall_wait", wall_wait, 0)
+
+    # -- episode start -----------------------------------------------------------------
+
+    def reset(
+        self,
+        robot_id: str,
+        observation_space: spaces.Space,
+        action_space: spaces.Space,
+        rng: np.random.Generator,
+        knowledge: Mapping[str, Any],
+    ) -> None:
+        super().reset(robot_id, observation_space, action_space, rng, knowledge)
+        self.n_levels = int(knowledge.get("n_deposit_levels", 1))
+        self._actions = readonly_actions(self.n_levels)
+        heat_radius = int(knowledge.get("heat_radius", 4))
+        self.heat_radius = heat_radius
+        self.half_width = heat_radius
+        self.spacing = self.lane_spacing or 2 * heat_radius + 1
+        self.collect_type_b = bool(knowledge.get("collect_type_b", False))
+        self.laser_range = int(knowledge.get("laser_range", 6))
+        # Dead reckoning, from the start cell.
+        self.row = self.col = 0
+        self.heading = 0
+        self.last_motion = STAY
+        self.steps = 0
+        self._bbox = [0, 0, 0, 0]
+        self._bbox_grew = 0
+        # What the robot has learnt.
+        self.phase = FIND_GOAL
+        self.goal_origin: tuple[int, int] | None = None
+        self.goal_cells: dict[int, set[tuple[int, int]]] = {1: set(), 2: set()}
+        self.known_b: set[tuple[int, int]] = set()
+        self.known_solid: set[tuple[int, int]] = set()
+        self.ignored: dict[tuple[int, int], int] = {}
+        self.bounds: Bounds | None = None
+        # Behaviour state.
+        self._queue: list[int] = []
+        self._queue_label = "avoid obstacle"
+        self._perturbing = False
+        self._waited = 0
+        self._lap_start = 0
+        self.heat_target: tuple[int, int] | None = None
+        self._heat_target_deadline = 0
+        self._heat_steps = 0
+        self._heat_ignore_until = 0
+        self._avoid_side = TURN_LEFT
+        self._avoid_until = -1
+        self._avoid_streak = 0
+        self._side_forced_until = -1
+        self.sweep: Sweep | None = None
+        self._sweep_rows = True
+        self._waypoint: tuple[int, int] | None = None
+        self._waypoint_deadline = 0
+        self.watchdog = LoopWatchdog(self.watchdog_repeats, self.watchdog_window)
+        self._escalation = 0
+
+    # -- the step ------------------------------------------------------------------------
+
+    def act(self, observation: Mapping[str, np.ndarray]) -> np.ndarray:
+        self._read(observation)
+        motion, label = self._decide()
+        self.last_motion = motion
+        self.behaviour = label
+        return self._actions[motion][self._deposit_level(motion)]
+
+    @property
+    def position(self) -> tuple[int, int]:
+        """Dead-reckoned ``(row, col)`` offset from the start cell."""
+        return self.row, self.col
+
+    @property
+    def relative_to_goal(self) -> tuple[int, int] | None:
+        """Dead-reckoned offset from the goal's (0, 0), once it has been found."""
+        if self.goal_origin is None:
+            return None
+        return self.row - self.goal_origin[0], self.col - self.goal_origin[1]
+
+    def _read(self, observation: Mapping[str, np.ndarray]) -> None:
+        """Take in this step's readings, once, before any rule runs."""
+        self.steps += 1
+        if self.last_motion == FORWARD and not observation["blocked"][0]:
+            d_row, d_col = STEP[self.heading]
+            self.row += d_row
+            self.col += d_col
+            self._grow_bbox()
+        self.heading = int(observation["heading"][0])
+        self.laser = int(observation["laser"][0])
+        green, blue = observation["colour"].tolist()
+        self.surface = surface(green, blue)
+        self.carrying = int(observation["carrying"][0])
+        self.stage = int(observation["stage"][0])
+        self.thermal = observation["thermal"]
+        self.observation = observation
+        here = (self.row, self.col)
+        if self.surface == Surface.GOAL_A:
+            self.goal_cells[1].add(here)
+        elif self.surface == Surface.GOAL_B:
+            self.goal_cells[2].add(here)
+        elif self.surface == Surface.TYPE_B:
+            self.known_b.add(here)
+        elif self.surface == Surface.FLOOR and here in self.known_b:
+            self.known_b.discard(here)  # taken away by someone
+        if self.laser <= 2 and not self.heading & 1:
+            d_row, d_col = STEP[self.heading]
+            reach = self.laser + 1
+            self.known_solid.add((self.row + reach * d_row, self.col + reach * d_col))
+        if (
+            self.use_watchdog
+            and self.last_motion in _MOVING
+            and self.watchdog.visit(self.row, self.col, self.heading)
+        ):
+            self._perturb()
+
+    def _grow_bbox(self) -> None:
+        box = self._bbox
+        grew = False
+        if self.row < box[0]:
+            box[0], grew = self.row, True
+        elif self.row > box[1]:
+            box[1], grew = self.row, True
+        if self.col < box[2]:
+            box[2], grew = self.col, True
+        elif self.col > box[3]:
+            box[3], grew = self.col, True
+        if grew:
+            self._bbox_grew = self.steps
+            if self.bounds is not None:
+                self.bounds = Bounds(*box)
+
+    def _deposit_level(self, motion: int) -> int:
+        return 0
+
+    def _b_is_target(self) -> bool:
+        return self.collect_type_b and self.stage == 1
+
+    # -- decisions -----------------------------------------------------------------------
+
+    def _decide(self) -> tuple[int, str]:
+        if self.phase != FORAGE:
+            return self._find_goal()
+        surface_here, carrying = self.surface, self.carrying
+        b_target = self._b_is_target()
+        if carrying and surface_here == _GOAL_SURFACE[carrying] and (carrying == 1 or b_target):
+            self._delivered()
+            return DROP, "detect goal: drop"
+        if not carrying and (
+            surface_here == Surface.TYPE_A or (surface_here == Surface.TYPE_B and b_target)
+        ):
+            self._grabbed()
+            return GRAB, "detect reward: grab"
+        queued = self._queued()
+        if queued is not None:
+            return queued
+        if carrying:
+            return self._return_to_goal()
+        heat = self._detect_object(b_target)
+        if heat is not None:
+            return heat
+        if surface_here == Surface.TYPE_B:
+            motion, _ = self._explore()
+            return motion, "detect avoid: leave type B"
+        return self._explore()
+
+    def _explore(self) -> tuple[int, str]:
+        """What to do with nothing carried and no heat sensed (a hook for subclasses)."""
+        return self._wander()
+
+    def _covered_ahead(self) -> bool:
+        """Whether the lane ahead is known to be covered already (a hook)."""
+        return False
+
+    def _queued(self) -> tuple[int, str] | None:
+        if not self._queue:
+            self._perturbing = False
+            return None
+        label = "watchdog: perturb" if self._perturbing else self._queue_label
+        if self._queue[-1] == FORWARD and self.laser == 0:
+            if self._perturbing:
+                return (TURN_LEFT if self.rng.random() < 0.5 else TURN_RIGHT), label
+            self._queue.clear()
+            # The side we chose is blocked too: next time, try the other one.
+            self._avoid_side = TURN_RIGHT if self._avoid_side == TURN_LEFT else TURN_LEFT
+            self._side_forced_until = self.steps + 30
+            return None
+        return self._queue.pop(), label
+
+    def _grabbed(self) -> None:
+        self.heat_target = None
+        self._heat_steps = 0
+        self.known_b.discard((self.row, self.col))
+        self.watchdog.progress()
+        self._escalation = 0
+
+    def _delivered(self) -> None:
+        self.watchdog.progress()
+        self._escalation = 0
+        self._queue.clear()
+        self.sweep = None  # the paper's robot restarts its sweep from the nearest corner
+
+    # -- find_goal and the lap of the walls ------------------------------------------------
+
+    def _find_goal(self) -> tuple[int, str]:
+        here = (self.row, self.col)
+        if self.carrying == 1 and self.surface == Surface.GOAL_A:
+            self.watchdog.progress()
+            return DROP, "detect goal: drop"
+        if not self.carrying and self.surface == Surface.TYPE_A:
+            self.watchdog.progress()
+            return GRAB, "detect reward: grab"
+        if self.phase == FIND_GOAL and self.surface == Surface.GOAL_A:
+            self.goal_origin = here
+            self.phase = LAP
+            self._lap_start = self.steps
+        if self.phase == LAP and self._lap_complete(here):
+            self._start_foraging()
+            return self._decide()
+        queued = self._queued()
+        if queued is not None:
+            return queued[0], self.phase
+        if self.heading & 1:
+            return TURN_LEFT, "align"  # a diagonal start: back to a cardinal heading
+        if self.laser == 0:
+            if self._waited < self.wall_wait:
+                self._waited += 1
+                return STAY, self.phase
+            self._waited = 0
+            self._queue, self._queue_label = [TURN_LEFT], self.phase
+            return TURN_LEFT, self.phase
+        self._waited = 0
+        return FORWARD, self.phase
+
+    def _lap_complete(self, here: tuple[int, int]) -> bool:
+        if self.steps - self._lap_start < 8:
+            return False
+        if here == self.goal_origin:
+            return True
+        box = self._bbox
+        perimeter = 2 * (box[1] - box[0] + box[3] - box[2]) + 40
+        return self.steps - max(self._bbox_grew, self._lap_start) > perimeter
+
+    def _start_foraging(self) -> None:
+        self.phase = FORAGE
+        self._queue.clear()
+        self.bounds = Bounds(*self._bbox)
+        origin = self.goal_origin or (self.row, self.col)
+        # The first sweep runs parallel to the goal's wall.
+        self._sweep_rows = origin[0] in (self.bounds.row_min, self.bounds.row_max)
+        self.watchdog.progress()
+
+    # -- movement ---------------------------------------------------------------------
+
+    def _go_to(self, target: tuple[int, int], label: str) -> tuple[int, str] | None:
+        """One step toward ``target`` with obstacle avoidance; None once there."""
+        wanted, distance = Navigator.direction(
+            self.row, self.col, self.heading, target[0], target[1]
+        )
+        if distance == 0:
+            return None
+        if wanted != self.heading:
+            return turn_towards(self.heading, wanted), label
+        if self.laser < distance and self.laser <= 2:
+            return self._avoid(target)
+        return FORWARD, label
+
+    def _avoid(self, target: tuple[int, int]) -> tuple[int, str]:
+        """detect_obstacle: turn 90° and move two cells (more if it keeps happening)."""
+        recent = self.steps <= self._avoid_until
+        if self.steps <= self._side_forced_until or recent:
+            side = self._avoid_side
+        else:
+            r_row, r_col = STEP[(self.heading + 2) % 8]
+            across = (target[0] - self.row) * r_row + (target[1] - self.col) * r_col
+            if across > 0:
+                side = TURN_RIGHT
+            elif across < 0:
+                side = TURN_LEFT
+            else:
+                side = TURN_LEFT if self.rng.random() < 0.5 else TURN_RIGHT
+        self._avoid_streak = self._avoid_streak + 1 if recent else 0
+        self._avoid_side = side
+        self._avoid_until = self.steps + 25
+        moves = 2 + min(self._avoid_streak, 4)
+        self._queue = [FORWARD] * moves + [side]
+        self._queue_label = "avoid obstacle"
+        return side, "avoid obstacle"
+
+    def _return_to_goal(self) -> tuple[int, str]:
+        cells = self.goal_cells[self.carrying]
+        target = self._nearest(cells)
+        if target is None:
+            return self._wall_follow("find goal")
+        step = self._go_to(target, "move to goal")
+        if step is None:  # on a remembered goal cell that does not read as one
+            self.ignored[target] = self.steps + 500
+            return STAY, "move to goal"
+        return step
+
+    def _nearest(self, cells: set[tuple[int, int]]) -> tuple[int, int] | None:
+        best, best_distance = None, 1 << 30
+        row, col, now = self.row, self.col, self.steps
+        for cell in cells:
+            if self.ignored.get(cell, -1) > now:
+                continue
+            distance = abs(cell[0] - row) + abs(cell[1] - col)
+            if distance < best_distance:
+                best, best_distance = cell, distance
+        return best
+
+    def _wall_follow(self, label: str) -> tuple[int, str]:
+        if self.laser == 0:
+            self._queue, self._queue_label = [TURN_LEFT], label
+            return TURN_LEFT, label
+        return FORWARD, label
+
+    # -- detect_object: the thermal rule -------------------------------------------------------
+
+    def _detect_object(self, b_target: bool) -> tuple[int, str] | None:
+        label = "detect object: approach heat"
+        if self.heat_target is not None:
+            target = self.heat_target
+            if (self.row, self.col) == target or self.steps > self._heat_target_deadline:
+                self.ignored[target] = self.steps + 2000
+                self.heat_target = None
+            else:
+                step = self._go_to(target, label)
+                if step is not None:
+                    return step
+                self.heat_target = None
+        if b_target and self.known_b:
+            remembered = self._nearest(self.known_b)
+            if remembered is not None:
+                return self._set_heat_target(remembered, "collect type B")
+        if self.steps < self._heat_ignore_until or self.heading & 1:
+            return None
+        heat = self.thermal.tolist()
+        total = sum(heat[0]) + sum(heat[1]) + sum(heat[2])
+        if total < self.min_heat:
+            self._heat_steps = 0
+            return None
+        cells = self._thermal_cells()
+        if self.known_b and not b_target:
+            heat = self._discount_known_b(heat, cells)
+            total = sum(heat[0]) + sum(heat[1]) + sum(heat[2])
+            if total < self.min_heat:
+                self._heat_steps = 0
+                return None
+        # A cell hot enough to hold a resource: go there.
+        best, best_heat = None, self.resource_heat
+        for i in range(3):
+            for j in range(3):
+                value = heat[i][j]
+                if value >= best_heat:
+                    cell = cells[3 * i + j]
+                    if self.ignored.get(cell, -1) <= self.steps and cell not in self.known_b:
+                        best, best_heat = cell, value
+        if best is not None:
+            return self._set_heat_target(best, label)
+        # The paper's column rule.
+        self._heat_steps += 1
+        if self._heat_steps > self.heat_patience:
+            self._heat_steps = 0
+            self._heat_ignore_until = self.steps + 2 * self.heat_patience
+            return None
+        left = heat[0][0] + heat[1][0] + heat[2][0]
+        middle = heat[0][1] + heat[1][1] + heat[2][1]
+        right = heat[0][2] + heat[1][2] + heat[2][2]
+        if middle >= left and middle >= right:
+            if self.laser == 0:
+                return self._avoid((self.row, self.col))
+            return FORWARD, label
+        column, side = (0, TURN_LEFT) if left > right else (2, TURN_RIGHT)
+        if heat[2][column] > heat[0][column]:
+            self._queue, self._queue_label = [side], "detect object: sharp turn"
+            return side, self._queue_label
+        if self.laser == 0:
+            self._queue, self._queue_label = [side], "detect object: turn"
+            return side, self._queue_label
+        self._queue, self._queue_label = [side, side], "detect object: forward, then turn"
+        return FORWARD, self._queue_label
+
+    def _set_heat_target(self, cell: tuple[int, int], label: str) -> tuple[int, str] | None:
+        self.heat_target = cell
+        self._heat_steps = 0
+        distance = abs(cell[0] - self.row) + abs(cell[1] - self.col)
+        self._heat_target_deadline = self.steps + 4 * distance + 16
+        step = self._go_to(cell, label)
+        if step is None:
+            self.heat_target = None
+        return step
+
+    def _thermal_cells(self) -> list[tuple[int, int]]:
+        """World cells of the 3×3 window, row-major (row 0 three cells ahead)."""
+        f_row, f_col = STEP[self.heading]
+        r_row, r_col = STEP[(self.heading + 2) % 8]
+        row, col = self.row, self.col
+        return [
+            (row + d * f_row + c * r_row, col + d * f_col + c * r_col)
+            for d in (3, 2, 1)
+            for c in (-1, 0, 1)
+        ]
+
+    def _discount_known_b(
+        self, heat: list[list[float]], cells: list[tuple[int, int]]
+    ) -> list[list[float]]:
+        reach = self.heat_radius + 4
+        scale = 1.0 / (self.heat_radius + 1)
+        near = [
+            b
+            for b in self.known_b
+            if abs(b[0] - self.row) <= reach and abs(b[1] - self.col) <= reach
+        ]
+        if not near:
+            return heat
+        flat = heat[0] + heat[1] + heat[2]
+        for k, (row, col) in enumerate(cells):
+            for b_row, b_col in near:
+                distance = ((row - b_row) ** 2 + (col - b_col) ** 2) ** 0.5
+                if distance <= self.heat_radius:
+                    # Over-subtract by the thermal noise, or the leftover steers.
+                    flat[k] -= (1.0 - distance * scale) * 1.15
+            if flat[k] < 0.0:
+                flat[k] = 0.0
+        return [flat[0:3], flat[3:6], flat[6:9]]
+
+    # -- wander: the sweep -------------------------------------------------------------------
+
+    def _wander(self) -> tuple[int, str]:
+        for _ in range(64):
+            if self.sweep is None or self.sweep.done:
+                self._new_sweep()
+            waypoint = self.sweep.waypoint()
+            if waypoint != self._waypoint:
+                self._waypoint = waypoint
+                distance = abs(waypoint[0] - self.row) + abs(waypoint[1] - self.col)
+                self._waypoint_deadline = self.steps + 3 * distance + 20
+            if (
+                waypoint == (self.row, self.col)
+                or waypoint in self.known_solid
+                or self.steps > self._waypoint_deadline
+            ):
+                self.sweep.advance()
+                continue
+            step = self._go_to(waypoint, "wander")
+            if step is not None:
+                if step[0] == FORWARD and self._along_lane() and self._covered_ahead():
+                    self.sweep.end_lane_here(self.sweep.along_of(self.row, self.col))
+                    continue
+                return step
+            self.sweep.advance()
+        return self._wall_follow("wander")
+
+    def _along_lane(self) -> bool:
+        """Whether the robot heads along its lane, past the lane's first waypoint."""
+        sweep = self.sweep
+        if sweep is None or sweep._index == 0:
+            return False
+        return (self.heading in (2, 6)) == sweep.rows
+
+    def _new_sweep(self) -> None:
+        if self.sweep is not None and self.sweep.done:
+            self._sweep_rows = not self._sweep_rows  # a full sweep: change orientation
+        bounds = self.bounds or Bounds(*self._bbox)
+        corner = bounds.nearest_corner(self.row, self.col)
+        self.sweep = Sweep(
+            bounds,
+            corner,
+            rows=self._sweep_rows,
+            spacing=self.spacing,
+            half_width=self.half_width,
+            step=self.waypoint_step,
+        )
+        self._waypoint = None
+
+    # -- the watchdog's way out ---------------------------------------------------------------
+
+    def _perturb(self) -> None:
+        """Give up the current aim and make a random move out of the loop."""
+        self._escalation += 1
+        if self.heat_target is not None:
+            self.ignored[self.heat_target] = self.steps + 3000
+            self.heat_target = None
+        self._heat_ignore_until = self.steps + 40
+        if self.carrying:
+            target = self._nearest(self.goal_cells[self.carrying])
+            if target is not None:
+                self.ignored[target] = self.steps + 300
+        if self.sweep is not None and not self.sweep.done:
+            self.sweep.advance()
+        side = TURN_LEFT if self.rng.random() < 0.5 else TURN_RIGHT
+        quarters = int(self.rng.integers(1, 4))
+        moves = 3 + 2 * min(self._escalation, 5)
+        self._queue = [FORWARD] * moves + [side] * (2 * quarters)
+        self._perturbing = True

@@ -1,0 +1,186 @@
+"""``stigmergic``: the reactive robot plus pheromones, the paper's future work (§3, §6, §9).
+
+On top of :class:`~agents.reactive.ReactivePolicy`:
+
+* **Travel marks.** While it searches, the robot lays its own pheromone at
+  ``travel_level`` every step.
+* **Trail to the goal.** From the grab to the delivery it lays ``trail_level``
+  instead, a trail stronger than any travel mark laid as recently.
+* **Back along the trail.** After a delivery it follows its own trail outward,
+  one cell at a time: of the cells ahead, left and right (never behind, which is
+  where it came from and where the trail is newer, hence stronger), the one with
+  the most of its own pheromone, provided it holds at least ``follow_threshold``
+  and ``follow_ratio`` times the pheromone of the current cell. When no cell
+  qualifies, the robot is where it grabbed the last resource, i.e. in the
+  cluster: it looks round (up to three quarter turns, the thermal rule watching)
+  before it wanders again.
+* **Avoiding covered ground.** While it sweeps, a lane whose next cell carries at
+  least ``avoid_threshold`` of the other robots' pheromone is finished there, as if
+  a wall stood in the way, so a team does not sweep the same ground twice. With
+  ``own_avoid_threshold`` set, the robot's own travel marks count as well.
+
+The thermal rule keeps priority over trail following: heat met on the way is
+followed, as in the reactive robot. World pheromone physics (evaporation,
+diffusion, deposit unit) belong to the environment; the levels and thresholds here
+are in deposit units as sensed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+from agents.odometry import FORWARD, GRAB, STEP, TURN_LEFT, TURN_RIGHT
+from agents.reactive import ReactivePolicy, _check_float, _check_int
+
+#: Egocentric window offsets (row, col) from the centre — ahead, left, right, behind —
+#: and the 45° turns that face each.
+_CANDIDATES = (((-1, 0), 0), ((0, -1), -2), ((0, 1), 2), ((1, 0), 4))
+
+
+class StigmergicPolicy(ReactivePolicy):
+    """The reactive robot with pheromone trails; see the module docstring.
+
+    Args:
+        travel_level: Deposit level while searching (0 lays nothing).
+        trail_level: Deposit level while carrying a resource to the goal; default
+            the highest level the world offers.
+        follow_threshold: Least own pheromone a cell needs to count as trail.
+        follow_ratio: Least share of the current cell's own pheromone the next
+            trail cell must hold (lower: follows fainter trails, and strays more).
+        avoid_threshold: Others' pheromone ahead that ends a sweep lane.
+        own_avoid_threshold: Own pheromone ahead that ends a sweep lane; None
+            (default) ignores the robot's own marks while sweeping.
+        **reactive: Parameters of :class:`~agents.reactive.ReactivePolicy`.
+    """
+
+    name = "stigmergic"
+
+    def __init__(
+        self,
+        *,
+        travel_level: int = 1,
+        trail_level: int | None = None,
+        follow_threshold: float = 0.02,
+        follow_ratio: float = 0.5,
+        avoid_threshold: float = 0.05,
+        own_avoid_threshold: float | None = None,
+        **reactive: Any,
+    ) -> None:
+        super().__init__(**reactive)
+        self.travel_level = _check_int("travel_level", travel_level, 0)
+        self.trail_level = None if trail_level is None else _check_int(
+            "trail_level", trail_level, 0
+        )
+        self.follow_threshold = _check_float("follow_threshold", follow_threshold, 0.0)
+        self.follow_ratio = _check_float("follow_ratio", follow_ratio, 0.0, 1.0)
+        self.avoid_threshold = _check_float("avoid_threshold", avoid_threshold, 0.0)
+        self.own_avoid_threshold = None if own_avoid_threshold is None else _check_float(
+            "own_avoid_threshold", own_avoid_threshold, 0.0
+        )
+
+    def reset(
+        self,
+        robot_id: str,
+        observation_space: spaces.Space,
+        action_space: spaces.Space,
+        rng: np.random.Generator,
+        knowledge: Mapping[str, Any],
+    ) -> None:
+        super().reset(robot_id, observation_space, action_space, rng, knowledge)
+        top = self.n_levels - 1
+        for name, level in (("travel_level", self.travel_level), ("trail_level", self.trail_level)):
+            if level is not None and level > top:
+                raise ValueError(
+                    f"{name}={level}: the world has deposit levels 0…{top} (n_deposit_levels)"
+                )
+        self._trail = top if self.trail_level is None else self.trail_level
+        self._following = False
+        self._trail_visited: set[tuple[int, int]] = set()
+        self._look_turns = 0
+
+    # -- deposits -----------------------------------------------------------------------
+
+    def _deposit_level(self, motion: int) -> int:
+        # One deposit per cell entered: marks laid while turning on the spot would
+        # make hot spots that the trail-follower takes for the trail's strong end.
+        if motion == GRAB:
+            return self._trail
+        if motion != FORWARD or self._following:
+            return 0
+        return self._trail if self.carrying else self.travel_level
+
+    def _delivered(self) -> None:
+        super()._delivered()
+        self._following = True
+        self._trail_visited = set()
+        self._look_turns = 0
+
+    # -- after a delivery: back along the trail ------------------------------------------------
+
+    def _explore(self) -> tuple[int, str]:
+        if self._following:
+            step = self._follow_trail()
+            if step is not None:
+                return step
+        if self._look_turns:
+            self._look_turns -= 1
+            return TURN_LEFT, "look around"
+        return self._wander()
+
+    def _window(self, key: str) -> list[list[float]]:
+        return self.observation[key].tolist()
+
+    def _follow_trail(self) -> tuple[int, str] | None:
+        """One step outward along the own trail; None (and a look round) at its end.
+
+        The cells already passed on this run are excluded: they are the newer,
+        stronger end of the trail.
+        """
+        own = self._window("pheromone_own")
+        centre = len(own) // 2
+        here = own[centre][centre]
+        f_row, f_col = STEP[self.heading]
+        r_row, r_col = STEP[(self.heading + 2) % 8]
+        best, best_turn, best_cell = -1.0, 0, None
+        for (d_i, d_j), turn in _CANDIDATES:
+            ahead, across = -d_i, d_j
+            cell = (
+                self.row + ahead * f_row + across * r_row,
+                self.col + ahead * f_col + across * r_col,
+            )
+            if cell in self._trail_visited:
+                continue
+            value = own[centre + d_i][centre + d_j]
+            if value > best:
+                best, best_turn, best_cell = value, turn, cell
+        if best_cell is None or best < self.follow_threshold or best < self.follow_ratio * here:
+            self._following = False
+            self._look_turns = 6  # three quarter turns, the thermal rule watching
+            return None
+        if best_turn == 0:
+            if self.laser == 0:  # a robot on the trail: let the sweep take over
+                self._following = False
+                return None
+            self._trail_visited.add((self.row, self.col))
+            return FORWARD, "follow trail"
+        turn = TURN_RIGHT if best_turn > 0 else TURN_LEFT
+        self._queue = [turn] * (abs(best_turn) - 1)
+        self._queue_label = "follow trail"
+        return turn, "follow trail"
+
+    # -- sweeping: others' ground is covered ground ---------------------------------------------
+
+    def _covered_ahead(self) -> bool:
+        others = self._window("pheromone_others")
+        centre = len(others) // 2
+        if others[centre - 1][centre] >= self.avoid_threshold:
+            return True
+        if self.own_avoid_threshold is not None:
+            own = self._window("pheromone_own")
+            return own[centre - 1][centre] >= self.own_avoid_threshold
+        return False
+
