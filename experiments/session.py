@@ -49,26 +49,34 @@ class Session:
         team: A team spec (see :mod:`experiments.team`).
         seed: Episode seed.
         render_mode: Passed to the env (``"human"`` for a window, ``"rgb_array"`` to film).
+        layout: A fixed :class:`~stigmergy.types.WorldLayout` (e.g. from
+            :func:`stigmergy.fixtures.world_from_ascii`) instead of a generated world.
 
     Attributes:
         env: The parallel env, left in its current state.
         policies: ``robot_id → policy``.
         manual: Robots under manual control.
+        behaviours: ``robot_id → label`` of the last step (a policy's ``behaviour``, or
+            ``"manual: forward"`` and the like); also shown by the env's status panel.
         steps: Steps taken so far.
         completed, truncated: How the episode ended, once it has.
     """
 
-    def __init__(self, world: Any, team: Any, seed: int, *, render_mode: str | None = None) -> None:
+    def __init__(
+        self, world: Any, team: Any, seed: int, *, render_mode: str | None = None,
+        layout: Any = None,
+    ) -> None:  # fmt: skip
         import stigmergy
 
         config = resolve_world(world)
         self.specs = canonical_team(team, config.n_robots)
         self.seed = int(seed)
-        self.env = stigmergy.parallel_env(config=config, render_mode=render_mode)
+        self.env = stigmergy.parallel_env(config=config, render_mode=render_mode, world=layout)
         self.observations, infos = self.env.reset(seed=self.seed)
         self.infos = dict(infos)
         self.policies = make_policies(self.env, self.specs, self.seed, infos)
         self.manual: set[str] = set()
+        self.behaviours: dict[str, str] = {}
         self._queued: dict[str, deque[tuple[int, int]]] = {}
         self.steps = 0
         self.completed = self.truncated = False
@@ -127,6 +135,7 @@ class Session:
                 actions[robot_id] = policy.act(observation)
             labels[robot_id] = str(getattr(policy, "behaviour", ""))
         env.annotate(labels)
+        self.behaviours = labels
         self.observations, _, terminations, truncations, infos = env.step(actions)
         self.infos = dict(infos)
         self.steps += 1
