@@ -1,0 +1,146 @@
+"""``privileged_planner``: the deliberative upper bound (paper §8).
+
+"The most efficient simulation used a deliberative architecture with a full
+internal map." This baseline reads the world state (``env.state()``) every step:
+it knows every wall, obstacle, resource and robot. It fetches the nearest target
+resource by a breadth-first shortest path (8-connected: a forward move on a
+diagonal heading is one move), carries it to the nearest cell of its goal the same
+way, and repeats.
+
+In a team the paths are planned through free cells only; a robot in the way is
+waited for (a random 0–2 steps) and then planned around, treating robots as
+walls, so two planners never wait for each other for ever. A path whose target
+has gone (another robot took the resource) is replanned.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+from agents.base import PrivilegedPolicy
+from agents.odometry import DROP, FORWARD, GRAB, STAY, TURN_LEFT, readonly_actions, turn_towards
+from stigmergy.constants import HEADINGS
+
+SOLID, GOAL, FLOOR, ROBOT, CARRIED, HEADING = range(6)
+
+
+class PrivilegedPlanner(PrivilegedPolicy):
+    """Shortest-path foraging with a full map; see the module docstring.
+
+    Args:
+        patience: Steps to wait behind a robot before planning around it.
+    """
+
+    name = "privileged_planner"
+
+    def __init__(self, *, patience: int = 2) -> None:
+        super().__init__()
+        if isinstance(patience, bool) or not isinstance(patience, int) or patience < 0:
+            raise ValueError(f"patience={patience!r}: must be an integer >= 0")
+        self.patience = patience
+
+    def reset(
+        self,
+        robot_id: str,
+        observation_space: spaces.Space,
+        action_space: spaces.Space,
+        rng: np.random.Generator,
+        knowledge: Mapping[str, Any],
+    ) -> None:
+        super().reset(robot_id, observation_space, action_space, rng, knowledge)
+        self.index = int(robot_id.rsplit("_", 1)[1])
+        self.collect_type_b = bool(knowledge.get("collect_type_b", False))
+        self._actions = readonly_actions(int(knowledge.get("n_deposit_levels", 1)))
+        self._path: list[int] = []
+        self._target = -1
+        self._waited = 0
+        self._avoid_robots = False
+
+    def act(self, observation: Mapping[str, np.ndarray], state: np.ndarray) -> np.ndarray:
+        motion, self.behaviour = self._decide(observation, state)
+        return self._actions[motion][0]
+
+    def _decide(self, observation: Mapping[str, np.ndarray], state: np.ndarray) -> tuple[int, str]:
+        width = state.shape[2]
+        robots = state[ROBOT].ravel()
+        here = int(np.flatnonzero(robots == self.index + 1)[0])
+        heading = int(observation["heading"][0])
+        carrying = int(observation["carrying"][0])
+        wanted_type = 2 if self.collect_type_b and observation["stage"][0] else 1
+        floor, goal = state[FLOOR].ravel(), state[GOAL].ravel()
+        if carrying and goal[here] == carrying:
+            self._path = []
+            return DROP, "deliver"
+        if not carrying and floor[here] == wanted_type:
+            self._path = []
+            return GRAB, "grab"
+        targets = goal == carrying if carrying else floor == wanted_type
+        if not targets.any():
+            return STAY, "idle"
+        if self._path and not targets[self._target]:
+            self._path = []  # someone else took it
+        if self._path and self._path[0] == here:
+            self._path.pop(0)
+        if not self._path:
+            self._plan(state[SOLID].ravel(), robots, targets, here, width)
+            if not self._path:
+                self._avoid_robots = False
+                return (TURN_LEFT, "no path") if self.rng.random() < 0.5 else (STAY, "no path")
+        step = self._path[0]
+        d_row, d_col = step // width - here // width, step % width - here % width
+        wanted = _HEADING_OF[(d_row, d_col)]
+        label = "fetch" if not carrying else "deliver"
+        if wanted != heading:
+            return turn_towards(heading, wanted), label
+        if robots[step]:
+            self._waited += 1
+            if self._waited > self.patience + int(self.rng.integers(3)):
+                self._waited = 0
+                self._avoid_robots = True
+                self._path = []
+            return STAY, "wait"
+        self._waited = 0
+        self._avoid_robots = False
+        return FORWARD, label
+
+    def _plan(
+        self, solid: np.ndarray, robots: np.ndarray, targets: np.ndarray, start: int, width: int
+    ) -> None:
+        """Breadth-first search to the nearest target cell; sets ``_path`` (start excluded)."""
+        blocked = solid.astype(bool)
+        if self._avoid_robots:
+            blocked = blocked | (robots > 0)
+            blocked[start] = False
+        is_target = targets.tolist()
+        wall = blocked.tolist()
+        offsets = [d_row * width + d_col for d_row, d_col in _STEPS]
+        parent = {start: -1}
+        queue = deque([start])
+        found = -1
+        while queue:
+            cell = queue.popleft()
+            if is_target[cell] and cell != start:
+                found = cell
+                break
+            for offset in offsets:
+                following = cell + offset
+                if following not in parent and not wall[following]:
+                    parent[following] = cell
+                    queue.append(following)
+        path: list[int] = []
+        cell = found
+        while cell != -1 and cell != start:
+            path.append(cell)
+            cell = parent[cell]
+        path.reverse()
+        self._path = path
+        self._target = found
+
+
+_STEPS = [(int(r), int(c)) for r, c in HEADINGS]
+_HEADING_OF = {step: heading for heading, step in enumerate(_STEPS)}
