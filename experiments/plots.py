@@ -132,30 +132,41 @@ def heatmap(
 
 
 def collection_curves(results: Results, path: Path, labels: Sequence[str] | None = None) -> Path:
-    """Mean share of targets delivered against time, one curve per configuration."""
-    labels = list(labels or [p.label for p in results.study.points])
+    """Mean share of targets delivered against time, one curve per configuration: colour
+    by the last swept dimension (the team size in a scaling study), line style by the rest."""
+    study = results.study
+    points = [p for p in study.points if labels is None or p.label in labels]
+    frame = results.episodes
+    episodes = {
+        p.label: [results.records[k] for k in frame.loc[frame["label"] == p.label, "key"]]
+        for p in points
+    } if not frame.empty else {}  # fmt: skip
+    horizon = max((r.steps for rs in episodes.values() for r in rs), default=1)
+    steps = np.linspace(0, horizon, 400)
+    last = study.dims[-1] if study.dims else None
+    colours = list(dict.fromkeys(str(p.coords.get(last)) for p in points))
+    styles = list(dict.fromkeys(_series_name(p.coords, last or "") for p in points))
     figure = Figure(figsize=(7, 4.5))
     ax = figure.subplots()
-    frame = results.episodes
-    for label in labels:
-        keys = frame.loc[frame["label"] == label, "key"].tolist() if not frame.empty else []
-        if not keys:
+    for point in points:
+        records = episodes.get(point.label, [])
+        if not records:
             continue
-        records = [results.records[k] for k in keys]
-        horizon = max(r.config["max_cycles"] for r in records)
-        steps = np.linspace(0, horizon, 400)
         shares = [
             np.searchsorted([d[0] for d in r.deliveries], steps, side="right") / r.n_targets
             for r in records
         ]
-        ax.plot(steps, np.mean(shares, axis=0), label=label)
+        colour = f"C{colours.index(str(point.coords.get(last))) % 10}"
+        style = ("-", "--", ":", "-.")[styles.index(_series_name(point.coords, last or "")) % 4]
+        ax.plot(steps, np.mean(shares, axis=0), color=colour, linestyle=style, label=point.label)
     ax.set_xlabel("step")
     ax.set_ylabel("share of targets delivered (mean over seeds)")
+    ax.set_xlim(0, horizon)
     ax.set_ylim(0, 1.02)
     ax.grid(alpha=0.3)
-    if len(labels) <= 12:
+    if len(points) <= 16:
         ax.legend(fontsize=7)
-    ax.set_title(f"{results.study.name}: collection curves")
+    ax.set_title(f"{study.name}: collection curves")
     return _save(figure, path)
 
 

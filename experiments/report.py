@@ -64,6 +64,9 @@ def markdown_table(frame: pd.DataFrame, columns: Sequence[tuple[str, str]]) -> s
 
 def summary_for_display(results: Results) -> pd.DataFrame:
     table = tables.summary_table(results)
+    table["completion_rate"] = [
+        "–" if math.isnan(rate) else f"{100 * rate:.0f} %" for rate in table["completion_rate"]
+    ]
     if "steps_ci_low" in table.columns:
         table["steps_ci"] = [
             f"{_cell(lo)}–{_cell(hi)}"

@@ -20,8 +20,7 @@ from experiments.spec import Study, build_study
 
 DEFAULT_TEAMS = (1, 2, 4, 8, 16)
 DEFAULT_POLICIES = ("reactive", "stigmergic")
-DEFAULT_REPLICATES = 5
-DEFAULT_MAX_CYCLES = 6000
+DEFAULT_REPLICATES = 20
 DEFAULT_RESULTS = "results/scale"
 
 
@@ -44,8 +43,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help=f"seeds per configuration (default: {DEFAULT_REPLICATES})",
     )  # fmt: skip
     parser.add_argument(
-        "--max-cycles", type=int, default=DEFAULT_MAX_CYCLES,
-        help=f"steps before an episode is truncated (default: {DEFAULT_MAX_CYCLES})",
+        "--max-cycles", type=int, default=None,
+        help="steps before an episode is truncated (default: the world's, 20000)",
     )  # fmt: skip
     parser.add_argument("--root-seed", type=int, default=2026, help="root of the replicate seeds")
     add_world_options(parser)
@@ -84,7 +83,9 @@ def scaling_study(
 
 
 def handle(args: argparse.Namespace) -> int:
-    world = {"max_cycles": args.max_cycles} | world_params(args)
+    world = world_params(args)
+    if args.max_cycles is not None:
+        world["max_cycles"] = args.max_cycles
     study = scaling_study(
         args.teams, args.policies, replicates=args.replicates, root_seed=args.root_seed, world=world
     )
