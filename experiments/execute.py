@@ -10,9 +10,11 @@ order in which episodes finish.
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import os
 import signal
+import threading
 import traceback
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -131,7 +133,8 @@ def run_study(
             if "error" in result:
                 summary.failures.append((trial.label, trial.seed, result["error"]))
             else:
-                store.add(EpisodeRecord.from_dict(result["record"]))
+                with _ctrl_c_deferred():
+                    store.add(EpisodeRecord.from_dict(result["record"]))
                 summary.ran += 1
             bar.update(1)
     except KeyboardInterrupt:
@@ -142,6 +145,20 @@ def run_study(
             close()  # ends the backend's generator: terminates the pool, cancels Dask tasks
         bar.close()
     return summary
+
+
+@contextlib.contextmanager
+def _ctrl_c_deferred() -> Iterator[None]:
+    """Hold Ctrl-C back while an episode is committed, so it lands after the commit."""
+    block = getattr(signal, "pthread_sigmask", None)  # POSIX only
+    if block is None or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = block(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        block(signal.SIG_SETMASK, previous)
 
 
 def _progress_bar(total: int, name: str, progress: bool | None) -> Any:

@@ -13,7 +13,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "report", help="tables and plots of stored results, without running anything",
         description="Print the tables of a stored study and rewrite its figures and report.",
     )  # fmt: skip
-    parser.add_argument("results", type=Path, metavar="RESULTS", help="results folder")
+    parser.add_argument(
+        "results", type=Path, metavar="RESULTS", help="results folder (or its results.sqlite)"
+    )
     parser.add_argument("--study", default=None, help="study name or id (default: latest run)")
     parser.add_argument("--out", type=Path, default=None, help="output folder (default: RESULTS)")
     parser.add_argument("--list", action="store_true", help="list the stored studies")
@@ -35,6 +37,7 @@ def handle(args: argparse.Namespace) -> int:
         return 0
     results = load(args.results, args.study)
     print(results_text(results))
-    path = write_report(results, args.out or args.results, snapshot=args.snapshot)
+    folder = args.results.parent if args.results.suffix == ".sqlite" else args.results
+    path = write_report(results, args.out or folder, snapshot=args.snapshot)
     print(f"\nreport: {path}")
     return 0

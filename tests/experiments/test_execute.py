@@ -79,3 +79,16 @@ def test_duplicate_configurations_run_once(tmp_path, tiny_table, workers):
     study, summary, _ = run(tmp_path, table, workers=workers)
     assert len(study.trials()) == 12 and summary.total == summary.ran == 6
     assert len(load(tmp_path).episodes) == 12  # both variants see the shared episodes
+
+
+def test_progress_bar_shows_on_request_and_stays_quiet_otherwise(tmp_path, tiny_table, capsys):
+    run(tmp_path / "quiet", tiny_table, workers=1)  # progress=False
+    assert capsys.readouterr().err == ""
+    study = build_study(tiny_table)
+    with ResultStore(tmp_path / "loud") as store:
+        run_study(study, store, workers=1, progress=True)
+    err = capsys.readouterr().err
+    assert "tiny" in err and "6/6" in err and "episode" in err
+    with ResultStore(tmp_path / "auto") as store:
+        run_study(study, store, workers=1)  # progress=None: captured stderr is no terminal
+    assert capsys.readouterr().err == ""

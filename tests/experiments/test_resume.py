@@ -59,6 +59,7 @@ def test_sigkill_then_restart_loses_nothing_and_repeats_nothing(spec_file, clean
         assert sweep(spec_file, tmp_path, log).wait(timeout=120) == 0
     output = (tmp_path / "second.log").read_text()
     assert f"{48 - len(before)} run, {len(before)} already stored, 0 failed, 0 missing" in output
+    assert "episode/s" not in output and "\r" not in output  # no progress bar off a terminal
 
     after = finished_at(database)
     assert {key: after[key] for key in before} == before  # nothing finished was run again
