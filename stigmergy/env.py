@@ -51,12 +51,38 @@ from stigmergy.config import ForagingConfig
 from stigmergy.constants import N_MOTIONS
 from stigmergy.spaces import action_space, flat_space, flatten_batch, observation_space
 from stigmergy.types import COUNTERS, WorldLayout
-from stigmergy.world import Streams, World
+from stigmergy.world import ENGINES, Streams, World
 
 if TYPE_CHECKING:
     from stigmergy.viewer import Viewer
 
 OBSERVATION_FORMS = ("dict", "flat")
+
+
+def decode_actions(values: list[Any]) -> tuple[np.ndarray, np.ndarray]:
+    """(k,) int64 motions and deposit levels from integer action ids or (motion, level) pairs.
+
+    A negative id decodes to level -1, so that range checks catch it.
+
+    Raises:
+        ValueError: for values that are neither (a float that is not whole, a string).
+    """
+    raw = np.asarray(values)
+    if raw.dtype.kind == "f" and np.array_equal(raw, np.round(raw)):
+        raw = raw.astype(np.int64)
+    if raw.dtype.kind not in "iu":
+        raise ValueError(
+            f"actions must be integers or (motion, deposit_level) pairs of integers; got {values!r}"
+        )
+    if raw.ndim == 1:
+        raw = raw.astype(np.int64, copy=False)
+        return raw % N_MOTIONS, np.where(raw < 0, -1, raw // N_MOTIONS)
+    if raw.ndim == 2 and raw.shape[1] == 2:
+        raw = raw.astype(np.int64, copy=False)
+        return raw[:, 0].copy(), raw[:, 1].copy()
+    raise ValueError(
+        f"actions must be integers or (motion, deposit_level) pairs; got shape {raw.shape}"
+    )
 
 
 class ForagingParallelEnv(ParallelEnv):
@@ -76,6 +102,7 @@ class ForagingParallelEnv(ParallelEnv):
         render_mode: str | None = None,
         observation_form: str = "dict",
         world: WorldLayout | None = None,
+        engine: str = "fast",
         **world_params: Any,
     ) -> None:
         base = config if config is not None else ForagingConfig()
@@ -92,12 +119,16 @@ class ForagingParallelEnv(ParallelEnv):
             raise ValueError(
                 f"the fixed world has {len(world.robot_pos)} robots; n_robots={self.config.n_robots}"
             )
+        if engine not in ENGINES:
+            raise ValueError(f"engine={engine!r}: must be one of {ENGINES}")
+        self.engine = engine
         self.render_mode = render_mode
         self.observation_form = observation_form
         self.fixed_world = world
         self.possible_agents = [f"robot_{i}" for i in range(self.config.n_robots)]
         self.agents: list[str] = []
         self._index = {agent: i for i, agent in enumerate(self.possible_agents)}
+        self._info_keys = (*COUNTERS, "step")
         dict_space = observation_space(self.config)
         self._observation_space = flat_space(dict_space) if observation_form == "flat" else dict_space
         self._action_space = action_space(self.config)
@@ -132,7 +163,9 @@ class ForagingParallelEnv(ParallelEnv):
             episode_seed = np.random.SeedSequence()
         world_seed, next_seed = episode_seed.spawn(2)
         self._seeder = np.random.default_rng(next_seed)
-        self.world = World(self.config, Streams.from_seed_sequence(world_seed), self.fixed_world)
+        self.world = World(
+            self.config, Streams.from_seed_sequence(world_seed), self.fixed_world, self.engine
+        )
         self.agents = list(self.possible_agents)
         infos = self._infos()
         knowledge = self._knowledge()
@@ -224,68 +257,48 @@ class ForagingParallelEnv(ParallelEnv):
         if not self.agents:
             raise RuntimeError("the episode is over; call reset() to start another")
         n = self.config.n_robots
-        motion = np.zeros(n, dtype=np.int64)
-        level = np.zeros(n, dtype=np.int64)
-        if not actions:
-            return motion, level
-        for agent in actions:
-            if agent not in self._index:
+        robots = list(actions)
+        if robots == self.agents and len(robots) == n:
+            index = None  # every robot, in order: the common case
+        else:
+            for agent in robots:
                 self._check_known(agent)
-            if agent not in self.agents:
-                raise ValueError(f"{agent} has finished its episode and takes no action")
-        index = np.fromiter((self._index[a] for a in actions), dtype=np.int64, count=len(actions))
-        given = self._action_pairs(list(actions.values()))
-        bad = ~((given[:, 0] >= 0) & (given[:, 0] < N_MOTIONS))
-        bad |= ~((given[:, 1] >= 0) & (given[:, 1] < self.config.n_deposit_levels))
+                if agent not in self.agents:
+                    raise ValueError(f"{agent} has finished its episode and takes no action")
+            index = np.fromiter((self._index[a] for a in robots), dtype=np.int64, count=len(robots))
+        motion, level = decode_actions(list(actions.values()))
+        bad = (level < 0) | (level >= self.config.n_deposit_levels)
+        bad |= (motion < 0) | (motion >= N_MOTIONS)
         if bad.any():
-            agent = list(actions)[int(np.argmax(bad))]
+            agent = robots[int(np.argmax(bad))]
             raise ValueError(
                 f"action {actions[agent]!r} of {agent} is outside {self._action_space}: give "
                 f"an integer 0…{self._action_space.n - 1} or a (motion, deposit_level) pair "
                 f"with motion 0…{N_MOTIONS - 1} and level 0…{self.config.n_deposit_levels - 1}"
             )
-        motion[index], level[index] = given[:, 0], given[:, 1]
-        return motion, level
-
-    @staticmethod
-    def _action_pairs(values: list[Any]) -> np.ndarray:
-        """(k, 2) int64 (motion, level) rows from integer ids or pairs."""
-        try:
-            raw = np.asarray(values)
-            if raw.dtype.kind not in "iu" and not (
-                raw.dtype.kind == "f" and np.array_equal(raw, np.round(raw))
-            ):
-                raise TypeError(f"dtype {raw.dtype}")
-            raw = raw.astype(np.int64)
-        except (TypeError, ValueError) as error:
-            raise ValueError(
-                f"actions must be integers or (motion, deposit_level) pairs: {error}"
-            ) from None
-        if raw.ndim == 1:
-            level, motion = np.divmod(raw, N_MOTIONS)
-            # A negative id must not wrap into a valid motion.
-            level[raw < 0] = -1
-            return np.stack([motion, level], axis=1)
-        if raw.ndim == 2 and raw.shape[1] == 2:
-            return raw
-        raise ValueError(f"actions must be integers or (motion, deposit_level) pairs; got shape {raw.shape}")
+        if index is None:
+            return motion, level
+        every_motion = np.zeros(n, dtype=np.int64)
+        every_level = np.zeros(n, dtype=np.int64)
+        every_motion[index], every_level[index] = motion, level
+        return every_motion, every_level
 
     def _observations(self) -> dict[str, Any]:
         batch = self._require_world().observe()
+        agents = self.possible_agents
         if self.observation_form == "flat":
-            flat = flatten_batch(batch)
-            return {agent: flat[i] for i, agent in enumerate(self.possible_agents)}
-        return {
-            agent: {key: value[i] for key, value in batch.items()}
-            for i, agent in enumerate(self.possible_agents)
-        }
+            return dict(zip(agents, flatten_batch(batch), strict=True))
+        keys = tuple(batch)
+        # Splitting each batch into rows in C is much cheaper than indexing per robot.
+        rows = zip(*(list(batch[key]) for key in keys), strict=True)
+        return {agent: dict(zip(keys, row, strict=True)) for agent, row in zip(agents, rows, strict=True)}
 
     def _infos(self) -> dict[str, dict]:
         state = self._require_world().state
-        counters = state.counters.tolist()
+        keys, step = self._info_keys, state.step
         return {
-            agent: {**dict(zip(COUNTERS, counters[i], strict=True)), "step": state.step}
-            for i, agent in enumerate(self.possible_agents)
+            agent: dict(zip(keys, [*row, step], strict=True))
+            for agent, row in zip(self.possible_agents, state.counters.tolist(), strict=True)
         }
 
     def _knowledge(self) -> dict[str, Any]:

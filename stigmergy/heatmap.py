@@ -20,7 +20,7 @@ RAMP_RGB = np.array(
     [(255, 240, 150), (253, 174, 60), (240, 90, 40), (190, 20, 60), (90, 10, 90)], dtype=np.float64
 )
 #: Opacity of the faintest pheromone and of the strongest.
-MIN_ALPHA, MAX_ALPHA = 0.45, 0.9
+MIN_ALPHA, MAX_ALPHA = 0.3, 0.9
 
 
 def scale_bounds(

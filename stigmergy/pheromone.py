@@ -80,8 +80,9 @@ class PheromonePhysics:
         interior = ~solid[1:-1, 1:-1]
         kept = 1.0 - diffusion_rate * free_neighbours(solid)[1:-1, 1:-1] / 8
         # Evaporation and the obstacle mask fold into the weights of the stencil.
-        self._keep = np.where(interior, kept * decay, 0.0).astype(np.float32)
-        self._share = np.where(interior, diffusion_rate / 8 * decay, 0.0).astype(np.float32)
+        #: (H-2, W-2) float32 weights of a cell's own value and of each neighbour's.
+        self.keep = np.where(interior, kept * decay, 0.0).astype(np.float32)
+        self.share = np.where(interior, diffusion_rate / 8 * decay, 0.0).astype(np.float32)
         self.floor = np.float32(floor)
         self._scratch: np.ndarray | None = None
 
@@ -97,9 +98,9 @@ class PheromonePhysics:
         np.add(acc, fields[:, 2:, :-2], out=acc)
         np.add(acc, fields[:, 2:, 1:-1], out=acc)
         np.add(acc, fields[:, 2:, 2:], out=acc)
-        np.multiply(acc, self._share, out=acc)
+        np.multiply(acc, self.share, out=acc)
         centre = fields[:, 1:-1, 1:-1]
-        np.multiply(centre, self._keep, out=centre)
+        np.multiply(centre, self.keep, out=centre)
         np.add(centre, acc, out=centre)
         centre[centre < self.floor] = 0.0
 

@@ -153,7 +153,6 @@ def pheromone_window(state: WorldState, radius: int) -> tuple[np.ndarray, np.nda
     n, side = state.n_robots, 2 * radius + 1
     every = state.pheromone[:, rows, cols]  # (fields, n, k²)
     own = every[np.arange(n), np.arange(n)]
-    others = every.sum(axis=0, dtype=np.float32) - own
-    # Subtraction can leave tiny negatives where others are zero.
-    np.maximum(others, 0.0, out=others)
+    every[np.arange(n), np.arange(n)] = 0.0  # a fresh gather: leave each robot's own out
+    others = every.sum(axis=0, dtype=np.float64).astype(np.float32)
     return own.reshape(n, side, side), others.reshape(n, side, side)

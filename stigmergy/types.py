@@ -92,5 +92,5 @@ class WorldState:
         return np.where(load >= 0, self.resource_type[np.maximum(load, 0)], 0).astype(np.int64)
 
     def delivered(self, resource_type: int) -> int:
-        mask = (self.resource_status == DELIVERED) & (self.resource_type == resource_type)
-        return int(np.count_nonzero(mask))
+        """Resources of ``resource_type`` (1 A, 2 B) delivered so far, by all robots."""
+        return int(self.counters[:, DELIVERIES_A + resource_type - 1].sum())

@@ -92,8 +92,8 @@ def import_pygame() -> Any:
 
 
 def default_cell_px(config: ForagingConfig) -> int:
-    """Pixels per cell so that the map is about 640 px on its longer side (6 to 32)."""
-    return max(6, min(32, 640 // (max(config.width, config.height) + 2)))
+    """Pixels per cell so that the map is about 720 px on its longer side (6 to 32)."""
+    return max(6, min(32, 720 // (max(config.width, config.height) + 2)))
 
 
 class Viewer:
@@ -287,7 +287,7 @@ class Viewer:
             centre = (left + c / 2, top + c / 2)
             self._draw_robot(centre, c, robot_rgb(i), heading, int(carried[i]))
             if i == self.selected:
-                pygame.draw.rect(self.surface, SOLID_RGB, (left, top, c, c), max(1, c // 12))
+                pygame.draw.rect(self.surface, SOLID_RGB, (left, top, c, c), 1 + (c >= 10))
 
     def _draw_robot(
         self,
@@ -299,10 +299,9 @@ class Viewer:
     ) -> None:
         """A disc with a line towards ``heading`` and, if it carries, a square of its load."""
         pygame = self._pygame
-        radius = 0.42 * size
+        radius = 0.45 * size
         pygame.draw.circle(self.surface, rgb, centre, radius)
-        if size >= 10:
-            pygame.draw.circle(self.surface, SOLID_RGB, centre, radius, 1)
+        pygame.draw.circle(self.surface, SOLID_RGB, centre, radius, 1 + (size >= 24))
         d_row, d_col = HEADINGS[heading]
         norm = math.hypot(d_row, d_col)
         reach = size / 2 - 1  # to the cell's edge, not into the next cell

@@ -6,6 +6,11 @@
 
 and :meth:`World.observe` reads every sensor of every robot at once afterwards
 (the paper's "centralised sensor updates"), so no robot acts on stale readings.
+
+Two engines compute the same thing: ``"fast"`` runs the compiled kernels of
+:mod:`stigmergy.kernels`, ``"reference"`` the numpy functions of
+:mod:`stigmergy.dynamics`, :mod:`stigmergy.pheromone` and :mod:`stigmergy.sensors`,
+which define the world and against which the kernels are tested.
 """
 
 from __future__ import annotations
@@ -14,8 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from stigmergy import sensors
+from stigmergy import kernels, sensors
 from stigmergy.config import ForagingConfig
+from stigmergy.constants import COLOUR_FULL_SCALE, COLOUR_SIGNATURES
 from stigmergy.dynamics import StepEvents, apply_motions, initial_state, targets_left
 from stigmergy.dynamics import type_b_is_target
 from stigmergy.generator import generate_layout
@@ -38,6 +44,11 @@ class Streams:
         return cls(world=world, sensors=noise, tie_break=tie_break)
 
 
+ENGINES = ("fast", "reference")
+_NO_PRIORITY = np.empty(0, dtype=np.int64)
+_NO_NOISE = np.empty((0, 9), dtype=np.float64)
+
+
 class World:
     """The state of one episode and the models that advance it.
 
@@ -45,11 +56,19 @@ class World:
         config: World parameters.
         streams: Random streams of the episode.
         layout: A fixed layout to start from; generated from ``streams.world`` if None.
+        engine: ``"fast"`` (compiled kernels) or ``"reference"`` (numpy).
     """
 
     def __init__(
-        self, config: ForagingConfig, streams: Streams, layout: WorldLayout | None = None
+        self,
+        config: ForagingConfig,
+        streams: Streams,
+        layout: WorldLayout | None = None,
+        engine: str = "fast",
     ) -> None:
+        if engine not in ENGINES:
+            raise ValueError(f"engine={engine!r}: must be one of {ENGINES}")
+        self.engine = engine
         self.config = config
         self.streams = streams
         self.layout = layout if layout is not None else generate_layout(config, streams.world)
@@ -62,6 +81,17 @@ class World:
             config.pheromone_floor,
         )
         self._refresh_heat()
+        self._claim = np.full(self.state.solid.size, -1, dtype=np.int64)
+        side = 2 * config.pheromone_radius + 1
+        span = tuple(range(-config.pheromone_radius, config.pheromone_radius + 1))
+        self._offsets = (
+            sensors.egocentric_offsets(tuple(range(1, config.laser_range + 1)), (0,)),
+            sensors.egocentric_offsets(tuple(range(sensors.THERMAL_DEPTH, 0, -1)), (-1, 0, 1)),
+            sensors._thermal_sightlines(),
+            sensors.egocentric_offsets(span[::-1], span),
+        )
+        self._window = side
+        self._deposit_unit = np.float32(config.deposit_unit)
 
     def step(self, motion: np.ndarray, deposit_level: np.ndarray) -> StepEvents:
         """Advance one step.
@@ -70,6 +100,8 @@ class World:
             motion: (n,) int64 motions.
             deposit_level: (n,) int64 deposit levels, 0 … n_deposit_levels − 1.
         """
+        if self.engine == "fast":
+            return self._step_fast(motion, deposit_level)
         events = apply_motions(self.state, self.config, motion, self.streams.tie_break)
         if events.floor_changed:
             self._refresh_heat()
@@ -78,8 +110,73 @@ class World:
         self.physics.step(self.state.pheromone)
         return events
 
+    def _step_fast(self, motion: np.ndarray, deposit_level: np.ndarray) -> StepEvents:
+        state, config = self.state, self.config
+        rewards = np.empty(state.n_robots, dtype=np.float32)
+        arrays = (
+            state.solid, state.goal, state.floor, state.occupancy, state.resource_type,
+            state.resource_status, state.robot_pos, state.robot_heading, state.robot_load,
+            state.counters, state.blocked, motion,
+        )  # fmt: skip
+        type_b = config.collect_type_b and type_b_is_target(state, config)
+        changed = kernels.step_robots(*arrays, _NO_PRIORITY, type_b, rewards, self._claim)
+        if changed == kernels.NEEDS_PRIORITY:
+            # Drawn exactly when the reference draws it, so both engines agree.
+            priority = self.streams.tie_break.permutation(state.n_robots)
+            changed = kernels.step_robots(*arrays, priority, type_b, rewards, self._claim)
+        state.step += 1
+        if changed:
+            self._refresh_heat()
+        physics = self.physics
+        kernels.deposit_and_diffuse(
+            state.pheromone, state.robot_pos, deposit_level, self._deposit_unit,
+            physics.keep, physics.share, physics.floor,
+        )  # fmt: skip
+        return StepEvents(rewards=rewards, floor_changed=bool(changed))
+
+    def _observe_fast(self) -> dict[str, np.ndarray]:
+        state, config, rng = self.state, self.config, self.streams.sensors
+        n, side = state.n_robots, self._window
+        # Drawn in the reference's order: colour first, then thermal.
+        colour_noise = rng.normal(0.0, config.colour_noise * COLOUR_FULL_SCALE, size=(n, 2))
+        if config.thermal_noise:
+            thermal_noise = rng.uniform(
+                1.0 - config.thermal_noise, 1.0 + config.thermal_noise, size=(n, 9)
+            )
+        else:
+            thermal_noise = _NO_NOISE
+        empty = np.empty
+        laser, heading, carrying, blocked = (empty((n, 1), dtype=np.int64) for _ in range(4))
+        colour = empty((n, 2), dtype=np.float32)
+        heat = empty((n, 3, 3), dtype=np.float32)
+        own = empty((n, side, side), dtype=np.float32)
+        others = empty((n, side, side), dtype=np.float32)
+        kernels.read_sensors(
+            state.solid, state.occupancy, state.floor, state.goal, state.resource_type,
+            state.heat, state.pheromone, state.robot_pos, state.robot_heading,
+            state.robot_load, state.blocked, *self._offsets, COLOUR_SIGNATURES,
+            colour_noise, thermal_noise, laser, colour, heat.reshape(n, 9), heading,
+            carrying, blocked, own.reshape(n, -1), others.reshape(n, -1),
+        )  # fmt: skip
+        stage = np.zeros((n, 1), dtype=np.int64)
+        if config.collect_type_b and type_b_is_target(state, config):
+            stage += 1
+        return {
+            "laser": laser,
+            "colour": colour,
+            "thermal": heat,
+            "heading": heading,
+            "carrying": carrying,
+            "blocked": blocked,
+            "stage": stage,
+            "pheromone_own": own,
+            "pheromone_others": others,
+        }
+
     def observe(self) -> dict[str, np.ndarray]:
         """Every robot's sensor readings, one row per robot, in fresh arrays."""
+        if self.engine == "fast":
+            return self._observe_fast()
         state, config, rng = self.state, self.config, self.streams.sensors
         n = state.n_robots
         own, others = sensors.pheromone_window(state, config.pheromone_radius)

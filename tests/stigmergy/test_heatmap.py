@@ -62,7 +62,7 @@ def test_stronger_pheromone_is_darker_and_faint_pheromone_is_plain_to_see():
     image = heatmap.overlay(white, field, LOW, HIGH).astype(int)
     brightness = image.sum(axis=-1)[0]
     assert (np.diff(brightness) < 0).all()
-    assert (255 - image[0, 0]).max() >= 40  # the faintest trace still shifts a channel by 40+
+    assert (255 - image[0, 0]).max() >= 30  # the faintest trace still shifts a channel by 30+
 
 
 def test_colour_bar_matches_overlay_over_the_floor():

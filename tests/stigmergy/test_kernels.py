@@ -1,0 +1,120 @@
+"""The compiled engine equals the numpy reference, step for step."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import stigmergy
+from stigmergy import kernels
+from stigmergy.pheromone import PheromonePhysics, step_reference
+
+FLOATS = ("colour", "thermal", "pheromone_own", "pheromone_others")
+
+
+def assert_observations_match(fast, reference):
+    for robot in fast:
+        for key, value in fast[robot].items():
+            expected = reference[robot][key]
+            assert value.dtype == expected.dtype and value.shape == expected.shape, key
+            if key in FLOATS:
+                np.testing.assert_allclose(value, expected, rtol=1e-6, atol=1e-7, err_msg=key)
+            else:
+                np.testing.assert_array_equal(value, expected, err_msg=key)
+
+
+@settings(max_examples=10, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    n_robots=st.sampled_from([1, 2, 5, 16]),
+    layout=st.sampled_from(["uniform", "clustered"]),
+    n_obstacles=st.integers(0, 6),
+    collect_type_b=st.booleans(),
+    radius=st.integers(0, 2),
+)
+def test_fast_engine_equals_reference_over_an_episode(
+    seed, n_robots, layout, n_obstacles, collect_type_b, radius
+):
+    params = dict(n_robots=n_robots, width=18, height=14, n_obstacles=n_obstacles,
+                  obstacle_size=2, n_type_a=6, n_type_b=3, goal_length=4, layout=layout,
+                  n_clusters=2, cluster_radius=2, collect_type_b=collect_type_b,
+                  pheromone_radius=radius, diffusion_rate=0.2, evaporation_rate=0.02,
+                  max_cycles=300)
+    fast = stigmergy.parallel_env(engine="fast", **params)
+    reference = stigmergy.parallel_env(engine="reference", **params)
+    obs_f, _ = fast.reset(seed=seed)
+    obs_r, _ = reference.reset(seed=seed)
+    assert_observations_match(obs_f, obs_r)
+    rng = np.random.default_rng(seed)
+    n_actions = fast.action_space("robot_0").n
+    while fast.agents:
+        # Grab and drop often, and crowd the robots, so that every rule is exercised.
+        actions = {a: int(rng.choice([1, 1, 4, 5, int(rng.integers(n_actions))]))
+                   for a in fast.agents}
+        out_f, out_r = fast.step(actions), reference.step(dict(actions))
+        assert_observations_match(out_f[0], out_r[0])
+        assert out_f[1:] == out_r[1:]  # rewards, terminations, truncations, infos
+        sf, sr = fast.world.state, reference.world.state
+        for name in ("floor", "occupancy", "robot_pos", "robot_heading", "robot_load",
+                     "resource_status", "counters", "blocked"):
+            np.testing.assert_array_equal(getattr(sf, name), getattr(sr, name), err_msg=name)
+        np.testing.assert_allclose(sf.pheromone, sr.pheromone, rtol=1e-6, atol=1e-7)
+        np.testing.assert_array_equal(sf.heat, sr.heat)
+    assert not reference.agents
+
+
+def test_conflicts_use_the_same_tie_breaks_on_both_engines():
+    params = dict(n_robots=40, width=10, height=10, n_obstacles=0, n_type_a=3, n_type_b=0,
+                  goal_length=3, max_cycles=200)
+    fast = stigmergy.parallel_env(engine="fast", **params)
+    reference = stigmergy.parallel_env(engine="reference", **params)
+    fast.reset(seed=3), reference.reset(seed=3)
+    blocked = 0
+    for _ in range(200):
+        actions = dict.fromkeys(fast.agents, 1)  # everyone forward: many conflicts
+        out_f, out_r = fast.step(actions), reference.step(actions)
+        np.testing.assert_array_equal(fast.world.state.robot_pos, reference.world.state.robot_pos)
+        blocked += sum(o["blocked"][0] for o in out_f[0].values())
+    assert blocked > 100
+
+
+@pytest.mark.parametrize("shape", [(1, 5, 5), (3, 12, 9), (8, 52, 52)])
+def test_pheromone_kernel_equals_scipy_reference(shape):
+    rng = np.random.default_rng(sum(shape))
+    solid = rng.random(shape[1:]) < 0.15
+    solid[[0, -1], :] = solid[:, [0, -1]] = True
+    fields = (rng.random(shape) * 10 * ~solid).astype(np.float32)
+    fields[rng.random(shape) < 0.5] = 0.0
+    physics = PheromonePhysics(solid, 0.3, 0.05, 1e-3)
+    expected = step_reference(fields, solid, 0.3, 0.05, 1e-3)
+    robot_pos = np.argwhere(~solid)[: shape[0]]
+    levels = np.zeros(shape[0], dtype=np.int64)
+    work = fields.copy()
+    kernels.deposit_and_diffuse(work, robot_pos, levels, np.float32(1.0), physics.keep,
+                                physics.share, physics.floor)
+    borderline = np.isclose(expected, 1e-3, rtol=1e-5)
+    assert np.all((np.abs(work - expected) <= 1e-6 * expected.max()) | borderline)
+    # And the numpy fast path gives the same floats as the kernel.
+    numpy_path = fields.copy()
+    physics.step(numpy_path)
+    np.testing.assert_allclose(work, numpy_path, rtol=1e-6, atol=1e-7)
+
+
+def test_unknown_engine_is_an_error():
+    with pytest.raises(ValueError, match="engine"):
+        stigmergy.parallel_env(engine="gpu")
+
+
+def test_many_robots_sum_the_other_fields_like_the_reference():
+    # 60 robots × 9 window cells > 12 × 12 cells: the kernel sums whole fields.
+    params = dict(n_robots=60, width=10, height=10, n_obstacles=0, n_type_a=3, n_type_b=0,
+                  goal_length=3, diffusion_rate=0.5, evaporation_rate=0.0, max_cycles=50)
+    fast = stigmergy.parallel_env(engine="fast", **params)
+    reference = stigmergy.parallel_env(engine="reference", **params)
+    fast.reset(seed=1), reference.reset(seed=1)
+    rng = np.random.default_rng(1)
+    for _ in range(30):
+        actions = {a: int(rng.integers(24)) for a in fast.agents}
+        out_f, out_r = fast.step(actions), reference.step(actions)
+        assert_observations_match(out_f[0], out_r[0])
+    assert out_f[0]["robot_0"]["pheromone_others"].sum() > 0
