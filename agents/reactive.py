@@ -365,16 +365,16 @@ class ReactivePolicy(Policy):
 
     def _find_goal(self) -> tuple[int, str]:
         here = (self.row, self.col)
+        if self.phase == FIND_GOAL and self.surface == Surface.GOAL_A:
+            self.goal_origin = here
+            self.phase = LAP
+            self._lap_start = self.steps
         if self.carrying == 1 and self.surface == Surface.GOAL_A:
             self.watchdog.progress()
             return DROP, "detect goal: drop"
         if not self.carrying and self.surface == Surface.TYPE_A:
             self.watchdog.progress()
             return GRAB, "detect reward: grab"
-        if self.phase == FIND_GOAL and self.surface == Surface.GOAL_A:
-            self.goal_origin = here
-            self.phase = LAP
-            self._lap_start = self.steps
         if self.phase == LAP and self._lap_complete(here):
             self._start_foraging()
             return self._decide()

@@ -1,0 +1,289 @@
+"""The reactive robot's behaviours, each on a hand-built world, and whole episodes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import agents
+import stigmergy
+from agents.odometry import FORWARD, TURN_LEFT, TURN_RIGHT
+from agents.reactive import FORAGE, ReactivePolicy
+from agents.sweep import Bounds
+from stigmergy.fixtures import world_from_ascii
+
+from .conftest import LoopMonitor, run
+
+def _true_position(env, index=0):
+    row, col = env.world.state.robot_pos[index]
+    return int(row), int(col)
+
+
+@pytest.mark.parametrize("heading", [0, 2, 4, 6])
+def test_wall_follower_finds_the_goal_from_every_start_heading(heading):
+    config, world = world_from_ascii(
+        """
+        ##########
+        #........#
+        #........#
+        #...##..A#
+        #...##..A#
+        #..0....A#
+        #........#
+        #..a....a#
+        ##########
+        """,
+        headings={0: heading},
+    )
+    found = {}
+
+    def watch(episode, _):
+        policy = episode.policies["robot_0"]
+        if policy.goal_origin is not None and "cell" not in found:
+            found["cell"] = _true_position(episode.env)
+            found["step"] = episode.steps
+
+    run("reactive", config=config, world=world, max_steps=200, on_step=watch)
+    assert "cell" in found, "the goal was never found"
+    assert world.goal[found["cell"]] == 1
+    assert found["step"] < 60
+
+
+def _forager(art, known_goal, **params):
+    """A reactive policy past its lap: it knows the goal cells and the arena."""
+    config, world = world_from_ascii(art)
+    env = stigmergy.parallel_env(config=config, world=world)
+    observations, infos = env.reset(seed=0)
+    policy = ReactivePolicy(**params)
+    policy.reset(
+        "robot_0", env.observation_space("robot_0"), env.action_space("robot_0"),
+        np.random.default_rng(0), infos["robot_0"],
+    )
+    start = _true_position(env)
+    to_odometry = lambda cell: (cell[0] - start[0], cell[1] - start[1])  # noqa: E731
+    interior = np.argwhere(~world.solid)
+    low, high = interior.min(axis=0), interior.max(axis=0)
+    policy.phase = FORAGE
+    policy.goal_cells[1] = {to_odometry(c) for c in known_goal}
+    policy.goal_origin = to_odometry(known_goal[0])
+    policy.bounds = Bounds(*to_odometry(low), *to_odometry(high))
+    policy._bbox = [policy.bounds.row_min, policy.bounds.row_max,
+                    policy.bounds.col_min, policy.bounds.col_max]
+    return env, policy, observations["robot_0"]
+
+
+def test_avoidance_gets_round_a_4x4_obstacle_between_robot_and_goal():
+    art = """
+        ##############
+        #............#
+        #............#
+        #....v.......#
+        #....a.......#
+        #............#
+        #...####.....#
+        #...####.....#
+        #...####.....#
+        #...####.....#
+        #............#
+        #....AA......#
+        ##############
+    """
+    env, policy, observation = _forager(art, [(11, 5), (11, 6)])
+    seen = []
+    for _ in range(120):
+        observation, _, terminations, _, _ = env.step({"robot_0": policy.act(observation)})
+        observation = observation["robot_0"]
+        seen.append(policy.behaviour)
+        if terminations["robot_0"]:
+            break
+    assert terminations["robot_0"], f"not delivered; behaviours {sorted(set(seen))}"
+    assert "avoid obstacle" in seen
+    assert "move to goal" in seen
+    assert policy.watchdog.detections == 0
+
+
+class Clumsy(ReactivePolicy):
+    """A reactive robot that now and then moves forward blindly, into walls and robots."""
+
+    def _decide(self):
+        motion, label = super()._decide()
+        if self.rng.random() < 0.25:
+            return FORWARD, "blind forward"
+        return motion, label
+
+
+def test_dead_reckoning_stays_exact_across_blocked_moves():
+    config, world = world_from_ascii(
+        """
+        ############
+        #..........#
+        #.0..1.....#
+        #......2...#
+        #...##....A#
+        #.3.##..a.A#
+        #.....a.a.A#
+        ############
+        """,
+        headings={0: 2, 1: 6, 2: 4, 3: 0},
+    )
+    starts = [tuple(p) for p in world.robot_pos.tolist()]
+    # A policy updates its reckoning when it reads the next observation, so after
+    # step k it still believes where its robot was after step k - 1.
+    previous = list(starts)
+    errors = []
+
+    def check(episode, _):
+        for index, robot_id in enumerate(episode.env.possible_agents):
+            believed = episode.policies[robot_id].position
+            row, col = previous[index]
+            if believed != (row - starts[index][0], col - starts[index][1]):
+                errors.append((episode.steps, robot_id))
+            previous[index] = _true_position(episode.env, index)
+
+    episode = run(
+        [Clumsy(), Clumsy(), Clumsy(), ReactivePolicy()], config=config, world=world,
+        max_steps=600, on_step=check,
+    )
+    assert episode.total("blocked_moves") > 20
+    assert errors == []
+
+
+def _observation(thermal, heading=0, laser=6):
+    return {
+        "laser": np.array([laser]),
+        "colour": np.zeros(2, dtype=np.float32),
+        "thermal": np.asarray(thermal, dtype=np.float32),
+        "heading": np.array([heading]),
+        "carrying": np.array([0]),
+        "blocked": np.array([0]),
+        "stage": np.array([0]),
+        "pheromone_own": np.zeros((3, 3), dtype=np.float32),
+        "pheromone_others": np.zeros((3, 3), dtype=np.float32),
+    }
+
+
+def _fresh_forager():
+    art = """
+        ##########
+        #.......a#
+        #........#
+        #...^....#
+        #........#
+        #........#
+        #AAA.....#
+        ##########
+    """
+    _, policy, _ = _forager(art, [(6, 1), (6, 2), (6, 3)])
+    return policy
+
+
+def _motion(policy, thermal):
+    return int(policy.act(_observation(thermal))[0])
+
+
+def test_thermal_rule_heads_for_the_hotter_column():
+    policy = _fresh_forager()
+    assert _motion(policy, [[0.1, 0.5, 0.1], [0.1, 0.6, 0.1], [0.1, 0.7, 0.1]]) == FORWARD
+    assert policy.behaviour == "detect object: approach heat"
+
+    # Left column hottest, its far row hotter than its near row: forward, then a 90° left.
+    policy = _fresh_forager()
+    left_far = [[0.6, 0.2, 0.0], [0.5, 0.2, 0.0], [0.4, 0.2, 0.0]]
+    assert _motion(policy, left_far) == FORWARD
+    assert policy.behaviour == "detect object: forward, then turn"
+    assert [_motion(policy, left_far), _motion(policy, left_far)] == [TURN_LEFT, TURN_LEFT]
+
+    policy = _fresh_forager()
+    right_far = [[0.0, 0.2, 0.6], [0.0, 0.2, 0.5], [0.0, 0.2, 0.4]]
+    assert _motion(policy, right_far) == FORWARD
+    assert [_motion(policy, right_far), _motion(policy, right_far)] == [TURN_RIGHT, TURN_RIGHT]
+
+
+def test_thermal_rule_turns_sharply_when_the_nearest_row_is_hottest():
+    for thermal, turn in (
+        ([[0.3, 0.1, 0.0], [0.5, 0.2, 0.0], [0.8, 0.3, 0.0]], TURN_LEFT),
+        ([[0.0, 0.1, 0.3], [0.0, 0.2, 0.5], [0.0, 0.3, 0.8]], TURN_RIGHT),
+    ):
+        policy = _fresh_forager()
+        assert _motion(policy, thermal) == turn  # at once, no forward move first
+        assert policy.behaviour == "detect object: sharp turn"
+        assert _motion(policy, thermal) == turn  # the second half of the 90° turn
+
+
+def test_a_cell_hot_enough_for_a_resource_becomes_the_target():
+    policy = _fresh_forager()
+    # A resource on the cell one ahead and one to the left.
+    assert _motion(policy, [[0.2, 0.2, 0.0], [0.5, 0.5, 0.1], [1.0, 0.8, 0.3]]) == FORWARD
+    row, col = policy.position
+    assert policy.heat_target == (row - 1, col - 1)
+
+
+def test_known_type_b_heat_is_discounted():
+    policy = _fresh_forager()
+    row, col = policy.position
+    policy.known_b.add((row - 2, col - 1))  # a type B two ahead, one left
+    heat_of_b = [[0.8, 0.72, 0.55], [1.0, 0.8, 0.55], [0.8, 0.72, 0.55]]
+    policy.act(_observation(heat_of_b))
+    assert policy.heat_target is None
+    assert not policy.behaviour.startswith("detect object")
+
+
+def test_paper_world_is_cleared_by_one_robot():
+    for seed in range(10):
+        episode = run("reactive", seed=seed)
+        assert episode.completed, f"seed {seed}: {episode.delivered} of 20 delivered"
+
+
+def test_staged_mode_collects_type_b_after_all_of_a():
+    episode = run(
+        "reactive", seed=3, width=20, height=20, n_type_a=5, n_type_b=3, n_obstacles=1,
+        goal_length=5, collect_type_b=True, max_cycles=6000,
+    )
+    assert episode.completed
+    assert episode.total("deliveries_b") == 3
+
+
+# A world whose heat the column rule alone circles for ever (found by search: the
+# one resource left sits where obstacles shadow its gradient).
+LOOP_WORLD = dict(width=20, height=20, n_type_a=8, n_type_b=4, n_obstacles=2, goal_length=5)
+LOOP_SEED = 25
+
+
+def test_watchdog_gets_the_robot_out_of_a_loop_that_otherwise_persists():
+    stuck_without = LoopMonitor()
+    without = run(
+        {"policy": "reactive", "watchdog": False}, seed=LOOP_SEED, max_steps=3000,
+        on_step=stuck_without, **LOOP_WORLD,
+    )
+    assert not without.completed
+    assert stuck_without.stuck, "without the watchdog the robot should be caught in a loop"
+
+    stuck_with = LoopMonitor()
+    with_watchdog = run(
+        "reactive", seed=LOOP_SEED, max_steps=3000, on_step=stuck_with, **LOOP_WORLD
+    )
+    assert with_watchdog.completed
+    assert stuck_with.stuck == []
+    assert with_watchdog.policies["robot_0"].watchdog.detections >= 1
+
+
+@pytest.mark.parametrize("policy", ["reactive", "stigmergic"])
+@pytest.mark.parametrize("n_robots", [1, 2, 4, 8])
+def test_no_robot_ends_in_a_loop(policy, n_robots):
+    for seed in range(5):
+        monitor = LoopMonitor()
+        episode = run(
+            policy, seed=seed, n_robots=n_robots, width=16, height=16, n_type_a=6,
+            n_type_b=3, n_obstacles=1, goal_length=4, max_cycles=4000, on_step=monitor,
+        )
+        assert episode.completed, f"seed {seed}: {episode.delivered} of 6"
+        assert monitor.stuck == [], f"seed {seed}: stuck {monitor.stuck}"
+
+
+def test_parameters_are_validated_with_their_names():
+    with pytest.raises(ValueError, match="waypoint_step"):
+        ReactivePolicy(waypoint_step=0)
+    with pytest.raises(ValueError, match="watchdog"):
+        ReactivePolicy(watchdog="yes")
+    with pytest.raises(ValueError, match="bad parameters"):
+        agents.make("reactive", lane_width=3)
