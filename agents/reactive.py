@@ -154,8 +154,8 @@ class ReactivePolicy(Policy):
         self.use_watchdog = watchdog
         self.watchdog_repeats = _check_int("watchdog_repeats", watchdog_repeats, 2)
         self.watchdog_window = _check_int("watchdog_window", watchdog_window, self.watchdog_repeats)
-        self.lane_spacing = None if lane_spacing is None else _check_int(
-            "lane_spacing", lane_spacing, 1
+        self.lane_spacing = (
+            None if lane_spacing is None else _check_int("lane_spacing", lane_spacing, 1)
         )
         self.waypoint_step = _check_int("waypoint_step", waypoint_step, 1)
         self.resource_heat = _check_float("resource_heat", resource_heat, 0.0)

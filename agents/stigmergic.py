@@ -72,14 +72,16 @@ class StigmergicPolicy(ReactivePolicy):
     ) -> None:
         super().__init__(**reactive)
         self.travel_level = _check_int("travel_level", travel_level, 0)
-        self.trail_level = None if trail_level is None else _check_int(
-            "trail_level", trail_level, 0
+        self.trail_level = (
+            None if trail_level is None else _check_int("trail_level", trail_level, 0)
         )
         self.follow_threshold = _check_float("follow_threshold", follow_threshold, 0.0)
         self.follow_ratio = _check_float("follow_ratio", follow_ratio, 0.0, 1.0)
         self.avoid_threshold = _check_float("avoid_threshold", avoid_threshold, 0.0)
-        self.own_avoid_threshold = None if own_avoid_threshold is None else _check_float(
-            "own_avoid_threshold", own_avoid_threshold, 0.0
+        self.own_avoid_threshold = (
+            None
+            if own_avoid_threshold is None
+            else _check_float("own_avoid_threshold", own_avoid_threshold, 0.0)
         )
 
     def reset(
@@ -183,4 +185,3 @@ class StigmergicPolicy(ReactivePolicy):
             own = self._window("pheromone_own")
             return own[centre - 1][centre] >= self.own_avoid_threshold
         return False
-

@@ -48,7 +48,10 @@ def run(
     for index, robot_id in enumerate(ids):
         rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(1, index)))
         policies[robot_id].reset(
-            robot_id, env.observation_space(robot_id), env.action_space(robot_id), rng,
+            robot_id,
+            env.observation_space(robot_id),
+            env.action_space(robot_id),
+            rng,
             infos[robot_id],
         )
     episode = Episode(env=env, policies=policies, infos=infos)

@@ -14,6 +14,7 @@ from stigmergy.fixtures import world_from_ascii
 
 from .conftest import LoopMonitor, run
 
+
 def _true_position(env, index=0):
     row, col = env.world.state.robot_pos[index]
     return int(row), int(col)
@@ -56,8 +57,11 @@ def _forager(art, known_goal, **params):
     observations, infos = env.reset(seed=0)
     policy = ReactivePolicy(**params)
     policy.reset(
-        "robot_0", env.observation_space("robot_0"), env.action_space("robot_0"),
-        np.random.default_rng(0), infos["robot_0"],
+        "robot_0",
+        env.observation_space("robot_0"),
+        env.action_space("robot_0"),
+        np.random.default_rng(0),
+        infos["robot_0"],
     )
     start = _true_position(env)
     to_odometry = lambda cell: (cell[0] - start[0], cell[1] - start[1])  # noqa: E731
@@ -67,8 +71,12 @@ def _forager(art, known_goal, **params):
     policy.goal_cells[1] = {to_odometry(c) for c in known_goal}
     policy.goal_origin = to_odometry(known_goal[0])
     policy.bounds = Bounds(*to_odometry(low), *to_odometry(high))
-    policy._bbox = [policy.bounds.row_min, policy.bounds.row_max,
-                    policy.bounds.col_min, policy.bounds.col_max]
+    policy._bbox = [
+        policy.bounds.row_min,
+        policy.bounds.row_max,
+        policy.bounds.col_min,
+        policy.bounds.col_max,
+    ]
     return env, policy, observations["robot_0"]
 
 
@@ -141,8 +149,11 @@ def test_dead_reckoning_stays_exact_across_blocked_moves():
             previous[index] = _true_position(episode.env, index)
 
     episode = run(
-        [Clumsy(), Clumsy(), Clumsy(), ReactivePolicy()], config=config, world=world,
-        max_steps=600, on_step=check,
+        [Clumsy(), Clumsy(), Clumsy(), ReactivePolicy()],
+        config=config,
+        world=world,
+        max_steps=600,
+        on_step=check,
     )
     assert episode.total("blocked_moves") > 20
     assert errors == []
@@ -236,8 +247,16 @@ def test_paper_world_is_cleared_by_one_robot():
 
 def test_staged_mode_collects_type_b_after_all_of_a():
     episode = run(
-        "reactive", seed=3, width=20, height=20, n_type_a=5, n_type_b=3, n_obstacles=1,
-        goal_length=5, collect_type_b=True, max_cycles=6000,
+        "reactive",
+        seed=3,
+        width=20,
+        height=20,
+        n_type_a=5,
+        n_type_b=3,
+        n_obstacles=1,
+        goal_length=5,
+        collect_type_b=True,
+        max_cycles=6000,
     )
     assert episode.completed
     assert episode.total("deliveries_b") == 3
@@ -252,8 +271,11 @@ LOOP_SEED = 25
 def test_watchdog_gets_the_robot_out_of_a_loop_that_otherwise_persists():
     stuck_without = LoopMonitor()
     without = run(
-        {"policy": "reactive", "watchdog": False}, seed=LOOP_SEED, max_steps=3000,
-        on_step=stuck_without, **LOOP_WORLD,
+        {"policy": "reactive", "watchdog": False},
+        seed=LOOP_SEED,
+        max_steps=3000,
+        on_step=stuck_without,
+        **LOOP_WORLD,
     )
     assert not without.completed
     assert stuck_without.stuck, "without the watchdog the robot should be caught in a loop"
@@ -273,8 +295,17 @@ def test_no_robot_ends_in_a_loop(policy, n_robots):
     for seed in range(5):
         monitor = LoopMonitor()
         episode = run(
-            policy, seed=seed, n_robots=n_robots, width=16, height=16, n_type_a=6,
-            n_type_b=3, n_obstacles=1, goal_length=4, max_cycles=4000, on_step=monitor,
+            policy,
+            seed=seed,
+            n_robots=n_robots,
+            width=16,
+            height=16,
+            n_type_a=6,
+            n_type_b=3,
+            n_obstacles=1,
+            goal_length=4,
+            max_cycles=4000,
+            on_step=monitor,
         )
         assert episode.completed, f"seed {seed}: {episode.delivered} of 6"
         assert monitor.stuck == [], f"seed {seed}: stuck {monitor.stuck}"
