@@ -80,13 +80,18 @@ def scaling_plot(results: Results, path: Path, x: str = "n_robots") -> Path:
 
 
 def box_plots(results: Results, path: Path, metric: str | None = None) -> Path:
-    """One box of ``metric`` (the study's by default) per configuration."""
+    """One box of ``metric`` (the study's by default) per configuration; baselines grey."""
     metric = metric or results.study.metric
     labels = [p.label for p in results.study.points]
     data = [_values(results, label, metric) for label in labels]
     figure = Figure(figsize=(max(5.0, 0.6 * len(labels) + 2), 4.5))
     ax = figure.subplots()
-    ax.boxplot([d if d.size else [np.nan] for d in data], showmeans=True)
+    boxes = ax.boxplot([d if d.size else [np.nan] for d in data], showmeans=True, patch_artist=True)
+    baselines = {
+        b.label for p in results.study.points if (b := results.study.baseline_of(p)) is not None
+    }
+    for box, label in zip(boxes["boxes"], labels, strict=True):
+        box.set_facecolor("0.8" if label in baselines else "white")
     ax.set_xticks(range(1, len(labels) + 1), labels, rotation=60, ha="right", fontsize=8)
     ax.set_ylabel(METRIC_TITLES.get(metric, metric))
     ax.set_title(f"{results.study.name}: {METRIC_TITLES.get(metric, metric)} per configuration")
