@@ -80,8 +80,14 @@ class PrivilegedPlanner(PrivilegedPolicy):
             self._path = []
             return GRAB, "grab"
         targets = goal == carrying if carrying else floor == wanted_type
+        label = "fetch" if not carrying else "deliver"
         if not targets.any():
-            return STAY, "idle"
+            # Nothing left to fetch: clear the goals for the robots still carrying.
+            targets = self._parking(state[GOAL])
+            label = "make way"
+            if targets[here]:
+                self._path = []
+                return STAY, "idle"
         if self._path and not targets[self._target]:
             self._path = []  # someone else took it
         if self._path and self._path[0] == here:
@@ -94,7 +100,6 @@ class PrivilegedPlanner(PrivilegedPolicy):
         step = self._path[0]
         d_row, d_col = step // width - here // width, step % width - here % width
         wanted = _HEADING_OF[(d_row, d_col)]
-        label = "fetch" if not carrying else "deliver"
         if wanted != heading:
             return turn_towards(heading, wanted), label
         if robots[step]:
@@ -107,6 +112,16 @@ class PrivilegedPlanner(PrivilegedPolicy):
         self._waited = 0
         self._avoid_robots = False
         return FORWARD, label
+
+    @staticmethod
+    def _parking(goal: np.ndarray) -> np.ndarray:
+        """Flat mask of the cells two or more cells (Chebyshev) from every goal cell."""
+        near = goal > 0
+        grown = near.copy()
+        for d_row in (-2, -1, 0, 1, 2):
+            for d_col in (-2, -1, 0, 1, 2):
+                grown |= np.roll(np.roll(near, d_row, axis=0), d_col, axis=1)
+        return ~grown.ravel()
 
     def _plan(
         self, solid: np.ndarray, robots: np.ndarray, targets: np.ndarray, start: int, width: int

@@ -333,6 +333,10 @@ class ReactivePolicy(Policy):
         """Whether the lane ahead is known to be covered already (a hook)."""
         return False
 
+    def _column_rule_allowed(self) -> bool:
+        """Whether faint heat may steer the robot now (a hook)."""
+        return True
+
     def _queued(self) -> tuple[int, str] | None:
         if not self._queue:
             self._perturbing = False
@@ -520,6 +524,8 @@ class ReactivePolicy(Policy):
         if best is not None:
             return self._set_heat_target(best, label)
         # The paper's column rule.
+        if not self._column_rule_allowed():
+            return None
         self._heat_steps += 1
         if self._heat_steps > self.heat_patience:
             self._heat_steps = 0

@@ -8,7 +8,8 @@ On top of :class:`~agents.reactive.ReactivePolicy`:
   instead, a trail stronger than any travel mark laid as recently.
 * **Back along the trail.** After a delivery it follows its own trail outward,
   one cell at a time: of the cells ahead, left and right (never behind, which is
-  where it came from and where the trail is newer, hence stronger), the one with
+  where it came from and where the trail is newer, hence stronger; never one
+  nearer the cell of the delivery, since the trail was laid toward it), the one with
   the most of its own pheromone, provided it holds at least ``follow_threshold``
   and ``follow_ratio`` times the pheromone of the current cell. When no cell
   qualifies, the robot is where it grabbed the last resource, i.e. in the
@@ -19,8 +20,9 @@ On top of :class:`~agents.reactive.ReactivePolicy`:
   a wall stood in the way, so a team does not sweep the same ground twice. With
   ``own_avoid_threshold`` set, the robot's own travel marks count as well.
 
-The thermal rule keeps priority over trail following: heat met on the way is
-followed, as in the reactive robot. World pheromone physics (evaporation,
+A cell hot enough to hold a resource still takes priority over the trail; faint
+heat does not (the column rule would pull the robot off a trail that leads to
+surer heat). World pheromone physics (evaporation,
 diffusion, deposit unit) belong to the environment; the levels and thresholds here
 are in deposit units as sensed.
 """
@@ -111,14 +113,22 @@ class StigmergicPolicy(ReactivePolicy):
         # make hot spots that the trail-follower takes for the trail's strong end.
         if motion == GRAB:
             return self._trail
-        if motion != FORWARD or self._following:
+        if motion != FORWARD:
             return 0
-        return self._trail if self.carrying else self.travel_level
+        if self.carrying:
+            return self._trail
+        return 0 if self._following else self.travel_level
+
+    def _grabbed(self) -> None:
+        super()._grabbed()
+        self._following = False
+        self._look_turns = 0
 
     def _delivered(self) -> None:
         super()._delivered()
         self._following = True
         self._trail_visited = set()
+        self._trail_home = (self.row, self.col)
         self._look_turns = 0
 
     # -- after a delivery: back along the trail ------------------------------------------------
@@ -140,13 +150,16 @@ class StigmergicPolicy(ReactivePolicy):
         """One step outward along the own trail; None (and a look round) at its end.
 
         The cells already passed on this run are excluded: they are the newer,
-        stronger end of the trail.
+        stronger end of the trail; so are cells nearer the delivery cell than the
+        robot, which pheromone diffused from the trail, not the trail, has reached.
         """
         own = self._window("pheromone_own")
         centre = len(own) // 2
         here = own[centre][centre]
         f_row, f_col = STEP[self.heading]
         r_row, r_col = STEP[(self.heading + 2) % 8]
+        home = self._trail_home
+        distance = abs(self.row - home[0]) + abs(self.col - home[1])
         best, best_turn, best_cell = -1.0, 0, None
         for (d_i, d_j), turn in _CANDIDATES:
             ahead, across = -d_i, d_j
@@ -155,6 +168,9 @@ class StigmergicPolicy(ReactivePolicy):
                 self.col + ahead * f_col + across * r_col,
             )
             if cell in self._trail_visited:
+                continue
+            # The trail was laid on the way to the goal, so outward it leads away.
+            if abs(cell[0] - home[0]) + abs(cell[1] - home[1]) < distance:
                 continue
             value = own[centre + d_i][centre + d_j]
             if value > best:
@@ -173,6 +189,10 @@ class StigmergicPolicy(ReactivePolicy):
         self._queue = [turn] * (abs(best_turn) - 1)
         self._queue_label = "follow trail"
         return turn, "follow trail"
+
+    def _column_rule_allowed(self) -> bool:
+        # Faint heat would pull the robot off its trail, which leads to surer heat.
+        return not self._following
 
     # -- sweeping: others' ground is covered ground ---------------------------------------------
 
