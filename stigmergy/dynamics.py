@@ -49,10 +49,12 @@ class StepEvents:
         rewards: (n,) float32 — +1 per target delivered by each robot.
         floor_changed: whether a resource left or reached the floor (the heat
             field must be recomputed).
+        deliveries: targets delivered in the step.
     """
 
     rewards: np.ndarray
     floor_changed: bool
+    deliveries: int
 
 
 def initial_state(layout: WorldLayout) -> WorldState:
@@ -108,7 +110,8 @@ def apply_motions(
     floor_changed = _grab(state, motion == Motion.GRAB)
     rewards, dropped = _drop(state, config, motion == Motion.DROP)
     state.step += 1
-    return StepEvents(rewards=rewards, floor_changed=floor_changed or dropped)
+    deliveries = int(np.count_nonzero(rewards))
+    return StepEvents(rewards=rewards, floor_changed=floor_changed or dropped, deliveries=deliveries)
 
 
 def _turn(state: WorldState, motion: np.ndarray) -> None:

@@ -62,7 +62,7 @@ OBSERVATION_FORMS = ("dict", "flat")
 def decode_actions(values: list[Any]) -> tuple[np.ndarray, np.ndarray]:
     """(k,) int64 motions and deposit levels from integer action ids or (motion, level) pairs.
 
-    A negative id decodes to level -1, so that range checks catch it.
+    A negative id decodes to a negative level, so that range checks catch it.
 
     Raises:
         ValueError: for values that are neither (a float that is not whole, a string).
@@ -74,11 +74,11 @@ def decode_actions(values: list[Any]) -> tuple[np.ndarray, np.ndarray]:
         raise ValueError(
             f"actions must be integers or (motion, deposit_level) pairs of integers; got {values!r}"
         )
+    raw = raw.astype(np.int64, copy=False)
     if raw.ndim == 1:
-        raw = raw.astype(np.int64, copy=False)
-        return raw % N_MOTIONS, np.where(raw < 0, -1, raw // N_MOTIONS)
+        level, motion = np.divmod(raw, N_MOTIONS)
+        return motion, level
     if raw.ndim == 2 and raw.shape[1] == 2:
-        raw = raw.astype(np.int64, copy=False)
         return raw[:, 0].copy(), raw[:, 1].copy()
     raise ValueError(
         f"actions must be integers or (motion, deposit_level) pairs; got shape {raw.shape}"
@@ -267,9 +267,14 @@ class ForagingParallelEnv(ParallelEnv):
                     raise ValueError(f"{agent} has finished its episode and takes no action")
             index = np.fromiter((self._index[a] for a in robots), dtype=np.int64, count=len(robots))
         motion, level = decode_actions(list(actions.values()))
-        bad = (level < 0) | (level >= self.config.n_deposit_levels)
-        bad |= (motion < 0) | (motion >= N_MOTIONS)
-        if bad.any():
+        if (
+            level.min() < 0
+            or level.max() >= self.config.n_deposit_levels
+            or motion.min() < 0
+            or motion.max() >= N_MOTIONS
+        ):
+            bad = (level < 0) | (level >= self.config.n_deposit_levels)
+            bad |= (motion < 0) | (motion >= N_MOTIONS)
             agent = robots[int(np.argmax(bad))]
             raise ValueError(
                 f"action {actions[agent]!r} of {agent} is outside {self._action_space}: give "
@@ -288,8 +293,10 @@ class ForagingParallelEnv(ParallelEnv):
         agents = self.possible_agents
         if self.observation_form == "flat":
             return dict(zip(agents, flatten_batch(batch), strict=True))
+        if len(agents) < 16:
+            return {agent: {k: v[i] for k, v in batch.items()} for i, agent in enumerate(agents)}
+        # For teams, splitting each batch into rows in C beats indexing per robot.
         keys = tuple(batch)
-        # Splitting each batch into rows in C is much cheaper than indexing per robot.
         rows = zip(*(list(batch[key]) for key in keys), strict=True)
         return {agent: dict(zip(keys, row, strict=True)) for agent, row in zip(agents, rows, strict=True)}
 

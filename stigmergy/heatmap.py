@@ -84,8 +84,10 @@ def overlay(base: np.ndarray, field: np.ndarray, low: float, high: float) -> np.
     return image
 
 
-def colour_bar(length: int) -> np.ndarray:
-    """(length, 3) uint8 — the ramp as it looks over the (white) floor, low to high, for legends."""
+def colour_bar(length: int, base: tuple[int, int, int] = (255, 255, 255)) -> np.ndarray:
+    """(length, 3) uint8 — the heat map over a cell of colour ``base`` (white: the floor),
+    at ``length`` levels from the lowest concentration to the highest; for legends and
+    for the palettes of GIFs."""
     level = np.linspace(0.0, 1.0, length)
     alpha = (MIN_ALPHA + (MAX_ALPHA - MIN_ALPHA) * level)[:, None]
-    return np.rint((1 - alpha) * 255 + alpha * ramp(level)).astype(np.uint8)
+    return np.rint((1 - alpha) * np.asarray(base) + alpha * ramp(level)).astype(np.uint8)

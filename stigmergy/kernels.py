@@ -39,7 +39,8 @@ def step_robots(
         claim: (H·W,) int64 scratch, all -1 on entry and on return.
 
     Returns:
-        1 if a resource left or reached the floor, 0 if not, or NEEDS_PRIORITY.
+        NEEDS_PRIORITY, or ``2 · deliveries + floor_changed``: the number of targets
+        delivered, and 1 if a resource left or reached the floor.
     """
     n = robot_pos.shape[0]
     width = solid.shape[1]
@@ -107,6 +108,7 @@ def step_robots(
             counters[i, _MOVES] += 1
 
     floor_changed = 0
+    deliveries = 0
     for i in range(n):
         rewards[i] = 0.0
         r, c = robot_pos[i, 0], robot_pos[i, 1]
@@ -125,6 +127,7 @@ def step_robots(
                 resource_status[k] = _DELIVERED
                 counters[i, _DELIVERIES_A + kind - 1] += 1
                 rewards[i] = 1.0
+                deliveries += 1
             elif floor[r, c] < 0:
                 resource_status[k] = _ON_FLOOR
                 floor[r, c] = k
@@ -133,7 +136,7 @@ def step_robots(
                 continue  # a resource already lies here: the drop does nothing
             robot_load[i] = -1
             counters[i, _DROPS] += 1
-    return floor_changed
+    return 2 * deliveries + floor_changed
 
 
 @njit(cache=True, nogil=True)
@@ -150,18 +153,14 @@ def deposit_and_diffuse(fields, robot_pos, deposit_level, deposit_unit, keep, sh
             fields[i, robot_pos[i, 0], robot_pos[i, 1]] += amount
     n, height, width = fields.shape
     inner = width - 2
-    above = np.empty(width, dtype=fields.dtype)  # the previous row, before this step
-    here = np.empty(width, dtype=fields.dtype)  # this row, before this step
-    new = np.empty(inner, dtype=fields.dtype)
+    old = np.empty((height, width), dtype=fields.dtype)  # a field before this step
     zero = fields.dtype.type(0.0)
     for k in range(n):
         field = fields[k]
-        above[:] = field[0]
+        old[:] = field
         for i in range(1, height - 1):
-            here[:] = field[i]
-            below = field[i + 1]
-            w_keep = keep[i - 1]
-            w_share = share[i - 1]
+            above, here, below = old[i - 1], old[i], old[i + 1]
+            w_keep, w_share, row = keep[i - 1], share[i - 1], field[i]
             # Same order of additions as the numpy path, so both give the same floats.
             for j in range(inner):
                 around = (
@@ -169,12 +168,8 @@ def deposit_and_diffuse(fields, robot_pos, deposit_level, deposit_unit, keep, sh
                     + here[j] + here[j + 2]
                     + below[j] + below[j + 1] + below[j + 2]
                 )  # fmt: skip
-                new[j] = w_keep[j] * here[j + 1] + w_share[j] * around
-            row = field[i]
-            for j in range(inner):
-                value = new[j]
+                value = w_keep[j] * here[j + 1] + w_share[j] * around
                 row[j + 1] = value if value >= floor else zero
-            above, here = here, above
 
 
 @njit(cache=True, nogil=True)

@@ -81,6 +81,8 @@ class World:
             config.pheromone_floor,
         )
         self._refresh_heat()
+        #: Targets not yet delivered; the episode ends when it reaches 0.
+        self.targets_left = targets_left(self.state, config)
         self._claim = np.full(self.state.solid.size, -1, dtype=np.int64)
         side = 2 * config.pheromone_radius + 1
         span = tuple(range(-config.pheromone_radius, config.pheromone_radius + 1))
@@ -103,6 +105,7 @@ class World:
         if self.engine == "fast":
             return self._step_fast(motion, deposit_level)
         events = apply_motions(self.state, self.config, motion, self.streams.tie_break)
+        self.targets_left = targets_left(self.state, self.config)
         if events.floor_changed:
             self._refresh_heat()
         amount = deposit_level * np.float32(self.config.deposit_unit)
@@ -125,14 +128,16 @@ class World:
             priority = self.streams.tie_break.permutation(state.n_robots)
             changed = kernels.step_robots(*arrays, priority, type_b, rewards, self._claim)
         state.step += 1
-        if changed:
+        floor_changed, deliveries = changed & 1, changed >> 1
+        if floor_changed:
             self._refresh_heat()
+        self.targets_left -= deliveries
         physics = self.physics
         kernels.deposit_and_diffuse(
             state.pheromone, state.robot_pos, deposit_level, self._deposit_unit,
             physics.keep, physics.share, physics.floor,
         )  # fmt: skip
-        return StepEvents(rewards=rewards, floor_changed=bool(changed))
+        return StepEvents(rewards=rewards, floor_changed=bool(floor_changed), deliveries=deliveries)
 
     def _observe_fast(self) -> dict[str, np.ndarray]:
         state, config, rng = self.state, self.config, self.streams.sensors
@@ -191,10 +196,6 @@ class World:
             "pheromone_own": own,
             "pheromone_others": others,
         }
-
-    @property
-    def targets_left(self) -> int:
-        return targets_left(self.state, self.config)
 
     def _refresh_heat(self) -> None:
         self.state.heat = self.heat_model.field(np.argwhere(self.state.floor >= 0))
