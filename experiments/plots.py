@@ -74,7 +74,8 @@ def scaling_plot(results: Results, path: Path, x: str = "n_robots") -> Path:
         ax.set_xlabel("robots in the team")
         ax.set_ylabel(METRIC_TITLES[metric] + " (mean, 95 % CI)")
         ax.grid(alpha=0.3)
-    axes[0].legend()
+    if any(ax.containers for ax in axes):
+        axes[0].legend()
     figure.suptitle(f"{results.study.name}: scaling with team size")
     return _save(figure, path)
 
@@ -169,7 +170,7 @@ def collection_curves(results: Results, path: Path, labels: Sequence[str] | None
     ax.set_xlim(0, horizon)
     ax.set_ylim(0, 1.02)
     ax.grid(alpha=0.3)
-    if len(points) <= 16:
+    if ax.lines and len(points) <= 16:
         ax.legend(fontsize=7)
     ax.set_title(f"{study.name}: collection curves")
     return _save(figure, path)

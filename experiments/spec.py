@@ -207,9 +207,8 @@ def build_study(table: Mapping[str, Any], *, source: str = "<spec>") -> Study:
     points = []
     for variant in variants or [{}]:
         for values in itertools.product(*grid.values()):
-            coords = ({"variant": variant["name"]} if variant else {}) | dict(
-                zip(grid, values, strict=True)
-            )
+            swept = dict(zip(grid, values, strict=True))
+            coords = ({"variant": variant["name"]} if variant else {}) | swept
             points.append(_point(world, team, variant, coords, source))
     _check_policies(points, source)
     baseline = _baseline(table.get("baseline"), dims, points, source)
@@ -236,14 +235,14 @@ def _typed(table: Mapping[str, Any], key: str, kind: type, source: str, default:
 
 def _check_grid(grid: Mapping[str, Any], source: str) -> None:
     from stigmergy import ForagingConfig
+    from stigmergy.config import check_keys
 
     world_names = ForagingConfig.field_names()
+    unknown = {k: v for k, v in grid.items() if k not in (*world_names, "policy")}
+    unknown = {k: v for k, v in unknown.items() if not k.startswith("team.")}
+    valid = (*world_names, "policy", "team.<param>")
+    check_keys(unknown, valid, what="grid key", source=f"{source}: [grid]")
     for key, values in grid.items():
-        if not (key in world_names or key == "policy" or key.startswith("team.")):
-            from stigmergy.config import check_keys
-
-            check_keys({key: values}, (*world_names, "policy", "team.<param>"), what="grid key",
-                       source=f"{source}: [grid]")  # fmt: skip
         if not isinstance(values, list) or not values:
             raise ValueError(f"{source}: [grid] {key}={values!r}: must be a non-empty list")
         if len({stable_hash(v) for v in values}) != len(values):

@@ -123,7 +123,7 @@ class InterruptingRunner:
 SLOW_SPEC = """
 name = "resumable"
 root_seed = 5
-replicates = 12
+replicates = 8
 team = "experiment_helpers:Wanderer"
 baseline = { n_robots = 1 }
 

@@ -19,7 +19,7 @@ distributed = pytest.importorskip("distributed")
 @pytest.fixture(scope="module")
 def study(tmp_path_factory):
     path = tmp_path_factory.mktemp("spec") / "resumable.toml"
-    path.write_text(SLOW_SPEC.replace("replicates = 12", "replicates = 8"), encoding="utf-8")
+    path.write_text(SLOW_SPEC, encoding="utf-8")
     return load_study(path)
 
 

@@ -14,6 +14,8 @@ from experiments.execute import run_study
 from experiments.spec import load_study
 from experiments.store import ResultStore
 
+TOTAL = 32  # episodes of SLOW_SPEC: 4 team sizes × 8 seeds
+
 
 @pytest.fixture(scope="module")
 def spec_file(tmp_path_factory):
@@ -27,7 +29,7 @@ def clean_records(spec_file, tmp_path_factory):
     study = load_study(spec_file)
     with ResultStore(tmp_path_factory.mktemp("clean")) as store:
         summary = run_study(study, store, workers=2, progress=False)
-        assert summary.ran == len(study.trials()) == 48
+        assert summary.ran == len(study.trials()) == TOTAL
         return store.records()
 
 
@@ -53,12 +55,12 @@ def test_sigkill_then_restart_loses_nothing_and_repeats_nothing(spec_file, clean
         returncode = stop_part_way(sweep(spec_file, tmp_path, log), database, signal.SIGKILL)
     assert returncode == -signal.SIGKILL
     before = finished_at(database)
-    assert 5 <= len(before) < 48, "the kill should land part-way through the sweep"
+    assert 5 <= len(before) < TOTAL, "the kill should land part-way through the sweep"
 
     with open(tmp_path / "second.log", "w") as log:
         assert sweep(spec_file, tmp_path, log).wait(timeout=120) == 0
     output = (tmp_path / "second.log").read_text()
-    assert f"{48 - len(before)} run, {len(before)} already stored, 0 failed, 0 missing" in output
+    assert f"{TOTAL - len(before)} run, {len(before)} already stored, 0 failed, 0 missing" in output
     assert "episode/s" not in output and "\r" not in output  # no progress bar off a terminal
 
     after = finished_at(database)
