@@ -111,6 +111,8 @@ def run_study(
     Returns:
         A :class:`RunSummary`; Ctrl-C ends the run early with ``interrupted=True``.
     """
+    if workers is not None and workers < 1:
+        raise ValueError(f"workers={workers}: must be >= 1")
     store.register(study)
     pending, total = pending_trials(study, store)
     summary = RunSummary(total=total, skipped=total - len(pending))

@@ -92,3 +92,8 @@ def test_progress_bar_shows_on_request_and_stays_quiet_otherwise(tmp_path, tiny_
     with ResultStore(tmp_path / "auto") as store:
         run_study(study, store, workers=1)  # progress=None: captured stderr is no terminal
     assert capsys.readouterr().err == ""
+
+
+def test_a_pool_of_no_workers_is_refused(tmp_path, tiny_table):
+    with pytest.raises(ValueError, match="workers=0"):
+        run(tmp_path, tiny_table, workers=0)
