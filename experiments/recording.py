@@ -1,15 +1,17 @@
 """Recordings of episodes: GIF or MP4 films and still pictures of the viewer's frames.
 
 The frames are the env's ``rgb_array`` pictures, the same panels a person sees in
-``stigmergy play``. GIFs are written with Pillow, each frame reduced to its own
-256-colour palette as it is taken (one byte per pixel is held until the file is
-written); MP4s stream through imageio's ffmpeg plugin (``pip install
+``stigmergy play`` (with its keys panel when they are given). A ``.png`` recording
+is a still of one frame. GIFs are written with Pillow, every frame reduced to one
+palette of the viewer's colours (:func:`gif_palette`) as it is taken (one byte per
+pixel is held until the file is written); MP4s stream through imageio's ffmpeg plugin (``pip install
 imageio-ffmpeg``). A still is a PNG of one frame, by default with every robot's
 pheromone overlaid.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -18,19 +20,67 @@ import numpy as np
 
 from experiments.session import Session
 
-FILM_SUFFIXES = (".gif", ".mp4")
+FILM_SUFFIXES = (".gif", ".mp4", ".png")
 #: Frames a film holds unless told otherwise; at 10 fps, half a minute.
 DEFAULT_MAX_FRAMES = 300
 
 
 @dataclass(frozen=True)
 class Recording:
-    """What a film holds: ``frames`` pictures of steps ``0 … last_step``."""
+    """What a film holds: ``frames`` pictures of steps ``first_step … last_step``."""
 
     path: Path
     frames: int
+    first_step: int
     last_step: int
     episode_over: bool
+
+
+def gif_palette() -> np.ndarray:
+    """(256, 3) uint8 — the colours of the viewer's pictures, for every frame of a GIF.
+
+    One palette for all frames maps a pixel that did not change to the same index, so
+    a GIF stores only the part of each frame that changed. It holds the map's and the
+    panels' colours exactly, the heat map over floor and goals at many levels, and
+    greys and tints for anti-aliased text.
+    """
+    from stigmergy import heatmap, render, viewer
+
+    exact = [
+        render.FLOOR_RGB, render.SOLID_RGB, render.TYPE_A_RGB, render.TYPE_B_RGB,
+        render.GOAL_A_RGB, render.GOAL_B_RGB, *render.ROBOT_RGB.tolist(),
+        viewer.BACKGROUND_RGB, viewer.PANEL_RGB, viewer.BORDER_RGB, viewer.TEXT_RGB,
+        viewer.MUTED_RGB, viewer.HIGHLIGHT_RGB,
+    ]  # fmt: skip
+    greys = np.repeat(np.linspace(0, 255, 24), 3).reshape(-1, 3)
+    heat = [
+        heatmap.colour_bar(72),
+        heatmap.colour_bar(36, render.GOAL_A_RGB),
+        heatmap.colour_bar(36, render.GOAL_B_RGB),
+    ]
+    text_on = [
+        np.linspace(viewer.HIGHLIGHT_RGB, viewer.TEXT_RGB, 8),
+        *(np.linspace(viewer.PANEL_RGB, rgb, 5)[1:] for rgb in render.ROBOT_RGB.tolist()),
+        *(np.linspace(viewer.PANEL_RGB, rgb, 5)[1:] for rgb in render.ITEM_RGB.values()),
+    ]
+    colours = np.concatenate([np.array(exact), greys, *heat, *text_on]).round()
+    colours = np.unique(colours.astype(np.uint8), axis=0)[:256]
+    return np.concatenate([colours, np.repeat(colours[-1:], 256 - len(colours), axis=0)])
+
+
+def palette_indices(frame: np.ndarray, palette: np.ndarray) -> np.ndarray:
+    """(h, w) uint8 — the index of the nearest palette colour of every pixel of an
+    (h, w, 3) uint8 frame; a colour in the palette maps to itself exactly.
+
+    (Pillow's own palette conversion looks colours up at reduced precision, which
+    would shift exact map colours.)
+    """
+    rgb = frame.astype(np.int64)
+    keys = (rgb[..., 0] << 16) | (rgb[..., 1] << 8) | rgb[..., 2]
+    colours, inverse = np.unique(keys.ravel(), return_inverse=True)
+    unique_rgb = np.stack([colours >> 16, (colours >> 8) & 255, colours & 255], axis=1)
+    distance = ((unique_rgb[:, None, :] - palette[None, :, :].astype(np.int64)) ** 2).sum(-1)
+    return distance.argmin(axis=1).astype(np.uint8)[inverse].reshape(frame.shape[:2])
 
 
 class GifWriter:
@@ -40,14 +90,14 @@ class GifWriter:
         self.path = path
         self.duration_ms = round(1000 / fps)
         self._frames: list[Any] = []
+        self._palette = gif_palette()
 
     def append(self, frame: np.ndarray) -> None:
         from PIL import Image
 
-        image = Image.fromarray(np.ascontiguousarray(frame, dtype=np.uint8))
-        self._frames.append(
-            image.quantize(256, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE)
-        )
+        image = Image.fromarray(palette_indices(frame, self._palette))
+        image.putpalette(self._palette.ravel().tolist())  # "L" becomes "P"
+        self._frames.append(image)
 
     def close(self) -> None:
         if not self._frames:
@@ -80,14 +130,34 @@ class Mp4Writer:
         self._writer.close()
 
 
-def film_writer(path: Path, fps: float) -> GifWriter | Mp4Writer:
-    """A writer for ``path``, chosen by its suffix (``.gif`` or ``.mp4``)."""
+class StillWriter:
+    """Writes the last frame it is given as a PNG on :meth:`close`."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self._frame: np.ndarray | None = None
+
+    def append(self, frame: np.ndarray) -> None:
+        self._frame = frame
+
+    def close(self) -> None:
+        import imageio.v3 as iio
+
+        if self._frame is None:
+            raise ValueError(f"{self.path}: no frame to write")
+        iio.imwrite(self.path, self._frame)
+
+
+def film_writer(path: Path, fps: float) -> GifWriter | Mp4Writer | StillWriter:
+    """A writer for ``path``, chosen by its suffix (``.gif``, ``.mp4`` or ``.png``)."""
     suffix = path.suffix.lower()
     if suffix not in FILM_SUFFIXES:
-        raise ValueError(f"{path}: recordings are {' or '.join(FILM_SUFFIXES)} files")
+        raise ValueError(f"{path}: recordings are .gif, .mp4 or .png (a still) files")
     if fps <= 0:
         raise ValueError(f"fps={fps}: must be positive")
     path.parent.mkdir(parents=True, exist_ok=True)
+    if suffix == ".png":
+        return StillWriter(path)
     return GifWriter(path, fps) if suffix == ".gif" else Mp4Writer(path, fps)
 
 
@@ -100,17 +170,21 @@ def record(
     max_frames: int = DEFAULT_MAX_FRAMES,
     overlay: str = "off",
     selected: int = 0,
+    start: int = 0,
+    keys: Sequence[tuple[str, str]] = (),
 ) -> Recording:
-    """Film ``session`` from its current step until its episode ends or ``max_frames``.
+    """Film ``session`` from step ``start`` until its episode ends or ``max_frames``.
 
     Args:
         session: A session whose env renders ``"rgb_array"``.
-        path: ``.gif`` or ``.mp4`` file to write.
+        path: ``.gif`` or ``.mp4`` file to write, or a ``.png`` still of one frame.
         fps: Playback frames per second.
         every: Film every ``every``-th step (and always the last).
-        max_frames: Stop after this many frames.
+        max_frames: Stop after this many frames (1 for a still).
         overlay: Pheromone overlay of the frames (``"off"``, ``"own"``, ``"all"``).
         selected: Index of the robot whose compass and own field are shown.
+        start: Run the session unfilmed until this step.
+        keys: ``(keys, action)`` pairs for the keys panel, as ``stigmergy play`` shows.
     """
     if session.env.render_mode != "rgb_array":
         raise ValueError("record needs a session whose env has render_mode='rgb_array'")
@@ -118,7 +192,14 @@ def record(
         raise ValueError(f"every={every}, max_frames={max_frames}: must be at least 1")
     viewer = session.env.viewer
     viewer.fps, viewer.overlay, viewer.selected = fps, overlay, selected
+    if keys:
+        viewer.set_keys(keys)
     writer = film_writer(Path(path), fps)
+    if isinstance(writer, StillWriter):
+        max_frames = 1
+    while session.steps < start and not session.done:
+        session.step()
+    first_step = session.steps
     frames = 0
     try:
         while True:
@@ -134,7 +215,7 @@ def record(
     finally:
         if frames:
             writer.close()
-    return Recording(Path(path), frames, session.steps, session.done)
+    return Recording(Path(path), frames, first_step, session.steps, session.done)
 
 
 def record_episode(world: Any, team: Any, seed: int, path: Path, **options: Any) -> Recording:

@@ -59,7 +59,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     film = parser.add_argument_group("recording")
     film.add_argument(
         "--record", type=Path, default=None, metavar="FILE",
-        help="write the episode to FILE.gif or FILE.mp4 (MP4 needs imageio-ffmpeg); no window",
+        help="film the episode to FILE.gif or FILE.mp4 (MP4 needs imageio-ffmpeg), or save "
+        "one frame as FILE.png; opens no window",
+    )  # fmt: skip
+    film.add_argument(
+        "--start", type=int, default=0, metavar="STEP",
+        help="run unfilmed until STEP; the frame a .png shows (default 0)",
     )  # fmt: skip
     film.add_argument("--fps", type=float, default=10, help="playback frames per second (10)")
     film.add_argument("--every", type=int, default=1, help="film every N-th step (default 1)")
@@ -99,7 +104,7 @@ def film(args: argparse.Namespace, world: dict[str, Any], team: Any) -> int:
     try:
         result = record(
             session, args.record, fps=args.fps, every=args.every, max_frames=args.max_frames,
-            overlay=args.overlay, selected=args.select,
+            overlay=args.overlay, selected=args.select, start=args.start, keys=KEYS,
         )  # fmt: skip
     finally:
         session.close()
@@ -108,9 +113,12 @@ def film(args: argparse.Namespace, world: dict[str, Any], team: Any) -> int:
         if result.episode_over
         else "--max-frames (raise it, or film --every N-th step)"
     )
+    if result.path.suffix.lower() == ".png":
+        print(f"{result.path}: the frame of step {result.last_step}")
+        return 0
     print(
-        f"{result.path}: {result.frames} frames of steps 0…{result.last_step} at {args.fps:g} fps;"
-        f" stopped at {ending}"
+        f"{result.path}: {result.frames} frames of steps {result.first_step}…{result.last_step}"
+        f" at {args.fps:g} fps; stopped at {ending}"
     )
     return 0
 

@@ -206,6 +206,13 @@ def test_gif_records_every_step_until_the_episode_ends_or_max_frames(tmp_path):
     with Image.open(result.path) as gif:
         assert gif.n_frames == 6 and gif.info["duration"] == 200 and gif.info["loop"] == 0
         assert gif.size == (first.shape[1], first.shape[0])
+        shown = np.array(gif.convert("RGB"))
+    # One palette holds the map's colours exactly; only anti-aliased text is approximated.
+    x, y, w, h = s.env.viewer.map_rect
+    assert np.array_equal(shown[y : y + h, x : x + w], first[y : y + h, x : x + w])
+    hx, hy, hw, hh = s.env.viewer.panels["header"]  # says 5 fps and the overlay now
+    shown[hy : hy + hh, hx : hx + hw] = first[hy : hy + hh, hx : hx + hw]
+    assert np.abs(shown.astype(int) - first).max() <= 40
 
 
 def test_film_every_nth_step_and_stop_at_the_episode_end(tmp_path):
@@ -224,7 +231,7 @@ def test_mp4_is_written_in_whole_macro_blocks(tmp_path):
 
 
 def test_recording_refuses_other_suffixes(tmp_path):
-    with pytest.raises(ValueError, match=r"\.gif or \.mp4"):
+    with pytest.raises(ValueError, match=r"\.gif, \.mp4 or \.png"):
         record_episode(dict(SMALL_WORLD), WANDER, 1, tmp_path / "film.avi")
 
 
@@ -234,6 +241,21 @@ def test_play_record_from_the_command_line(tmp_path, capsys):
     argv += ["--team", WANDER, "--robots", "2", "--record", str(path), "--max-frames", "3"]
     assert main(argv) == 0
     assert path.exists() and "3 frames of steps 0…2" in capsys.readouterr().out
+
+
+def test_a_png_recording_is_the_window_at_the_start_step(tmp_path, capsys):
+    import imageio.v3 as iio
+
+    path = tmp_path / "shot.png"
+    argv = ["play", "--set", "width=12", "--set", "height=10", "--team", WANDER]
+    argv += ["--record", str(path), "--start", "15", "--overlay", "all"]
+    assert main(argv) == 0
+    assert "the frame of step 15" in capsys.readouterr().out
+    shot = iio.imread(path)
+    s = Session({"width": 12, "height": 10}, WANDER, 0, render_mode="rgb_array")
+    s.env.viewer.set_keys(KEYS)  # the window's keys panel is part of the picture
+    assert shot.shape == (*s.env.viewer.size[::-1], 3)
+    s.close()
 
 
 def test_still_of_the_last_frame_shows_the_pheromone(tmp_path):
