@@ -203,8 +203,9 @@ class Viewer:
     def frame(self, state: WorldState, behaviours: Mapping[str, str] | None = None) -> np.ndarray:
         """The picture of ``state`` as an (height, width, 3) uint8 array."""
         self.draw(state, behaviours)
-        pixels = self._pygame.surfarray.array3d(self.surface)  # (width, height, 3)
-        return np.ascontiguousarray(pixels.transpose(1, 0, 2))
+        width, height = self.size
+        pixels = self._pygame.image.tobytes(self.surface, "RGB")  # row by row
+        return np.frombuffer(pixels, dtype=np.uint8).reshape(height, width, 3).copy()
 
     def show(self, state: WorldState, behaviours: Mapping[str, str] | None = None) -> None:
         """Draw ``state`` into the window (opened on first use) and hold to :attr:`fps`."""
@@ -252,27 +253,24 @@ class Viewer:
     def map_pixels(self, state: WorldState) -> np.ndarray:
         """(H·cell_px, W·cell_px, 3) uint8 — cells, overlay and resources, robots excluded."""
         c = self.cell_px
-        cells = background_colours(state)
+        rim = background_colours(state)
         field = self.overlay_field(state)
         if field is not None:
-            cells = heatmap.overlay(cells, field, self._low, self._high)
-        image = np.repeat(np.repeat(cells, c, axis=0), c, axis=1)
-        margin = max(1, c // 6)
-        inset = np.zeros((c, c), dtype=bool)
-        inset[margin : c - margin, margin : c - margin] = True
-        inset_everywhere = np.tile(inset, state.solid.shape)
+            rim = heatmap.overlay(rim, field, self._low, self._high)
         # Goals and resources keep their own colour in the middle of their cell, so the
         # overlay tints only a rim around them and never hides what lies there.
-        goals = np.repeat(np.repeat(state.goal, c, axis=0), c, axis=1)
-        kinds = np.repeat(np.repeat(resource_cells(state), c, axis=0), c, axis=1)
-        for cells_of, kind, rgb in (
-            (goals, Item.TYPE_A, GOAL_A_RGB),
-            (goals, Item.TYPE_B, GOAL_B_RGB),
-            (kinds, Item.TYPE_A, TYPE_A_RGB),
-            (kinds, Item.TYPE_B, TYPE_B_RGB),
-        ):
-            image[(cells_of == kind) & inset_everywhere] = rgb
-        return image
+        middle = rim.copy()
+        middle[state.goal == Item.TYPE_A] = GOAL_A_RGB
+        middle[state.goal == Item.TYPE_B] = GOAL_B_RGB
+        kinds = resource_cells(state)
+        middle[kinds == Item.TYPE_A] = TYPE_A_RGB
+        middle[kinds == Item.TYPE_B] = TYPE_B_RGB
+        rows, cols = state.solid.shape
+        margin = max(1, c // 6)
+        image = np.empty((rows, c, cols, c, 3), dtype=np.uint8)
+        image[:] = rim[:, None, :, None, :]
+        image[:, margin : c - margin, :, margin : c - margin] = middle[:, None, :, None, :]
+        return image.reshape(rows * c, cols * c, 3)
 
     def _draw_map(self, state: WorldState) -> None:
         pygame = self._pygame
