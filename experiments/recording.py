@@ -83,6 +83,30 @@ def palette_indices(frame: np.ndarray, palette: np.ndarray) -> np.ndarray:
     return distance.argmin(axis=1).astype(np.uint8)[inverse].reshape(frame.shape[:2])
 
 
+class NearestColour:
+    """:func:`palette_indices` with a memory: each colour's index is looked up once.
+
+    Frames of one film share most of their colours, so after the first frame mapping
+    one is a table look-up per pixel. The table covers all 2**24 colours but only the
+    pages of colours seen are ever touched.
+    """
+
+    def __init__(self, palette: np.ndarray) -> None:
+        self.palette = palette
+        self._index = np.zeros(1 << 24, dtype=np.uint8)
+        self._known = np.zeros(1 << 24, dtype=bool)
+
+    def __call__(self, frame: np.ndarray) -> np.ndarray:
+        rgb = frame.astype(np.uint32)
+        keys = ((rgb[..., 0] << 16) | (rgb[..., 1] << 8) | rgb[..., 2]).ravel()
+        new = np.unique(keys[~self._known[keys]])
+        if len(new):
+            colours = np.stack([new >> 16, (new >> 8) & 255, new & 255], axis=1)
+            found = palette_indices(colours.astype(np.uint8)[None], self.palette)[0]
+            self._index[new], self._known[new] = found, True
+        return self._index[keys].reshape(frame.shape[:2])
+
+
 class GifWriter:
     """Collects frames as palette images and writes an endlessly looping GIF on :meth:`close`."""
 
@@ -91,11 +115,12 @@ class GifWriter:
         self.duration_ms = round(1000 / fps)
         self._frames: list[Any] = []
         self._palette = gif_palette()
+        self._nearest = NearestColour(self._palette)
 
     def append(self, frame: np.ndarray) -> None:
         from PIL import Image
 
-        image = Image.fromarray(palette_indices(frame, self._palette))
+        image = Image.fromarray(self._nearest(frame))
         image.putpalette(self._palette.ravel().tolist())  # "L" becomes "P"
         self._frames.append(image)
 
@@ -265,3 +290,36 @@ def _pad_to(frame: np.ndarray, block: int) -> np.ndarray:
     if not (tall or wide):
         return frame
     return np.pad(frame, ((0, tall), (0, wide), (0, 0)), mode="edge")
+
+
+def report_media(env: Any, record: Any, folder: Path, *, gif: bool = False) -> list[Path]:
+    """The viewer's pictures for a report of ``record``'s episode, written into ``folder``.
+
+    A still of ``env`` (the env :func:`experiments.episode.simulate` left at the end of
+    the episode) with every robot's pheromone, ``last_frame.png``; with ``gif``, also a
+    film of the whole episode, ``episode.gif``, of at most about 150 frames. Without
+    pygame there are no pictures to draw: a warning says so and the list is empty.
+
+    Args:
+        env: The episode's env in its final state.
+        record: Its :class:`~experiments.episode.EpisodeRecord` (config, team, seed, steps).
+        folder: Where the pictures go (a report's ``figures/``).
+        gif: Also film the episode (re-running it).
+    """
+    import warnings
+
+    from gymnasium.error import DependencyNotInstalled
+
+    try:
+        written = [save_still(env, Path(folder) / "last_frame.png")]
+        if gif:
+            every = max(1, -(-record.steps // 150))
+            film = record_episode(
+                record.config, record.team, record.seed, Path(folder) / "episode.gif",
+                every=every, max_frames=200, overlay="all",
+            )  # fmt: skip
+            written.append(film.path)
+    except DependencyNotInstalled as error:
+        warnings.warn(f"no viewer pictures in the report: {error}", stacklevel=2)
+        return []
+    return written

@@ -270,3 +270,28 @@ def test_still_of_the_last_frame_shows_the_pheromone(tmp_path):
     x, y, w, h = env.viewer.map_rect
     assert (still[y : y + h, x : x + w] != plain[y : y + h, x : x + w]).any()
     env.close()
+
+
+def test_report_media_are_a_still_and_a_film_of_the_whole_episode(tmp_path):
+    from PIL import Image
+
+    from experiments.recording import report_media
+
+    record_, env = simulate(dict(SMALL_WORLD, max_cycles=40), WANDER, 2)
+    written = report_media(env, record_, tmp_path, gif=True)
+    env.close()
+    assert [p.name for p in written] == ["last_frame.png", "episode.gif"]
+    with Image.open(written[1]) as gif:
+        assert gif.n_frames == 41  # steps 0…40, every one of them
+
+
+def test_report_media_without_pygame_warn_and_draw_nothing(tmp_path, monkeypatch):
+    import sys
+
+    from experiments.recording import report_media
+
+    record_, env = simulate(dict(SMALL_WORLD, max_cycles=5), WANDER, 2)
+    monkeypatch.setitem(sys.modules, "pygame", None)
+    with pytest.warns(UserWarning, match=r"stigmergy\[ui\]"):
+        assert report_media(env, record_, tmp_path, gif=True) == []
+    assert not list(tmp_path.iterdir())
