@@ -140,12 +140,14 @@ def step_robots(
 
 
 @njit(cache=True, nogil=True)
-def deposit_and_diffuse(fields, robot_pos, deposit_level, deposit_unit, keep, share, floor):
+def deposit_and_diffuse(fields, robot_pos, deposit_level, deposit_unit, keep, share, floor, total):
     """Deposit ``level[i] · unit`` into field ``i`` at robot ``i``'s cell, then one physics step.
 
     ``keep`` and ``share`` are the interior weights of
     :class:`~stigmergy.pheromone.PheromonePhysics` (evaporation folded in); the
-    border of every field stays 0.
+    border of every field stays 0. When ``total`` has the shape of a field it
+    receives, in float64, the sum of all fields after the step (fields added in
+    order), which the sensors of a large team read instead of every field.
     """
     for i in range(robot_pos.shape[0]):
         if deposit_level[i]:
@@ -155,6 +157,9 @@ def deposit_and_diffuse(fields, robot_pos, deposit_level, deposit_unit, keep, sh
     inner = width - 2
     old = np.empty((height, width), dtype=fields.dtype)  # a field before this step
     zero = fields.dtype.type(0.0)
+    summing = total.shape[0] == height and total.shape[1] == width
+    if summing:
+        total[:] = 0.0
     for k in range(n):
         field = fields[k]
         old[:] = field
@@ -170,6 +175,10 @@ def deposit_and_diffuse(fields, robot_pos, deposit_level, deposit_unit, keep, sh
                 )  # fmt: skip
                 value = w_keep[j] * here[j + 1] + w_share[j] * around
                 row[j + 1] = value if value >= floor else zero
+            if summing:
+                sums = total[i]
+                for j in range(inner):
+                    sums[j + 1] += row[j + 1]
 
 
 @njit(cache=True, nogil=True)
@@ -177,7 +186,7 @@ def read_sensors(
     solid, occupancy, floor, goal, resource_type, heat, fields,
     robot_pos, robot_heading, robot_load, blocked,
     laser_offsets, thermal_offsets, thermal_sight, window_offsets,
-    colour_signatures, colour_noise, thermal_noise,
+    colour_signatures, colour_noise, thermal_noise, total,
     laser_out, colour_out, thermal_out, heading_out, carrying_out, blocked_out,
     own_out, others_out,
 ):  # fmt: skip
@@ -186,7 +195,8 @@ def read_sensors(
     Offsets are the egocentric tables of :func:`stigmergy.sensors.egocentric_offsets`
     (per heading). The noise is drawn by the caller, in the reference's order:
     ``colour_noise`` (n, 2) is added to the colour readings, ``thermal_noise``
-    (n, 9) multiplies the heat (an empty array: no thermal noise). Outputs are
+    (n, 9) multiplies the heat (an empty array: no thermal noise). ``total`` is
+    the float64 sum of all fields, or a (1, 1) array to sum per window. Outputs are
     written in place, one row per robot: laser, heading, carrying and blocked
     (n, 1); colour (n, 2); thermal (n, 9); own and others (n, k²).
     """
@@ -194,14 +204,8 @@ def read_sensors(
     height, width = solid.shape
     n_fields = fields.shape[0]
     noisy_heat = thermal_noise.shape[0] > 0
-    # Many robots: summing every field once beats gathering every field per robot.
-    use_total = n * window_offsets.shape[1] > height * width
-    total = np.zeros((height, width) if use_total else (1, 1), dtype=np.float64)
-    if use_total:
-        for f in range(n_fields):
-            for r in range(height):
-                for c in range(width):
-                    total[r, c] += fields[f, r, c]
+    # A large team reads the sum of all fields (from the physics step) minus its own.
+    use_total = total.shape[0] == height and total.shape[1] == width
     full_scale = colour_signatures.max()
     for i in range(n):
         r0, c0, h = robot_pos[i, 0], robot_pos[i, 1], robot_heading[i]

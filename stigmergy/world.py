@@ -94,6 +94,16 @@ class World:
         )
         self._window = side
         self._deposit_unit = np.float32(config.deposit_unit)
+        # A large team reads others' pheromone from the sum of all fields, kept by the
+        # physics step, rather than from every field at every window cell: the sum adds
+        # one streamed add per cell and field, the gather n · k² scattered reads per
+        # field, several times dearer each.
+        window_reads = 8 * config.n_robots * side * side
+        self._total = np.zeros(
+            self.state.solid.shape if window_reads > self.state.solid.size else (1, 1)
+        )
+        if self._total.shape != (1, 1):
+            self._total[:] = self.state.pheromone.sum(axis=0, dtype=np.float64)
 
     def step(self, motion: np.ndarray, deposit_level: np.ndarray) -> StepEvents:
         """Advance one step.
@@ -135,7 +145,7 @@ class World:
         physics = self.physics
         kernels.deposit_and_diffuse(
             state.pheromone, state.robot_pos, deposit_level, self._deposit_unit,
-            physics.keep, physics.share, physics.floor,
+            physics.keep, physics.share, physics.floor, self._total,
         )  # fmt: skip
         return StepEvents(rewards=rewards, floor_changed=bool(floor_changed), deliveries=deliveries)
 
@@ -160,7 +170,7 @@ class World:
             state.solid, state.occupancy, state.floor, state.goal, state.resource_type,
             state.heat, state.pheromone, state.robot_pos, state.robot_heading,
             state.robot_load, state.blocked, *self._offsets, COLOUR_SIGNATURES,
-            colour_noise, thermal_noise, laser, colour, heat.reshape(n, 9), heading,
+            colour_noise, thermal_noise, self._total, laser, colour, heat.reshape(n, 9), heading,
             carrying, blocked, own.reshape(n, -1), others.reshape(n, -1),
         )  # fmt: skip
         stage = np.zeros((n, 1), dtype=np.int64)
