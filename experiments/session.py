@@ -6,6 +6,11 @@ with the episode seed, policy ``i`` seeded with ``policy_rng(seed, i)``), so a s
 left to its policies replays the very episode that ``stigmergy run`` records. A
 robot taken under manual control follows the actions queued for it (one per step,
 ``STAY`` when the queue is empty) and goes back to its policy when released.
+
+A policy that keeps state between steps (dead reckoning, say) would be lost after
+its robot was driven by hand. If it has a method ``overridden(observation, action)``,
+it is called instead of ``act`` on every manual step, with the action the robot
+actually took, so that it can keep track.
 """
 
 from __future__ import annotations
@@ -126,6 +131,9 @@ class Session:
                 actions[robot_id] = encode_action(motion, level)
                 deposit = f", deposit {level}" if level else ""
                 labels[robot_id] = f"manual: {MANUAL_LABELS[motion]}{deposit}"
+                overridden = getattr(self.policies[robot_id], "overridden", None)
+                if overridden is not None:
+                    overridden(self.observations[robot_id], actions[robot_id])
                 continue
             policy = self.policies[robot_id]
             observation = self.observations[robot_id]

@@ -295,3 +295,33 @@ def test_report_media_without_pygame_warn_and_draw_nothing(tmp_path, monkeypatch
     with pytest.warns(UserWarning, match=r"stigmergy\[ui\]"):
         assert report_media(env, record_, tmp_path, gif=True) == []
     assert not list(tmp_path.iterdir())
+
+
+class Tracker:
+    """Sits, and counts the steps it was driven by hand (the ``overridden`` hook)."""
+
+    def __init__(self, **params):
+        self.behaviour = "idle"
+        self.overrides: list[int] = []
+
+    def reset(self, robot_id, observation_space, action_space, rng, knowledge):
+        self.overrides = []
+
+    def act(self, observation):
+        self.behaviour = "sit"
+        return 0
+
+    def overridden(self, observation, action):
+        self.overrides.append(int(action))
+
+
+def test_a_policy_with_an_overridden_hook_is_told_what_its_robot_did(paused):
+    s, controls = paused
+    tracker = Tracker()
+    s.policies["robot_0"] = tracker
+    controls.handle_event(key("up"))
+    controls.handle_event(key("p"))
+    controls.handle_event(key("m"))  # handed back: the policy acts again
+    controls.handle_event(key("n"))
+    assert tracker.overrides == [1, 6]  # FORWARD; STAY with deposit level 1
+    assert s.behaviours["robot_0"] == "sit"
