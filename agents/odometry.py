@@ -22,6 +22,10 @@ STAY, GRAB, DROP = int(Motion.STAY), int(Motion.GRAB), int(Motion.DROP)
 
 _HALF, _THIRD = COLOUR_FULL_SCALE / 2, COLOUR_FULL_SCALE / 3
 
+#: :class:`~stigmergy.constants.Surface` codes as plain ints (enum look-ups are slow).
+FLOOR, TYPE_A, TYPE_B = int(Surface.FLOOR), int(Surface.TYPE_A), int(Surface.TYPE_B)
+GOAL_A, GOAL_B = int(Surface.GOAL_A), int(Surface.GOAL_B)
+
 
 def surface(green: float, blue: float) -> int:
     """:func:`stigmergy.sensors.classify_colour` for one reading, on Python floats.
@@ -30,12 +34,12 @@ def surface(green: float, blue: float) -> int:
     microseconds per call, this one a few hundred nanoseconds.
     """
     if green > _THIRD and blue > _THIRD:
-        return Surface.GOAL_A if green >= blue else Surface.GOAL_B
+        return GOAL_A if green >= blue else GOAL_B
     if green > _HALF:
-        return Surface.TYPE_A
+        return TYPE_A
     if blue > _HALF:
-        return Surface.TYPE_B
-    return Surface.FLOOR
+        return TYPE_B
+    return FLOOR
 
 
 def heading_of(d_row: int, d_col: int) -> int:

@@ -78,12 +78,17 @@ from gymnasium import spaces
 from agents.base import Policy
 from agents.odometry import (
     DROP,
+    FLOOR,
     FORWARD,
+    GOAL_A,
+    GOAL_B,
     GRAB,
     STAY,
     STEP,
     TURN_LEFT,
     TURN_RIGHT,
+    TYPE_A,
+    TYPE_B,
     Navigator,
     readonly_actions,
     surface,
@@ -91,12 +96,24 @@ from agents.odometry import (
 )
 from agents.sweep import Bounds, Sweep
 from agents.watchdog import LoopWatchdog
-from stigmergy.constants import Surface
 
-_GOAL_SURFACE = {1: Surface.GOAL_A, 2: Surface.GOAL_B}
+_GOAL_SURFACE = (FLOOR, GOAL_A, GOAL_B)  # by carried type
 _MOVING = (FORWARD, TURN_LEFT, TURN_RIGHT)
 
 FIND_GOAL, LAP, FORAGE = "find goal", "follow walls", "forage"
+
+
+def _ahead_distance(heading: int, d_row: int, d_col: int) -> int:
+    """Cells still to go along ``heading`` toward an offset, 0 if it does not help."""
+    if heading == 0:
+        return -d_row if d_row < 0 else 0
+    if heading == 2:
+        return d_col if d_col > 0 else 0
+    if heading == 4:
+        return d_row if d_row > 0 else 0
+    if heading == 6:
+        return -d_col if d_col < 0 else 0
+    return 0
 
 
 def _check_int(name: str, value: Any, low: int) -> int:
@@ -178,6 +195,17 @@ class ReactivePolicy(Policy):
         self._actions = readonly_actions(self.n_levels)
         heat_radius = int(knowledge.get("heat_radius", 4))
         self.heat_radius = heat_radius
+        # Heat a resource gives a cell at offset (d_row, d_col), over-estimated by
+        # the thermal noise so that what is left of a known type B does not steer.
+        self._b_heat = [
+            [
+                max(0.0, 1.0 - (d_row**2 + d_col**2) ** 0.5 / (heat_radius + 1)) * 1.15
+                if d_row**2 + d_col**2 <= heat_radius**2
+                else 0.0
+                for d_col in range(-heat_radius, heat_radius + 1)
+            ]
+            for d_row in range(-heat_radius, heat_radius + 1)
+        ]
         self.half_width = heat_radius
         self.spacing = self.lane_spacing or 2 * heat_radius + 1
         self.collect_type_b = bool(knowledge.get("collect_type_b", False))
@@ -204,6 +232,7 @@ class ReactivePolicy(Policy):
         self._waited = 0
         self._lap_start = 0
         self.heat_target: tuple[int, int] | None = None
+        self._goal_target: tuple[int, int] | None = None
         self._heat_target_deadline = 0
         self._heat_steps = 0
         self._heat_ignore_until = 0
@@ -242,36 +271,39 @@ class ReactivePolicy(Policy):
     def _read(self, observation: Mapping[str, np.ndarray]) -> None:
         """Take in this step's readings, once, before any rule runs."""
         self.steps += 1
-        if self.last_motion == FORWARD and not observation["blocked"][0]:
+        # ``.item()`` turns a 1-element array into a Python int several times faster
+        # than ``int(array[0])``; act() runs every robot-step.
+        if self.last_motion == FORWARD and not observation["blocked"].item():
             d_row, d_col = STEP[self.heading]
             self.row += d_row
             self.col += d_col
             self._grow_bbox()
-        self.heading = int(observation["heading"][0])
-        self.laser = int(observation["laser"][0])
+        heading = self.heading = observation["heading"].item()
+        laser = self.laser = observation["laser"].item()
         green, blue = observation["colour"].tolist()
-        self.surface = surface(green, blue)
-        self.carrying = int(observation["carrying"][0])
-        self.stage = int(observation["stage"][0])
+        kind = self.surface = surface(green, blue)
+        self.carrying = observation["carrying"].item()
+        self.stage = observation["stage"].item()
         self.thermal = observation["thermal"]
         self.observation = observation
-        here = (self.row, self.col)
-        if self.surface == Surface.GOAL_A:
-            self.goal_cells[1].add(here)
-        elif self.surface == Surface.GOAL_B:
-            self.goal_cells[2].add(here)
-        elif self.surface == Surface.TYPE_B:
-            self.known_b.add(here)
-        elif self.surface == Surface.FLOOR and here in self.known_b:
-            self.known_b.discard(here)  # taken away by someone
-        if self.laser <= 2 and not self.heading & 1:
-            d_row, d_col = STEP[self.heading]
-            reach = self.laser + 1
+        if kind != FLOOR:
+            here = (self.row, self.col)
+            if kind == GOAL_A:
+                self.goal_cells[1].add(here)
+            elif kind == GOAL_B:
+                self.goal_cells[2].add(here)
+            elif kind == TYPE_B:
+                self.known_b.add(here)
+        elif self.known_b and (self.row, self.col) in self.known_b:
+            self.known_b.discard((self.row, self.col))  # taken away by someone
+        if laser <= 2 and not heading & 1:
+            d_row, d_col = STEP[heading]
+            reach = laser + 1
             self.known_solid.add((self.row + reach * d_row, self.col + reach * d_col))
         if (
             self.use_watchdog
             and self.last_motion in _MOVING
-            and self.watchdog.visit(self.row, self.col, self.heading)
+            and self.watchdog.visit(self.row, self.col, heading)
         ):
             self._perturb()
 
@@ -307,9 +339,7 @@ class ReactivePolicy(Policy):
         if carrying and surface_here == _GOAL_SURFACE[carrying] and (carrying == 1 or b_target):
             self._delivered()
             return DROP, "detect goal: drop"
-        if not carrying and (
-            surface_here == Surface.TYPE_A or (surface_here == Surface.TYPE_B and b_target)
-        ):
+        if not carrying and (surface_here == TYPE_A or (surface_here == TYPE_B and b_target)):
             self._grabbed()
             return GRAB, "detect reward: grab"
         queued = self._queued()
@@ -320,7 +350,7 @@ class ReactivePolicy(Policy):
         heat = self._detect_object(b_target)
         if heat is not None:
             return heat
-        if surface_here == Surface.TYPE_B:
+        if surface_here == TYPE_B:
             motion, _ = self._explore()
             return motion, "detect avoid: leave type B"
         return self._explore()
@@ -353,6 +383,7 @@ class ReactivePolicy(Policy):
         return self._queue.pop(), label
 
     def _grabbed(self) -> None:
+        self._goal_target = None
         self.heat_target = None
         self._heat_steps = 0
         self.known_b.discard((self.row, self.col))
@@ -360,6 +391,7 @@ class ReactivePolicy(Policy):
         self._escalation = 0
 
     def _delivered(self) -> None:
+        self._goal_target = None
         self.watchdog.progress()
         self._escalation = 0
         self._queue.clear()
@@ -369,14 +401,14 @@ class ReactivePolicy(Policy):
 
     def _find_goal(self) -> tuple[int, str]:
         here = (self.row, self.col)
-        if self.phase == FIND_GOAL and self.surface == Surface.GOAL_A:
+        if self.phase == FIND_GOAL and self.surface == GOAL_A:
             self.goal_origin = here
             self.phase = LAP
             self._lap_start = self.steps
-        if self.carrying == 1 and self.surface == Surface.GOAL_A:
+        if self.carrying == 1 and self.surface == GOAL_A:
             self.watchdog.progress()
             return DROP, "detect goal: drop"
-        if not self.carrying and self.surface == Surface.TYPE_A:
+        if not self.carrying and self.surface == TYPE_A:
             self.watchdog.progress()
             return GRAB, "detect reward: grab"
         if self.phase == LAP and self._lap_complete(here):
@@ -419,13 +451,15 @@ class ReactivePolicy(Policy):
 
     def _go_to(self, target: tuple[int, int], label: str) -> tuple[int, str] | None:
         """One step toward ``target`` with obstacle avoidance; None once there."""
-        wanted, distance = Navigator.direction(
-            self.row, self.col, self.heading, target[0], target[1]
-        )
-        if distance == 0:
-            return None
-        if wanted != self.heading:
-            return turn_towards(self.heading, wanted), label
+        heading = self.heading
+        distance = _ahead_distance(heading, target[0] - self.row, target[1] - self.col)
+        if not distance:
+            wanted, distance = Navigator.direction(
+                self.row, self.col, heading, target[0], target[1]
+            )
+            if distance == 0:
+                return None
+            return turn_towards(heading, wanted), label
         if self.laser < distance and self.laser <= 2:
             return self._avoid(target)
         return FORWARD, label
@@ -453,8 +487,9 @@ class ReactivePolicy(Policy):
         return side, "avoid obstacle"
 
     def _return_to_goal(self) -> tuple[int, str]:
-        cells = self.goal_cells[self.carrying]
-        target = self._nearest(cells)
+        target = self._goal_target
+        if target is None or self.ignored.get(target, -1) > self.steps:
+            target = self._goal_target = self._nearest(self.goal_cells[self.carrying])
         if target is None:
             return self._wall_follow("find goal")
         step = self._go_to(target, "move to goal")
@@ -501,28 +536,29 @@ class ReactivePolicy(Policy):
         if self.steps < self._heat_ignore_until or self.heading & 1:
             return None
         heat = self.thermal.tolist()
-        total = sum(heat[0]) + sum(heat[1]) + sum(heat[2])
+        row0, row1, row2 = heat
+        flat = row0 + row1 + row2
+        total = sum(flat)
         if total < self.min_heat:
             self._heat_steps = 0
             return None
-        cells = self._thermal_cells()
         if self.known_b and not b_target:
-            heat = self._discount_known_b(heat, cells)
-            total = sum(heat[0]) + sum(heat[1]) + sum(heat[2])
-            if total < self.min_heat:
+            heat = self._discount_known_b(heat)
+            row0, row1, row2 = heat
+            flat = row0 + row1 + row2
+            if sum(flat) < self.min_heat:
                 self._heat_steps = 0
                 return None
         # A cell hot enough to hold a resource: go there.
-        best, best_heat = None, self.resource_heat
-        for i in range(3):
-            for j in range(3):
-                value = heat[i][j]
+        if max(flat) >= self.resource_heat:
+            best, best_heat = None, self.resource_heat
+            for k, value in enumerate(flat):
                 if value >= best_heat:
-                    cell = cells[3 * i + j]
+                    cell = self._window_cell(k)
                     if self.ignored.get(cell, -1) <= self.steps and cell not in self.known_b:
                         best, best_heat = cell, value
-        if best is not None:
-            return self._set_heat_target(best, label)
+            if best is not None:
+                return self._set_heat_target(best, label)
         # The paper's column rule.
         if not self._column_rule_allowed():
             return None
@@ -558,38 +594,33 @@ class ReactivePolicy(Policy):
             self.heat_target = None
         return step
 
-    def _thermal_cells(self) -> list[tuple[int, int]]:
-        """World cells of the 3×3 window, row-major (row 0 three cells ahead)."""
+    def _window_cell(self, k: int) -> tuple[int, int]:
+        """World cell of thermal window cell ``k`` (row-major; row 0 three cells ahead)."""
         f_row, f_col = STEP[self.heading]
         r_row, r_col = STEP[(self.heading + 2) % 8]
-        row, col = self.row, self.col
-        return [
-            (row + d * f_row + c * r_row, col + d * f_col + c * r_col)
-            for d in (3, 2, 1)
-            for c in (-1, 0, 1)
-        ]
+        ahead, across = 3 - k // 3, k % 3 - 1
+        return (
+            self.row + ahead * f_row + across * r_row,
+            self.col + ahead * f_col + across * r_col,
+        )
 
-    def _discount_known_b(
-        self, heat: list[list[float]], cells: list[tuple[int, int]]
-    ) -> list[list[float]]:
+    def _discount_known_b(self, heat: list[list[float]]) -> list[list[float]]:
+        """The reading minus the heat that the known type-B cells would emit."""
         reach = self.heat_radius + 4
-        scale = 1.0 / (self.heat_radius + 1)
-        near = [
-            b
-            for b in self.known_b
-            if abs(b[0] - self.row) <= reach and abs(b[1] - self.col) <= reach
-        ]
+        row, col = self.row, self.col
+        near = [b for b in self.known_b if abs(b[0] - row) <= reach and abs(b[1] - col) <= reach]
         if not near:
             return heat
+        table, radius = self._b_heat, self.heat_radius
         flat = heat[0] + heat[1] + heat[2]
-        for k, (row, col) in enumerate(cells):
+        for k in range(9):
+            cell_row, cell_col = self._window_cell(k)
+            value = flat[k]
             for b_row, b_col in near:
-                distance = ((row - b_row) ** 2 + (col - b_col) ** 2) ** 0.5
-                if distance <= self.heat_radius:
-                    # Over-subtract by the thermal noise, or the leftover steers.
-                    flat[k] -= (1.0 - distance * scale) * 1.15
-            if flat[k] < 0.0:
-                flat[k] = 0.0
+                d_row, d_col = cell_row - b_row, cell_col - b_col
+                if -radius <= d_row <= radius and -radius <= d_col <= radius:
+                    value -= table[d_row + radius][d_col + radius]
+            flat[k] = value if value > 0.0 else 0.0
         return [flat[0:3], flat[3:6], flat[6:9]]
 
     # -- wander: the sweep -------------------------------------------------------------------

@@ -94,9 +94,7 @@ class Sweep:
 
     def waypoint(self) -> tuple[int, int]:
         """The cell to head for now."""
-        along = self._waypoints[self._index]
-        lateral = self.lanes[self.lane]
-        return (lateral, along) if self.rows else (along, lateral)
+        return self._current
 
     def advance(self) -> None:
         """Move on to the next waypoint (the next lane after the last one)."""
@@ -104,6 +102,13 @@ class Sweep:
         if self._index >= len(self._waypoints):
             self._next_start = self._waypoints[-1]
             self._next_lane()
+        else:
+            self._locate()
+
+    def _locate(self) -> None:
+        along = self._waypoints[self._index]
+        lateral = self.lanes[self.lane]
+        self._current = (lateral, along) if self.rows else (along, lateral)
 
     def end_lane_here(self, along: int) -> None:
         """Finish the current lane at ``along`` (ground ahead already covered)."""
@@ -118,6 +123,8 @@ class Sweep:
         if self.lane >= len(self.lanes):
             self.done = True
             self.lane = len(self.lanes) - 1
+            self._index = len(self._waypoints) - 1
+            self._locate()
             return
         low, high = self._along_ends
         start = self._next_start
@@ -127,3 +134,4 @@ class Sweep:
         self._lane_start = start
         self._waypoints = points
         self._index = 0
+        self._locate()
