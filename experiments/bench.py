@@ -22,6 +22,7 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 import stigmergy
+from stigmergy import kernels
 from stigmergy.pheromone import PheromonePhysics, step_reference
 
 
@@ -146,6 +147,14 @@ def bench_random(result: BenchResult, robots: list[int], sides: list[int], steps
             result.rows.append(Row("env, random actions", f"{side}×{side}", n, us))
 
 
+def bench_flat(result: BenchResult, robots: list[int], steps: int) -> None:
+    """The same worlds with the flat observation form RL libraries use."""
+    for n in robots:
+        env = stigmergy.parallel_env(observation_form="flat", **world_params(n, 50))
+        us = _time_steps(_env_stepper(env), max(steps // max(n // 8, 1), 20))
+        result.rows.append(Row("env, random actions, flat observations", "50×50", n, us))
+
+
 def bench_floor(result: BenchResult, robots: list[int], steps: int) -> None:
     for n in robots:
         env = TrivialParallelEnv(n)
@@ -158,67 +167,88 @@ def _env_stepper_trivial(env: TrivialParallelEnv) -> Callable[[], None]:
     return lambda: env.step(actions)
 
 
-def bench_policies(result: BenchResult, robots: list[int], steps: int) -> None:
+def bench_policies(result: BenchResult, robots: list[int], sides: list[int], steps: int) -> None:
     """Env step plus every robot's decision, and the decision alone."""
     import agents
 
     for name in ("reactive", "stigmergic"):
         if name not in agents.BUILTINS:
             continue
-        for n in robots:
-            env = stigmergy.parallel_env(n_robots=n, max_cycles=10**9)
-            team = agents.make_team(name, env.possible_agents)
-            observations, infos = env.reset(seed=0)
-            for i, (robot, policy) in enumerate(team.items()):
-                policy.reset(robot, env.observation_space(robot), env.action_space(robot),
-                             np.random.default_rng(i), infos[robot])
-            act_time = [0.0]
-            state = {"obs": observations}
+        for side in sides:
+            for n in robots:
+                total, decide = _time_policy_steps(agents, name, n, side, steps)
+                label = f"{side}×{side}"
+                result.rows.append(Row(f"env + {name} policy", label, n, total))
+                result.rows.append(Row(f"{name} decision alone", label, n, decide,
+                                       note=f"{decide / n:.2f} µs per robot-step"))
 
-            def step() -> None:
-                if not env.agents:
-                    state["obs"], _ = env.reset()
-                start = time.perf_counter()
-                actions = {r: team[r].act(state["obs"][r]) for r in env.agents}
-                act_time[0] += time.perf_counter() - start
-                state["obs"] = env.step(actions)[0]
 
-            for _ in range(200):  # leave the start-up phase (goal finding) behind
-                step()
-            act_time[0] = 0.0
-            count = max(steps // max(n // 8, 1), 20)
-            start = time.perf_counter()
-            for _ in range(count):
-                step()
-            total = (time.perf_counter() - start) / count * 1e6
-            decide = act_time[0] / count * 1e6
-            result.rows.append(Row(f"env + {name} policy", "50×50", n, total))
-            result.rows.append(Row(f"{name} decision alone", "50×50", n, decide,
-                                   note=f"{decide / n:.2f} µs per robot-step"))
+def _time_policy_steps(agents, name: str, n: int, side: int, steps: int) -> tuple[float, float]:
+    """µs per step of env + policies, and of the policies' decisions alone."""
+    env = stigmergy.parallel_env(**world_params(n, side))
+    team = agents.make_team(name, env.possible_agents)
+    observations, infos = env.reset(seed=0)
+    for i, (robot, policy) in enumerate(team.items()):
+        policy.reset(robot, env.observation_space(robot), env.action_space(robot),
+                     np.random.default_rng(i), infos[robot])
+    act_time = [0.0]
+    state = {"obs": observations}
+
+    def step() -> None:
+        if not env.agents:
+            state["obs"], _ = env.reset()
+        start = time.perf_counter()
+        actions = {r: team[r].act(state["obs"][r]) for r in env.agents}
+        act_time[0] += time.perf_counter() - start
+        state["obs"] = env.step(actions)[0]
+
+    for _ in range(100):  # leave the start-up phase (goal finding) behind
+        step()
+    act_time[0] = 0.0
+    count = max(steps // max(n // 8, 1), 20)
+    start = time.perf_counter()
+    for _ in range(count):
+        step()
+    return (time.perf_counter() - start) / count * 1e6, act_time[0] / count * 1e6
 
 
 def bench_pheromone(result: BenchResult, cases: list[tuple[int, int]], steps: int) -> None:
-    """The pheromone update against copying the same arrays, and its agreement with scipy."""
+    """The pheromone update against copying the same arrays, and its agreement with scipy.
+
+    ``compiled kernel`` is what the env runs; ``numpy slices`` is the vectorised numpy
+    version; ``scipy reference`` the convolution that defines the physics.
+    """
     rng = np.random.default_rng(0)
     for n, side in cases:
         solid = np.zeros((side + 2, side + 2), dtype=bool)
         solid[[0, -1], :] = solid[:, [0, -1]] = True
+        solid[side // 3 : side // 3 + 4, side // 3 : side // 3 + 4] = True  # an obstacle
         fields = (rng.random((n, side + 2, side + 2)) * ~solid).astype(np.float32)
         physics = PheromonePhysics(solid, 0.05, 0.01, 1e-4)
-        work = fields.copy()
-        expected = step_reference(work, solid, 0.05, 0.01, 1e-4)
-        physics.step(work)
-        error = float(np.abs(work - expected).max() / np.abs(expected).max())
-        work = fields.copy()
-        update = _time_steps(lambda: physics.step(work), steps)
+        expected = step_reference(fields, solid, 0.05, 0.01, 1e-4)
+        pos = np.argwhere(~solid)[:n]
+        levels = np.zeros(n, dtype=np.int64)
+        no_total = np.zeros((1, 1))
+
+        def compiled(work: np.ndarray) -> None:
+            kernels.deposit_and_diffuse(work, pos, levels, np.float32(1.0), physics.keep,
+                                        physics.share, physics.floor, no_total)
+
+        label = f"{n} × {side}×{side}"
         target = np.empty_like(fields)
         copy = _time_steps(lambda: np.copyto(target, fields), steps)
-        label = f"{n} × {side}×{side}"
-        result.rows.append(Row("pheromone update", label, n, update,
-                               note=f"{update / copy:.1f}× copy; max rel. error vs scipy {error:.1e}"))
+        for name, update in (("compiled kernel", compiled), ("numpy slices", physics.step)):
+            work = fields.copy()
+            update(work)
+            error = float(np.abs(work - expected).max() / np.abs(expected).max())
+            work = fields.copy()
+            us = _time_steps(lambda: update(work), steps)  # noqa: B023
+            result.rows.append(Row(f"pheromone update, {name}", label, n, us,
+                                   note=f"{us / copy:.1f}× copy; max rel. error vs scipy {error:.1e}"))
         result.rows.append(Row("copy of the same arrays", label, n, copy))
-        scipy_us = _time_steps(lambda: step_reference(fields, solid, 0.05, 0.01, 1e-4), max(steps // 10, 3), 1)
-        result.rows.append(Row("scipy reference update", label, n, scipy_us))
+        scipy_us = _time_steps(lambda: step_reference(fields, solid, 0.05, 0.01, 1e-4),
+                               max(steps // 10, 3), 1)
+        result.rows.append(Row("pheromone update, scipy reference", label, n, scipy_us))
 
 
 def bench_others(result: BenchResult, steps: int) -> None:
@@ -241,7 +271,7 @@ def bench_others(result: BenchResult, steps: int) -> None:
         from magent2.environments import battle_v4
     except Exception:
         return
-    for map_size in (15, 45):
+    for map_size in (20, 30, 45):  # 24, 60 and 162 agents
         env = battle_v4.parallel_env(map_size=map_size, max_cycles=10**9)
         env.reset(seed=0)
         n = len(env.possible_agents)
@@ -280,7 +310,8 @@ def run_bench(quick: bool = False, others: bool = True) -> BenchResult:
     sides = [50] if quick else [50, 200]
     bench_floor(result, [1, 8, 64] if not quick else [1], steps * 5)
     bench_random(result, robots, sides, steps)
-    bench_policies(result, [1, 8] if quick else [1, 8, 64], steps)
+    bench_flat(result, robots, steps)
+    bench_policies(result, [1, 8] if quick else [1, 8, 64, 256], sides, steps)
     bench_pheromone(result, [(8, 50)] if quick else [(8, 50), (64, 200)], steps)
     if others and not quick:
         bench_others(result, steps)
