@@ -67,7 +67,10 @@ def decode_actions(values: list[Any]) -> tuple[np.ndarray, np.ndarray]:
     Raises:
         ValueError: for values that are neither (a float that is not whole, a string).
     """
-    raw = np.asarray(values)
+    try:
+        raw = np.asarray(values)
+    except ValueError:  # a mix of ids and pairs: turn every id into its pair
+        raw = np.asarray([_as_pair(value) for value in values])
     if raw.dtype.kind == "f" and np.array_equal(raw, np.round(raw)):
         raw = raw.astype(np.int64)
     if raw.dtype.kind not in "iu":
@@ -83,6 +86,14 @@ def decode_actions(values: list[Any]) -> tuple[np.ndarray, np.ndarray]:
     raise ValueError(
         f"actions must be integers or (motion, deposit_level) pairs; got shape {raw.shape}"
     )
+
+
+def _as_pair(value: Any) -> tuple[Any, Any] | Any:
+    array = np.asarray(value)
+    if array.ndim == 0 and array.dtype.kind in "iu":
+        level, motion = divmod(int(array), N_MOTIONS)
+        return motion, level
+    return value
 
 
 class ForagingParallelEnv(ParallelEnv):

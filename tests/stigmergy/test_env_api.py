@@ -228,3 +228,13 @@ def test_pettingzoo_registry_makes_both_forms():
     aec = pettingzoo.make("aec", stigmergy.ENV_ID, max_cycles=7)
     aec.reset(seed=0)
     assert aec.unwrapped.config.max_cycles == 7
+
+
+def test_a_team_may_mix_action_ids_and_pairs():
+    env = stigmergy.parallel_env(n_robots=3, n_deposit_levels=2)
+    env.reset(seed=0)
+    env.step({"robot_0": 7, "robot_1": np.array([3, 1]), "robot_2": (2, 0)})
+    state = env.world.state
+    assert state.counters[1, 1] == 1 and state.counters[2, 1] == 1  # both turned
+    fields = env.pheromone_fields()
+    assert fields[0].sum() > 0 and fields[1].sum() > 0 and fields[2].sum() == 0

@@ -1,0 +1,44 @@
+"""The custom policy of the README, taken from the README itself, runs in a mixed team."""
+
+import re
+import sys
+from pathlib import Path
+
+import pytest
+
+from experiments import run_episode
+
+README = Path(__file__).resolve().parents[2] / "README.md"
+
+
+def readme_blocks():
+    return re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
+
+
+@pytest.fixture
+def readme_policy_module(tmp_path, monkeypatch):
+    source = next(block for block in readme_blocks() if "class Straight" in block)
+    (tmp_path / "my_policies.py").write_text(source)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    yield
+    sys.modules.pop("my_policies", None)
+
+
+def test_readme_custom_policy_runs_beside_built_ins(readme_policy_module):
+    run = next(block for block in readme_blocks() if "run_episode(" in block)
+    assert '"my_policies:Straight"' in run
+    record = run_episode(
+        {"n_robots": 3, "max_cycles": 300}, ["my_policies:Straight", "reactive", "stigmergic"],
+        seed=1,
+    )
+    straight = record.robots[0]
+    assert straight.moves > 0 and straight.turns > 0  # it went straight and turned at walls
+    assert "forward" in straight.behaviours
+    assert [r.policy["policy"] for r in record.robots][1:] == ["reactive", "stigmergic"]
+
+
+def test_readme_environment_example_runs(capsys):
+    block = next(block for block in readme_blocks() if "stigmergy.parallel_env(" in block)
+    exec(compile(block, "README.md", "exec"), {})
+    printed = capsys.readouterr().out
+    assert "moves" in printed and "#" in printed
