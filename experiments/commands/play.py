@@ -88,12 +88,24 @@ def world_and_team(args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
 
 
 def handle(args: argparse.Namespace) -> int:
+    from gymnasium.error import DependencyNotInstalled
+
+    try:
+        return play(args)
+    except DependencyNotInstalled as error:
+        print(f"stigmergy play: error: {error}", file=sys.stderr)
+        return 2
+
+
+def play(args: argparse.Namespace) -> int:
     world, team = world_and_team(args)
     if args.record is not None:
         return film(args, world, team)
     session = Session(world, team, args.seed, render_mode="human")
     try:
         watch(session, args)
+    except KeyboardInterrupt:
+        return 130
     finally:
         session.close()
     return 0
@@ -145,4 +157,4 @@ def watch(session: Session, args: argparse.Namespace) -> None:
         controls.advance(now - last)
         last = now
         controls.sync_viewer()
-    print(controls.status(), file=sys.stderr)
+    print(f"left at step {session.steps}: {controls.status()}", file=sys.stderr)

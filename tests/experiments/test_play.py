@@ -325,3 +325,13 @@ def test_a_policy_with_an_overridden_hook_is_told_what_its_robot_did(paused):
     controls.handle_event(key("n"))
     assert tracker.overrides == [1, 6]  # FORWARD; STAY with deposit level 1
     assert s.behaviours["robot_0"] == "sit"
+
+
+def test_play_without_pygame_says_what_to_install(tmp_path, monkeypatch, capsys):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "pygame", None)
+    assert main(["play", "--set", "width=12", "--set", "height=10", "--team", WANDER]) == 2
+    assert "pip install 'stigmergy[ui]'" in capsys.readouterr().err
+    argv = ["play", "--team", WANDER, "--record", str(tmp_path / "x.gif")]
+    assert main(argv) == 2 and not (tmp_path / "x.gif").exists()
