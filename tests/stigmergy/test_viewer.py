@@ -317,3 +317,17 @@ def test_missing_pygame_names_the_extra_to_install(monkeypatch):
         env.render()
     ansi = make_env("ansi")
     assert ansi.render().splitlines()[1] == "#.>a.....#"  # text needs no pygame
+
+
+def test_a_large_team_keeps_one_picture_size_whoever_is_selected():
+    env = stigmergy.parallel_env(n_robots=20, width=20, height=20, render_mode="rgb_array")
+    env.reset(seed=1)
+    shapes, statuses = set(), []
+    for selected in (0, 10, 19):
+        env.viewer.selected = selected
+        frame = env.render()
+        shapes.add(frame.shape)
+        statuses.append(region(frame, env.viewer.panels["status"]))
+    assert len(shapes) == 1
+    assert not np.array_equal(statuses[0], statuses[2])  # the rows shown follow the selection
+    env.close()
