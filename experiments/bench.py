@@ -80,8 +80,10 @@ class TrivialParallelEnv(ParallelEnv):
         template = stigmergy.parallel_env(n_robots=max(n_agents, 1))
         self._obs_space = template.observation_space("robot_0")
         self._act_space = template.action_space("robot_0")
-        self._zeros = {key: np.zeros((n_agents, *space.shape), dtype=space.dtype)
-                       for key, space in self._obs_space.items()}
+        self._zeros = {
+            key: np.zeros((n_agents, *space.shape), dtype=space.dtype)
+            for key, space in self._obs_space.items()
+        }
         self.max_cycles = max_cycles
 
     def observation_space(self, agent: str) -> spaces.Space:
@@ -92,8 +94,10 @@ class TrivialParallelEnv(ParallelEnv):
 
     def _observe(self) -> dict:
         batch = {key: value.copy() for key, value in self._zeros.items()}
-        return {a: {key: value[i] for key, value in batch.items()}
-                for i, a in enumerate(self.possible_agents)}
+        return {
+            a: {key: value[i] for key, value in batch.items()}
+            for i, a in enumerate(self.possible_agents)
+        }
 
     def reset(self, seed: int | None = None, options: dict | None = None):
         self.agents = list(self.possible_agents)
@@ -158,7 +162,14 @@ def bench_flat(result: BenchResult, robots: list[int], steps: int) -> None:
 def bench_floor(result: BenchResult, robots: list[int], steps: int) -> None:
     for n in robots:
         env = TrivialParallelEnv(n)
-        result.rows.append(Row("API floor", "trivial parallel env", n, _time_steps(_env_stepper_trivial(env), steps)))
+        result.rows.append(
+            Row(
+                "API floor",
+                "trivial parallel env",
+                n,
+                _time_steps(_env_stepper_trivial(env), steps),
+            )
+        )
 
 
 def _env_stepper_trivial(env: TrivialParallelEnv) -> Callable[[], None]:
@@ -179,8 +190,15 @@ def bench_policies(result: BenchResult, robots: list[int], sides: list[int], ste
                 total, decide = _time_policy_steps(agents, name, n, side, steps)
                 label = f"{side}×{side}"
                 result.rows.append(Row(f"env + {name} policy", label, n, total))
-                result.rows.append(Row(f"{name} decision alone", label, n, decide,
-                                       note=f"{decide / n:.2f} µs per robot-step"))
+                result.rows.append(
+                    Row(
+                        f"{name} decision alone",
+                        label,
+                        n,
+                        decide,
+                        note=f"{decide / n:.2f} µs per robot-step",
+                    )
+                )
 
 
 def _time_policy_steps(agents, name: str, n: int, side: int, steps: int) -> tuple[float, float]:
@@ -189,8 +207,13 @@ def _time_policy_steps(agents, name: str, n: int, side: int, steps: int) -> tupl
     team = agents.make_team(name, env.possible_agents)
     observations, infos = env.reset(seed=0)
     for i, (robot, policy) in enumerate(team.items()):
-        policy.reset(robot, env.observation_space(robot), env.action_space(robot),
-                     np.random.default_rng(i), infos[robot])
+        policy.reset(
+            robot,
+            env.observation_space(robot),
+            env.action_space(robot),
+            np.random.default_rng(i),
+            infos[robot],
+        )
     act_time = [0.0]
     state = {"obs": observations}
 
@@ -220,35 +243,43 @@ def bench_pheromone(result: BenchResult, cases: list[tuple[int, int]], steps: in
     """
     rng = np.random.default_rng(0)
     for n, side in cases:
-        solid = np.zeros((side + 2, side + 2), dtype=bool)
-        solid[[0, -1], :] = solid[:, [0, -1]] = True
-        solid[side // 3 : side // 3 + 4, side // 3 : side // 3 + 4] = True  # an obstacle
-        fields = (rng.random((n, side + 2, side + 2)) * ~solid).astype(np.float32)
-        physics = PheromonePhysics(solid, 0.05, 0.01, 1e-4)
-        expected = step_reference(fields, solid, 0.05, 0.01, 1e-4)
-        pos = np.argwhere(~solid)[:n]
-        levels = np.zeros(n, dtype=np.int64)
-        no_total = np.zeros((1, 1))
+        result.rows.extend(_pheromone_case(rng, n, side, steps))
 
-        def compiled(work: np.ndarray) -> None:
-            kernels.deposit_and_diffuse(work, pos, levels, np.float32(1.0), physics.keep,
-                                        physics.share, physics.floor, no_total)
 
-        label = f"{n} × {side}×{side}"
-        target = np.empty_like(fields)
-        copy = _time_steps(lambda: np.copyto(target, fields), steps)
-        for name, update in (("compiled kernel", compiled), ("numpy slices", physics.step)):
-            work = fields.copy()
-            update(work)
-            error = float(np.abs(work - expected).max() / np.abs(expected).max())
-            work = fields.copy()
-            us = _time_steps(lambda: update(work), steps)  # noqa: B023
-            result.rows.append(Row(f"pheromone update, {name}", label, n, us,
-                                   note=f"{us / copy:.1f}× copy; max rel. error vs scipy {error:.1e}"))
-        result.rows.append(Row("copy of the same arrays", label, n, copy))
-        scipy_us = _time_steps(lambda: step_reference(fields, solid, 0.05, 0.01, 1e-4),
-                               max(steps // 10, 3), 1)
-        result.rows.append(Row("pheromone update, scipy reference", label, n, scipy_us))
+def _pheromone_case(rng: np.random.Generator, n: int, side: int, steps: int) -> list[Row]:
+    solid = np.zeros((side + 2, side + 2), dtype=bool)
+    solid[[0, -1], :] = solid[:, [0, -1]] = True
+    solid[side // 3 : side // 3 + 4, side // 3 : side // 3 + 4] = True  # an obstacle
+    fields = (rng.random((n, side + 2, side + 2)) * ~solid).astype(np.float32)
+    physics = PheromonePhysics(solid, 0.05, 0.01, 1e-4)
+    expected = step_reference(fields, solid, 0.05, 0.01, 1e-4)
+    pos = np.argwhere(~solid)[:n]
+    levels = np.zeros(n, dtype=np.int64)
+    no_total = np.zeros((1, 1))
+
+    def compiled(work: np.ndarray) -> None:
+        kernels.deposit_and_diffuse(
+            work, pos, levels, np.float32(1.0), physics.keep, physics.share, physics.floor,
+            no_total,
+        )  # fmt: skip
+
+    label = f"{n} × {side}×{side}"
+    target = np.empty_like(fields)
+    copy = _time_steps(lambda: np.copyto(target, fields), steps)
+    rows = []
+    for name, update in (("compiled kernel", compiled), ("numpy slices", physics.step)):
+        work = fields.copy()
+        update(work)
+        error = float(np.abs(work - expected).max() / np.abs(expected).max())
+        us = _time_steps(lambda update=update, work=work: update(work), steps)
+        note = f"{us / copy:.1f}× copy; max rel. error vs scipy {error:.1e}"
+        rows.append(Row(f"pheromone update, {name}", label, n, us, note=note))
+    rows.append(Row("copy of the same arrays", label, n, copy))
+    scipy_us = _time_steps(
+        lambda: step_reference(fields, solid, 0.05, 0.01, 1e-4), max(steps // 10, 3), 1
+    )
+    rows.append(Row("pheromone update, scipy reference", label, n, scipy_us))
+    return rows
 
 
 def bench_others(result: BenchResult, steps: int) -> None:
@@ -263,8 +294,9 @@ def bench_others(result: BenchResult, steps: int) -> None:
         pursuit = None
     if pursuit is not None:
         for n, side in ((8, 16), (64, 50)):
-            env = pursuit.parallel_env(n_pursuers=n, n_evaders=max(n // 2, 2), x_size=side,
-                                       y_size=side, max_cycles=10**9)
+            env = pursuit.parallel_env(
+                n_pursuers=n, n_evaders=max(n // 2, 2), x_size=side, y_size=side, max_cycles=10**9
+            )
             us = _time_steps(_env_stepper(env), max(steps // 10, 20), 2)
             result.rows.append(Row("PettingZoo pursuit", f"{side}×{side}", n, us))
     try:
@@ -290,8 +322,9 @@ def measure_peak_memory(robots: int, side: int, steps: int = 50) -> dict[str, fl
         "    env.step({a: int(rng.integers(24)) for a in env.agents})\n"
         "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)\n"
     )
-    output = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                            check=True).stdout
+    output = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout
     fields_mb = robots * (side + 2) ** 2 * 4 / 2**20
     return {"peak_mb": float(output.strip().splitlines()[-1]), "pheromone_mb": fields_mb}
 
@@ -319,30 +352,40 @@ def run_bench(quick: bool = False, others: bool = True) -> BenchResult:
     by_robots = [result.find("env, random actions", "50×50", n) for n in robots if n >= 8]
     if len(by_robots) >= 2:
         result.facts["exponent_robots"] = fitted_exponent(
-            [r.agents for r in by_robots], [r.us_per_step for r in by_robots])
+            [r.agents for r in by_robots], [r.us_per_step for r in by_robots]
+        )
     cell_sides = [50, 100] if quick else [50, 100, 200, 400]
     cell_times = []
     for side in cell_sides:
         env = stigmergy.parallel_env(**world_params(8, side))
         cell_times.append(_time_steps(_env_stepper(env), max(steps // 3, 10)))
-        result.rows.append(Row("env, 8 robots, growth with cells", f"{side}×{side}", 8, cell_times[-1]))
+        result.rows.append(
+            Row("env, 8 robots, growth with cells", f"{side}×{side}", 8, cell_times[-1])
+        )
     result.facts["exponent_cells"] = fitted_exponent([s * s for s in cell_sides], cell_times)
     if not quick:
         result.facts["memory"] = measure_peak_memory(256, 200)
-    result.facts["machine"] = f"{platform.machine()}, {platform.python_implementation()} " \
-                              f"{platform.python_version()}, numpy {np.__version__}"
+    result.facts["machine"] = (
+        f"{platform.machine()}, {platform.python_implementation()} "
+        f"{platform.python_version()}, numpy {np.__version__}"
+    )
     return result
 
 
 def format_table(result: BenchResult) -> str:
-    lines = ["| measurement | world | agents | µs per step | agent-steps/s | note |",
-             "|---|---|---:|---:|---:|---|"]
+    lines = [
+        "| measurement | world | agents | µs per step | agent-steps/s | note |",
+        "|---|---|---:|---:|---:|---|",
+    ]
     for row in result.rows:
-        lines.append(f"| {row.group} | {row.name} | {row.agents} | {row.us_per_step:,.1f} | "
-                     f"{row.agent_steps_per_s:,.0f} | {row.note} |")
+        lines.append(
+            f"| {row.group} | {row.name} | {row.agents} | {row.us_per_step:,.1f} | "
+            f"{row.agent_steps_per_s:,.0f} | {row.note} |"
+        )
     return "\n".join(lines)
 
 
 def to_json(result: BenchResult) -> str:
-    return json.dumps({"rows": [row.__dict__ for row in result.rows], "facts": result.facts},
-                      indent=2)
+    return json.dumps(
+        {"rows": [row.__dict__ for row in result.rows], "facts": result.facts}, indent=2
+    )

@@ -31,6 +31,7 @@ def decode_action(action: int) -> tuple[int, int]:
     level, motion = divmod(int(action), N_MOTIONS)
     return motion, level
 
+
 N_HEADINGS = 8
 
 #: Unit step of each heading as (d_row, d_col); heading 0 is north (up), then clockwise.

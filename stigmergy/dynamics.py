@@ -111,7 +111,9 @@ def apply_motions(
     rewards, dropped = _drop(state, config, motion == Motion.DROP)
     state.step += 1
     deliveries = int(np.count_nonzero(rewards))
-    return StepEvents(rewards=rewards, floor_changed=floor_changed or dropped, deliveries=deliveries)
+    return StepEvents(
+        rewards=rewards, floor_changed=floor_changed or dropped, deliveries=deliveries
+    )
 
 
 def _turn(state: WorldState, motion: np.ndarray) -> None:
@@ -160,9 +162,7 @@ def _grab(state: WorldState, grab: np.ndarray) -> bool:
     return True
 
 
-def _drop(
-    state: WorldState, config: ForagingConfig, drop: np.ndarray
-) -> tuple[np.ndarray, bool]:
+def _drop(state: WorldState, config: ForagingConfig, drop: np.ndarray) -> tuple[np.ndarray, bool]:
     rewards = np.zeros(len(state.robot_pos), dtype=np.float32)
     droppers = np.flatnonzero(drop & (state.robot_load >= 0))
     if len(droppers) == 0:
@@ -170,9 +170,7 @@ def _drop(
     load = state.robot_load[droppers]
     kind = state.resource_type[load].astype(np.int64)
     rows, cols = state.robot_pos[droppers, 0], state.robot_pos[droppers, 1]
-    target_kind = (kind == Item.TYPE_A) | (
-        (kind == Item.TYPE_B) & type_b_is_target(state, config)
-    )
+    target_kind = (kind == Item.TYPE_A) | ((kind == Item.TYPE_B) & type_b_is_target(state, config))
     deliver = target_kind & (state.goal[rows, cols] == kind)
     leave = ~deliver & (state.floor[rows, cols] < 0)
     done = deliver | leave

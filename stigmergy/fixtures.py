@@ -90,7 +90,10 @@ def world_from_ascii(
 
 
 def _robots(grid: np.ndarray, headings: dict[int, int]) -> tuple[np.ndarray, np.ndarray]:
-    arrows = [(tuple(cell), _ARROWS[grid[tuple(cell)]]) for cell in np.argwhere(np.isin(grid, list(_ARROWS)))]
+    arrows = [
+        (tuple(cell), _ARROWS[grid[tuple(cell)]])
+        for cell in np.argwhere(np.isin(grid, list(_ARROWS)))
+    ]
     digits = {int(grid[tuple(cell)]): tuple(cell) for cell in np.argwhere(np.char.isdigit(grid))}
     if arrows and digits:
         raise ValueError("mark robots either with arrows or with digits, not both")

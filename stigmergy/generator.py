@@ -77,9 +77,7 @@ def _obstacle_corners(config: ForagingConfig, rng: np.random.Generator) -> list[
         for _ in range(200 * n):
             top, left = int(rng.choice(rows)), int(rng.choice(cols))
             # A gap of at least one cell in the Chebyshev sense between squares.
-            if all(
-                abs(top - t) > size or abs(left - c) > size for t, c in corners
-            ):
+            if all(abs(top - t) > size or abs(left - c) > size for t, c in corners):
                 corners.append((top, left))
                 if len(corners) == n:
                     return corners

@@ -22,8 +22,13 @@ import numpy as np
 from stigmergy import kernels, sensors
 from stigmergy.config import ForagingConfig
 from stigmergy.constants import COLOUR_FULL_SCALE, COLOUR_SIGNATURES
-from stigmergy.dynamics import StepEvents, apply_motions, initial_state, targets_left
-from stigmergy.dynamics import type_b_is_target
+from stigmergy.dynamics import (
+    StepEvents,
+    apply_motions,
+    initial_state,
+    targets_left,
+    type_b_is_target,
+)
 from stigmergy.generator import generate_layout
 from stigmergy.heat import HeatModel
 from stigmergy.pheromone import PheromonePhysics, deposit

@@ -28,7 +28,8 @@ def test_readme_custom_policy_runs_beside_built_ins(readme_policy_module):
     run = next(block for block in readme_blocks() if "run_episode(" in block)
     assert '"my_policies:Straight"' in run
     record = run_episode(
-        {"n_robots": 3, "max_cycles": 300}, ["my_policies:Straight", "reactive", "stigmergic"],
+        {"n_robots": 3, "max_cycles": 300},
+        ["my_policies:Straight", "reactive", "stigmergic"],
         seed=1,
     )
     straight = record.robots[0]

@@ -9,8 +9,12 @@ from experiments.commands.bench import BEGIN, END, write_block
 def test_quick_bench_measures_every_group():
     result = run_bench(quick=True, others=False)
     groups = {row.group for row in result.rows}
-    assert {"API floor", "env, random actions", "pheromone update, compiled kernel",
-            "copy of the same arrays"} <= groups
+    assert {
+        "API floor",
+        "env, random actions",
+        "pheromone update, compiled kernel",
+        "copy of the same arrays",
+    } <= groups
     assert all(row.us_per_step > 0 for row in result.rows)
     kernel = next(r for r in result.rows if r.group == "pheromone update, compiled kernel")
     error = float(re.search(r"error vs scipy ([0-9.e+-]+)", kernel.note).group(1))

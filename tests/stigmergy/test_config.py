@@ -51,8 +51,18 @@ def test_replace_validates_and_rejects_unknown_names():
         ({"obstacle_size": 49}, "obstacle_size=49"),
         ({"n_obstacles": 82}, "n_obstacles=82"),
         ({"n_type_a": 2500}, "n_type_a + n_type_b"),
-        ({"width": 5, "height": 5, "n_obstacles": 0, "n_type_a": 5, "n_type_b": 0,
-          "goal_length": 2, "n_robots": 20}, "n_robots=20"),
+        (
+            {
+                "width": 5,
+                "height": 5,
+                "n_obstacles": 0,
+                "n_type_a": 5,
+                "n_type_b": 0,
+                "goal_length": 2,
+                "n_robots": 20,
+            },
+            "n_robots=20",
+        ),
         ({"layout": "spiral"}, "layout='spiral'"),
         ({"layout": "clustered", "n_clusters": 1, "cluster_radius": 1}, "n_type_a=20"),
         ({"width": 1}, "width=1"),
@@ -66,8 +76,12 @@ def test_impossible_worlds_fail_when_built(params, fragment):
 
 @pytest.mark.parametrize(
     ("params", "fragment"),
-    [({"n_robots": 2.0}, "write 2"), ({"n_robots": True}, "not a bool"),
-     ({"layout": 3}, "string"), ({"collect_type_b": "yes"}, "true or false")],
+    [
+        ({"n_robots": 2.0}, "write 2"),
+        ({"n_robots": True}, "not a bool"),
+        ({"layout": 3}, "string"),
+        ({"collect_type_b": "yes"}, "true or false"),
+    ],
 )
 def test_wrong_types_are_named(params, fragment):
     with pytest.raises(TypeError, match=fragment):

@@ -7,8 +7,14 @@ import stigmergy
 from stigmergy.constants import Motion, encode_action
 from stigmergy.fixtures import world_from_ascii
 
-F, L, R, G, D, S = (Motion.FORWARD, Motion.TURN_LEFT, Motion.TURN_RIGHT, Motion.GRAB,
-                    Motion.DROP, Motion.STAY)
+F, L, R, G, D, S = (
+    Motion.FORWARD,
+    Motion.TURN_LEFT,
+    Motion.TURN_RIGHT,
+    Motion.GRAB,
+    Motion.DROP,
+    Motion.STAY,
+)
 
 
 def make(art, headings=None, **config):
@@ -54,13 +60,16 @@ def test_walls_and_obstacles_block_and_are_counted():
 
 
 def test_robots_block_each_other_and_never_share_a_cell():
-    env = make("""
+    env = make(
+        """
         #######
         #0.1..#
         #.....#
         #a...A#
         #######
-    """, headings={0: 2, 1: 6})
+    """,
+        headings={0: 2, 1: 6},
+    )
     # Both aim at the cell between them: exactly one gets it.
     obs, *_ = act(env, robot_0=F, robot_1=F)
     blocked = [obs["robot_0"]["blocked"][0], obs["robot_1"]["blocked"][0]]
@@ -80,6 +89,7 @@ def test_conflicts_are_settled_by_the_seed_alone():
         #a...A#
         #######
     """
+
     def winner(seed):
         cfg, world = world_from_ascii(art, headings={0: 2, 1: 6})
         env = stigmergy.parallel_env(config=cfg, world=world)
@@ -178,12 +188,18 @@ def test_staged_collection_makes_b_a_target_after_all_of_a():
 
 
 def test_deposit_level_chooses_the_amount():
-    env = make("""
+    env = make(
+        """
         #####
         #>..#
         #a.A#
         #####
-    """, n_deposit_levels=4, deposit_unit=0.5, diffusion_rate=0.0, evaporation_rate=0.0)
+    """,
+        n_deposit_levels=4,
+        deposit_unit=0.5,
+        diffusion_rate=0.0,
+        evaporation_rate=0.0,
+    )
     env.step({"robot_0": encode_action(S, 3)})
     assert env.pheromone_fields()[0, 0, 0] == pytest.approx(1.5)
     env.step({"robot_0": (int(S), 2)})  # the pair form
@@ -191,12 +207,15 @@ def test_deposit_level_chooses_the_amount():
 
 
 def test_truncation_at_max_cycles():
-    env = make("""
+    env = make(
+        """
         #####
         #>..#
         #a.A#
         #####
-    """, max_cycles=3)
+    """,
+        max_cycles=3,
+    )
     for _ in range(2):
         *_, truncations, _ = act(env, robot_0=S)
         assert not truncations["robot_0"]

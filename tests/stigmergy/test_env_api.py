@@ -123,10 +123,10 @@ def stigmergy_state(seed):
 
 
 def test_global_random_states_are_untouched():
-    np_state, py_state = np.random.get_state(), random.getstate()
+    np_state, py_state = np.random.get_state(), random.getstate()  # noqa: NPY002
     rollout(stigmergy.parallel_env(n_robots=3), seed=0, steps=200)
     rollout(stigmergy.parallel_env(n_robots=3, render_mode="ansi"), seed=None, steps=20)
-    after = np.random.get_state()
+    after = np.random.get_state()  # noqa: NPY002
     assert np_state[0] == after[0] and np.array_equal(np_state[1], after[1])
     assert random.getstate() == py_state
 

@@ -40,9 +40,19 @@ def test_default_world_matches_the_paper():
 def test_generated_worlds_keep_their_invariants(
     seed, width, height, n_obstacles, obstacle_size, n_robots, layout_name
 ):
-    params = dict(width=width, height=height, n_obstacles=n_obstacles, obstacle_size=obstacle_size,
-                  n_robots=n_robots, n_type_a=6, n_type_b=3, goal_length=min(width, height) // 2,
-                  layout=layout_name, n_clusters=2, cluster_radius=2)
+    params = dict(
+        width=width,
+        height=height,
+        n_obstacles=n_obstacles,
+        obstacle_size=obstacle_size,
+        n_robots=n_robots,
+        n_type_a=6,
+        n_type_b=3,
+        goal_length=min(width, height) // 2,
+        layout=layout_name,
+        n_clusters=2,
+        cluster_radius=2,
+    )
     try:
         config = ForagingConfig(**params)
     except ValueError:
@@ -78,8 +88,16 @@ def test_clustered_layout_puts_type_a_in_patches():
 
 
 def test_dense_obstacles_fall_back_to_the_lattice():
-    world = layout(3, width=20, height=20, n_obstacles=9, obstacle_size=4, n_type_a=3,
-                   n_type_b=0, goal_length=3)
+    world = layout(
+        3,
+        width=20,
+        height=20,
+        n_obstacles=9,
+        obstacle_size=4,
+        n_type_a=3,
+        n_type_b=0,
+        goal_length=3,
+    )
     assert world.solid[1:-1, 1:-1].sum() == 9 * 16
     assert is_connected(world.solid)
 

@@ -22,9 +22,18 @@ def test_world_invariants_hold_under_random_play(
     seed, n_robots, layout, evaporation, diffusion, grab_bias
 ):
     env = stigmergy.parallel_env(
-        n_robots=n_robots, width=20, height=16, n_type_a=8, n_type_b=4, goal_length=5,
-        layout=layout, n_clusters=2, cluster_radius=2, evaporation_rate=evaporation,
-        diffusion_rate=diffusion, max_cycles=400,
+        n_robots=n_robots,
+        width=20,
+        height=16,
+        n_type_a=8,
+        n_type_b=4,
+        goal_length=5,
+        layout=layout,
+        n_clusters=2,
+        cluster_radius=2,
+        evaporation_rate=evaporation,
+        diffusion_rate=diffusion,
+        max_cycles=400,
     )
     env.reset(seed=seed)
     rng = np.random.default_rng(seed)

@@ -35,11 +35,24 @@ def assert_observations_match(fast, reference):
 def test_fast_engine_equals_reference_over_an_episode(
     seed, n_robots, layout, n_obstacles, collect_type_b, radius
 ):
-    params = dict(n_robots=n_robots, width=18, height=14, n_obstacles=n_obstacles,
-                  obstacle_size=2, n_type_a=6, n_type_b=3, goal_length=4, layout=layout,
-                  n_clusters=2, cluster_radius=2, collect_type_b=collect_type_b,
-                  pheromone_radius=radius, diffusion_rate=0.2, evaporation_rate=0.02,
-                  max_cycles=300)
+    params = dict(
+        n_robots=n_robots,
+        width=18,
+        height=14,
+        n_obstacles=n_obstacles,
+        obstacle_size=2,
+        n_type_a=6,
+        n_type_b=3,
+        goal_length=4,
+        layout=layout,
+        n_clusters=2,
+        cluster_radius=2,
+        collect_type_b=collect_type_b,
+        pheromone_radius=radius,
+        diffusion_rate=0.2,
+        evaporation_rate=0.02,
+        max_cycles=300,
+    )
     fast = stigmergy.parallel_env(engine="fast", **params)
     reference = stigmergy.parallel_env(engine="reference", **params)
     obs_f, _ = fast.reset(seed=seed)
@@ -49,14 +62,23 @@ def test_fast_engine_equals_reference_over_an_episode(
     n_actions = fast.action_space("robot_0").n
     while fast.agents:
         # Grab and drop often, and crowd the robots, so that every rule is exercised.
-        actions = {a: int(rng.choice([1, 1, 4, 5, int(rng.integers(n_actions))]))
-                   for a in fast.agents}
+        actions = {
+            a: int(rng.choice([1, 1, 4, 5, int(rng.integers(n_actions))])) for a in fast.agents
+        }
         out_f, out_r = fast.step(actions), reference.step(dict(actions))
         assert_observations_match(out_f[0], out_r[0])
         assert out_f[1:] == out_r[1:]  # rewards, terminations, truncations, infos
         sf, sr = fast.world.state, reference.world.state
-        for name in ("floor", "occupancy", "robot_pos", "robot_heading", "robot_load",
-                     "resource_status", "counters", "blocked"):
+        for name in (
+            "floor",
+            "occupancy",
+            "robot_pos",
+            "robot_heading",
+            "robot_load",
+            "resource_status",
+            "counters",
+            "blocked",
+        ):
             np.testing.assert_array_equal(getattr(sf, name), getattr(sr, name), err_msg=name)
         np.testing.assert_allclose(sf.pheromone, sr.pheromone, rtol=1e-6, atol=1e-7)
         np.testing.assert_array_equal(sf.heat, sr.heat)
@@ -64,15 +86,23 @@ def test_fast_engine_equals_reference_over_an_episode(
 
 
 def test_conflicts_use_the_same_tie_breaks_on_both_engines():
-    params = dict(n_robots=40, width=10, height=10, n_obstacles=0, n_type_a=3, n_type_b=0,
-                  goal_length=3, max_cycles=200)
+    params = dict(
+        n_robots=40,
+        width=10,
+        height=10,
+        n_obstacles=0,
+        n_type_a=3,
+        n_type_b=0,
+        goal_length=3,
+        max_cycles=200,
+    )
     fast = stigmergy.parallel_env(engine="fast", **params)
     reference = stigmergy.parallel_env(engine="reference", **params)
     fast.reset(seed=3), reference.reset(seed=3)
     blocked = 0
     for _ in range(200):
         actions = dict.fromkeys(fast.agents, 1)  # everyone forward: many conflicts
-        out_f, out_r = fast.step(actions), reference.step(actions)
+        out_f, _ = fast.step(actions), reference.step(actions)
         np.testing.assert_array_equal(fast.world.state.robot_pos, reference.world.state.robot_pos)
         blocked += sum(o["blocked"][0] for o in out_f[0].values())
     assert blocked > 100
@@ -91,8 +121,9 @@ def test_pheromone_kernel_equals_scipy_reference(shape):
     levels = np.zeros(shape[0], dtype=np.int64)
     work = fields.copy()
     total = np.zeros(shape[1:])
-    kernels.deposit_and_diffuse(work, robot_pos, levels, np.float32(1.0), physics.keep,
-                                physics.share, physics.floor, total)
+    kernels.deposit_and_diffuse(
+        work, robot_pos, levels, np.float32(1.0), physics.keep, physics.share, physics.floor, total
+    )
     np.testing.assert_allclose(total, work.sum(axis=0, dtype=np.float64), rtol=1e-12)
     borderline = np.isclose(expected, 1e-3, rtol=1e-5)
     assert np.all((np.abs(work - expected) <= 1e-6 * expected.max()) | borderline)
@@ -109,8 +140,18 @@ def test_unknown_engine_is_an_error():
 
 def test_many_robots_sum_the_other_fields_like_the_reference():
     # 60 robots × 9 window cells > 12 × 12 cells: the kernel sums whole fields.
-    params = dict(n_robots=60, width=10, height=10, n_obstacles=0, n_type_a=3, n_type_b=0,
-                  goal_length=3, diffusion_rate=0.5, evaporation_rate=0.0, max_cycles=50)
+    params = dict(
+        n_robots=60,
+        width=10,
+        height=10,
+        n_obstacles=0,
+        n_type_a=3,
+        n_type_b=0,
+        goal_length=3,
+        diffusion_rate=0.5,
+        evaporation_rate=0.0,
+        max_cycles=50,
+    )
     fast = stigmergy.parallel_env(engine="fast", **params)
     reference = stigmergy.parallel_env(engine="reference", **params)
     fast.reset(seed=1), reference.reset(seed=1)

@@ -16,11 +16,20 @@ def walled(interior: np.ndarray) -> np.ndarray:
 @st.composite
 def stacks(draw):
     height, width = draw(st.integers(3, 12)), draw(st.integers(3, 12))
-    interior = draw(hnp.arrays(bool, (height, width), elements=st.booleans().map(lambda b: b and draw(st.booleans()))))
+    interior = draw(
+        hnp.arrays(
+            bool, (height, width), elements=st.booleans().map(lambda b: b and draw(st.booleans()))
+        )
+    )
     solid = walled(interior)
     n = draw(st.integers(1, 4))
-    values = draw(hnp.arrays(np.float32, (n, *solid.shape),
-                             elements=st.floats(0, 100, width=32, allow_subnormal=False)))
+    values = draw(
+        hnp.arrays(
+            np.float32,
+            (n, *solid.shape),
+            elements=st.floats(0, 100, width=32, allow_subnormal=False),
+        )
+    )
     values[:, solid] = 0.0
     return values, solid
 
@@ -42,12 +51,17 @@ def test_fast_physics_equals_the_scipy_reference(stack, diffusion, evaporation, 
 def test_diffusion_alone_conserves_every_field(stack, diffusion):
     values, solid = stack
     after = step_reference(values, solid, diffusion, 0.0)
-    np.testing.assert_allclose(after.sum(axis=(1, 2)), values.sum(axis=(1, 2), dtype=np.float64),
-                               rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(
+        after.sum(axis=(1, 2)), values.sum(axis=(1, 2), dtype=np.float64), rtol=1e-5, atol=1e-6
+    )
     fast = values.copy()
     PheromonePhysics(solid, diffusion, 0.0, 0.0).step(fast)
-    np.testing.assert_allclose(fast.sum(axis=(1, 2), dtype=np.float64),
-                               values.sum(axis=(1, 2), dtype=np.float64), rtol=1e-5, atol=1e-4)
+    np.testing.assert_allclose(
+        fast.sum(axis=(1, 2), dtype=np.float64),
+        values.sum(axis=(1, 2), dtype=np.float64),
+        rtol=1e-5,
+        atol=1e-4,
+    )
 
 
 @given(stacks(), st.floats(0, 1))

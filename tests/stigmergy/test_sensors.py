@@ -76,8 +76,9 @@ def test_thermal_matrix_turns_with_the_heading():
         #A......#
         #########
     """
-    readings = {h: observe(art, headings={0: h}, **NOISELESS)[1]["robot_0"]["thermal"]
-                for h in range(8)}
+    readings = {
+        h: observe(art, headings={0: h}, **NOISELESS)[1]["robot_0"]["thermal"] for h in range(8)
+    }
     # Facing the resource it lies at the near row, centre column: the hottest cell.
     north = readings[0]
     assert np.unravel_index(north.argmax(), north.shape) == (2, 1)
@@ -103,7 +104,9 @@ def test_thermal_noise_is_within_ten_percent_and_never_creates_heat():
     env = stigmergy.parallel_env(config=cfg, world=world)
     for seed in range(20):
         noisy, _ = env.reset(seed=seed)
-        ratio = noisy["robot_0"]["thermal"] / np.where(clean["robot_0"]["thermal"] > 0, clean["robot_0"]["thermal"], 1)
+        ratio = noisy["robot_0"]["thermal"] / np.where(
+            clean["robot_0"]["thermal"] > 0, clean["robot_0"]["thermal"], 1
+        )
         assert np.all((ratio >= 0.9 - 1e-6) & (ratio <= 1.1 + 1e-6))
         assert np.all(noisy["robot_0"]["thermal"][clean["robot_0"]["thermal"] == 0] == 0)
 
@@ -111,10 +114,10 @@ def test_thermal_noise_is_within_ten_percent_and_never_creates_heat():
 @pytest.mark.parametrize(("gap", "expected"), [(0, 0), (1, 1), (3, 3), (6, 6), (9, 6)])
 def test_laser_reads_free_cells_ahead_up_to_six(gap, expected):
     art = f"""
-        #{'.' * 12}#
-        #>{'.' * gap}#{'.' * (10 - gap)}#
-        #A{'.' * 10}a#
-        #{'.' * 12}#
+        #{"." * 12}#
+        #>{"." * gap}#{"." * (10 - gap)}#
+        #A{"." * 10}a#
+        #{"." * 12}#
     """.replace(f"#>{'.' * gap}#{'.' * (10 - gap)}#", f"#>{'.' * gap}#{'.' * (10 - gap)}#")
     if gap >= 11:
         pytest.skip()
@@ -171,8 +174,9 @@ def test_pheromone_window_holds_own_and_others_fields():
         #a...A#
         #######
     """
-    cfg, world = world_from_ascii(art, headings={0: 2, 1: 2}, diffusion_rate=0.0,
-                                  evaporation_rate=0.0)
+    cfg, world = world_from_ascii(
+        art, headings={0: 2, 1: 2}, diffusion_rate=0.0, evaporation_rate=0.0
+    )
     env = stigmergy.parallel_env(config=cfg, world=world)
     env.reset(seed=0)
     obs, *_ = env.step({"robot_0": (0, 3), "robot_1": (0, 1)})
