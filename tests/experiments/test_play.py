@@ -335,3 +335,11 @@ def test_play_without_pygame_says_what_to_install(tmp_path, monkeypatch, capsys)
     assert "pip install 'stigmergy[ui]'" in capsys.readouterr().err
     argv = ["play", "--team", WANDER, "--record", str(tmp_path / "x.gif")]
     assert main(argv) == 2 and not (tmp_path / "x.gif").exists()
+
+
+def test_the_ui_page_lists_every_key():
+    from pathlib import Path
+
+    page = (Path(__file__).resolve().parents[2] / "docs" / "ui.md").read_text(encoding="utf-8")
+    for keys, action in KEYS:
+        assert f"| {keys} | {action} |" in page
