@@ -111,6 +111,10 @@ class Viewer:
         selected: Index of the robot whose compass, field and status are highlighted.
         overlay: One of :data:`OVERLAYS`.
         note: A line of text under the header (e.g. ``"paused"``).
+        surface: The ``pygame.Surface`` everything is drawn on.
+        map_rect: ``(x, y, width, height)`` of the map in the picture, in pixels.
+        panels: ``name → (x, y, width, height)`` of each panel right of the map.
+        legend_swatches: ``label → (x, y, width, height)`` of each colour in the legend.
     """
 
     def __init__(
