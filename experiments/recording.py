@@ -1,12 +1,12 @@
 """Recordings of episodes: GIF or MP4 films and still pictures of the viewer's frames.
 
 The frames are the env's ``rgb_array`` pictures, the same panels a person sees in
-``stigmergy play`` (with its keys panel when they are given). A ``.png`` recording
-is a still of one frame. GIFs are written with Pillow, every frame reduced to one
-palette of the viewer's colours (:func:`gif_palette`) as it is taken (one byte per
-pixel is held until the file is written); MP4s stream through imageio's ffmpeg plugin (``pip install
-imageio-ffmpeg``). A still is a PNG of one frame, by default with every robot's
-pheromone overlaid.
+``stigmergy play`` (with its keys panel when they are given). GIFs are written with
+Pillow, every frame reduced to one palette of the viewer's colours
+(:func:`gif_palette`) as it is taken, so one byte per pixel is held until the file
+is written; MP4s stream through imageio's ffmpeg plugin (``pip install
+imageio-ffmpeg``); a ``.png`` recording is a still of one frame. :func:`save_still`
+draws an env as it stands, by default with every robot's pheromone overlaid.
 """
 
 from __future__ import annotations
