@@ -148,6 +148,10 @@ class ReactivePolicy(Policy):
             target cell is ignored for a while.
         wall_wait: Steps to wait at a laser reading of 0 before turning while
             following walls.
+        restart_sweep: After a delivery, start a new sweep from the nearest corner
+            (the paper); False resumes the interrupted sweep where it was left, a
+            memory the paper's robot did not have (an ablation for the
+            stigmergic comparison).
     """
 
     name = "reactive"
@@ -164,11 +168,15 @@ class ReactivePolicy(Policy):
         min_heat: float = 0.1,
         heat_patience: int = 12,
         wall_wait: int = 1,
+        restart_sweep: bool = True,
     ) -> None:
         super().__init__()
         if not isinstance(watchdog, bool):
             raise ValueError(f"watchdog={watchdog!r}: must be true or false")
+        if not isinstance(restart_sweep, bool):
+            raise ValueError(f"restart_sweep={restart_sweep!r}: must be true or false")
         self.use_watchdog = watchdog
+        self.restart_sweep = restart_sweep
         self.watchdog_repeats = _check_int("watchdog_repeats", watchdog_repeats, 2)
         self.watchdog_window = _check_int("watchdog_window", watchdog_window, self.watchdog_repeats)
         self.lane_spacing = (
@@ -395,7 +403,8 @@ class ReactivePolicy(Policy):
         self.watchdog.progress()
         self._escalation = 0
         self._queue.clear()
-        self.sweep = None  # the paper's robot restarts its sweep from the nearest corner
+        if self.restart_sweep:
+            self.sweep = None  # the paper's robot restarts its sweep from the nearest corner
 
     # -- find_goal and the lap of the walls ------------------------------------------------
 

@@ -49,12 +49,19 @@ class Result:
     act_seconds: float
 
 
-def episode(policy: str, n_robots: int, layout: str, seed: int, monitor: bool) -> Result:
+def episode(
+    policy: str | dict,
+    n_robots: int,
+    layout: str,
+    seed: int,
+    monitor: bool,
+    world: tuple[tuple[str, float], ...] = (),
+) -> Result:
     """One episode of a uniform team, with the loop monitor and act() timing."""
     import agents
     import stigmergy
 
-    env = stigmergy.parallel_env(n_robots=n_robots, layout=layout)
+    env = stigmergy.parallel_env(n_robots=n_robots, layout=layout, **dict(world))
     observations, infos = env.reset(seed=seed)
     policies = {}
     for index, robot_id in enumerate(env.possible_agents):
@@ -147,12 +154,53 @@ def describe(values: list[int]) -> str:
     return f"mean {statistics.fmean(values):7.1f}  median {statistics.median(values):7.1f}"
 
 
+def pheromone_sweep(n_seeds: int, workers: int) -> None:
+    """Stigmergic total moves on the clustered layout under other pheromone physics,
+    against the reactive robot (which lays nothing, so its figures do not change)."""
+    print(f"\n5. Pheromone physics (clustered, {n_seeds} seeds): stigmergic mean moves")
+    settings = [
+        (("evaporation_rate", 0.01), ("diffusion_rate", 0.05)),
+        (("evaporation_rate", 0.003), ("diffusion_rate", 0.05)),
+        (("evaporation_rate", 0.003), ("diffusion_rate", 0.01)),
+        (("evaporation_rate", 0.001), ("diffusion_rate", 0.01)),
+    ]
+    for n in (1, 4):
+        reactive = [
+            r.moves
+            for r in run_all(
+                [("reactive", n, "clustered", s, False) for s in range(n_seeds)], workers
+            )
+        ]
+        print(f"   n={n}: reactive {describe(reactive)}")
+        for world in settings:
+            rows = run_all(
+                [("stigmergic", n, "clustered", s, False, world) for s in range(n_seeds)],
+                workers,
+            )
+            moves = [r.moves for r in rows]
+            p = mannwhitneyu(moves, reactive, alternative="less").pvalue
+            label = ", ".join(f"{k}={v}" for k, v in world)
+            print(
+                f"   n={n}: {label}: {describe(moves)}, complete "
+                f"{sum(r.completed for r in rows)}/{len(rows)}, p(less than reactive) {p:.2g}"
+            )
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="a tenth of the seeds")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument(
+        "--pheromone", action="store_true", help="also sweep the world's pheromone physics"
+    )
+    parser.add_argument(
+        "--only-pheromone", action="store_true", help="run the pheromone sweep alone"
+    )
     args = parser.parse_args(argv)
     scale = 10 if args.quick else 1
+    if args.only_pheromone:
+        pheromone_sweep(50 // scale, args.workers)
+        return 0
     failures: list[str] = []
     started = time.perf_counter()
 
@@ -200,12 +248,14 @@ def main(argv: list[str] | None = None) -> int:
     # 3. Stigmergic against reactive.
     n_cmp = 50 // scale
     print(f"\n3. Total moves, stigmergic vs reactive, {n_cmp} common seeds")
+    resume = {"policy": "reactive", "restart_sweep": False}
+    specs = {"reactive": "reactive", "stigmergic": "stigmergic", "reactive, resuming": resume}
     comparison = run_all(
         [
-            (policy, n, layout, s, False)
+            (spec, n, layout, s, False)
             for layout in ("clustered", "uniform")
             for n in (1, 4)
-            for policy in ("reactive", "stigmergic")
+            for spec in specs.values()
             for s in range(n_cmp)
         ],
         args.workers,
@@ -213,12 +263,12 @@ def main(argv: list[str] | None = None) -> int:
     for layout in ("clustered", "uniform"):
         for n in (1, 4):
             moves = {
-                policy: [
+                name: [
                     r.moves
                     for r in comparison
-                    if r.layout == layout and r.n_robots == n and r.policy == policy
+                    if r.layout == layout and r.n_robots == n and r.policy == str(spec)
                 ]
-                for policy in ("reactive", "stigmergic")
+                for name, spec in specs.items()
             }
             reactive, stigmergic = moves["reactive"], moves["stigmergic"]
             diff = statistics.fmean(stigmergic) - statistics.fmean(reactive)
@@ -229,6 +279,13 @@ def main(argv: list[str] | None = None) -> int:
                 f"   {layout:9s} n={n}: reactive {describe(reactive)} | stigmergic "
                 f"{describe(stigmergic)} | diff {diff:+7.1f} ({share:+.1%}), Mann-Whitney "
                 f"p(one-sided) {p_less:.2g}, p(two-sided) {p_two:.2g}"
+            )
+            # Ablation: how much of the gain a plain memory of the sweep would give.
+            resuming = moves["reactive, resuming"]
+            p_resume = mannwhitneyu(stigmergic, resuming, alternative="two-sided").pvalue
+            print(
+                f"   {'':9s}      reactive resuming its sweep (restart_sweep=False) "
+                f"{describe(resuming)}; stigmergic vs it p(two-sided) {p_resume:.2g}"
             )
             if layout == "clustered":
                 check(diff < 0, f"clustered n={n}: stigmergic needs fewer moves")
@@ -251,6 +308,9 @@ def main(argv: list[str] | None = None) -> int:
         f"   (reference: privileged_planner, one robot, 5 seeds: moves "
         f"{describe([r.moves for r in rows])}, turns {describe([r.turns for r in rows])})"
     )
+
+    if args.pheromone:
+        pheromone_sweep(n_cmp, args.workers)
 
     print(f"\n{len(failures)} failing line(s); {time.perf_counter() - started:.0f} s")
     return 1 if failures else 0

@@ -316,5 +316,7 @@ def test_parameters_are_validated_with_their_names():
         ReactivePolicy(waypoint_step=0)
     with pytest.raises(ValueError, match="watchdog"):
         ReactivePolicy(watchdog="yes")
+    with pytest.raises(ValueError, match="restart_sweep"):
+        ReactivePolicy(restart_sweep=1)
     with pytest.raises(ValueError, match="bad parameters"):
         agents.make("reactive", lane_width=3)
