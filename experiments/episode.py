@@ -253,6 +253,8 @@ def simulate(world: Any, team: Any, seed: int) -> tuple[EpisodeRecord, Any]:
             delivered[robot_id] = now
         completed = any(terminations.values())
         truncated = not completed and any(truncations.values())
+    # The last behaviours, for the status panel of a picture of the final state.
+    env.annotate({rid: str(getattr(policies[rid], "behaviour", "")) for rid in robot_ids})
     robots = tuple(
         RobotRecord(
             robot_id=robot_id,

@@ -128,15 +128,24 @@ def snapshot_label(results: Results) -> str | None:
     return max(depositing or points, key=lambda p: len(p.team)).label
 
 
-def write_snapshot(results: Results, folder: Path, label: str | None = None) -> Path | None:
-    """Re-run the first stored episode of ``label`` and draw its final pheromone fields.
+SNAPSHOT_FIGURES = ("pheromone_snapshot.png", "last_frame.png", "episode.gif")
+
+
+def write_snapshot(
+    results: Results, folder: Path, label: str | None = None, *, gif: bool = False
+) -> list[Path]:
+    """Re-run the first stored episode of ``label`` and draw its end: the pheromone fields
+    (matplotlib), the viewer's last frame with every field overlaid and, with ``gif``, a
+    film of the episode (both need pygame; without it they are left out with a warning).
 
     Raises:
         RuntimeError: if the re-run does not reproduce the stored record.
     """
+    from experiments import recording
+
     label = label or snapshot_label(results)
     if label is None:
-        return None
+        return []
     row = results.episodes[results.episodes["label"] == label].iloc[0]
     stored = results.records[row["key"]]
     record, env = simulate(stored.config, stored.team, stored.seed)
@@ -145,18 +154,29 @@ def write_snapshot(results: Results, folder: Path, label: str | None = None) -> 
             raise RuntimeError(f"re-running {label!r} seed {stored.seed} gave another record")
         ending = "completed" if record.completed else "truncated"
         title = f"{label}, seed {record.seed}: {ending} at step {record.steps}"
-        return plots.pheromone_snapshot(env, folder / "figures" / "pheromone_snapshot.png", title)
+        figures = folder / "figures"
+        written = [plots.pheromone_snapshot(env, figures / "pheromone_snapshot.png", title)]
+        return written + recording.report_media(env, record, figures, gif=gif)
     finally:
         env.close()
 
 
-def write_report(results: Results, folder: Path, *, snapshot: bool = True) -> Path:
-    """Export tables, draw figures and write ``report.md`` into ``folder``; returns its path."""
+def write_report(
+    results: Results, folder: Path, *, snapshot: bool = True, gif: bool = False
+) -> Path:
+    """Export tables, draw figures and write ``report.md`` into ``folder``; returns its path.
+
+    With ``snapshot`` one stored episode is re-run for the pictures of its end (see
+    :func:`write_snapshot`); without, pictures an earlier run left in ``figures/`` are
+    listed again.
+    """
     folder.mkdir(parents=True, exist_ok=True)
     tables.export(results, folder / "tables")
     figures = write_figures(results, folder)
-    if snapshot and (picture := write_snapshot(results, folder)) is not None:
-        figures.append(picture)
+    if snapshot or gif:
+        figures += write_snapshot(results, folder, gif=gif)
+    else:
+        figures += [folder / "figures" / n for n in SNAPSHOT_FIGURES if (folder / "figures" / n).exists()]
     study = results.study
     lines = [f"# {study.name}", ""]
     if study.description:

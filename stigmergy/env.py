@@ -199,6 +199,8 @@ class ForagingParallelEnv(ParallelEnv):
         infos = self._infos()
         if finished or truncated:
             self.agents = []
+        if self.render_mode == "human":
+            self.render()  # a window follows the episode without render() calls
         return observations, rewards, terminations, truncations, infos
 
     def render(self) -> str | np.ndarray | None:

@@ -23,6 +23,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--snapshot", action="store_true",
         help="also re-run one stored episode to draw its final pheromone fields",
     )  # fmt: skip
+    parser.add_argument(
+        "--gif", action="store_true",
+        help="also film that episode as figures/episode.gif (needs stigmergy[ui])",
+    )  # fmt: skip
     parser.set_defaults(handler=handle)
 
 
@@ -38,6 +42,6 @@ def handle(args: argparse.Namespace) -> int:
     results = load(args.results, args.study)
     print(results_text(results))
     folder = args.results.parent if args.results.suffix == ".sqlite" else args.results
-    path = write_report(results, args.out or folder, snapshot=args.snapshot)
+    path = write_report(results, args.out or folder, snapshot=args.snapshot, gif=args.gif)
     print(f"\nreport: {path}")
     return 0

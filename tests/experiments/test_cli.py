@@ -75,7 +75,7 @@ def test_scale_end_to_end(tmp_path, capsys):
         records = store.records()
     assert len(records) == 12
     assert {r.config["max_cycles"] for r in records.values()} == {300}
-    for name in ("scaling", "box_plots", "collection_curves", "pheromone_snapshot"):
+    for name in ("scaling", "box_plots", "collection_curves", "pheromone_snapshot", "last_frame"):
         assert_png(results / "figures" / f"{name}.png")
     summary = pd.read_csv(results / "tables" / "summary.csv")
     sitting = summary[summary["label"].str.contains("Sitter")]
@@ -85,6 +85,7 @@ def test_scale_end_to_end(tmp_path, capsys):
     assert set(comparison["baseline"]) == {p.label for p in study.points if SITTER in p.label}
     report = (results / "report.md").read_text()
     assert "![scaling](figures/scaling.png)" in report
+    assert "![last_frame](figures/last_frame.png)" in report  # the viewer's still
     assert all(p.label in report for p in study.points)
 
 
@@ -119,6 +120,14 @@ def test_sweep_then_report_without_rerunning(tmp_path, capsys):
     assert not (results / "figures" / "pheromone_snapshot.png").exists()  # nothing re-run
     with ResultStore(results) as store:
         assert store.records() == records
+    capsys.readouterr()
+    # --gif re-runs one replicate and films it beside the still of its last frame.
+    assert main(["report", str(results), "--gif"]) == 0
+    assert_png(results / "figures" / "last_frame.png")
+    film = results / "figures" / "episode.gif"
+    assert film.exists() and film.read_bytes()[:6] in (b"GIF87a", b"GIF89a")
+    report = (results / "report.md").read_text()
+    assert "figures/episode.gif" in report and "figures/last_frame.png" in report
 
 
 def test_sweep_dry_run_lists_configurations(tmp_path, capsys):
