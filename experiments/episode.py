@@ -197,20 +197,13 @@ def run_episode(world: Any, team: Any, seed: int) -> EpisodeRecord:
     return record
 
 
-def simulate(world: Any, team: Any, seed: int) -> tuple[EpisodeRecord, Any]:
-    """Like :func:`run_episode`, but also return the env, left in its final state
-    (for snapshots of the pheromone fields). The caller closes it."""
+def make_policies(env: Any, specs: Sequence[PolicySpec], seed: int, infos: Mapping) -> dict:
+    """``robot_id → policy``, each built from its spec and reset with its own generator
+    (``policy_rng(seed, index)``) and its robot's a-priori knowledge (reset ``infos``)."""
     import agents
-    import stigmergy
 
-    started = time.perf_counter()
-    config = resolve_world(world)
-    specs = canonical_team(team, config.n_robots)
-    env = stigmergy.parallel_env(config=config)
-    observations, infos = env.reset(seed=seed)
-    robot_ids = list(env.possible_agents)
     policies = {}
-    for index, (robot_id, spec) in enumerate(zip(robot_ids, specs, strict=True)):
+    for index, (robot_id, spec) in enumerate(zip(env.possible_agents, specs, strict=True)):
         params = {k: v for k, v in spec.items() if k != "policy"}
         policy = agents.make(spec["policy"], **params)
         policy.reset(
@@ -221,6 +214,21 @@ def simulate(world: Any, team: Any, seed: int) -> tuple[EpisodeRecord, Any]:
             dict(infos[robot_id]),
         )
         policies[robot_id] = policy
+    return policies
+
+
+def simulate(world: Any, team: Any, seed: int) -> tuple[EpisodeRecord, Any]:
+    """Like :func:`run_episode`, but also return the env, left in its final state
+    (for snapshots of the pheromone fields). The caller closes it."""
+    import stigmergy
+
+    started = time.perf_counter()
+    config = resolve_world(world)
+    specs = canonical_team(team, config.n_robots)
+    env = stigmergy.parallel_env(config=config)
+    observations, infos = env.reset(seed=seed)
+    robot_ids = list(env.possible_agents)
+    policies = make_policies(env, specs, seed, infos)
     privileged = {rid for rid, policy in policies.items() if getattr(policy, "privileged", False)}
     behaviours: dict[str, dict[str, int]] = {rid: {} for rid in robot_ids}
     delivered = dict.fromkeys(robot_ids, (0, 0))

@@ -16,34 +16,13 @@ actually took, so that it can keep track.
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Mapping
 from typing import Any
 
-from experiments.episode import resolve_world
-from experiments.seeds import policy_rng
-from experiments.team import PolicySpec, canonical_team
+from experiments.episode import make_policies, resolve_world
+from experiments.team import canonical_team
 
 #: Status labels of manual actions, by motion id.
 MANUAL_LABELS = ("wait", "forward", "turn left", "turn right", "grab", "drop")
-
-
-def make_policies(env: Any, specs: tuple[PolicySpec, ...], seed: int, infos: Mapping) -> dict:
-    """``robot_id → policy``, built and reset as :func:`experiments.episode.simulate` does."""
-    import agents
-
-    policies = {}
-    for index, (robot_id, spec) in enumerate(zip(env.possible_agents, specs, strict=True)):
-        params = {k: v for k, v in spec.items() if k != "policy"}
-        policy = agents.make(spec["policy"], **params)
-        policy.reset(
-            robot_id,
-            env.observation_space(robot_id),
-            env.action_space(robot_id),
-            policy_rng(seed, index),
-            dict(infos[robot_id]),
-        )
-        policies[robot_id] = policy
-    return policies
 
 
 class Session:

@@ -39,6 +39,21 @@ def add_world_options(parser: argparse.ArgumentParser) -> None:
     )  # fmt: skip
 
 
+def add_episode_options(parser: argparse.ArgumentParser) -> None:
+    """World, team and seed of one episode: the options of ``run`` and ``play``."""
+    add_world_options(parser)
+    parser.add_argument(
+        "--team", action="append", default=None, metavar="POLICY",
+        help="policy of every robot, or repeat once per robot (default: random)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--param", type=parse_assignment, action="append", default=[], metavar="KEY=VALUE",
+        help="policy parameter given to every robot's policy (repeatable)",
+    )  # fmt: skip
+    parser.add_argument("--robots", type=int, default=None, help="team size (sets n_robots)")
+    parser.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
+
+
 def world_params(args: argparse.Namespace) -> dict[str, Any]:
     params: dict[str, Any] = {}
     if args.world:

@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from experiments.commands.common import add_world_options, parse_assignment, world_params
+from experiments.commands.common import add_episode_options, world_params
 from experiments.controls import DEFAULT_SPEED, KEYS, Controls, keys_help
 from experiments.recording import DEFAULT_MAX_FRAMES, record
 from experiments.session import Session
@@ -34,17 +34,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         epilog="keys in the window:\n" + keys_help(),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )  # fmt: skip
-    add_world_options(parser)
-    parser.add_argument(
-        "--team", action="append", default=None, metavar="POLICY",
-        help="policy of every robot, or repeat once per robot (default: random)",
-    )  # fmt: skip
-    parser.add_argument(
-        "--param", type=parse_assignment, action="append", default=[], metavar="KEY=VALUE",
-        help="policy parameter given to every robot's policy (repeatable)",
-    )  # fmt: skip
-    parser.add_argument("--robots", type=int, default=None, help="team size (sets n_robots)")
-    parser.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
+    add_episode_options(parser)
     view = parser.add_argument_group("view")
     view.add_argument(
         "--overlay", choices=("off", "own", "all"), default="off",

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from experiments.commands.common import add_world_options, parse_assignment, world_params
+from experiments.commands.common import add_episode_options, world_params
 from experiments.episode import run_episode
 from experiments.team import team_label
 
@@ -15,17 +15,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "run", help="run one episode and print its summary",
         description="Run one episode and print a summary (or its full record with --json).",
     )  # fmt: skip
-    add_world_options(parser)
-    parser.add_argument(
-        "--team", action="append", default=None, metavar="POLICY",
-        help="policy of every robot, or repeat once per robot (default: random)",
-    )  # fmt: skip
-    parser.add_argument(
-        "--param", type=parse_assignment, action="append", default=[], metavar="KEY=VALUE",
-        help="policy parameter given to every robot's policy (repeatable)",
-    )  # fmt: skip
-    parser.add_argument("--robots", type=int, default=None, help="team size (sets n_robots)")
-    parser.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
+    add_episode_options(parser)
     parser.add_argument("--json", action="store_true", help="print the episode record as JSON")
     parser.set_defaults(handler=handle)
 
