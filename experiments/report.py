@@ -176,7 +176,8 @@ def write_report(
     if snapshot or gif:
         figures += write_snapshot(results, folder, gif=gif)
     else:
-        figures += [folder / "figures" / n for n in SNAPSHOT_FIGURES if (folder / "figures" / n).exists()]
+        earlier = (folder / "figures" / name for name in SNAPSHOT_FIGURES)
+        figures += [path for path in earlier if path.exists()]
     study = results.study
     lines = [f"# {study.name}", ""]
     if study.description:
