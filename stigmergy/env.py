@@ -128,7 +128,8 @@ class ForagingParallelEnv(ParallelEnv):
             )
         if world is not None and len(world.robot_pos) != self.config.n_robots:
             raise ValueError(
-                f"the fixed world has {len(world.robot_pos)} robots; n_robots={self.config.n_robots}"
+                f"the fixed world has {len(world.robot_pos)} robots; "
+                f"n_robots={self.config.n_robots}"
             )
         if engine not in ENGINES:
             raise ValueError(f"engine={engine!r}: must be one of {ENGINES}")
@@ -141,7 +142,9 @@ class ForagingParallelEnv(ParallelEnv):
         self._index = {agent: i for i, agent in enumerate(self.possible_agents)}
         self._info_keys = (*COUNTERS, "step")
         dict_space = observation_space(self.config)
-        self._observation_space = flat_space(dict_space) if observation_form == "flat" else dict_space
+        self._observation_space = (
+            flat_space(dict_space) if observation_form == "flat" else dict_space
+        )
         self._action_space = action_space(self.config)
         h, w = self.config.height + 2, self.config.width + 2
         self.state_space = spaces.Box(0, max(self.config.n_robots, 7), (6, h, w), dtype=np.int16)
@@ -263,7 +266,9 @@ class ForagingParallelEnv(ParallelEnv):
 
     def _check_known(self, agent: str) -> None:
         if agent not in self._index:
-            raise KeyError(f"unknown robot {agent!r}; robots are robot_0 … robot_{self.config.n_robots - 1}")
+            raise KeyError(
+                f"unknown robot {agent!r}; robots are robot_0 … robot_{self.config.n_robots - 1}"
+            )
 
     def _parse_actions(self, actions: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
         """(n,) motions and deposit levels; raises before anything changes."""
@@ -311,7 +316,10 @@ class ForagingParallelEnv(ParallelEnv):
         # For teams, splitting each batch into rows in C beats indexing per robot.
         keys = tuple(batch)
         rows = zip(*(list(batch[key]) for key in keys), strict=True)
-        return {agent: dict(zip(keys, row, strict=True)) for agent, row in zip(agents, rows, strict=True)}
+        return {
+            agent: dict(zip(keys, row, strict=True))
+            for agent, row in zip(agents, rows, strict=True)
+        }
 
     def _infos(self) -> dict[str, dict]:
         state = self._require_world().state
