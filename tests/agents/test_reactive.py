@@ -292,7 +292,7 @@ def test_watchdog_gets_the_robot_out_of_a_loop_that_otherwise_persists():
 @pytest.mark.parametrize("policy", ["reactive", "stigmergic"])
 @pytest.mark.parametrize("n_robots", [1, 2, 4, 8])
 def test_no_robot_ends_in_a_loop(policy, n_robots):
-    for seed in range(5):
+    for seed in range(20):
         monitor = LoopMonitor()
         episode = run(
             policy,
