@@ -64,7 +64,10 @@ that happens is the goal's (0, 0).
   ``watchdog_repeats`` times without a grab or a drop is a loop. The robot then
   gives up what it was heading for (a heat target, the goal cell, the waypoint),
   turns a random multiple of 90° and moves a few cells, more at each successive
-  detection.
+  detection. The loop it meets most is the thermal rule's own: near a known type
+  B, noise can push a resource's discounted reading below ``resource_heat``, and
+  the column rule's sharp turns then alternate on the spot; in teams, robots
+  crowding the goal cause the rest.
 """
 
 from __future__ import annotations

@@ -10,6 +10,7 @@ import stigmergy
 from agents.odometry import FORWARD, TURN_LEFT, TURN_RIGHT
 from agents.reactive import FORAGE, ReactivePolicy
 from agents.sweep import Bounds
+from agents.watchdog import LoopWatchdog
 from stigmergy.fixtures import world_from_ascii
 
 from .conftest import LoopMonitor, run
@@ -262,31 +263,76 @@ def test_staged_mode_collects_type_b_after_all_of_a():
     assert episode.total("deliveries_b") == 3
 
 
-# A world whose heat the column rule alone circles for ever (found by search: the
-# one resource left sits where obstacles shadow its gradient).
-LOOP_WORLD = dict(width=20, height=20, n_type_a=8, n_type_b=4, n_obstacles=2, goal_length=5)
+# A world where the column rule alone circles for ever. The last resource (row 15,
+# col 11) lies under an obstacle, two cells from a type B the robot knows: with
+# noise, the reading of its cell minus the heat discounted for the B can fall below
+# ``resource_heat``, so no target cell is taken, and the column rule's sharp turns
+# alternate on the spot (the paper's "singularity"); the heat patience only sends
+# the robot round a larger loop back to the same place.
+LOOP_WORLD = """
+    ######################
+    #....................#
+    #....................#
+    #....................#
+    #...................A#
+    #.......a.......a...A#
+    #...................A#
+    #...................A#
+    #...a..a........a...A#
+    #..b.................#
+    #.####...a...........#
+    #.####....####.......#
+    #.####....####.......#
+    #B####a...####.......#
+    #B.......b####...bb..#
+    #B........va.........#
+    #B...................#
+    #B...................#
+    #....................#
+    #....................#
+    #....................#
+    ######################
+"""
 LOOP_SEED = 25
 
 
 def test_watchdog_gets_the_robot_out_of_a_loop_that_otherwise_persists():
+    config, world = world_from_ascii(LOOP_WORLD)
     stuck_without = LoopMonitor()
     without = run(
         {"policy": "reactive", "watchdog": False},
         seed=LOOP_SEED,
+        config=config,
+        world=world,
         max_steps=3000,
         on_step=stuck_without,
-        **LOOP_WORLD,
     )
     assert not without.completed
     assert stuck_without.stuck, "without the watchdog the robot should be caught in a loop"
 
     stuck_with = LoopMonitor()
     with_watchdog = run(
-        "reactive", seed=LOOP_SEED, max_steps=3000, on_step=stuck_with, **LOOP_WORLD
+        "reactive",
+        seed=LOOP_SEED,
+        config=config,
+        world=world,
+        max_steps=3000,
+        on_step=stuck_with,
     )
     assert with_watchdog.completed
     assert stuck_with.stuck == []
     assert with_watchdog.policies["robot_0"].watchdog.detections >= 1
+
+
+def test_watchdog_counts_repeated_states_between_progress():
+    watchdog = LoopWatchdog(repeats=3, window=100)
+    circle = [(0, 0, 0), (0, 1, 2), (1, 1, 4), (1, 0, 6)]
+    fired = [watchdog.visit(*state) for _ in range(3) for state in circle]
+    assert fired.index(True) == 8  # the third visit of the first state
+    watchdog.progress()
+    assert not any(watchdog.visit(*state) for state in circle * 2)
+    with pytest.raises(ValueError, match="repeats"):
+        LoopWatchdog(repeats=1)
 
 
 @pytest.mark.parametrize("policy", ["reactive", "stigmergic"])
