@@ -98,7 +98,7 @@ def episode(
         completed = completed or any(terminations.values())
     total = lambda key: sum(int(info[key]) for info in infos.values())  # noqa: E731
     return Result(
-        policy,
+        str(policy),
         n_robots,
         layout,
         seed,
