@@ -55,7 +55,10 @@ class StigmergicPolicy(ReactivePolicy):
             trail cell must hold (lower: follows fainter trails, and strays more).
         avoid_threshold: Others' pheromone ahead that ends a sweep lane.
         own_avoid_threshold: Own pheromone ahead that ends a sweep lane; None
-            (default) ignores the robot's own marks while sweeping.
+            (default) ignores the robot's own marks while sweeping. Measured, it
+            does not pay: with slow evaporation (0.001) a robot skips lanes it
+            crossed long ago, where resources it missed still lie, and some
+            episodes did not finish within 20 000 steps.
         **reactive: Parameters of :class:`~agents.reactive.ReactivePolicy`.
     """
 
