@@ -60,6 +60,7 @@ class PrivilegedPlanner(PrivilegedPolicy):
         self._target = -1
         self._waited = 0
         self._avoid_robots = False
+        self._parking_now = False
 
     def act(self, observation: Mapping[str, np.ndarray], state: np.ndarray) -> np.ndarray:
         motion, self.behaviour = self._decide(observation, state)
@@ -69,9 +70,9 @@ class PrivilegedPlanner(PrivilegedPolicy):
         width = state.shape[2]
         robots = state[ROBOT].ravel()
         here = int(np.flatnonzero(robots == self.index + 1)[0])
-        heading = int(observation["heading"][0])
-        carrying = int(observation["carrying"][0])
-        wanted_type = 2 if self.collect_type_b and observation["stage"][0] else 1
+        heading = observation["heading"].item()
+        carrying = observation["carrying"].item()
+        wanted_type = 2 if self.collect_type_b and observation["stage"].item() else 1
         floor, goal = state[FLOOR].ravel(), state[GOAL].ravel()
         if carrying and goal[here] == carrying:
             self._path = []
@@ -79,24 +80,29 @@ class PrivilegedPlanner(PrivilegedPolicy):
         if not carrying and floor[here] == wanted_type:
             self._path = []
             return GRAB, "grab"
-        targets = goal == carrying if carrying else floor == wanted_type
         label = "fetch" if not carrying else "deliver"
-        if not targets.any():
-            # Nothing left to fetch: clear the goals for the robots still carrying.
-            targets = self._parking(state[GOAL])
-            label = "make way"
-            if targets[here]:
-                self._path = []
-                return STAY, "idle"
-        if self._path and not targets[self._target]:
-            self._path = []  # someone else took it
-        if self._path and self._path[0] == here:
-            self._path.pop(0)
+        if self._path:
+            target = self._target
+            still = goal[target] == carrying if carrying else floor[target] == wanted_type
+            if not (still or self._parking_now):
+                self._path = []  # someone else took it
+            elif self._path[0] == here:
+                self._path.pop(0)
         if not self._path:
+            # Full target masks only when planning: act() runs every robot-step.
+            targets = goal == carrying if carrying else floor == wanted_type
+            self._parking_now = not targets.any()
+            if self._parking_now:
+                # Nothing left to fetch: clear the goals for the robots still carrying.
+                targets = self._parking(state[GOAL])
+                if targets[here]:
+                    return STAY, "idle"
             self._plan(state[SOLID].ravel(), robots, targets, here, width)
             if not self._path:
                 self._avoid_robots = False
                 return (TURN_LEFT, "no path") if self.rng.random() < 0.5 else (STAY, "no path")
+        if self._parking_now:
+            label = "make way"
         step = self._path[0]
         d_row, d_col = step // width - here // width, step % width - here % width
         wanted = _HEADING_OF[(d_row, d_col)]
