@@ -15,7 +15,6 @@ has gone (another robot took the resource) is replanned.
 
 from __future__ import annotations
 
-from collections import deque
 from collections.abc import Mapping
 from typing import Any
 
@@ -138,24 +137,29 @@ class PrivilegedPlanner(PrivilegedPolicy):
             blocked = blocked | (robots > 0)
             blocked[start] = False
         is_target = targets.tolist()
-        wall = blocked.tolist()
+        # ``parent`` doubles as the visited mark: walls start visited (-2).
+        parent = [-2 if w else -1 for w in blocked.tolist()]
+        parent[start] = start
         offsets = [d_row * width + d_col for d_row, d_col in _STEPS]
-        parent = {start: -1}
-        queue = deque([start])
+        frontier = [start]
         found = -1
-        while queue:
-            cell = queue.popleft()
-            if is_target[cell] and cell != start:
-                found = cell
-                break
-            for offset in offsets:
-                following = cell + offset
-                if following not in parent and not wall[following]:
-                    parent[following] = cell
-                    queue.append(following)
+        while frontier and found < 0:
+            following = []
+            for cell in frontier:
+                for offset in offsets:
+                    neighbour = cell + offset
+                    if parent[neighbour] == -1:
+                        parent[neighbour] = cell
+                        if is_target[neighbour]:
+                            found = neighbour
+                            break
+                        following.append(neighbour)
+                if found >= 0:
+                    break
+            frontier = following
         path: list[int] = []
         cell = found
-        while cell != -1 and cell != start:
+        while cell >= 0 and cell != start:
             path.append(cell)
             cell = parent[cell]
         path.reverse()
