@@ -320,7 +320,10 @@ def measure_peak_memory(robots: int, side: int, steps: int = 50) -> dict[str, fl
         "rng = np.random.default_rng(0)\n"
         f"for _ in range({steps}):\n"
         "    env.step({a: int(rng.integers(24)) for a in env.agents})\n"
-        "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)\n"
+        # VmHWM, not ru_maxrss: Linux carries ru_maxrss over from the parent across exec.
+        "hwm = [l for l in open('/proc/self/status') if l.startswith('VmHWM')]\n"
+        "print(int(hwm[0].split()[1]) / 1024 if hwm else "
+        "resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)\n"
     )
     output = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, check=True
