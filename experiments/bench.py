@@ -257,21 +257,30 @@ def _pheromone_case(rng: np.random.Generator, n: int, side: int, steps: int) -> 
     levels = np.zeros(n, dtype=np.int64)
     no_total = np.zeros((1, 1))
 
-    def compiled(work: np.ndarray) -> None:
-        kernels.deposit_and_diffuse(
-            work, pos, levels, np.float32(1.0), physics.keep, physics.share, physics.floor,
-            no_total,
-        )  # fmt: skip
+    buffers = [fields.copy(), np.zeros_like(fields)]
 
+    def compiled() -> None:
+        # As the env runs it: from one buffer into the other, then swap them.
+        kernels.deposit_and_diffuse(
+            buffers[0], buffers[1], pos, levels, np.float32(1.0), physics.keep,
+            physics.share, physics.floor, no_total,
+        )  # fmt: skip
+        buffers.reverse()
+
+    in_place = fields.copy()
     label = f"{n} × {side}×{side}"
     target = np.empty_like(fields)
     copy = _time_steps(lambda: np.copyto(target, fields), steps)
     rows = []
-    for name, update in (("compiled kernel", compiled), ("numpy slices", physics.step)):
-        work = fields.copy()
-        update(work)
-        error = float(np.abs(work - expected).max() / np.abs(expected).max())
-        us = _time_steps(lambda update=update, work=work: update(work), steps)
+    compiled()  # buffers[0] now holds one step from ``fields``
+    numpy_once = fields.copy()
+    physics.step(numpy_once)
+    for name, result, update in (
+        ("compiled kernel", buffers[0], compiled),
+        ("numpy slices", numpy_once, lambda: physics.step(in_place)),
+    ):
+        error = float(np.abs(result - expected).max() / np.abs(expected).max())
+        us = _time_steps(update, steps)
         note = f"{us / copy:.1f}× copy; max rel. error vs scipy {error:.1e}"
         rows.append(Row(f"pheromone update, {name}", label, n, us, note=note))
     rows.append(Row("copy of the same arrays", label, n, copy))
@@ -285,12 +294,8 @@ def _pheromone_case(rng: np.random.Generator, n: int, side: int, steps: int) -> 
 def bench_others(result: BenchResult, steps: int) -> None:
     """PettingZoo's pursuit and MAgent2 at matching agent counts, when installed."""
     try:
-        from pettingzoo.sisl import pursuit_v4 as _  # noqa: F401
-    except Exception:  # deprecated modules raise on import; find the newest below
-        pass
-    try:
         from pettingzoo.sisl import pursuit_v6 as pursuit
-    except Exception:
+    except ImportError:  # an older PettingZoo, or one without the SISL environments
         pursuit = None
     if pursuit is not None:
         for n, side in ((8, 16), (64, 50)):

@@ -140,14 +140,18 @@ def step_robots(
 
 
 @njit(cache=True, nogil=True)
-def deposit_and_diffuse(fields, robot_pos, deposit_level, deposit_unit, keep, share, floor, total):
-    """Deposit ``level[i] · unit`` into field ``i`` at robot ``i``'s cell, then one physics step.
+def deposit_and_diffuse(
+    fields, out, robot_pos, deposit_level, deposit_unit, keep, share, floor, total
+):  # fmt: skip
+    """Deposit ``level[i] · unit`` into field ``i`` at robot ``i``'s cell, then write
+    one physics step of every field into ``out`` (same shape, border already 0).
 
     ``keep`` and ``share`` are the interior weights of
-    :class:`~stigmergy.pheromone.PheromonePhysics` (evaporation folded in); the
-    border of every field stays 0. When ``total`` has the shape of a field it
-    receives, in float64, the sum of all fields after the step (fields added in
-    order), which the sensors of a large team read instead of every field.
+    :class:`~stigmergy.pheromone.PheromonePhysics` (evaporation folded in). Writing
+    into a second buffer, rather than in place, spares a copy of every field and lets
+    the stencil run vectorised. When ``total`` has the shape of a field it receives,
+    in float64, the sum of all fields after the step (fields added in order), which
+    the sensors of a large team read instead of every field.
     """
     for i in range(robot_pos.shape[0]):
         if deposit_level[i]:
@@ -155,17 +159,15 @@ def deposit_and_diffuse(fields, robot_pos, deposit_level, deposit_unit, keep, sh
             fields[i, robot_pos[i, 0], robot_pos[i, 1]] += amount
     n, height, width = fields.shape
     inner = width - 2
-    old = np.empty((height, width), dtype=fields.dtype)  # a field before this step
     zero = fields.dtype.type(0.0)
     summing = total.shape[0] == height and total.shape[1] == width
     if summing:
         total[:] = 0.0
     for k in range(n):
-        field = fields[k]
-        old[:] = field
+        old, new = fields[k], out[k]
         for i in range(1, height - 1):
             above, here, below = old[i - 1], old[i], old[i + 1]
-            w_keep, w_share, row = keep[i - 1], share[i - 1], field[i]
+            w_keep, w_share, row = keep[i - 1], share[i - 1], new[i]
             # Same order of additions as the numpy path, so both give the same floats.
             for j in range(inner):
                 around = (

@@ -99,6 +99,7 @@ class World:
         )
         self._window = side
         self._deposit_unit = np.float32(config.deposit_unit)
+        self._spare_pheromone = np.zeros_like(self.state.pheromone)
         # A large team reads others' pheromone from the sum of all fields, kept by the
         # physics step, rather than from every field at every window cell: the sum adds
         # one streamed add per cell and field, the gather n · k² scattered reads per
@@ -149,9 +150,11 @@ class World:
         self.targets_left -= deliveries
         physics = self.physics
         kernels.deposit_and_diffuse(
-            state.pheromone, state.robot_pos, deposit_level, self._deposit_unit,
-            physics.keep, physics.share, physics.floor, self._total,
+            state.pheromone, self._spare_pheromone, state.robot_pos, deposit_level,
+            self._deposit_unit, physics.keep, physics.share, physics.floor, self._total,
         )  # fmt: skip
+        # Double buffering: the new fields were written into the spare stack.
+        state.pheromone, self._spare_pheromone = self._spare_pheromone, state.pheromone
         return StepEvents(rewards=rewards, floor_changed=bool(floor_changed), deliveries=deliveries)
 
     def _observe_fast(self) -> dict[str, np.ndarray]:

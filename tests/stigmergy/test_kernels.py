@@ -119,12 +119,14 @@ def test_pheromone_kernel_equals_scipy_reference(shape):
     expected = step_reference(fields, solid, 0.3, 0.05, 1e-3)
     robot_pos = np.argwhere(~solid)[: shape[0]]
     levels = np.zeros(shape[0], dtype=np.int64)
-    work = fields.copy()
+    work, out = fields.copy(), np.zeros_like(fields)
     total = np.zeros(shape[1:])
     kernels.deposit_and_diffuse(
-        work, robot_pos, levels, np.float32(1.0), physics.keep, physics.share, physics.floor, total
-    )
-    np.testing.assert_allclose(total, work.sum(axis=0, dtype=np.float64), rtol=1e-12)
+        work, out, robot_pos, levels, np.float32(1.0), physics.keep, physics.share,
+        physics.floor, total,
+    )  # fmt: skip
+    np.testing.assert_allclose(total, out.sum(axis=0, dtype=np.float64), rtol=1e-12)
+    work = out
     borderline = np.isclose(expected, 1e-3, rtol=1e-5)
     assert np.all((np.abs(work - expected) <= 1e-6 * expected.max()) | borderline)
     # And the numpy fast path gives the same floats as the kernel.
