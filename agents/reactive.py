@@ -99,6 +99,7 @@ from agents.odometry import (
 )
 from agents.sweep import Bounds, Sweep
 from agents.watchdog import LoopWatchdog
+from stigmergy.constants import decode_action
 
 _GOAL_SURFACE = (FLOOR, GOAL_A, GOAL_B)  # by carried type
 _MOVING = (FORWARD, TURN_LEFT, TURN_RIGHT)
@@ -266,6 +267,16 @@ class ReactivePolicy(Policy):
         self.last_motion = motion
         self.behaviour = label
         return self._actions[motion][self._deposit_level(motion)]
+
+    def overridden(self, observation: Mapping[str, np.ndarray], action: Any) -> None:
+        """This step's action was chosen by hand (``stigmergy play``): read the
+        observation as :meth:`act` would and remember the motion taken, so that dead
+        reckoning stays exact when the robot is handed back; a manoeuvre under way is
+        dropped."""
+        self._read(observation)
+        self.last_motion = _motion_of(action)
+        self._queue.clear()
+        self.behaviour = "manual"
 
     @property
     def position(self) -> tuple[int, int]:
@@ -704,3 +715,9 @@ class ReactivePolicy(Policy):
         moves = 3 + 2 * min(self._escalation, 5)
         self._queue = [FORWARD] * moves + [side] * (2 * quarters)
         self._perturbing = True
+
+
+def _motion_of(action: Any) -> int:
+    """The motion of an action given as a Discrete id or a (motion, level) pair."""
+    values = np.asarray(action).ravel()
+    return int(values[0]) if values.size == 2 else decode_action(int(values[0]))[0]

@@ -11,6 +11,7 @@ from agents.odometry import FORWARD, TURN_LEFT, TURN_RIGHT
 from agents.reactive import FORAGE, ReactivePolicy
 from agents.sweep import Bounds
 from agents.watchdog import LoopWatchdog
+from stigmergy.constants import Motion, encode_action
 from stigmergy.fixtures import world_from_ascii
 
 from .conftest import LoopMonitor, run
@@ -366,3 +367,25 @@ def test_parameters_are_validated_with_their_names():
         ReactivePolicy(restart_sweep=1)
     with pytest.raises(ValueError, match="bad parameters"):
         agents.make("reactive", lane_width=3)
+
+
+def test_dead_reckoning_survives_manual_control():
+    """Driven by hand for a while (``overridden``), the robot still knows where it is."""
+    env = stigmergy.parallel_env()
+    observations, infos = env.reset(seed=3)
+    policy = ReactivePolicy()
+    policy.reset("robot_0", env.observation_space("robot_0"), env.action_space("robot_0"),
+                 np.random.default_rng(0), infos["robot_0"])
+    start = env.world.state.robot_pos[0].copy()
+    observations, *_ = env.step({"robot_0": policy.act(observations["robot_0"])})
+    manual = [Motion.TURN_LEFT, Motion.TURN_LEFT, Motion.FORWARD, Motion.FORWARD,
+              Motion.TURN_RIGHT, Motion.FORWARD]
+    for motion in manual:
+        action = encode_action(motion)
+        policy.overridden(observations["robot_0"], action)
+        observations, *_ = env.step({"robot_0": action})
+    for _ in range(30):
+        observations, *_ = env.step({"robot_0": policy.act(observations["robot_0"])})
+    policy.act(observations["robot_0"])  # folds in the last move
+    moved = env.world.state.robot_pos[0] - start
+    assert policy.position == (int(moved[0]), int(moved[1]))
