@@ -18,6 +18,4 @@ class RandomPolicy(Policy):
     def act(self, observation: Mapping[str, np.ndarray]) -> np.ndarray:
         self.behaviour = "random"
         levels = int(self.knowledge.get("n_deposit_levels", 1))
-        return np.array(
-            [self.rng.integers(N_MOTIONS), self.rng.integers(levels)], dtype=np.int64
-        )
+        return np.array([self.rng.integers(N_MOTIONS), self.rng.integers(levels)], dtype=np.int64)

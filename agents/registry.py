@@ -52,7 +52,9 @@ def resolve(spec: str | type) -> type:
     try:
         module = importlib.import_module(module_name)
     except ImportError as error:
-        raise ValueError(f"policy {spec!r}: cannot import module {module_name!r}: {error}") from None
+        raise ValueError(
+            f"policy {spec!r}: cannot import module {module_name!r}: {error}"
+        ) from None
     try:
         cls = getattr(module, attribute)
     except AttributeError:
