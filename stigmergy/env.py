@@ -59,10 +59,12 @@ if TYPE_CHECKING:
 OBSERVATION_FORMS = ("dict", "flat")
 
 
-def decode_actions(values: list[Any]) -> tuple[np.ndarray, np.ndarray]:
-    """(k,) int64 motions and deposit levels from integer action ids or (motion, level) pairs.
+def decode_actions(values: list[Any], n_levels: int) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Motions and deposit levels from integer action ids or (motion, level) pairs.
 
-    A negative id decodes to a negative level, so that range checks catch it.
+    Returns:
+        (k,) int64 motions, (k,) int64 levels, and whether every action lies in
+        ``Discrete(6 · n_levels)`` (or its pairs in range).
 
     Raises:
         ValueError: for values that are neither (a float that is not whole, a string).
@@ -79,10 +81,16 @@ def decode_actions(values: list[Any]) -> tuple[np.ndarray, np.ndarray]:
         )
     raw = raw.astype(np.int64, copy=False)
     if raw.ndim == 1:
+        # Seen as unsigned, a negative id is huge: one reduction checks both ends.
+        valid = raw.size == 0 or int(raw.view(np.uint64).max()) < N_MOTIONS * n_levels
         level, motion = np.divmod(raw, N_MOTIONS)
-        return motion, level
+        return motion, level, valid
     if raw.ndim == 2 and raw.shape[1] == 2:
-        return raw[:, 0].copy(), raw[:, 1].copy()
+        motion, level = raw[:, 0].copy(), raw[:, 1].copy()
+        valid = bool(
+            ((motion >= 0) & (motion < N_MOTIONS) & (level >= 0) & (level < n_levels)).all()
+        )
+        return motion, level, valid
     raise ValueError(
         f"actions must be integers or (motion, deposit_level) pairs; got shape {raw.shape}"
     )
@@ -284,13 +292,9 @@ class ForagingParallelEnv(ParallelEnv):
                 if agent not in self.agents:
                     raise ValueError(f"{agent} has finished its episode and takes no action")
             index = np.fromiter((self._index[a] for a in robots), dtype=np.int64, count=len(robots))
-        motion, level = decode_actions(list(actions.values()))
-        if (
-            level.min() < 0
-            or level.max() >= self.config.n_deposit_levels
-            or motion.min() < 0
-            or motion.max() >= N_MOTIONS
-        ):
+        n_levels = self.config.n_deposit_levels
+        motion, level, valid = decode_actions(list(actions.values()), n_levels)
+        if not valid:
             bad = (level < 0) | (level >= self.config.n_deposit_levels)
             bad |= (motion < 0) | (motion >= N_MOTIONS)
             agent = robots[int(np.argmax(bad))]
