@@ -19,7 +19,7 @@ type A has been delivered.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -41,9 +41,8 @@ from stigmergy.types import (
 )
 
 
-@dataclass(frozen=True)
-class StepEvents:
-    """What happened in one step.
+class StepEvents(NamedTuple):
+    """What happened in one step (a named tuple: it is made every step).
 
     Attributes:
         rewards: (n,) float32 — +1 per target delivered by each robot.

@@ -200,7 +200,7 @@ class ForagingParallelEnv(ParallelEnv):
         world = self._require_world()
         motion, level = self._parse_actions(actions)
         events = world.step(motion, level)
-        acting = list(self.agents)
+        acting = self.agents  # every robot acts until all finish together
         finished = world.targets_left == 0
         truncated = not finished and world.state.step >= self.config.max_cycles
         observations = self._observations()
