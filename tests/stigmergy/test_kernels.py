@@ -12,6 +12,18 @@ from stigmergy.pheromone import PheromonePhysics, step_reference
 FLOATS = ("colour", "thermal", "pheromone_own", "pheromone_others")
 
 
+#: A 10×10 arena without obstacles, room for a crowd.
+SMALL_CROWDED = dict(width=10, height=10, n_obstacles=0, n_type_a=3, n_type_b=0, goal_length=3)
+
+
+def twin_envs(seed, **params):
+    """The same world on both engines, reset with ``seed``."""
+    fast = stigmergy.parallel_env(engine="fast", **params)
+    reference = stigmergy.parallel_env(engine="reference", **params)
+    fast.reset(seed=seed), reference.reset(seed=seed)
+    return fast, reference
+
+
 def assert_observations_match(fast, reference):
     for robot in fast:
         for key, value in fast[robot].items():
@@ -86,19 +98,8 @@ def test_fast_engine_equals_reference_over_an_episode(
 
 
 def test_conflicts_use_the_same_tie_breaks_on_both_engines():
-    params = dict(
-        n_robots=40,
-        width=10,
-        height=10,
-        n_obstacles=0,
-        n_type_a=3,
-        n_type_b=0,
-        goal_length=3,
-        max_cycles=200,
-    )
-    fast = stigmergy.parallel_env(engine="fast", **params)
-    reference = stigmergy.parallel_env(engine="reference", **params)
-    fast.reset(seed=3), reference.reset(seed=3)
+    params = dict(SMALL_CROWDED, n_robots=40, max_cycles=200)
+    fast, reference = twin_envs(3, **params)
     blocked = 0
     for _ in range(200):
         actions = dict.fromkeys(fast.agents, 1)  # everyone forward: many conflicts
@@ -143,20 +144,9 @@ def test_unknown_engine_is_an_error():
 def test_many_robots_sum_the_other_fields_like_the_reference():
     # 60 robots × 9 window cells > 12 × 12 cells: the kernel sums whole fields.
     params = dict(
-        n_robots=60,
-        width=10,
-        height=10,
-        n_obstacles=0,
-        n_type_a=3,
-        n_type_b=0,
-        goal_length=3,
-        diffusion_rate=0.5,
-        evaporation_rate=0.0,
-        max_cycles=50,
+        SMALL_CROWDED, n_robots=60, diffusion_rate=0.5, evaporation_rate=0.0, max_cycles=50
     )
-    fast = stigmergy.parallel_env(engine="fast", **params)
-    reference = stigmergy.parallel_env(engine="reference", **params)
-    fast.reset(seed=1), reference.reset(seed=1)
+    fast, reference = twin_envs(1, **params)
     rng = np.random.default_rng(1)
     for _ in range(30):
         actions = {a: int(rng.integers(24)) for a in fast.agents}
