@@ -74,7 +74,7 @@ def initial_state(layout: WorldLayout) -> WorldState:
         robot_heading=layout.robot_heading.copy(),
         robot_load=np.full(n_robots, -1, dtype=np.int64),
         occupancy=occupancy,
-        heat=np.zeros(shape, dtype=np.float32),
+        heat=np.zeros(shape),
         pheromone=np.zeros((n_robots, *shape), dtype=np.float32),
         blocked=np.zeros(n_robots, dtype=bool),
         counters=np.zeros((n_robots, len(COUNTERS)), dtype=np.int64),

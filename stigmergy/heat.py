@@ -5,14 +5,20 @@ cell to 0 at ``heat_radius + 1`` cells (Euclidean), and reaches only the cells i
 has a line of sight to: walls and obstacles cast shadows. Gradients add. Carried
 resources sit in the robot's cooler and emit nothing.
 
-The field changes only when a resource is grabbed or dropped, so the environment
-recomputes it on those steps alone; the stamp of each cell (gradient × line of
-sight) depends only on the static obstacles and is memoised per layout.
+The field changes only when a resource is grabbed or dropped. The stamp of each
+cell (gradient × line of sight) depends only on the static obstacles and is
+memoised per layout. Gradients are rounded to multiples of 2⁻²⁰, so that sums of
+stamps are exact in float64 whatever their order: adding a stamp when a resource
+is dropped and subtracting it when one is grabbed gives exactly the field summed
+afresh, and the fast engine updates the field that way.
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+#: Heat values are whole multiples of this, which keeps float64 sums exact.
+QUANTUM = 2.0**-20
 
 
 def gradient_offsets(radius: int) -> tuple[np.ndarray, np.ndarray]:
@@ -20,14 +26,15 @@ def gradient_offsets(radius: int) -> tuple[np.ndarray, np.ndarray]:
 
     Returns:
         offsets: (K, 2) int64 — (d_row, d_col), the source's own cell included.
-        gradient: (K,) float32 — ``1 - distance / (radius + 1)``.
+        gradient: (K,) float64 — ``1 - distance / (radius + 1)``, rounded to a
+            multiple of :data:`QUANTUM`.
     """
     span = np.arange(-radius, radius + 1)
     d_row, d_col = (a.ravel() for a in np.meshgrid(span, span, indexing="ij"))
     distance = np.hypot(d_row, d_col)
     inside = distance <= radius
     offsets = np.stack([d_row[inside], d_col[inside]], axis=1).astype(np.int64)
-    gradient = (1.0 - distance[inside] / (radius + 1)).astype(np.float32)
+    gradient = np.round((1.0 - distance[inside] / (radius + 1)) / QUANTUM) * QUANTUM
     return offsets, gradient
 
 
@@ -86,11 +93,19 @@ class HeatModel:
         return found
 
     def field(self, sources: np.ndarray) -> np.ndarray:
-        """(H, W) float32 heat of sources at the (M, 2) cells ``sources``."""
+        """(H, W) float64 heat of sources at the (M, 2) cells ``sources``."""
         if len(sources) == 0:
-            return np.zeros(self.solid.shape, dtype=np.float32)
+            return np.zeros(self.solid.shape)
         stamps = [self.stamp(cell) for cell in sources]
         index = np.concatenate([s[0] for s in stamps])
         value = np.concatenate([s[1] for s in stamps])
-        heat = np.bincount(index, weights=value, minlength=self.solid.size)
-        return heat.astype(np.float32).reshape(self.solid.shape)
+        return np.bincount(index, weights=value, minlength=self.solid.size).reshape(
+            self.solid.shape
+        )
+
+    def add(self, heat: np.ndarray, cell: np.ndarray, sign: float) -> None:
+        """Add (``sign`` 1) or remove (-1) the stamp of ``cell`` in the float64 field
+        ``heat``, in place; exact, so the result equals :meth:`field` afresh."""
+        index, value = self.stamp(cell)
+        flat = heat.reshape(-1)
+        flat[index] += sign * value

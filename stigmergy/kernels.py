@@ -27,7 +27,7 @@ NEEDS_PRIORITY = -1
 def step_robots(
     solid, goal, floor, occupancy, resource_type, resource_status,
     robot_pos, robot_heading, robot_load, counters, blocked,
-    motion, priority, type_b_target, rewards, claim,
+    motion, priority, type_b_target, rewards, claim, floor_events,
 ):  # fmt: skip
     """Turn, move, grab and drop for every robot; see :mod:`stigmergy.dynamics`.
 
@@ -37,6 +37,8 @@ def step_robots(
             kernel changes nothing and returns NEEDS_PRIORITY.
         rewards: (n,) float32 output, +1 per delivery.
         claim: (H·W,) int64 scratch, all -1 on entry and on return.
+        floor_events: (n,) int64 output: -1 where robot ``i`` took a resource off the
+            floor at its cell, +1 where it left one there, 0 otherwise.
 
     Returns:
         NEEDS_PRIORITY, or ``2 · deliveries + floor_changed``: the number of targets
@@ -111,6 +113,7 @@ def step_robots(
     deliveries = 0
     for i in range(n):
         rewards[i] = 0.0
+        floor_events[i] = 0
         r, c = robot_pos[i, 0], robot_pos[i, 1]
         if motion[i] == _GRAB and robot_load[i] < 0 and floor[r, c] >= 0:
             k = floor[r, c]
@@ -118,6 +121,7 @@ def step_robots(
             resource_status[k] = _CARRIED
             floor[r, c] = -1
             counters[i, _GRABS] += 1
+            floor_events[i] = -1
             floor_changed = 1
         elif motion[i] == _DROP and robot_load[i] >= 0:
             k = robot_load[i]
@@ -131,6 +135,7 @@ def step_robots(
             elif floor[r, c] < 0:
                 resource_status[k] = _ON_FLOOR
                 floor[r, c] = k
+                floor_events[i] = 1
                 floor_changed = 1
             else:
                 continue  # a resource already lies here: the drop does nothing

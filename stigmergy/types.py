@@ -60,7 +60,7 @@ class WorldState:
         robot_heading: (n,) int64 — heading 0..7 (0 north, clockwise).
         robot_load: (n,) int64 — index of the carried resource, -1 for none.
         occupancy: (H, W) int64 — index of the robot on a cell, -1 for none.
-        heat: (H, W) float32 — heat field of the resources on the floor.
+        heat: (H, W) float64 — heat field of the resources on the floor.
         pheromone: (n, H, W) float32 — one pheromone field per robot.
         blocked: (n,) bool — whether each robot's last forward move was blocked.
         counters: (n, len(COUNTERS)) int64 — cumulative per-robot counters.

@@ -89,6 +89,7 @@ class World:
         #: Targets not yet delivered; the episode ends when it reaches 0.
         self.targets_left = targets_left(self.state, config)
         self._claim = np.full(self.state.solid.size, -1, dtype=np.int64)
+        self._floor_events = np.zeros(self.state.n_robots, dtype=np.int64)
         side = 2 * config.pheromone_radius + 1
         span = tuple(range(-config.pheromone_radius, config.pheromone_radius + 1))
         self._offsets = (
@@ -138,15 +139,18 @@ class World:
             state.counters, state.blocked, motion,
         )  # fmt: skip
         type_b = config.collect_type_b and type_b_is_target(state, config)
-        changed = kernels.step_robots(*arrays, _NO_PRIORITY, type_b, rewards, self._claim)
+        events = self._floor_events
+        changed = kernels.step_robots(*arrays, _NO_PRIORITY, type_b, rewards, self._claim, events)
         if changed == kernels.NEEDS_PRIORITY:
             # Drawn exactly when the reference draws it, so both engines agree.
             priority = self.streams.tie_break.permutation(state.n_robots)
-            changed = kernels.step_robots(*arrays, priority, type_b, rewards, self._claim)
+            changed = kernels.step_robots(*arrays, priority, type_b, rewards, self._claim, events)
         state.step += 1
         floor_changed, deliveries = changed & 1, changed >> 1
         if floor_changed:
-            self._refresh_heat()
+            # Exact updates of the stamps that changed (see stigmergy.heat).
+            for robot in np.flatnonzero(events):
+                self.heat_model.add(state.heat, state.robot_pos[robot], float(events[robot]))
         self.targets_left -= deliveries
         physics = self.physics
         kernels.deposit_and_diffuse(

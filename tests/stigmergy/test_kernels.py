@@ -153,3 +153,17 @@ def test_many_robots_sum_the_other_fields_like_the_reference():
         out_f, out_r = fast.step(actions), reference.step(actions)
         assert_observations_match(out_f[0], out_r[0])
     assert out_f[0]["robot_0"]["pheromone_others"].sum() > 0
+
+
+def test_heat_updated_stamp_by_stamp_equals_the_field_summed_afresh():
+    fast, _ = twin_envs(5, n_robots=12, width=16, height=16, n_type_a=12, n_type_b=6, goal_length=4)
+    rng = np.random.default_rng(5)
+    changes = 0
+    for _ in range(300):
+        before = fast.world.state.heat.copy()
+        fast.step({a: int(rng.choice([1, 2, 4, 5])) for a in fast.agents})
+        state = fast.world.state
+        changes += not np.array_equal(before, state.heat)
+        afresh = fast.world.heat_model.field(np.argwhere(state.floor >= 0))
+        np.testing.assert_array_equal(state.heat, afresh)  # exact, not approximately
+    assert changes > 20
