@@ -124,7 +124,6 @@ def _env_stepper(env: ParallelEnv, seed: int = 0) -> Callable[[], None]:
     env.reset(seed=seed)
     n_actions = env.action_space(env.possible_agents[0]).n
     table = np.random.default_rng(seed).integers(n_actions, size=(512, len(env.possible_agents)))
-    agents = list(env.possible_agents)
     counter = [0]
 
     def step() -> None:
@@ -134,7 +133,6 @@ def _env_stepper(env: ParallelEnv, seed: int = 0) -> Callable[[], None]:
         counter[0] += 1
         env.step(dict(zip(env.agents, row[: len(env.agents)], strict=False)))
 
-    del agents
     return step
 
 

@@ -106,7 +106,7 @@ def classify_colour(reading: np.ndarray) -> np.ndarray:
 
 
 @lru_cache(maxsize=1)
-def _thermal_sightlines() -> np.ndarray:
+def thermal_sightlines() -> np.ndarray:
     """(8, 9, S, 2) offsets of the cells between the robot and each thermal cell.
 
     Sampled like :func:`stigmergy.heat.line_of_sight`; padded with the robot's own
@@ -128,7 +128,7 @@ def thermal(state: WorldState, noise: float, rng: np.random.Generator) -> np.nda
     offsets = egocentric_offsets(tuple(range(THERMAL_DEPTH, 0, -1)), (-1, 0, 1))
     rows, cols = _gather_cells(state, offsets)
     heat = state.heat[rows, cols]
-    sight = _thermal_sightlines()[state.robot_heading]  # (n, 9, S, 2)
+    sight = thermal_sightlines()[state.robot_heading]  # (n, 9, S, 2)
     height, width = state.solid.shape
     between = state.robot_pos[:, None, None, :] + sight
     hidden = state.solid[

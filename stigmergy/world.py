@@ -88,29 +88,33 @@ class World:
         self._refresh_heat()
         #: Targets not yet delivered; the episode ends when it reaches 0.
         self.targets_left = targets_left(self.state, config)
-        self._claim = np.full(self.state.solid.size, -1, dtype=np.int64)
-        self._floor_events = np.zeros(self.state.n_robots, dtype=np.int64)
-        side = 2 * config.pheromone_radius + 1
-        span = tuple(range(-config.pheromone_radius, config.pheromone_radius + 1))
+        if engine == "fast":
+            self._prepare_kernels()
+
+    def _prepare_kernels(self) -> None:
+        """Scratch buffers and lookup tables of the compiled engine."""
+        config, state = self.config, self.state
+        self._claim = np.full(state.solid.size, -1, dtype=np.int64)
+        self._floor_events = np.zeros(state.n_robots, dtype=np.int64)
+        self._spare_pheromone = np.zeros_like(state.pheromone)
+        self._deposit_unit = np.float32(config.deposit_unit)
+        radius = config.pheromone_radius
+        span = tuple(range(-radius, radius + 1))
         self._offsets = (
             sensors.egocentric_offsets(tuple(range(1, config.laser_range + 1)), (0,)),
             sensors.egocentric_offsets(tuple(range(sensors.THERMAL_DEPTH, 0, -1)), (-1, 0, 1)),
-            sensors._thermal_sightlines(),
+            sensors.thermal_sightlines(),
             sensors.egocentric_offsets(span[::-1], span),
         )
-        self._window = side
-        self._deposit_unit = np.float32(config.deposit_unit)
-        self._spare_pheromone = np.zeros_like(self.state.pheromone)
+        self._window = side = 2 * radius + 1
         # A large team reads others' pheromone from the sum of all fields, kept by the
         # physics step, rather than from every field at every window cell: the sum adds
         # one streamed add per cell and field, the gather n · k² scattered reads per
         # field, several times dearer each.
-        window_reads = 8 * config.n_robots * side * side
-        self._total = np.zeros(
-            self.state.solid.shape if window_reads > self.state.solid.size else (1, 1)
-        )
-        if self._total.shape != (1, 1):
-            self._total[:] = self.state.pheromone.sum(axis=0, dtype=np.float64)
+        summed = 8 * config.n_robots * side * side > state.solid.size
+        self._total = np.zeros(state.solid.shape if summed else (1, 1))
+        if summed:
+            self._total[:] = state.pheromone.sum(axis=0, dtype=np.float64)
 
     def step(self, motion: np.ndarray, deposit_level: np.ndarray) -> StepEvents:
         """Advance one step.
