@@ -43,3 +43,20 @@ def test_readme_environment_example_runs(capsys):
     exec(compile(block, "README.md", "exec"), {})
     printed = capsys.readouterr().out
     assert "moves" in printed and "#" in printed
+
+
+def test_readme_custom_policy_runs_from_the_command_line(tmp_path, monkeypatch, capsys):
+    from experiments.cli import main
+
+    source = next(block for block in readme_blocks() if "class Straight" in block)
+    (tmp_path / "my_policies.py").write_text(source)
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "path", [p for p in sys.path if p not in ("", str(tmp_path))])
+    argv = ["run", "--team", "my_policies:Straight", "--team", "reactive", "--seed", "1",
+            "--set", "max_cycles=200", "--json"]  # fmt: skip
+    try:
+        assert main(argv) == 0
+    finally:
+        sys.modules.pop("my_policies", None)
+    out = capsys.readouterr().out
+    assert '"my_policies:Straight"' in out and '"reactive"' in out
