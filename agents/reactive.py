@@ -1,4 +1,4 @@
-"""``reactive``: the paper's foraging robot (Kavanagh et al., §4 and Appendix A).
+"""``reactive``: the robot of the Matlab foraging study this project extends (§4, App. A).
 
 The robot senses only its own laser, colour, thermal, compass and load readings,
 knows a priori that the goal lies along a wall, and keeps one piece of

@@ -1,8 +1,8 @@
 """The foraging world as a PettingZoo parallel environment.
 
 ## Description
-Robots forage in a walled grid (Kavanagh et al.'s foraging robot, extended to a
-swarm): type-A resources must be carried to the goal of type A, type-B resources
+Robots forage in a walled grid (the reactive robot of a Matlab foraging study,
+extended to a swarm): type-A resources must be carried to the goal of type A, type-B resources
 are to be avoided (or, with ``collect_type_b``, collected after all of A). Every
 robot lays its own pheromone, which diffuses and evaporates each step.
 
