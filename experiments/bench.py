@@ -24,6 +24,7 @@ from pettingzoo import ParallelEnv
 import stigmergy
 from stigmergy import kernels
 from stigmergy.pheromone import PheromonePhysics, step_reference
+from stigmergy.world import DOUBLE_BUFFER_BYTES
 
 
 @dataclass(frozen=True)
@@ -255,15 +256,18 @@ def _pheromone_case(rng: np.random.Generator, n: int, side: int, steps: int) -> 
     levels = np.zeros(n, dtype=np.int64)
     no_total = np.zeros((1, 1))
 
-    buffers = [fields.copy(), np.zeros_like(fields)]
+    # As the env runs it: double-buffered (one stack into the other, then swap them)
+    # up to DOUBLE_BUFFER_BYTES, in place beyond.
+    double = fields.nbytes <= DOUBLE_BUFFER_BYTES
+    buffers = [fields.copy(), np.zeros_like(fields) if double else np.zeros((0, 0, 0), np.float32)]
 
     def compiled() -> None:
-        # As the env runs it: from one buffer into the other, then swap them.
         kernels.deposit_and_diffuse(
             buffers[0], buffers[1], pos, levels, np.float32(1.0), physics.keep,
             physics.share, physics.floor, no_total,
         )  # fmt: skip
-        buffers.reverse()
+        if double:
+            buffers.reverse()
 
     in_place = fields.copy()
     label = f"{n} × {side}×{side}"
@@ -280,6 +284,8 @@ def _pheromone_case(rng: np.random.Generator, n: int, side: int, steps: int) -> 
         error = float(np.abs(result - expected).max() / np.abs(expected).max())
         us = _time_steps(update, steps)
         note = f"{us / copy:.1f}× copy; max rel. error vs scipy {error:.1e}"
+        if name == "compiled kernel":
+            note += "; double-buffered" if double else "; in place"
         rows.append(Row(f"pheromone update, {name}", label, n, us, note=note))
     rows.append(Row("copy of the same arrays", label, n, copy))
     scipy_us = _time_steps(

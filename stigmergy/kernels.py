@@ -144,48 +144,77 @@ def step_robots(
     return 2 * deliveries + floor_changed
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _diffuse_row(above, here, below, w_keep, w_share, floor, row):
+    """One interior row of the physics: ``row[1:-1]`` from the rows around it."""
+    zero = row.dtype.type(0.0)
+    # Same order of additions as the numpy path, so both give the same floats.
+    for j in range(row.shape[0] - 2):
+        around = (
+            above[j] + above[j + 1] + above[j + 2]
+            + here[j] + here[j + 2]
+            + below[j] + below[j + 1] + below[j + 2]
+        )  # fmt: skip
+        value = w_keep[j] * here[j + 1] + w_share[j] * around
+        row[j + 1] = value if value >= floor else zero
+
+
 @njit(cache=True, nogil=True)
 def deposit_and_diffuse(
     fields, out, robot_pos, deposit_level, deposit_unit, keep, share, floor, total
 ):  # fmt: skip
     """Deposit ``level[i] · unit`` into field ``i`` at robot ``i``'s cell, then write
-    one physics step of every field into ``out`` (same shape, border already 0).
+    one physics step of every field into ``out``.
 
-    ``keep`` and ``share`` are the interior weights of
-    :class:`~stigmergy.pheromone.PheromonePhysics` (evaporation folded in). Writing
-    into a second buffer, rather than in place, spares a copy of every field and lets
-    the stencil run vectorised. When ``total`` has the shape of a field it receives,
-    in float64, the sum of all fields after the step (fields added in order), which
-    the sensors of a large team read instead of every field.
+    ``out`` is either a second stack of the same shape (border already 0), which
+    lets the stencil read and write whole rows straight away, or an empty
+    ``(0, 0, 0)`` array, and then the step is done in place with copies of two rows
+    at a time, for stacks too large to keep twice. ``keep`` and ``share`` are the
+    interior weights of :class:`~stigmergy.pheromone.PheromonePhysics` (evaporation
+    folded in). When ``total`` has the shape of a field it receives, in float64, the
+    sum of all fields after the step (fields added in order), which the sensors of a
+    large team read instead of every field.
     """
     for i in range(robot_pos.shape[0]):
         if deposit_level[i]:
             amount = np.float32(deposit_level[i] * deposit_unit)
             fields[i, robot_pos[i, 0], robot_pos[i, 1]] += amount
     n, height, width = fields.shape
-    inner = width - 2
-    zero = fields.dtype.type(0.0)
     summing = total.shape[0] == height and total.shape[1] == width
     if summing:
         total[:] = 0.0
-    for k in range(n):
-        old, new = fields[k], out[k]
-        for i in range(1, height - 1):
-            above, here, below = old[i - 1], old[i], old[i + 1]
-            w_keep, w_share, row = keep[i - 1], share[i - 1], new[i]
-            # Same order of additions as the numpy path, so both give the same floats.
-            for j in range(inner):
-                around = (
-                    above[j] + above[j + 1] + above[j + 2]
-                    + here[j] + here[j + 2]
-                    + below[j] + below[j + 1] + below[j + 2]
-                )  # fmt: skip
-                value = w_keep[j] * here[j + 1] + w_share[j] * around
-                row[j + 1] = value if value >= floor else zero
-            if summing:
-                sums = total[i]
-                for j in range(inner):
-                    sums[j + 1] += row[j + 1]
+    if out.shape[0] == 0:
+        _diffuse_in_place(fields, keep, share, floor)
+    else:
+        for k in range(n):
+            old, new = fields[k], out[k]
+            for i in range(1, height - 1):
+                _diffuse_row(
+                    old[i - 1], old[i], old[i + 1], keep[i - 1], share[i - 1], floor, new[i]
+                )
+        fields = out
+    if summing:
+        for k in range(n):
+            field = fields[k]
+            for i in range(1, height - 1):
+                sums, row = total[i], field[i]
+                for j in range(1, width - 1):
+                    sums[j] += row[j]
+
+
+@njit(cache=True, nogil=True)
+def _diffuse_in_place(fields, keep, share, floor):
+    """The physics step written over its own input, keeping two rows as they were."""
+    width = fields.shape[2]
+    above = np.empty(width, dtype=fields.dtype)
+    here = np.empty(width, dtype=fields.dtype)
+    for k in range(fields.shape[0]):
+        field = fields[k]
+        above[:] = field[0]
+        for i in range(1, fields.shape[1] - 1):
+            here[:] = field[i]
+            _diffuse_row(above, here, field[i + 1], keep[i - 1], share[i - 1], floor, field[i])
+            above[:] = here
 
 
 @njit(cache=True, nogil=True)

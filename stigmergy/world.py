@@ -51,6 +51,10 @@ class Streams:
 
 ENGINES = ("fast", "reference")
 _NO_PRIORITY = np.empty(0, dtype=np.int64)
+#: The "no second stack" marker of :func:`stigmergy.kernels.deposit_and_diffuse`.
+_IN_PLACE = np.zeros((0, 0, 0), dtype=np.float32)
+#: Pheromone stacks up to this size are double-buffered (32 MiB).
+DOUBLE_BUFFER_BYTES = 32 * 2**20
 _NO_NOISE = np.empty((0, 9), dtype=np.float64)
 
 
@@ -96,7 +100,13 @@ class World:
         config, state = self.config, self.state
         self._claim = np.full(state.solid.size, -1, dtype=np.int64)
         self._floor_events = np.zeros(state.n_robots, dtype=np.int64)
-        self._spare_pheromone = np.zeros_like(state.pheromone)
+        # A second stack makes the physics step fastest; past DOUBLE_BUFFER_BYTES the
+        # step runs in place instead, so that large worlds keep one stack in memory.
+        self._spare_pheromone = (
+            np.zeros_like(state.pheromone)
+            if state.pheromone.nbytes <= DOUBLE_BUFFER_BYTES
+            else _IN_PLACE
+        )
         self._deposit_unit = np.float32(config.deposit_unit)
         radius = config.pheromone_radius
         span = tuple(range(-radius, radius + 1))
@@ -161,8 +171,9 @@ class World:
             state.pheromone, self._spare_pheromone, state.robot_pos, deposit_level,
             self._deposit_unit, physics.keep, physics.share, physics.floor, self._total,
         )  # fmt: skip
-        # Double buffering: the new fields were written into the spare stack.
-        state.pheromone, self._spare_pheromone = self._spare_pheromone, state.pheromone
+        if self._spare_pheromone is not _IN_PLACE:
+            # Double buffering: the new fields were written into the spare stack.
+            state.pheromone, self._spare_pheromone = self._spare_pheromone, state.pheromone
         return StepEvents(rewards=rewards, floor_changed=bool(floor_changed), deliveries=deliveries)
 
     def _observe_fast(self) -> dict[str, np.ndarray]:

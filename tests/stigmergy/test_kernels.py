@@ -109,8 +109,9 @@ def test_conflicts_use_the_same_tie_breaks_on_both_engines():
     assert blocked > 100
 
 
+@pytest.mark.parametrize("in_place", [False, True], ids=["double-buffered", "in place"])
 @pytest.mark.parametrize("shape", [(1, 5, 5), (3, 12, 9), (8, 52, 52)])
-def test_pheromone_kernel_equals_scipy_reference(shape):
+def test_pheromone_kernel_equals_scipy_reference(shape, in_place):
     rng = np.random.default_rng(sum(shape))
     solid = rng.random(shape[1:]) < 0.15
     solid[[0, -1], :] = solid[:, [0, -1]] = True
@@ -120,20 +121,47 @@ def test_pheromone_kernel_equals_scipy_reference(shape):
     expected = step_reference(fields, solid, 0.3, 0.05, 1e-3)
     robot_pos = np.argwhere(~solid)[: shape[0]]
     levels = np.zeros(shape[0], dtype=np.int64)
-    work, out = fields.copy(), np.zeros_like(fields)
+    work = fields.copy()
+    out = np.zeros((0, 0, 0), dtype=np.float32) if in_place else np.zeros_like(fields)
     total = np.zeros(shape[1:])
     kernels.deposit_and_diffuse(
         work, out, robot_pos, levels, np.float32(1.0), physics.keep, physics.share,
         physics.floor, total,
     )  # fmt: skip
-    np.testing.assert_allclose(total, out.sum(axis=0, dtype=np.float64), rtol=1e-12)
-    work = out
+    result = work if in_place else out
+    np.testing.assert_allclose(total, result.sum(axis=0, dtype=np.float64), rtol=1e-12)
     borderline = np.isclose(expected, 1e-3, rtol=1e-5)
-    assert np.all((np.abs(work - expected) <= 1e-6 * expected.max()) | borderline)
+    assert np.all((np.abs(result - expected) <= 1e-6 * expected.max()) | borderline)
     # And the numpy fast path gives the same floats as the kernel.
     numpy_path = fields.copy()
     physics.step(numpy_path)
-    np.testing.assert_allclose(work, numpy_path, rtol=1e-6, atol=1e-7)
+    np.testing.assert_array_equal(result, numpy_path)
+
+
+def test_large_stacks_run_in_place_and_equal_the_reference(monkeypatch):
+    from stigmergy import world
+
+    monkeypatch.setattr(world, "DOUBLE_BUFFER_BYTES", 0)  # every stack counts as large
+    fast, reference = twin_envs(
+        2,
+        n_robots=4,
+        width=20,
+        height=16,
+        n_type_a=6,
+        n_type_b=2,
+        goal_length=4,
+        diffusion_rate=0.3,
+        evaporation_rate=0.02,
+    )
+    assert fast.world._spare_pheromone.size == 0
+    stack = fast.world.state.pheromone
+    rng = np.random.default_rng(2)
+    for _ in range(100):
+        actions = {a: int(rng.integers(24)) for a in fast.agents}
+        out_f, out_r = fast.step(actions), reference.step(actions)
+        assert_observations_match(out_f[0], out_r[0])
+    assert fast.world.state.pheromone is stack  # updated where it lies
+    np.testing.assert_allclose(stack, reference.world.state.pheromone, rtol=1e-6, atol=1e-7)
 
 
 def test_unknown_engine_is_an_error():
