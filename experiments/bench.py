@@ -54,7 +54,7 @@ class BenchResult:
         return None
 
 
-def _time_steps(step: Callable[[], Any], steps: int, repeats: int = 3) -> float:
+def _time_steps(step: Callable[[], Any], steps: int, repeats: int = 5) -> float:
     """Best-of-``repeats`` microseconds per call of ``step``."""
     step()
     best = math.inf
@@ -242,7 +242,9 @@ def bench_pheromone(result: BenchResult, cases: list[tuple[int, int]], steps: in
     """
     rng = np.random.default_rng(0)
     for n, side in cases:
-        result.rows.extend(_pheromone_case(rng, n, side, steps))
+        # As many steps as 8 fields of 50×50 would take, at least five.
+        scaled = max(5, steps * 8 * 52**2 // (n * (side + 2) ** 2))
+        result.rows.extend(_pheromone_case(rng, n, side, scaled))
 
 
 def _pheromone_case(rng: np.random.Generator, n: int, side: int, steps: int) -> list[Row]:
@@ -357,9 +359,17 @@ def run_bench(quick: bool = False, others: bool = True) -> BenchResult:
     bench_random(result, robots, sides, steps)
     bench_flat(result, robots, steps)
     bench_policies(result, [1, 8] if quick else [1, 8, 64, 256], sides, steps)
-    bench_pheromone(result, [(8, 50)] if quick else [(8, 50), (64, 200)], steps)
+    bench_pheromone(result, [(8, 50)] if quick else [(8, 50), (64, 200), (256, 200)], steps)
     if others and not quick:
         bench_others(result, steps)
+    # The floor once more at the end, keeping the faster of the two: a burst of load on
+    # a shared machine then cannot make the floor look slow and the ratios look good.
+    again = BenchResult()
+    bench_floor(again, [1, 8, 64] if not quick else [1], steps * 5)
+    for row in again.rows:
+        first = result.find(row.group, row.name, row.agents)
+        if first is not None and row.us_per_step < first.us_per_step:
+            result.rows[result.rows.index(first)] = row
     # Growth of step time with robots, and with cells (8 robots).
     by_robots = [result.find("env, random actions", "50×50", n) for n in robots if n >= 8]
     if len(by_robots) >= 2:
