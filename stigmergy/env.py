@@ -51,7 +51,7 @@ from stigmergy.config import ForagingConfig
 from stigmergy.constants import N_MOTIONS
 from stigmergy.spaces import action_space, flat_space, flatten_batch, observation_space
 from stigmergy.types import COUNTERS, WorldLayout
-from stigmergy.world import ENGINES, Streams, World
+from stigmergy.world import Streams, World, check_engine
 
 if TYPE_CHECKING:
     from stigmergy.viewer import Viewer
@@ -139,8 +139,7 @@ class ForagingParallelEnv(ParallelEnv):
                 f"the fixed world has {len(world.robot_pos)} robots; "
                 f"n_robots={self.config.n_robots}"
             )
-        if engine not in ENGINES:
-            raise ValueError(f"engine={engine!r}: must be one of {ENGINES}")
+        check_engine(engine)  # here, not at the first reset
         self.engine = engine
         self.render_mode = render_mode
         self.observation_form = observation_form

@@ -44,6 +44,22 @@ def egocentric_offsets(ahead: tuple[int, ...], across: tuple[int, ...]) -> np.nd
     return offsets
 
 
+def laser_offsets(laser_range: int) -> np.ndarray:
+    """(8, laser_range, 2) — the cells the laser looks at, nearest first."""
+    return egocentric_offsets(tuple(range(1, laser_range + 1)), (0,))
+
+
+def thermal_offsets() -> np.ndarray:
+    """(8, 9, 2) — the thermal cells, rows far to near, columns left to right."""
+    return egocentric_offsets(tuple(range(THERMAL_DEPTH, 0, -1)), (-1, 0, 1))
+
+
+def window_offsets(radius: int) -> np.ndarray:
+    """(8, (2r+1)², 2) — the pheromone window, row 0 ahead, columns left to right."""
+    span = tuple(range(-radius, radius + 1))
+    return egocentric_offsets(span[::-1], span)
+
+
 def _gather_cells(state: WorldState, offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Rows and columns of ``pos + offsets[heading]`` per robot, clipped to the grid.
 
@@ -57,7 +73,7 @@ def _gather_cells(state: WorldState, offsets: np.ndarray) -> tuple[np.ndarray, n
 
 def laser(state: WorldState, laser_range: int) -> np.ndarray:
     """(n,) int64 — free cells ahead before the first wall, obstacle or robot."""
-    offsets = egocentric_offsets(tuple(range(1, laser_range + 1)), (0,))
+    offsets = laser_offsets(laser_range)
     rows, cols = _gather_cells(state, offsets)
     hit = state.solid[rows, cols] | (state.occupancy[rows, cols] >= 0)
     return np.where(hit.any(axis=1), hit.argmax(axis=1), laser_range).astype(np.int64)
@@ -112,7 +128,7 @@ def thermal_sightlines() -> np.ndarray:
     Sampled like :func:`stigmergy.heat.line_of_sight`; padded with the robot's own
     cell, which is never solid.
     """
-    offsets = egocentric_offsets(tuple(range(THERMAL_DEPTH, 0, -1)), (-1, 0, 1))
+    offsets = thermal_offsets()
     steps = 2 * THERMAL_DEPTH
     t = np.arange(1, steps) / steps
     between = np.rint(t[None, None, :, None] * offsets[:, :, None, :]).astype(np.int64)
@@ -125,7 +141,7 @@ def thermal_sightlines() -> np.ndarray:
 
 def thermal(state: WorldState, noise: float, rng: np.random.Generator) -> np.ndarray:
     """(n, 3, 3) float32 heat ahead; rows far to near, columns left to right."""
-    offsets = egocentric_offsets(tuple(range(THERMAL_DEPTH, 0, -1)), (-1, 0, 1))
+    offsets = thermal_offsets()
     rows, cols = _gather_cells(state, offsets)
     heat = state.heat[rows, cols]
     sight = thermal_sightlines()[state.robot_heading]  # (n, 9, S, 2)
@@ -147,8 +163,7 @@ def pheromone_window(state: WorldState, radius: int) -> tuple[np.ndarray, np.nda
         own: (n, k, k) float32, k = 2·radius + 1 — the robot's own field.
         others: (n, k, k) float32 — the sum of every other robot's field.
     """
-    span = tuple(range(-radius, radius + 1))
-    offsets = egocentric_offsets(span[::-1], span)
+    offsets = window_offsets(radius)
     rows, cols = _gather_cells(state, offsets)  # (n, k²)
     n, side = state.n_robots, 2 * radius + 1
     every = state.pheromone[:, rows, cols]  # (fields, n, k²)

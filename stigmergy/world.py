@@ -50,6 +50,14 @@ class Streams:
 
 
 ENGINES = ("fast", "reference")
+
+
+def check_engine(engine: str) -> None:
+    """Raise a ValueError unless ``engine`` is one of :data:`ENGINES`."""
+    if engine not in ENGINES:
+        raise ValueError(f"engine={engine!r}: must be one of {ENGINES}")
+
+
 _NO_PRIORITY = np.empty(0, dtype=np.int64)
 #: The "no second stack" marker of :func:`stigmergy.kernels.deposit_and_diffuse`.
 _IN_PLACE = np.zeros((0, 0, 0), dtype=np.float32)
@@ -75,8 +83,7 @@ class World:
         layout: WorldLayout | None = None,
         engine: str = "fast",
     ) -> None:
-        if engine not in ENGINES:
-            raise ValueError(f"engine={engine!r}: must be one of {ENGINES}")
+        check_engine(engine)
         self.engine = engine
         self.config = config
         self.streams = streams
@@ -108,23 +115,19 @@ class World:
             else _IN_PLACE
         )
         self._deposit_unit = np.float32(config.deposit_unit)
-        radius = config.pheromone_radius
-        span = tuple(range(-radius, radius + 1))
         self._offsets = (
-            sensors.egocentric_offsets(tuple(range(1, config.laser_range + 1)), (0,)),
-            sensors.egocentric_offsets(tuple(range(sensors.THERMAL_DEPTH, 0, -1)), (-1, 0, 1)),
+            sensors.laser_offsets(config.laser_range),
+            sensors.thermal_offsets(),
             sensors.thermal_sightlines(),
-            sensors.egocentric_offsets(span[::-1], span),
+            sensors.window_offsets(config.pheromone_radius),
         )
-        self._window = side = 2 * radius + 1
+        self._window = side = 2 * config.pheromone_radius + 1
         # A large team reads others' pheromone from the sum of all fields, kept by the
         # physics step, rather than from every field at every window cell: the sum adds
         # one streamed add per cell and field, the gather n · k² scattered reads per
         # field, several times dearer each.
         summed = 8 * config.n_robots * side * side > state.solid.size
         self._total = np.zeros(state.solid.shape if summed else (1, 1))
-        if summed:
-            self._total[:] = state.pheromone.sum(axis=0, dtype=np.float64)
 
     def step(self, motion: np.ndarray, deposit_level: np.ndarray) -> StepEvents:
         """Advance one step.
