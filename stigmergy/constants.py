@@ -65,3 +65,25 @@ COLOUR_SIGNATURES = np.array(
     [(0.0, 0.0), (10.0, 0.0), (0.0, 10.0), (7.0, 4.0), (4.0, 7.0)], dtype=np.float32
 )
 COLOUR_FULL_SCALE = 10.0
+
+
+class ResourceStatus(IntEnum):
+    """Where a resource is (``WorldState.resource_status``)."""
+
+    ON_FLOOR = 0
+    CARRIED = 1
+    DELIVERED = 2
+
+
+class StateChannel(IntEnum):
+    """Channels of the global state array (``env.state()``), each (H, W) int16."""
+
+    SOLID = 0  # 1 for walls and obstacles
+    GOAL = 1  # the resource type a goal cell accepts, 0 elsewhere
+    RESOURCE = 2  # type of the resource lying on the cell, 0 for none
+    ROBOT = 3  # index + 1 of the robot on the cell, 0 for none
+    CARRIED = 4  # type carried by the robot on the cell
+    HEADING = 5  # heading of the robot on the cell, 0..7
+
+
+N_STATE_CHANNELS = len(StateChannel)

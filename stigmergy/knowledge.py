@@ -1,0 +1,77 @@
+"""What a robot knows before it senses anything (paper §3).
+
+The paper's robot knows that the goal lies along a wall and how many resources it
+must collect; a policy also knows the ranges of its own sensors and how many
+deposit levels its actuator has. The environment hands this out at ``reset``: as a
+:class:`Knowledge` to policies, and as plain keys of the reset ``infos``, which
+:meth:`Knowledge.from_mapping` reads back.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+from stigmergy.config import ForagingConfig
+
+
+@dataclass(frozen=True)
+class Knowledge:
+    """A robot's a-priori knowledge.
+
+    Attributes:
+        n_targets: Resources that must be delivered for the episode to end.
+        collect_type_b: Whether type B becomes a target once all of type A is delivered.
+        goal_along_wall: The goal cells lie along the arena's wall.
+        laser_range: Longest distance the laser reports, in cells.
+        heat_radius: Cells over which a resource's heat falls to zero.
+        n_deposit_levels: Deposit levels of the action, 0 … n − 1.
+        pheromone_radius: Radius of the pheromone window, in cells.
+    """
+
+    n_targets: int
+    collect_type_b: bool
+    goal_along_wall: bool
+    laser_range: int
+    heat_radius: int
+    n_deposit_levels: int
+    pheromone_radius: int
+
+    @classmethod
+    def from_config(cls, config: ForagingConfig) -> Knowledge:
+        """The knowledge every robot of a world with ``config`` is given."""
+        return cls(
+            n_targets=config.n_targets,
+            collect_type_b=config.collect_type_b,
+            goal_along_wall=True,
+            laser_range=config.laser_range,
+            heat_radius=config.heat_radius,
+            n_deposit_levels=config.n_deposit_levels,
+            pheromone_radius=config.pheromone_radius,
+        )
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, Any]) -> Knowledge:
+        """Read from a mapping holding (at least) every field, e.g. reset ``infos``.
+
+        Raises:
+            KeyError: naming the fields that are missing.
+        """
+        if isinstance(values, Knowledge):
+            return values
+        names = [f.name for f in fields(cls)]
+        missing = [name for name in names if name not in values]
+        if missing:
+            raise KeyError(f"knowledge lacks {', '.join(missing)}")
+        kinds = {f.name: f.type for f in fields(cls)}
+        return cls(
+            **{
+                name: (bool(values[name]) if kinds[name] == "bool" else int(values[name]))
+                for name in names
+            }
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain keys and values, as they appear in the reset ``infos``."""
+        return asdict(self)
