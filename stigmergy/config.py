@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import math
 import numbers
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from typing import Any
@@ -19,6 +21,17 @@ from typing import Any
 import numpy as np
 
 LAYOUTS = ("uniform", "clustered")
+
+#: Largest integer a field may hold: counts and sizes index int64 arrays, and a bound
+#: here keeps every product of two of them exact.
+MAX_INTEGER = 2**31 - 1
+
+#: Most deposit levels a robot may choose from; the action space holds 6 per level, and
+#: policies keep a table per level.
+MAX_DEPOSIT_LEVELS = 256
+
+#: Largest pheromone value a float32 field can hold.
+FLOAT32_MAX = float(np.finfo(np.float32).max)
 
 
 @dataclass(frozen=True)
@@ -109,6 +122,7 @@ class ForagingConfig:
             raise ValueError(f"deposit_unit={self.deposit_unit!r}: must be >= 0")
         if self.layout not in LAYOUTS:
             raise ValueError(f"layout={self.layout!r}: must be one of {', '.join(LAYOUTS)}")
+        check_bounded(self)
         self._check_fits()
 
     def _check_fits(self) -> None:
@@ -186,6 +200,97 @@ class ForagingConfig:
         return dataclasses.asdict(self)
 
 
+def check_bounded(config: ForagingConfig) -> None:
+    """Refuse worlds that validation by range alone would let fail deep inside numpy: sizes
+    beyond :data:`MAX_INTEGER`, too many deposit levels, pheromone that would overflow
+    float32, and worlds whose arrays need more memory than this machine has.
+
+    Raises:
+        ValueError: naming the field (or the fields) and the bound.
+    """
+    for f in fields(config):
+        value = getattr(config, f.name)
+        if isinstance(value, int) and not isinstance(value, bool) and value > MAX_INTEGER:
+            raise ValueError(f"{f.name}={value!r}: must be <= {MAX_INTEGER} (2**31 - 1)")
+    if config.n_deposit_levels > MAX_DEPOSIT_LEVELS:
+        raise ValueError(
+            f"n_deposit_levels={config.n_deposit_levels}: must be <= {MAX_DEPOSIT_LEVELS}"
+        )
+    # What one field can hold, summed over the team: a cell gains at most a full
+    # deposit per robot and step, and loses a share evaporation_rate of it per step.
+    kept_steps = float(config.max_cycles)
+    if config.evaporation_rate > 0:
+        kept_steps = min(kept_steps, 1.0 / config.evaporation_rate)
+    highest = (config.n_deposit_levels - 1) * config.deposit_unit * config.n_robots * kept_steps
+    if highest >= FLOAT32_MAX / 10:
+        raise ValueError(
+            f"deposit_unit={config.deposit_unit!r}: with n_deposit_levels="
+            f"{config.n_deposit_levels} and n_robots={config.n_robots} a cell could reach "
+            f"{highest:.3g} pheromone, beyond what float32 holds ({FLOAT32_MAX:.3g})"
+        )
+    check_memory(config)
+
+
+#: The fields each part of :func:`memory_estimate` grows with.
+MEMORY_PARTS = {
+    "pheromone fields": ("n_robots", "width", "height"),
+    "grids": ("width", "height"),
+    "heat stamps": ("heat_radius",),
+    "pheromone windows": ("n_robots", "pheromone_radius"),
+    "laser sightlines": ("laser_range",),
+}
+
+
+def memory_estimate(config: ForagingConfig) -> dict[str, int]:
+    """Bytes the largest arrays of a world of ``config`` take, by part (see
+    :data:`MEMORY_PARTS`); computed in Python integers, before anything is allocated."""
+    cells = (config.width + 2) * (config.height + 2)
+    window = (2 * config.pheromone_radius + 1) ** 2
+    stamp = (2 * config.heat_radius + 1) ** 2
+    sources = config.n_type_a + config.n_type_b
+    return {
+        # float32 fields, with the spare stack or the scratch of the physics step.
+        "pheromone fields": 2 * 4 * config.n_robots * cells,
+        # floor, occupancy, heat, claims and the others' sum (8 B each), and masks.
+        "grids": 42 * cells,
+        # Offsets and gradient of a stamp, the sight-line samples (about 2r per offset)
+        # while a stamp is built, and one cached stamp per resource cell.
+        "heat stamps": stamp * (32 + 16 * 2 * (config.heat_radius + 1)) + 16 * stamp * sources,
+        # Own and others' windows, and the window's offsets.
+        "pheromone windows": 4 * 3 * config.n_robots * window + 16 * window,
+        "laser sightlines": 16 * 8 * config.laser_range,
+    }
+
+
+def machine_memory() -> int:
+    """Physical memory of this machine in bytes (1 TiB when the system does not say)."""
+    try:
+        return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return 2**40
+
+
+def check_memory(config: ForagingConfig, available: int | None = None) -> None:
+    """Raise a ValueError naming the part and its fields when a world of ``config`` needs
+    more than ``available`` bytes (this machine's memory by default)."""
+    available = machine_memory() if available is None else available
+    parts = memory_estimate(config)
+    total = sum(parts.values())
+    if total <= available:
+        return
+    part = max(parts, key=parts.__getitem__)
+    named = ", ".join(f"{name}={getattr(config, name)}" for name in MEMORY_PARTS[part])
+    raise ValueError(
+        f"this world needs {_gib(parts[part])} GiB for its {part} ({named}), "
+        f"{_gib(total)} GiB in all; this machine has {_gib(available)} GiB"
+    )
+
+
+def _gib(size: int) -> str:
+    gib = size / 2**30
+    return f"{gib:.1f}" if gib < 1e5 else f"{gib:.3g}"
+
+
 def obstacle_capacity(width: int, height: int, size: int) -> int:
     """Obstacles of side ``size`` that fit with one free cell to the walls and each other."""
     per_axis = [max((side - 2 - size) // (size + 1) + 1, 0) for side in (width, height)]
@@ -229,7 +334,10 @@ def _normalised(name: str, value: Any, annotation: Any) -> Any:
             raise TypeError(f"{name}={value!r}: must be an integer (write {int(value)})")
         raise TypeError(f"{name}={value!r}: must be an integer")
     if isinstance(value, numbers.Real):
-        return float(value)
+        value = float(value)
+        if not math.isfinite(value):
+            raise ValueError(f"{name}={value!r}: must be a finite number")
+        return value
     raise TypeError(f"{name}={value!r}: must be a number")
 
 
