@@ -69,6 +69,9 @@ def decode_actions(values: list[Any], n_levels: int) -> tuple[np.ndarray, np.nda
     Raises:
         ValueError: for values that are neither (a float that is not whole, a string).
     """
+    kinds = set(map(type, values))
+    if bool in kinds or np.bool_ in kinds:  # True is an int to numpy, never an action here
+        raise ValueError(f"actions must be integers, not booleans; got {values!r}")
     try:
         raw = np.asarray(values)
     except ValueError:  # a mix of ids and pairs: turn every id into its pair
@@ -86,6 +89,8 @@ def decode_actions(values: list[Any], n_levels: int) -> tuple[np.ndarray, np.nda
         level, motion = np.divmod(raw, N_MOTIONS)
         return motion, level, valid
     if raw.ndim == 2 and raw.shape[1] == 2:
+        if any(_has_bool(pair) for pair in values):
+            raise ValueError(f"actions must be integers, not booleans; got {values!r}")
         motion, level = raw[:, 0].copy(), raw[:, 1].copy()
         valid = bool(
             ((motion >= 0) & (motion < N_MOTIONS) & (level >= 0) & (level < n_levels)).all()
@@ -94,6 +99,12 @@ def decode_actions(values: list[Any], n_levels: int) -> tuple[np.ndarray, np.nda
     raise ValueError(
         f"actions must be integers or (motion, deposit_level) pairs; got shape {raw.shape}"
     )
+
+
+def _has_bool(pair: Any) -> bool:
+    if isinstance(pair, np.ndarray):
+        return pair.dtype.kind == "b"
+    return isinstance(pair, list | tuple) and any(type(x) in (bool, np.bool_) for x in pair)
 
 
 def _as_pair(value: Any) -> tuple[Any, Any] | Any:
@@ -124,6 +135,14 @@ class ForagingParallelEnv(ParallelEnv):
         engine: str = "fast",
         **world_params: Any,
     ) -> None:
+        if config is not None and not isinstance(config, ForagingConfig):
+            raise TypeError(
+                f"config={config!r}: must be a ForagingConfig (or pass its fields by name)"
+            )
+        if world is not None and not isinstance(world, WorldLayout):
+            raise TypeError(
+                f"world={world!r}: must be a WorldLayout (see stigmergy.fixtures.world_from_ascii)"
+            )
         base = config if config is not None else ForagingConfig()
         self.config = base.replace(**world_params) if world_params else base
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -281,6 +300,8 @@ class ForagingParallelEnv(ParallelEnv):
         """(n,) motions and deposit levels; raises before anything changes."""
         if not self.agents:
             raise RuntimeError("the episode is over; call reset() to start another")
+        if not isinstance(actions, dict):
+            raise TypeError(f"actions={actions!r}: must be a dict robot_id → action")
         n = self.config.n_robots
         robots = list(actions)
         if robots == self.agents and len(robots) == n:
