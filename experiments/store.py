@@ -7,14 +7,23 @@ every key already stored. A study's membership — which (point, replicate) it n
 under which key — is stored too: tables and plots read exactly the study's episodes and
 never records of another configuration that share the folder.
 
-Only the coordinating process writes; workers return records to it.
+Only coordinating processes write; workers return records to them. Several coordinators
+may share a folder: each claims an episode in the ``claims`` table before running it, and
+keeps its claims alive with a heartbeat, so an episode is computed once, and the episodes
+of a coordinator that died are run by another once their claims go stale.
+
+A database that fails SQLite's integrity check is never written to, and a read-only one
+is opened read-only; every such fault is a :class:`StoreError` that names the file and
+says what to do.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import sqlite3
-from collections.abc import Iterable
+import time
+from collections.abc import Iterable, Iterator
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -47,7 +56,17 @@ CREATE TABLE IF NOT EXISTS members (
     key TEXT NOT NULL,
     PRIMARY KEY (study_id, label, replicate)
 );
+CREATE TABLE IF NOT EXISTS claims (
+    key TEXT PRIMARY KEY,       -- an episode some coordinator is running
+    owner TEXT NOT NULL,        -- that coordinator (host:pid:random)
+    heartbeat REAL NOT NULL     -- its last sign of life, seconds since the epoch
+);
 """
+
+
+class StoreError(Exception):
+    """A results database that cannot be used as asked; the message names the file and
+    says what to do."""
 
 
 def _now() -> str:
@@ -64,19 +83,86 @@ class ResultStore:
     """Episodes and studies of one results folder.
 
     Use as a context manager, or call :meth:`close`.
+
+    Args:
+        results: The results folder, or its ``results.sqlite``.
+        create: Create the folder and database when missing (else FileNotFoundError).
+        read_only: Open for reading only (``stigmergy report``); works on read-only
+            files and folders.
+
+    Raises:
+        StoreError: the path is a file where a folder belongs (or the reverse), the
+            database is damaged, or it cannot be written.
     """
 
-    def __init__(self, results: str | Path, *, create: bool = True) -> None:
+    def __init__(
+        self, results: str | Path, *, create: bool = True, read_only: bool = False
+    ) -> None:
         self.path = database_path(results)
-        if not self.path.exists() and not create:
+        self.read_only = read_only
+        _check_kinds(Path(results), self.path)
+        if not self.path.exists() and (read_only or not create):
             raise FileNotFoundError(f"{self.path}: no results stored there")
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._db = sqlite3.connect(self.path, timeout=30.0, isolation_level=None)
-        # WAL keeps readers (a `report` during a run) off the writer's back; FULL sync
-        # makes each committed episode survive a power cut, not only a killed process.
-        self._db.execute("PRAGMA journal_mode=WAL")
-        self._db.execute("PRAGMA synchronous=FULL")
-        self._db.executescript(_SCHEMA)
+        if read_only:
+            self._db = _connect_read_only(self.path)
+            self._check_integrity()
+            return
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as error:
+            raise StoreError(
+                f"{self.path.parent}: cannot create the results folder: {error.strerror}"
+            ) from None
+        self._db = self._open(lambda: sqlite3.connect(self.path, timeout=30.0))
+        self._check_integrity()  # before the first write, which the pragmas below are
+        with self._writing():
+            # WAL keeps readers (a `report` during a run) off the writer's back; FULL
+            # sync makes each committed episode survive a power cut, not only a kill.
+            self._db.execute("PRAGMA journal_mode=WAL")
+            self._db.execute("PRAGMA synchronous=FULL")
+            self._db.executescript(_SCHEMA)
+
+    def _open(self, connect: Any) -> sqlite3.Connection:
+        try:
+            db = connect()
+        except sqlite3.Error as error:
+            raise StoreError(f"{self.path}: cannot be opened ({error})") from None
+        db.isolation_level = None  # autocommit; _transaction() issues BEGIN … COMMIT
+        return db
+
+    def _check_integrity(self) -> None:
+        """Raise a StoreError, writing nothing, if SQLite finds the file damaged."""
+        try:
+            rows = self._db.execute("PRAGMA quick_check").fetchall()
+        except sqlite3.DatabaseError as error:
+            problem = str(error)
+        else:
+            problem = "" if rows == [("ok",)] else "; ".join(str(r[0]) for r in rows[:3])
+        if problem:
+            self._db.close()
+            raise StoreError(
+                f"{self.path}: damaged ({problem}); it was left as it is: move it away, or "
+                "restore a copy, and run again"
+            )
+
+    @contextlib.contextmanager
+    def _writing(self) -> Iterator[None]:
+        """Turn SQLite's faults on writing into StoreErrors that say what to do."""
+        try:
+            yield
+        except sqlite3.OperationalError as error:
+            text = str(error)
+            if "readonly" in text or "read-only" in text:
+                raise StoreError(
+                    f"{self.path}: read-only: make it (and its folder) writable, or pass "
+                    "--results to write elsewhere; `stigmergy report` reads it as it is"
+                ) from None
+            if "full" in text:
+                raise StoreError(
+                    f"{self.path}: the disk is full; every episode committed so far is kept: "
+                    "free some space and run again"
+                ) from None
+            raise StoreError(f"{self.path}: cannot be written ({text})") from None
 
     def __enter__(self) -> ResultStore:
         return self
@@ -89,8 +175,9 @@ class ResultStore:
 
     # --- episodes -------------------------------------------------------------------
 
-    def add(self, record: EpisodeRecord) -> bool:
-        """Commit one finished episode; returns False if its key was already stored."""
+    def add(self, record: EpisodeRecord, owner: str | None = None) -> bool:
+        """Commit one finished episode, and drop ``owner``'s claim on it; returns False if
+        its key was already stored."""
         data = record.to_dict()
         wall_time = data.pop("wall_time_s")
         with self._transaction():
@@ -98,7 +185,63 @@ class ResultStore:
                 "INSERT OR IGNORE INTO episodes VALUES (?, ?, ?, ?)",
                 (record.key, canonical_json(data), wall_time, _now()),
             )
+            if owner is not None:
+                self._db.execute(
+                    "DELETE FROM claims WHERE key = ? AND owner = ?", (record.key, owner)
+                )
         return cursor.rowcount == 1
+
+    # --- claims ---------------------------------------------------------------------
+
+    def claim(
+        self, keys: Iterable[str], owner: str, stale_after: float
+    ) -> tuple[list[str], set[str], set[str]]:
+        """Claim episodes for ``owner`` in one transaction.
+
+        Args:
+            keys: Episodes ``owner`` means to run.
+            owner: The claiming coordinator's id.
+            stale_after: Seconds without a heartbeat after which another's claim lapses.
+
+        Returns:
+            ``(claimed, stored, taken)``: the keys now claimed by ``owner`` (in order),
+            those already stored, and those another live coordinator holds.
+        """
+        now = time.time()
+        claimed, stored, taken = [], set(), set()
+        # A lost claim costs one episode run twice, never a result: no fsync for claims.
+        self._db.execute("PRAGMA synchronous=NORMAL")
+        try:
+            with self._transaction():
+                for key in keys:
+                    if self._db.execute("SELECT 1 FROM episodes WHERE key = ?", (key,)).fetchone():
+                        stored.add(key)
+                        continue
+                    holder = self._db.execute(
+                        "SELECT owner, heartbeat FROM claims WHERE key = ?", (key,)
+                    ).fetchone()
+                    if holder and holder[0] != owner and now - holder[1] < stale_after:
+                        taken.add(key)
+                        continue
+                    self._db.execute(
+                        "INSERT OR REPLACE INTO claims VALUES (?, ?, ?)", (key, owner, now)
+                    )
+                    claimed.append(key)
+        finally:
+            self._db.execute("PRAGMA synchronous=FULL")
+        return claimed, stored, taken
+
+    def heartbeat(self, owner: str) -> None:
+        """Tell other coordinators that ``owner``'s claims are alive."""
+        with self._transaction():
+            self._db.execute(
+                "UPDATE claims SET heartbeat = ? WHERE owner = ?", (time.time(), owner)
+            )
+
+    def release(self, owner: str) -> None:
+        """Drop every claim of ``owner`` (its run is over), so nobody waits for them."""
+        with self._transaction():
+            self._db.execute("DELETE FROM claims WHERE owner = ?", (owner,))
 
     def stored_keys(self, keys: Iterable[str] | None = None) -> set[str]:
         """Keys already stored (among ``keys``, when given)."""
@@ -173,18 +316,47 @@ class ResultStore:
         names = ("label", "replicate", "seed", "key", "stored")
         return [dict(zip(names, row[:4] + (bool(row[4]),), strict=True)) for row in rows]
 
-    def _transaction(self) -> _Transaction:
-        # The connection is in autocommit mode (isolation_level=None); this wraps an
-        # explicit BEGIN IMMEDIATE … COMMIT, or ROLLBACK on error.
-        return _Transaction(self._db)
+    @contextlib.contextmanager
+    def _transaction(self) -> Iterator[None]:
+        """An explicit BEGIN IMMEDIATE … COMMIT (ROLLBACK on error) on the autocommit
+        connection, its SQLite faults turned into StoreErrors."""
+        if self.read_only:
+            raise StoreError(f"{self.path}: opened read-only; nothing can be written")
+        with self._writing():
+            self._db.execute("BEGIN IMMEDIATE")
+            try:
+                yield
+            except BaseException:
+                with contextlib.suppress(sqlite3.Error):
+                    self._db.execute("ROLLBACK")
+                raise
+            self._db.execute("COMMIT")
 
 
-class _Transaction:
-    def __init__(self, db: sqlite3.Connection) -> None:
-        self._db = db
+def _check_kinds(results: Path, database: Path) -> None:
+    """A results folder that is a file, or a database that is a folder, named as such."""
+    if database != results and results.exists() and not results.is_dir():
+        raise StoreError(
+            f"{results}: a file, not a results folder: pass --results a folder (or a .sqlite file)"
+        )
+    if database.is_dir():
+        raise StoreError(
+            f"{database}: a folder where the results database should be a file: move it away"
+        )
 
-    def __enter__(self) -> None:
-        self._db.execute("BEGIN IMMEDIATE")
 
-    def __exit__(self, exc_type: object, *rest: object) -> None:
-        self._db.execute("ROLLBACK" if exc_type else "COMMIT")
+def _connect_read_only(path: Path) -> sqlite3.Connection:
+    """A read-only connection; on a read-only folder, where SQLite cannot make the
+    write-ahead log's index, an immutable one (nothing can write there anyway)."""
+    for mode in ("mode=ro", "immutable=1"):
+        try:
+            db = sqlite3.connect(f"{path.resolve().as_uri()}?{mode}", uri=True, timeout=30.0)
+            db.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()
+        except sqlite3.OperationalError as error:
+            last = error
+            continue
+        except sqlite3.DatabaseError:
+            return db  # damaged: the integrity check says so
+        db.isolation_level = None
+        return db
+    raise StoreError(f"{path}: cannot be opened for reading ({last})")

@@ -35,7 +35,7 @@ class Results:
 
 def load(results: str | Path, study: str | None = None) -> Results:
     """Read a study (the latest by default) and its stored episodes from a results folder."""
-    with ResultStore(results, create=False) as store:
+    with ResultStore(results, read_only=True) as store:
         chosen = store.study(study)
         members = store.members(chosen)
         records = store.records(m["key"] for m in members if m["stored"])

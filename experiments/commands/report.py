@@ -35,7 +35,7 @@ def handle(args: argparse.Namespace) -> int:
     from experiments.tables import load
 
     if args.list:
-        with ResultStore(args.results, create=False) as store:
+        with ResultStore(args.results, read_only=True) as store:
             for study in store.studies():
                 print(f"{study['study_id']}  {study['name']}  last run {study['last_run_at']}")
         return 0
