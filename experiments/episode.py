@@ -9,9 +9,11 @@ team and seed. Seeding: ``env.reset(seed=seed)`` seeds the world; policy ``i`` g
 from __future__ import annotations
 
 import time
+import traceback
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import metadata
+from pathlib import Path
 from typing import Any
 
 from experiments.canonical import stable_hash
@@ -172,6 +174,36 @@ class EpisodeRecord:
         )
 
 
+class PolicyError(RuntimeError):
+    """A policy raised, or returned an action the env refused, mid-episode.
+
+    Attributes:
+        policy: The policy's name in its spec.
+        robot_id: The robot it drives.
+        step: The step (1-based) whose action failed.
+    """
+
+    def __init__(self, policy: str, robot_id: str, step: int, error: BaseException) -> None:
+        frames = traceback.extract_tb(error.__traceback__)
+        where = f" ({Path(frames[-1].filename).name}:{frames[-1].lineno})" if frames else ""
+        detail = f"{type(error).__name__}: {error}".splitlines()[0]
+        super().__init__(f"policy {policy!r} of {robot_id} at step {step}: {detail}{where}")
+        self.policy, self.robot_id, self.step = policy, robot_id, step
+
+
+def _refusing_robot(env: Any, actions: Mapping[str, Any]) -> str | None:
+    """The first robot whose action the env refuses on its own, if one is."""
+    from stigmergy.env import decode_actions
+
+    for robot_id, action in actions.items():
+        try:
+            if not decode_actions([action], env.config.n_deposit_levels)[2]:
+                return robot_id
+        except (TypeError, ValueError):
+            return robot_id
+    return None
+
+
 def resolve_world(world: Any) -> Any:
     """A ``ForagingConfig`` from a config or a mapping of its parameters."""
     from stigmergy import ForagingConfig
@@ -230,6 +262,7 @@ def simulate(world: Any, team: Any, seed: int) -> tuple[EpisodeRecord, Any]:
     robot_ids = list(env.possible_agents)
     policies = make_policies(env, specs, seed, infos)
     privileged = {rid for rid, policy in policies.items() if getattr(policy, "privileged", False)}
+    spec_of = {rid: spec["policy"] for rid, spec in zip(robot_ids, specs, strict=True)}
     behaviours: dict[str, dict[str, int]] = {rid: {} for rid in robot_ids}
     delivered = dict.fromkeys(robot_ids, (0, 0))
     deliveries: list[tuple[int, int, int]] = []
@@ -241,13 +274,22 @@ def simulate(world: Any, team: Any, seed: int) -> tuple[EpisodeRecord, Any]:
         actions = {}
         for robot_id in env.agents:
             policy = policies[robot_id]
-            if robot_id in privileged:
-                actions[robot_id] = policy.act(observations[robot_id], state)
-            else:
-                actions[robot_id] = policy.act(observations[robot_id])
+            try:
+                if robot_id in privileged:
+                    actions[robot_id] = policy.act(observations[robot_id], state)
+                else:
+                    actions[robot_id] = policy.act(observations[robot_id])
+            except Exception as error:
+                raise PolicyError(spec_of[robot_id], robot_id, steps + 1, error) from error
             label = str(getattr(policy, "behaviour", ""))
             behaviours[robot_id][label] = behaviours[robot_id].get(label, 0) + 1
-        observations, _, terminations, truncations, infos = env.step(actions)
+        try:
+            observations, _, terminations, truncations, infos = env.step(actions)
+        except (TypeError, ValueError) as error:
+            robot_id = _refusing_robot(env, actions)
+            if robot_id is None:
+                raise
+            raise PolicyError(spec_of[robot_id], robot_id, steps + 1, error) from error
         steps += 1
         for index, robot_id in enumerate(robot_ids):
             if robot_id not in infos:
