@@ -1,30 +1,62 @@
-"""Running a study's missing episodes: in this process, on a local process pool, or on Dask.
+"""Running a study's missing episodes: in this process, on local worker processes, or on Dask.
 
-Whatever the backend, each worker calls :func:`run_trial` — which calls
-:func:`experiments.episode.run_episode` — and sends the record back; only this process
-writes the store, one committed transaction per finished episode. Episodes already
-stored are skipped, so a study interrupted by Ctrl-C, SIGKILL or a lost worker finishes
-by running it again. Records do not depend on the backend, the number of workers or the
-order in which episodes finish.
+Whatever the backend (:mod:`experiments.backends`), each worker calls :func:`run_trial`
+— which calls :func:`experiments.episode.run_episode` — and sends the record back; only
+coordinating processes write the store, one committed transaction per finished episode.
+Episodes already stored are skipped, so a study interrupted by Ctrl-C, SIGKILL or a lost
+worker finishes by running it again. Records do not depend on the backend, the number of
+workers or the order in which episodes finish.
+
+An episode is claimed in the store before it is handed to a worker, and the claim is
+kept alive by a heartbeat: two sweeps of one study into one folder compute each
+episode once, and the claims of a coordinator that was killed lapse after
+``claim_timeout`` seconds, when another runs its episodes. A worker that dies under its
+episode sends it back to be run again (:data:`MAX_ATTEMPTS` times in all, then it is
+reported failed); a backend with no worker left stops the run, keeping what is stored.
 """
 
 from __future__ import annotations
 
 import contextlib
-import multiprocessing
 import os
 import signal
+import socket
 import threading
+import time
 import traceback
-from collections.abc import Callable, Iterator
+import uuid
+from collections import deque
+from collections.abc import Iterator
 from dataclasses import dataclass, field
-from typing import Any
+from pathlib import Path
+from typing import Any, NamedTuple
 
+from experiments.backends import (
+    BackendLost,
+    DaskBackend,
+    PoolBackend,
+    Runner,
+    SerialBackend,
+)
 from experiments.episode import EpisodeRecord, run_episode
 from experiments.spec import Study, Trial
-from experiments.store import ResultStore
+from experiments.store import ResultStore, StoreError
 
-Runner = Callable[[dict[str, Any]], dict[str, Any]]
+#: Runs of one episode whose worker died under it before it is reported failed.
+MAX_ATTEMPTS = 2
+#: Seconds without a heartbeat after which another coordinator's claim lapses.
+CLAIM_TIMEOUT_S = 60.0
+#: Seconds between looks at episodes another coordinator runs.
+POLL_S = 0.5
+
+
+class Failure(NamedTuple):
+    """An episode that did not finish: where, and why in one line and in full."""
+
+    label: str
+    seed: int
+    error: str  # the full traceback, for the log
+    message: str  # one line: the policy, robot and step when a policy failed
 
 
 @dataclass
@@ -35,19 +67,23 @@ class RunSummary:
         total: Distinct episodes the study needs.
         skipped: Of those, already stored before this run.
         ran: Finished and stored by this run.
-        failures: ``(trial label, seed, traceback)`` of each episode that raised.
+        by_others: Finished by another process sweeping into the same store meanwhile.
+        failures: One :class:`Failure` per episode that did not finish.
         interrupted: The run was stopped by Ctrl-C (finished episodes are kept).
+        stopped: Why the backend stopped the run early (no worker left, …), or ``""``.
     """
 
     total: int = 0
     skipped: int = 0
     ran: int = 0
-    failures: list[tuple[str, int, str]] = field(default_factory=list)
+    by_others: int = 0
+    failures: list[Failure] = field(default_factory=list)
     interrupted: bool = False
+    stopped: str = ""
 
     @property
     def missing(self) -> int:
-        return self.total - self.skipped - self.ran
+        return self.total - self.skipped - self.ran - self.by_others
 
 
 def trial_payload(trial: Trial) -> dict[str, Any]:
@@ -65,7 +101,8 @@ def run_trial(payload: dict[str, Any]) -> dict[str, Any]:
     """Worker entry point: run one episode; never raises, so one bad episode stops nothing.
 
     Returns:
-        ``{"key", "record"}`` with the record as a dict, or ``{"key", "error"}``.
+        ``{"key", "record"}`` with the record as a dict, or ``{"key", "error",
+        "message"}`` with the traceback and a one-line account of it.
     """
     try:
         record = run_episode(payload["config"], payload["team"], payload["seed"])
@@ -75,8 +112,9 @@ def run_trial(payload: dict[str, Any]) -> dict[str, Any]:
                 "it runs another version of the code"
             )
         return {"key": payload["key"], "record": record.to_dict()}
-    except Exception:  # noqa: BLE001 - reported to the coordinator with its traceback
-        return {"key": payload["key"], "error": traceback.format_exc()}
+    except Exception as error:  # noqa: BLE001 - reported to the coordinator with its traceback
+        message = f"{type(error).__name__}: {error}".splitlines()[0]
+        return {"key": payload["key"], "error": traceback.format_exc(), "message": message}
 
 
 def pending_trials(study: Study, store: ResultStore) -> tuple[list[Trial], int]:
@@ -96,6 +134,7 @@ def run_study(
     scheduler: str | None = None,
     progress: bool | None = None,
     runner: Runner = run_trial,
+    claim_timeout: float = CLAIM_TIMEOUT_S,
 ) -> RunSummary:
     """Run every episode of ``study`` that ``store`` lacks, committing each as it finishes.
 
@@ -107,9 +146,16 @@ def run_study(
         scheduler: Address of a Dask distributed scheduler (``tcp://host:8786``).
         progress: Show a progress bar; ``None`` shows one only on a terminal.
         runner: Picklable function run per trial (tests substitute their own).
+        claim_timeout: Seconds after which the claim of a coordinator that stopped
+            beating lapses, and this run takes its episodes over.
 
     Returns:
-        A :class:`RunSummary`; Ctrl-C ends the run early with ``interrupted=True``.
+        A :class:`RunSummary`; Ctrl-C ends the run early with ``interrupted=True``, a
+        backend with no worker left with ``stopped`` saying so.
+
+    Raises:
+        BackendLost: the Dask scheduler cannot be reached.
+        StoreError: the store cannot be written (read-only, full disk).
     """
     if workers is not None and workers < 1:
         raise ValueError(f"workers={workers}: must be >= 1")
@@ -118,35 +164,128 @@ def run_study(
     summary = RunSummary(total=total, skipped=total - len(pending))
     if not pending:
         return summary
-    by_key = {trial.key: trial for trial in pending}
-    payloads = [trial_payload(trial) for trial in pending]
-    if scheduler:
-        results = _dask_results(payloads, scheduler, runner)
-    elif (workers or os.cpu_count() or 1) == 1:
-        results = map(runner, payloads)
-    else:
-        results = _pool_results(
-            payloads, min(workers or os.cpu_count() or 1, len(payloads)), runner
-        )
+    owner = f"{socket.gethostname()}:{os.getpid()}:{uuid.uuid4().hex[:8]}"
+    backend = _backend(workers, scheduler, runner, len(pending))
     bar = _progress_bar(len(pending), study.name, progress)
+    sweep = _Sweep(store, backend, owner, claim_timeout, summary, bar)
     try:
-        for result in results:
-            trial = by_key[result["key"]]
-            if "error" in result:
-                summary.failures.append((trial.label, trial.seed, result["error"]))
-            else:
-                with _ctrl_c_deferred():
-                    store.add(EpisodeRecord.from_dict(result["record"]))
-                summary.ran += 1
-            bar.update(1)
+        with _Heartbeat(store.path, owner, claim_timeout / 4):
+            sweep.run(pending)
     except KeyboardInterrupt:
         summary.interrupted = True
+    except BackendLost as lost:
+        summary.stopped = str(lost)
     finally:
-        close = getattr(results, "close", None)
-        if close is not None:
-            close()  # ends the backend's generator: terminates the pool, cancels Dask tasks
+        backend.close()
         bar.close()
+        with contextlib.suppress(StoreError):
+            store.release(owner)
     return summary
+
+
+def _backend(workers: int | None, scheduler: str | None, runner: Runner, pending: int) -> Any:
+    if scheduler:
+        return DaskBackend(scheduler, runner)
+    count = min(workers or os.cpu_count() or 1, pending)
+    return SerialBackend(runner) if count == 1 else PoolBackend(count, runner)
+
+
+class _Sweep:
+    """The coordinator's loop: claim, hand out, collect, store — and wait for the
+    episodes another process holds, taking them over when its claims lapse."""
+
+    def __init__(
+        self, store: ResultStore, backend: Any, owner: str, claim_timeout: float,
+        summary: RunSummary, bar: Any,
+    ) -> None:  # fmt: skip
+        self.store, self.backend, self.owner = store, backend, owner
+        self.claim_timeout = claim_timeout
+        self.summary, self.bar = summary, bar
+        self.queue: deque[Trial] = deque()
+        self.waiting: dict[str, Trial] = {}  # held by another coordinator
+        self.attempts: dict[str, int] = {}
+        self.trials: dict[str, Trial] = {}
+        self._looked = 0.0
+
+    def run(self, pending: list[Trial]) -> None:
+        self.queue.extend(pending)
+        self.trials = {trial.key: trial for trial in pending}
+        while self.queue or self.backend.busy() or self.waiting:
+            if self.queue and self.backend.free():
+                self._hand_out()
+                continue
+            if self.backend.busy():
+                for result in self.backend.results(timeout=POLL_S):
+                    self._collect(result)
+            else:
+                time.sleep(POLL_S)
+            if self.waiting and time.monotonic() - self._looked >= POLL_S:
+                self._look_at_waiting()
+
+    def _hand_out(self) -> None:
+        batch = [self.queue.popleft() for _ in range(min(self.backend.free(), len(self.queue)))]
+        claimed, stored, taken = self.store.claim(
+            [t.key for t in batch], self.owner, self.claim_timeout
+        )
+        self._done_elsewhere(stored)
+        self.waiting.update({key: self.trials[key] for key in taken})
+        for key in claimed:
+            self.backend.submit(trial_payload(self.trials[key]))
+
+    def _look_at_waiting(self) -> None:
+        self._looked = time.monotonic()
+        claimed, stored, _ = self.store.claim(list(self.waiting), self.owner, self.claim_timeout)
+        self._done_elsewhere(stored)
+        for key in [*stored, *claimed]:
+            del self.waiting[key]
+        self.queue.extendleft(self.trials[key] for key in claimed)  # ours now: lapsed claims
+
+    def _done_elsewhere(self, keys: set[str]) -> None:
+        self.summary.by_others += len(keys)
+        self.bar.update(len(keys))
+
+    def _collect(self, result: dict[str, Any]) -> None:
+        trial = self.trials[result["key"]]
+        if "lost" in result:
+            tries = self.attempts.get(trial.key, 0) + bool(result.get("charge", True))
+            self.attempts[trial.key] = tries
+            if tries < MAX_ATTEMPTS:
+                self.queue.appendleft(trial)  # run again, by the next free worker
+                return
+            message = f"{result['lost']} each of the {tries} times it ran"
+            self.summary.failures.append(Failure(trial.label, trial.seed, message, message))
+        elif "error" in result:
+            message = result.get("message") or result["error"].strip().splitlines()[-1]
+            self.summary.failures.append(Failure(trial.label, trial.seed, result["error"], message))
+        else:
+            with _ctrl_c_deferred():
+                self.store.add(EpisodeRecord.from_dict(result["record"]), self.owner)
+            self.summary.ran += 1
+        self.bar.update(1)
+
+
+class _Heartbeat:
+    """A thread that keeps a coordinator's claims alive, through a connection of its own,
+    while its episodes run (an episode may well outlast the claim timeout)."""
+
+    def __init__(self, database: Path, owner: str, every: float) -> None:
+        self._database, self._owner, self._every = database, owner, every
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._beat, name="stigmergy-heartbeat", daemon=True)
+
+    def __enter__(self) -> _Heartbeat:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join()
+
+    def _beat(self) -> None:
+        with contextlib.suppress(StoreError), ResultStore(self._database) as store:
+            while not self._stop.wait(self._every):
+                with contextlib.suppress(StoreError):
+                    store.heartbeat(self._owner)
 
 
 @contextlib.contextmanager
@@ -169,47 +308,3 @@ def _progress_bar(total: int, name: str, progress: bool | None) -> Any:
     return tqdm(
         total=total, desc=name, unit="episode", disable=None if progress is None else not progress
     )
-
-
-def _ignore_sigint() -> None:
-    # Ctrl-C reaches the whole process group; the coordinator alone decides what stops.
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-def _pool_results(payloads: list[dict[str, Any]], workers: int, runner: Runner) -> Iterator[dict]:
-    # A spawn context of our own: no global set_start_method, and no fork of a process
-    # that may hold threads (tqdm, Dask) or an open SQLite handle.
-    context = multiprocessing.get_context("spawn")
-    pool = context.Pool(workers, initializer=_ignore_sigint)
-    try:
-        yield from pool.imap_unordered(runner, payloads, chunksize=1)
-        pool.close()
-    finally:
-        pool.terminate()
-        pool.join()
-
-
-def _dask_results(payloads: list[dict[str, Any]], address: str, runner: Runner) -> Iterator[dict]:
-    try:
-        from distributed import Client, as_completed
-    except ImportError as error:
-        raise RuntimeError("--scheduler needs Dask: pip install 'stigmergy[dask]'") from error
-    client = Client(address, set_as_default=False)
-    futures = []
-    try:
-        futures = [
-            client.submit(runner, payload, key=f"stigmergy-episode-{payload['key']}")
-            for payload in payloads
-        ]
-        for future in as_completed(futures, loop=client.loop):
-            try:
-                yield future.result()
-            except Exception:  # noqa: BLE001 - e.g. KilledWorker after repeated worker deaths
-                yield {"key": _payload_key(future.key), "error": traceback.format_exc()}
-    finally:
-        client.cancel(futures)
-        client.close()
-
-
-def _payload_key(dask_key: str) -> str:
-    return dask_key.removeprefix("stigmergy-episode-")

@@ -56,8 +56,12 @@ def test_a_failing_episode_is_reported_and_the_others_are_kept(tmp_path, tiny_ta
     }
     study, summary, records = run(tmp_path, table, workers=2)
     assert summary.ran == 6 and len(summary.failures) == 6
-    assert all("this policy always fails" in error for _, _, error in summary.failures)
-    assert all(label.startswith("bad") for label, _, _ in summary.failures)
+    assert all("this policy always fails" in failure.error for failure in summary.failures)
+    assert all(failure.label.startswith("bad") for failure in summary.failures)
+    assert {failure.message for failure in summary.failures} == {
+        "PolicyError: policy 'experiment_helpers:Crasher' of robot_0 at step 1: "
+        "RuntimeError: this policy always fails (experiment_helpers.py:102)"
+    }
     assert {r.team[0]["policy"] for r in records.values()} == {WANDER}
 
 
