@@ -16,28 +16,34 @@ from typing import Any
 import numpy as np
 
 
-def plain(value: Any) -> Any:
+def plain(value: Any, where: str = "") -> Any:
     """``value`` as plain JSON types: dicts with str keys, lists, str, int, float, bool, None.
+
+    Args:
+        value: What to convert.
+        where: The name of ``value`` (``"reference.moves"``), for the messages.
 
     Raises:
         TypeError: for a value with no JSON form (a class, a function, an array of objects).
         ValueError: for a NaN or infinite float, which JSON cannot round-trip.
     """
     if isinstance(value, Mapping):
-        return {str(key): plain(item) for key, item in value.items()}
+        prefix = f"{where}." if where else ""
+        return {str(key): plain(item, f"{prefix}{key}") for key, item in value.items()}
     if isinstance(value, list | tuple):
-        return [plain(item) for item in value]
+        return [plain(item, f"{where}[{i}]") for i, item in enumerate(value)]
     if isinstance(value, np.ndarray):
-        return [plain(item) for item in value.tolist()]
+        return plain(value.tolist(), where)
     if isinstance(value, np.generic):
-        return plain(value.item())
+        return plain(value.item(), where)
+    named = f"{where}={value!r}" if where else repr(value)
     if isinstance(value, float):
         if not math.isfinite(value):
-            raise ValueError(f"{value!r} has no canonical JSON form")
+            raise ValueError(f"{named} has no canonical JSON form: give a finite number")
         return value
     if value is None or isinstance(value, bool | int | str):
         return value
-    raise TypeError(f"{value!r} (a {type(value).__name__}) has no canonical JSON form")
+    raise TypeError(f"{named} (a {type(value).__name__}) has no canonical JSON form")
 
 
 def canonical_json(value: Any) -> str:

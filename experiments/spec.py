@@ -30,6 +30,8 @@ bad values, policies that do not import — and every error names the file and t
 from __future__ import annotations
 
 import itertools
+import math
+import re
 import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -46,6 +48,10 @@ TOP_LEVEL_KEYS = (
     "world", "team", "grid", "variants", "reference",
 )  # fmt: skip
 VARIANT_KEYS = ("name", "world", "team")
+#: Most episodes a study may hold unless the caller raises the limit (``--max-episodes``).
+MAX_EPISODES = 100_000
+#: Keys of which a spec must give one: a spec with none of them says nothing to run.
+CONTENT_KEYS = ("world", "team", "grid", "variants")
 METRICS = (
     "steps", "completed", "delivered", "delivered_share", "efficiency", "moves", "turns",
     "blocked_moves", "grabs", "drops", "deliveries_a", "deliveries_b",
@@ -171,30 +177,108 @@ class Study:
         )
 
 
-def load_study(path: str | Path, *, replicates: int | None = None) -> Study:
-    """Read and validate a TOML spec; ``replicates`` overrides the file's value."""
+def load_study(
+    path: str | Path, *, replicates: int | None = None, max_episodes: int = MAX_EPISODES
+) -> Study:
+    """Read and validate a TOML spec; ``replicates`` overrides the file's value.
+
+    Raises:
+        ValueError: naming the file — and the key and its line, when one is at fault.
+    """
     path = Path(path)
     try:
-        with path.open("rb") as handle:
-            table = tomllib.load(handle)
-    except tomllib.TOMLDecodeError as error:
-        raise ValueError(f"{path}: not valid TOML: {error}") from None
+        data = path.read_bytes()
+    except OSError as error:
+        raise ValueError(f"{path}: cannot be read: {error.strerror}") from None
+    table = parse_toml(data, str(path))
     if replicates is not None:
         table["replicates"] = replicates
     table.setdefault("name", path.stem)
-    return build_study(table, source=str(path))
+    try:
+        return build_study(table, source=str(path), max_episodes=max_episodes)
+    except ValueError as error:
+        raise ValueError(with_line(str(error), str(path), data)) from None
 
 
-def build_study(table: Mapping[str, Any], *, source: str = "<spec>") -> Study:
-    """Validate a spec mapping (a parsed TOML file) and expand it into a :class:`Study`."""
+def parse_toml(data: bytes, source: str) -> dict[str, Any]:
+    """The table of a TOML file's bytes, or a ValueError naming the file and the fault."""
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise ValueError(
+            f"{source}: not UTF-8 text (byte 0x{data[error.start]:02x} at offset {error.start})"
+        ) from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise ValueError(f"{source}: not valid TOML: {error}") from None
+
+
+def with_line(message: str, source: str, data: bytes) -> str:
+    """``message`` with the line of the key it names after ``source`` (``spec.toml:7:``)."""
+    if not message.startswith(f"{source}:"):
+        return message
+    found = re.search(r"([A-Za-z_][\w.]*)=|'([A-Za-z_][\w.]*)'", message[len(source) :])
+    if found is None:
+        return message
+    key = (found.group(1) or found.group(2)).split(".")[-1]
+    text = data.decode("utf-8", errors="replace")
+    pattern = re.compile(rf'^\s*"?(?:[\w.]+\.)?{re.escape(key)}"?\s*=', re.MULTILINE)
+    line = pattern.search(text)
+    if line is None:
+        return message
+    number = text.count("\n", 0, line.start()) + 1
+    return f"{source}:{number}:{message[len(source) + 1 :]}"
+
+
+def count_points(table: Mapping[str, Any]) -> int:
+    """Points a spec expands into, counted without building them (0 if malformed)."""
+    grid = table.get("grid", {})
+    variants = table.get("variants", [])
+    if not isinstance(grid, Mapping) or not isinstance(variants, list):
+        return 0
+    sizes = [len(values) if isinstance(values, list) else 1 for values in grid.values()]
+    return max(len(variants), 1) * math.prod(sizes)
+
+
+def safe_name(name: str) -> str:
+    """``name`` as one folder name that stays where it is put: no separators, no
+    ``..``, nothing but letters, digits, ``.``, ``_`` and ``-``."""
+    cleaned = re.sub(r"[^A-Za-z0-9._-]+", "-", name).strip(".-")
+    return cleaned or "study"
+
+
+def build_study(
+    table: Mapping[str, Any], *, source: str = "<spec>", max_episodes: int = MAX_EPISODES
+) -> Study:
+    """Validate a spec mapping (a parsed TOML file) and expand it into a :class:`Study`.
+
+    Args:
+        table: The spec.
+        source: What to name in messages (the file).
+        max_episodes: Most episodes (points × replicates) the study may hold; checked
+            before any point is built.
+    """
     from stigmergy.config import check_keys
 
     check_keys(table, TOP_LEVEL_KEYS, what="spec key", source=source)
+    if not any(key in table for key in CONTENT_KEYS):
+        raise ValueError(
+            f"{source}: the spec gives none of {', '.join(CONTENT_KEYS)}: say what to run "
+            '(e.g. team = "reactive", or a [world] table)'
+        )
     name = _typed(table, "name", str, source, "study")
     root_seed = _typed(table, "root_seed", int, source, 0)
     replicates = _typed(table, "replicates", int, source, 10)
-    if root_seed < 0 or replicates < 1:
-        raise ValueError(f"{source}: root_seed must be >= 0 and replicates >= 1")
+    if not 0 <= root_seed < 2**63 or replicates < 1:
+        raise ValueError(f"{source}: root_seed must be in [0, 2**63) and replicates >= 1")
+    episodes = count_points(table) * replicates
+    if episodes > max_episodes:
+        raise ValueError(
+            f"{source}: {count_points(table):,} configurations × {replicates} seeds = "
+            f"{episodes:,} episodes, above the limit of {max_episodes:,}: pass "
+            f"--max-episodes {episodes} to run them all"
+        )
     metric = _typed(table, "metric", str, source, "steps")
     if metric not in METRICS:
         raise ValueError(f"{source}: metric={metric!r}: must be one of {', '.join(METRICS)}")
@@ -212,7 +296,7 @@ def build_study(table: Mapping[str, Any], *, source: str = "<spec>") -> Study:
             points.append(_point(world, team, variant, coords, source))
     _check_policies(points, source)
     baseline = _baseline(table.get("baseline"), dims, points, source)
-    reference = _typed(table, "reference", dict, source, {})
+    reference = _reference(_typed(table, "reference", dict, source, {}), source)
     return Study(
         name=name,
         points=tuple(points),
@@ -222,8 +306,18 @@ def build_study(table: Mapping[str, Any], *, source: str = "<spec>") -> Study:
         metric=metric,
         baseline=baseline,
         description=_typed(table, "description", str, source, ""),
-        reference={str(k): float(v) for k, v in reference.items()},
+        reference=reference,
     )
+
+
+def _reference(reference: Mapping[str, Any], source: str) -> dict[str, float]:
+    figures = {}
+    for key, value in reference.items():
+        number = value if isinstance(value, int | float) and not isinstance(value, bool) else None
+        if number is None or not math.isfinite(number):
+            raise ValueError(f"{source}: [reference] {key}={value!r}: must be a finite number")
+        figures[str(key)] = float(number)
+    return figures
 
 
 def _typed(table: Mapping[str, Any], key: str, kind: type, source: str, default: Any) -> Any:
@@ -245,7 +339,11 @@ def _check_grid(grid: Mapping[str, Any], source: str) -> None:
     for key, values in grid.items():
         if not isinstance(values, list) or not values:
             raise ValueError(f"{source}: [grid] {key}={values!r}: must be a non-empty list")
-        if len({stable_hash(v) for v in values}) != len(values):
+        try:
+            hashes = {stable_hash(v) for v in values}
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"{source}: [grid] {key}: {error}") from None
+        if len(hashes) != len(values):
             raise ValueError(f"{source}: [grid] {key}={values!r}: repeats a value")
 
 
