@@ -12,6 +12,7 @@ import importlib
 import os
 import sys
 from collections.abc import Sequence
+from typing import NoReturn
 
 from experiments.episode import code_version
 
@@ -25,8 +26,15 @@ COMMANDS = (
 )
 
 
+class Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line (``--help`` shows the usage)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="stigmergy",
         description="Foraging robot swarms coordinating through virtual pheromones.",
     )
@@ -51,10 +59,30 @@ def main(argv: Sequence[str] | None = None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 1
-    except (ValueError, FileNotFoundError, KeyError) as error:
-        message = error.args[0] if isinstance(error, KeyError) and error.args else error
-        print(f"stigmergy {args.command}: error: {message}", file=sys.stderr)
+    except user_errors() as error:
+        print(f"stigmergy {args.command}: error: {one_line(error)}", file=sys.stderr)
         return 2
+
+
+def user_errors() -> tuple[type[BaseException], ...]:
+    """What a user's mistake (or a fault of their machine) raises: shown in one line."""
+    from experiments.backends import BackendLost
+    from experiments.episode import PolicyError
+    from experiments.store import StoreError
+
+    return (ValueError, TypeError, KeyError, OSError, StoreError, BackendLost, PolicyError)
+
+
+def one_line(error: BaseException) -> str:
+    """The message of ``error`` in one line, naming the file of an OSError."""
+    if isinstance(error, KeyError) and error.args:
+        text = str(error.args[0])
+    elif isinstance(error, OSError) and error.strerror:
+        text = f"{error.filename}: {error.strerror}" if error.filename else error.strerror
+    else:
+        text = str(error) or type(error).__name__
+    lines = text.strip().splitlines()
+    return lines[0] if lines else type(error).__name__
 
 
 if __name__ == "__main__":

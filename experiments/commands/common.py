@@ -10,7 +10,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from experiments.spec import Study
+from experiments.spec import MAX_EPISODES, Study, parse_toml, with_line
 
 EXIT_FAILED = 1
 EXIT_INTERRUPTED = 130
@@ -27,6 +27,21 @@ def parse_assignment(text: str) -> tuple[str, Any]:
     except tomllib.TOMLDecodeError:
         parsed = value
     return key.strip(), parsed
+
+
+def counting_number(low: int) -> Any:
+    """An argparse type: an integer of at least ``low``."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r}: must be an integer") from None
+        if value < low:
+            raise argparse.ArgumentTypeError(f"{value}: must be >= {low}")
+        return value
+
+    return parse
 
 
 def add_world_options(parser: argparse.ArgumentParser) -> None:
@@ -50,17 +65,71 @@ def add_episode_options(parser: argparse.ArgumentParser) -> None:
         "--param", type=parse_assignment, action="append", default=[], metavar="KEY=VALUE",
         help="policy parameter given to every robot's policy (repeatable)",
     )  # fmt: skip
-    parser.add_argument("--robots", type=int, default=None, help="team size (sets n_robots)")
-    parser.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
+    parser.add_argument(
+        "--robots", type=counting_number(1), default=None, help="team size (sets n_robots)"
+    )
+    parser.add_argument(
+        "--seed", type=counting_number(0), default=0, help="episode seed (default 0)"
+    )
 
 
 def world_params(args: argparse.Namespace) -> dict[str, Any]:
+    """The world parameters of ``--world FILE`` and ``--set``, their names and types
+    checked: a fault names the file, the line and the key, or the ``--set`` option."""
     params: dict[str, Any] = {}
     if args.world:
-        with args.world.open("rb") as handle:
-            params = tomllib.load(handle)
+        source = f"--world {args.world}"
+        try:
+            data = args.world.read_bytes()
+        except OSError as error:
+            raise ValueError(f"{source}: cannot be read: {error.strerror}") from None
+        params = parse_toml(data, source)
         params = params.get("world", params)
+        if not isinstance(params, dict):
+            raise ValueError(f"{source}: [world] must be a table of world parameters")
+        _check_world(params, source, data)
+    for key, value in args.world_set:
+        _check_world({key: value}, "--set", b"")
     return params | dict(args.world_set)
+
+
+def _check_world(params: dict[str, Any], source: str, data: bytes) -> None:
+    """Names and types of world parameters (ranges depend on the whole world: later)."""
+    from stigmergy import ForagingConfig
+    from stigmergy.config import check_keys
+
+    try:
+        check_keys(params, ForagingConfig.field_names(), what="world parameter", source=source)
+        defaults = ForagingConfig().to_dict()
+        for key, value in params.items():
+            _check_type(key, value, type(defaults[key]))
+    except (TypeError, ValueError) as error:
+        message = str(error)
+        message = message if message.startswith(source) else f"{source}: {message}"
+        raise ValueError(with_line(message, source, data)) from None
+
+
+def _check_type(key: str, value: Any, kind: type) -> None:
+    if kind is bool and not isinstance(value, bool):
+        raise TypeError(f"{key}={value!r}: must be true or false")
+    if kind is str and not isinstance(value, str):
+        raise TypeError(f"{key}={value!r}: must be a string")
+    if kind in (int, float) and (isinstance(value, bool) or not isinstance(value, int | float)):
+        raise TypeError(f"{key}={value!r}: must be a number")
+    if kind is int and isinstance(value, float):
+        raise TypeError(f"{key}={value!r}: must be an integer")
+
+
+def world_and_team(args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
+    """The world parameters and team that the episode options describe (``run``, ``play``)."""
+    world = world_params(args)
+    if args.robots is not None:
+        world["n_robots"] = args.robots
+    params = dict(args.param)
+    specs = [{"policy": name} | params for name in (args.team or ["random"])]
+    if len(specs) > 1:
+        world.setdefault("n_robots", len(specs))
+    return world, specs if len(specs) > 1 else specs[0]
 
 
 def add_run_options(parser: argparse.ArgumentParser, default_results: str | None) -> None:
@@ -70,8 +139,13 @@ def add_run_options(parser: argparse.ArgumentParser, default_results: str | None
         help=f"results folder (default: {default_results or 'results/<study name>'})",
     )  # fmt: skip
     group.add_argument(
-        "--workers", type=int, default=None, help="local worker processes (default: all cores)"
-    )
+        "--workers", type=counting_number(1), default=None,
+        help="local worker processes (default: all cores)",
+    )  # fmt: skip
+    group.add_argument(
+        "--max-episodes", type=counting_number(1), default=MAX_EPISODES, metavar="N",
+        help=f"refuse studies of more episodes than this (default {MAX_EPISODES:,})",
+    )  # fmt: skip
     group.add_argument(
         "--scheduler", default=os.environ.get("DASK_SCHEDULER_ADDRESS"), metavar="ADDRESS",
         help="run on this Dask scheduler (default: $DASK_SCHEDULER_ADDRESS, else locally)",
@@ -107,18 +181,41 @@ def execute_and_report(study: Study, args: argparse.Namespace, results: Path) ->
     print(results_text(loaded))
     report = write_report(loaded, results, snapshot=args.snapshot and summary.missing == 0)
     print(f"\nreport: {report}\nfigures: {results / 'figures'}\ntables: {results / 'tables'}")
-    for label, seed, error in summary.failures:
-        print(f"\nepisode {label!r} seed {seed} failed:\n{error}", file=sys.stderr)
+    if summary.failures:
+        log = write_failures(summary.failures, results)
+        for failure in summary.failures:
+            print(
+                f"episode {failure.label!r} seed {failure.seed} failed: {failure.message}",
+                file=sys.stderr,
+            )
+        print(f"tracebacks of the failed episodes: {log}", file=sys.stderr)
+    if summary.stopped:
+        print(f"stopped: {summary.stopped}; finished episodes are stored", file=sys.stderr)
+        return EXIT_FAILED
     if summary.interrupted:
         print("interrupted: finished episodes are stored; run again to finish", file=sys.stderr)
         return EXIT_INTERRUPTED
     return EXIT_FAILED if summary.failures else 0
 
 
+def write_failures(failures: list[Any], results: Path) -> Path:
+    """Append the full tracebacks of failed episodes to ``failures.log`` of the results."""
+    log = results / "failures.log"
+    stamp = time.strftime("%Y-%m-%d %H:%M:%S")
+    with log.open("a", encoding="utf-8") as handle:
+        for failure in failures:
+            handle.write(
+                f"=== {stamp} episode {failure.label!r} seed {failure.seed}: {failure.message}\n"
+                f"{failure.error.rstrip()}\n\n"
+            )
+    return log
+
+
 def _summary_line(study: Study, summary: Any, elapsed: float, results: Path) -> str:
+    others = f"{summary.by_others} run by another process, " if summary.by_others else ""
     return (
         f"{study.name}: {summary.total} episodes ({len(study.points)} configurations × "
         f"{study.replicates} seeds): {summary.ran} run, {summary.skipped} already stored, "
-        f"{len(summary.failures)} failed, {summary.missing} missing; {elapsed:.1f} s; "
+        f"{others}{len(summary.failures)} failed, {summary.missing} missing; {elapsed:.1f} s; "
         f"results in {results}"
     )

@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from experiments.commands.common import add_episode_options, world_params
+from experiments.commands.common import add_episode_options, world_and_team
 from experiments.controls import DEFAULT_SPEED, KEYS, Controls, keys_help
 from experiments.recording import DEFAULT_MAX_FRAMES, record
 from experiments.session import Session
@@ -63,18 +63,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help=f"stop filming after this many frames (default {DEFAULT_MAX_FRAMES})",
     )  # fmt: skip
     parser.set_defaults(handler=handle)
-
-
-def world_and_team(args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
-    """The world parameters and team the options describe, read as ``stigmergy run`` does."""
-    world = world_params(args)
-    if args.robots is not None:
-        world["n_robots"] = args.robots
-    params = dict(args.param)
-    specs = [{"policy": name} | params for name in (args.team or ["random"])]
-    if len(specs) > 1:
-        world.setdefault("n_robots", len(specs))
-    return world, specs if len(specs) > 1 else specs[0]
 
 
 def handle(args: argparse.Namespace) -> int:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from experiments.commands.common import add_episode_options, world_params
+from experiments.commands.common import add_episode_options, world_and_team
 from experiments.episode import run_episode
 from experiments.team import team_label
 
@@ -21,15 +21,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def handle(args: argparse.Namespace) -> int:
-    world = world_params(args)
-    if args.robots is not None:
-        world["n_robots"] = args.robots
-    params = dict(args.param)
-    names = args.team or ["random"]
-    specs = [{"policy": name} | params for name in names]
-    if len(specs) > 1:
-        world.setdefault("n_robots", len(specs))
-    record = run_episode(world, specs if len(specs) > 1 else specs[0], args.seed)
+    world, team = world_and_team(args)
+    record = run_episode(world, team, args.seed)
     if args.json:
         print(json.dumps(record.to_dict(), indent=2))
         return 0

@@ -13,10 +13,11 @@ from typing import Any
 from experiments.commands.common import (
     add_run_options,
     add_world_options,
+    counting_number,
     execute_and_report,
     world_params,
 )
-from experiments.spec import Study, build_study
+from experiments.spec import MAX_EPISODES, Study, build_study
 
 DEFAULT_TEAMS = (1, 2, 4, 8, 16)
 DEFAULT_POLICIES = ("reactive", "stigmergic")
@@ -31,7 +32,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "the world), print the results table, and write plots and a Markdown report.",
     )  # fmt: skip
     parser.add_argument(
-        "--teams", type=int, nargs="+", default=list(DEFAULT_TEAMS), metavar="N",
+        "--teams", type=counting_number(1), nargs="+", default=list(DEFAULT_TEAMS), metavar="N",
         help=f"team sizes (default: {' '.join(map(str, DEFAULT_TEAMS))})",
     )  # fmt: skip
     parser.add_argument(
@@ -39,14 +40,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="policies; the first is the baseline (default: reactive stigmergic)",
     )  # fmt: skip
     parser.add_argument(
-        "--replicates", type=int, default=DEFAULT_REPLICATES,
+        "--replicates", type=counting_number(1), default=DEFAULT_REPLICATES,
         help=f"seeds per configuration (default: {DEFAULT_REPLICATES})",
     )  # fmt: skip
     parser.add_argument(
-        "--max-cycles", type=int, default=None,
+        "--max-cycles", type=counting_number(1), default=None,
         help="steps before an episode is truncated (default: the world's, 20000)",
     )  # fmt: skip
-    parser.add_argument("--root-seed", type=int, default=2026, help="root of the replicate seeds")
+    parser.add_argument(
+        "--root-seed", type=counting_number(0), default=2026, help="root of the replicate seeds"
+    )
     add_world_options(parser)
     add_run_options(parser, default_results=DEFAULT_RESULTS)
     parser.set_defaults(handler=handle)
@@ -59,6 +62,7 @@ def scaling_study(
     replicates: int = DEFAULT_REPLICATES,
     root_seed: int = 2026,
     world: dict[str, Any] | None = None,
+    max_episodes: int = MAX_EPISODES,
 ) -> Study:
     """The scaling study: ``policies × teams`` on ``world`` (the paper's by default)."""
     if len(set(policies)) > 1:
@@ -79,7 +83,7 @@ def scaling_study(
         "team": policies[0],
         "grid": {"policy": list(dict.fromkeys(policies)), "n_robots": sorted(set(teams))},
     }
-    return build_study(table, source="stigmergy scale")
+    return build_study(table, source="stigmergy scale", max_episodes=max_episodes)
 
 
 def handle(args: argparse.Namespace) -> int:
@@ -87,6 +91,7 @@ def handle(args: argparse.Namespace) -> int:
     if args.max_cycles is not None:
         world["max_cycles"] = args.max_cycles
     study = scaling_study(
-        args.teams, args.policies, replicates=args.replicates, root_seed=args.root_seed, world=world
-    )
+        args.teams, args.policies, replicates=args.replicates, root_seed=args.root_seed,
+        world=world, max_episodes=args.max_episodes,
+    )  # fmt: skip
     return execute_and_report(study, args, args.results or Path(DEFAULT_RESULTS))

@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from experiments.commands.common import add_run_options, execute_and_report
-from experiments.spec import load_study
+from experiments.commands.common import add_run_options, counting_number, execute_and_report
+from experiments.spec import load_study, safe_name
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -17,7 +17,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "Example specs: experiments/specs/*.toml.",
     )  # fmt: skip
     parser.add_argument("spec", type=Path, metavar="SPEC.toml")
-    parser.add_argument("--replicates", type=int, default=None, help="override the spec's")
+    parser.add_argument(
+        "--replicates", type=counting_number(1), default=None, help="override the spec's"
+    )
     parser.add_argument(
         "--dry-run", action="store_true", help="validate the spec and list its configurations"
     )
@@ -26,11 +28,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def handle(args: argparse.Namespace) -> int:
-    study = load_study(args.spec, replicates=args.replicates)
+    study = load_study(args.spec, replicates=args.replicates, max_episodes=args.max_episodes)
     if args.dry_run:
         print(f"{study.name}: {len(study.points)} configurations × {study.replicates} seeds")
         for point in study.points:
             print(f"  {point.label}")
         return 0
-    results = args.results or Path("results") / study.name
+    # A name such as "../x" or "/tmp/x" must not write outside the results folder.
+    results = args.results or Path("results") / safe_name(study.name)
     return execute_and_report(study, args, results)
