@@ -218,7 +218,8 @@ def with_line(message: str, source: str, data: bytes) -> str:
     """``message`` with the line of the key it names after ``source`` (``spec.toml:7:``)."""
     if not message.startswith(f"{source}:"):
         return message
-    found = re.search(r"([A-Za-z_][\w.]*)=|'([A-Za-z_][\w.]*)'", message[len(source) :])
+    named = re.sub(r"point '[^']*': ", "", message[len(source) :])
+    found = re.search(r"([A-Za-z_][\w.]*)=|'([A-Za-z_][\w.]*)'", named)
     if found is None:
         return message
     key = (found.group(1) or found.group(2)).split(".")[-1]

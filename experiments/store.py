@@ -346,9 +346,15 @@ def _check_kinds(results: Path, database: Path) -> None:
 
 
 def _connect_read_only(path: Path) -> sqlite3.Connection:
-    """A read-only connection; on a read-only folder, where SQLite cannot make the
-    write-ahead log's index, an immutable one (nothing can write there anyway)."""
-    for mode in ("mode=ro", "immutable=1"):
+    """A read-only connection that leaves the folder as it was.
+
+    With no write-ahead log beside the file no writer has it open, and it is read as
+    immutable: a plain read-only connection would leave a log and its index behind, and
+    cannot open at all in a read-only folder. With a log (a run under way) it is read
+    through the log, as an ordinary reader.
+    """
+    live = path.with_name(path.name + "-wal").exists()
+    for mode in ("mode=ro", "immutable=1") if live else ("immutable=1",):
         try:
             db = sqlite3.connect(f"{path.resolve().as_uri()}?{mode}", uri=True, timeout=30.0)
             db.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()
