@@ -113,7 +113,10 @@ class ResultStore:
             raise StoreError(
                 f"{self.path.parent}: cannot create the results folder: {error.strerror}"
             ) from None
-        self._db = self._open(lambda: sqlite3.connect(self.path, timeout=30.0))
+        # One thread at a time, not always the one that opened it (a run in a thread).
+        self._db = self._open(
+            lambda: sqlite3.connect(self.path, timeout=30.0, check_same_thread=False)
+        )
         self._check_integrity()  # before the first write, which the pragmas below are
         with self._writing():
             # WAL keeps readers (a `report` during a run) off the writer's back; FULL
@@ -356,7 +359,8 @@ def _connect_read_only(path: Path) -> sqlite3.Connection:
     live = path.with_name(path.name + "-wal").exists()
     for mode in ("mode=ro", "immutable=1") if live else ("immutable=1",):
         try:
-            db = sqlite3.connect(f"{path.resolve().as_uri()}?{mode}", uri=True, timeout=30.0)
+            uri = f"{path.resolve().as_uri()}?{mode}"
+            db = sqlite3.connect(uri, uri=True, timeout=30.0, check_same_thread=False)
             db.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()
         except sqlite3.OperationalError as error:
             last = error

@@ -7,6 +7,12 @@ policy spec that workers can import too.
 
 from __future__ import annotations
 
+import os
+import signal
+import time
+import uuid
+from pathlib import Path
+
 import numpy as np
 
 from agents.base import Policy, PrivilegedPolicy
@@ -174,3 +180,57 @@ class Sitter(Policy):
     def act(self, observation):
         self.behaviour = "sit"
         return 0
+
+
+#: Environment variable naming the folder of :class:`Gated`'s gate (unset: never blocks).
+GATE = "STIGMERGY_TEST_GATE"
+
+
+class Gated(Wanderer):
+    """A Wanderer whose episodes stop, one of them, at a gate: a barrier that holds a
+    sweep at a known point, so that a kill lands there and nowhere else.
+
+    With ``$STIGMERGY_TEST_GATE`` set to a folder holding a file ``after`` (a number K),
+    the episode that starts after K others waits at reset until a file ``open`` appears
+    there (two minutes at most); it announces itself with a file ``held``. Every other
+    episode — and every episode without the variable — runs as a Wanderer, so records
+    do not depend on the gate.
+    """
+
+    name = "gated"
+
+    def reset(self, robot_id, observation_space, action_space, rng, knowledge):
+        super().reset(robot_id, observation_space, action_space, rng, knowledge)
+        folder = os.environ.get(GATE)
+        if not folder or robot_id != "robot_0":
+            return
+        gate = Path(folder)
+        started = gate / f"started-{uuid.uuid4().hex}"
+        started.touch()
+        if len(list(gate.glob("started-*"))) <= int((gate / "after").read_text()):
+            return
+        try:
+            os.close(os.open(gate / "held", os.O_CREAT | os.O_EXCL))
+        except FileExistsError:
+            return  # another episode holds the gate
+        deadline = time.monotonic() + 120
+        while not (gate / "open").exists() and time.monotonic() < deadline:
+            time.sleep(0.02)
+
+
+class KillingRunner:
+    """A trial runner that SIGKILLs its own worker process on the episode ``key``:
+    the first ``times`` times it is run (counted in files under ``folder``)."""
+
+    def __init__(self, key: str, folder, times: int) -> None:
+        self.key, self.folder, self.times = key, str(folder), times
+
+    def __call__(self, payload):
+        from experiments.execute import run_trial
+
+        if payload["key"] == self.key:
+            runs = len(list(Path(self.folder).glob("run-*")))
+            if runs < self.times:
+                (Path(self.folder) / f"run-{runs}").touch()
+                os.kill(os.getpid(), signal.SIGKILL)
+        return run_trial(payload)
