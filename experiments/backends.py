@@ -16,6 +16,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import multiprocessing
+import queue
 import signal
 import time
 import traceback
@@ -231,6 +232,7 @@ class DaskBackend:
         self.address = address
         self._runner = runner
         self._futures: dict[str, Any] = {}  # Dask key → future
+        self._done: queue.Queue[Any] = queue.Queue()  # futures as they finish
         self._quiet = contextlib.ExitStack()
         self._quiet.enter_context(_quiet_dask())
         try:
@@ -251,20 +253,17 @@ class DaskBackend:
 
     def submit(self, payload: dict[str, Any]) -> None:
         key = f"stigmergy-episode-{payload['key']}"
-        self._futures[key] = self._client.submit(self._runner, payload, key=key, pure=False)
+        future = self._client.submit(self._runner, payload, key=key, pure=False)
+        self._futures[key] = future
+        future.add_done_callback(self._done.put)  # called in the client's thread
 
     def results(self, timeout: float) -> list[dict[str, Any]]:
-        from distributed import wait as wait_futures
-
-        try:
-            done = wait_futures(
-                list(self._futures.values()), timeout=timeout, return_when="FIRST_COMPLETED"
-            ).done
-        except TimeoutError:
-            done = set()
-        except Exception:  # noqa: BLE001 - the client lost its scheduler mid-wait
-            done = set()
-        finished = [self._outcome(self._futures.pop(future.key)) for future in done]
+        done = []
+        with contextlib.suppress(queue.Empty):
+            done.append(self._done.get(timeout=timeout))
+            while True:
+                done.append(self._done.get_nowait())
+        finished = [self._outcome(f) for f in done if self._futures.pop(f.key, None) is not None]
         self._check_alive()
         return finished
 
@@ -298,7 +297,10 @@ class DaskBackend:
                 raise BackendLost(self._lost_scheduler())
             return
         try:
-            workers = self._client.scheduler_info()["workers"]
+            identity = self._client.sync(
+                self._client.scheduler.identity, n_workers=-1, callback_timeout=CONNECT_TIMEOUT_S
+            )
+            workers = identity.get("workers", {})
         except Exception:  # noqa: BLE001 - an unanswered query counts as no worker
             workers = {}
         if workers:
@@ -309,7 +311,8 @@ class DaskBackend:
         if now - self._down_since > NO_WORKER_TIMEOUT_S:
             raise BackendLost(
                 f"no worker left: the Dask scheduler at {self.address} has had no worker for "
-                f"{NO_WORKER_TIMEOUT_S:g} s; start workers and run again"
+                f"{NO_WORKER_TIMEOUT_S:g} s (a worker that cannot import the project leaves as "
+                "it is handed an episode: install stigmergy on every worker); run again then"
             )
 
     def _lost_scheduler(self) -> str:
