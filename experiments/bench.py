@@ -266,7 +266,7 @@ def _pheromone_case(rng: np.random.Generator, n: int, side: int, steps: int) -> 
     def compiled() -> None:
         kernels.deposit_and_diffuse(
             buffers[0], buffers[1], pos, levels, np.float32(1.0), physics.keep,
-            physics.share, physics.floor, no_total,
+            physics.share, physics.flush_below, no_total,
         )  # fmt: skip
         if double:
             buffers.reverse()

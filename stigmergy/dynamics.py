@@ -24,21 +24,9 @@ from typing import NamedTuple
 import numpy as np
 
 from stigmergy.config import ForagingConfig
-from stigmergy.constants import HEADINGS, N_HEADINGS, Item, Motion
-from stigmergy.types import (
-    BLOCKED,
-    CARRIED,
-    COUNTERS,
-    DELIVERED,
-    DELIVERIES_A,
-    DROPS,
-    GRABS,
-    MOVES,
-    ON_FLOOR,
-    TURNS,
-    WorldLayout,
-    WorldState,
-)
+from stigmergy.constants import HEADINGS, N_HEADINGS, Item, Motion, ResourceStatus
+from stigmergy.counters import N_COUNTERS, Counter
+from stigmergy.types import WorldLayout, WorldState
 
 
 class StepEvents(NamedTuple):
@@ -60,16 +48,16 @@ def initial_state(layout: WorldLayout) -> WorldState:
     """A fresh state from a layout; the heat field is left at zero for the caller."""
     shape = layout.shape
     n_robots, n_resources = len(layout.robot_pos), len(layout.resource_pos)
-    floor = np.full(shape, -1, dtype=np.int64)
-    floor[layout.resource_pos[:, 0], layout.resource_pos[:, 1]] = np.arange(n_resources)
+    resource_at = np.full(shape, -1, dtype=np.int64)
+    resource_at[layout.resource_pos[:, 0], layout.resource_pos[:, 1]] = np.arange(n_resources)
     occupancy = np.full(shape, -1, dtype=np.int64)
     occupancy[layout.robot_pos[:, 0], layout.robot_pos[:, 1]] = np.arange(n_robots)
     return WorldState(
         solid=layout.solid,
         goal=layout.goal,
         resource_type=layout.resource_type.copy(),
-        resource_status=np.full(n_resources, ON_FLOOR, dtype=np.int8),
-        floor=floor,
+        resource_status=np.full(n_resources, ResourceStatus.ON_FLOOR, dtype=np.int8),
+        resource_at=resource_at,
         robot_pos=layout.robot_pos.copy(),
         robot_heading=layout.robot_heading.copy(),
         robot_load=np.full(n_robots, -1, dtype=np.int64),
@@ -77,7 +65,7 @@ def initial_state(layout: WorldLayout) -> WorldState:
         heat=np.zeros(shape),
         pheromone=np.zeros((n_robots, *shape), dtype=np.float32),
         blocked=np.zeros(n_robots, dtype=bool),
-        counters=np.zeros((n_robots, len(COUNTERS)), dtype=np.int64),
+        counters=np.zeros((n_robots, N_COUNTERS), dtype=np.int64),
     )
 
 
@@ -118,7 +106,7 @@ def apply_motions(
 def _turn(state: WorldState, motion: np.ndarray) -> None:
     change = (motion == Motion.TURN_RIGHT).astype(np.int64) - (motion == Motion.TURN_LEFT)
     state.robot_heading = (state.robot_heading + change) % N_HEADINGS
-    state.counters[:, TURNS] += change != 0
+    state.counters[:, Counter.TURNS] += change != 0
 
 
 def _move_forward(state: WorldState, forward: np.ndarray, rng: np.random.Generator) -> None:
@@ -143,21 +131,21 @@ def _move_forward(state: WorldState, forward: np.ndarray, rng: np.random.Generat
     state.robot_pos[movers] = target[movers]
     state.occupancy[target[movers, 0], target[movers, 1]] = movers
     state.blocked = forward & ~moved
-    state.counters[:, MOVES] += moved
-    state.counters[:, BLOCKED] += state.blocked
+    state.counters[:, Counter.MOVES] += moved
+    state.counters[:, Counter.BLOCKED_MOVES] += state.blocked
 
 
 def _grab(state: WorldState, grab: np.ndarray) -> bool:
     rows, cols = state.robot_pos[:, 0], state.robot_pos[:, 1]
-    lying = state.floor[rows, cols]
+    lying = state.resource_at[rows, cols]
     takers = np.flatnonzero(grab & (state.robot_load < 0) & (lying >= 0))
     if len(takers) == 0:
         return False
     taken = lying[takers]
     state.robot_load[takers] = taken
-    state.resource_status[taken] = CARRIED
-    state.floor[rows[takers], cols[takers]] = -1
-    state.counters[takers, GRABS] += 1
+    state.resource_status[taken] = ResourceStatus.CARRIED
+    state.resource_at[rows[takers], cols[takers]] = -1
+    state.counters[takers, Counter.GRABS] += 1
     return True
 
 
@@ -171,15 +159,16 @@ def _drop(state: WorldState, config: ForagingConfig, drop: np.ndarray) -> tuple[
     rows, cols = state.robot_pos[droppers, 0], state.robot_pos[droppers, 1]
     target_kind = (kind == Item.TYPE_A) | ((kind == Item.TYPE_B) & type_b_is_target(state, config))
     deliver = target_kind & (state.goal[rows, cols] == kind)
-    leave = ~deliver & (state.floor[rows, cols] < 0)
+    leave = ~deliver & (state.resource_at[rows, cols] < 0)
     done = deliver | leave
 
-    state.resource_status[load[deliver]] = DELIVERED
-    state.resource_status[load[leave]] = ON_FLOOR
-    state.floor[rows[leave], cols[leave]] = load[leave]
+    state.resource_status[load[deliver]] = ResourceStatus.DELIVERED
+    state.resource_status[load[leave]] = ResourceStatus.ON_FLOOR
+    state.resource_at[rows[leave], cols[leave]] = load[leave]
     state.robot_load[droppers[done]] = -1
-    state.counters[droppers[done], DROPS] += 1
-    # Deliveries by type: column DELIVERIES_A for type 1, the next one for type 2.
-    np.add.at(state.counters, (droppers[deliver], DELIVERIES_A + kind[deliver] - 1), 1)
+    state.counters[droppers[done], Counter.DROPS] += 1
+    # Deliveries by type: column DELIVERIES_A for type A, the next one for type B.
+    column = Counter.DELIVERIES_A + kind[deliver] - Item.TYPE_A
+    np.add.at(state.counters, (droppers[deliver], column), 1)
     rewards[droppers[deliver]] = 1.0
     return rewards, bool(leave.any())

@@ -48,9 +48,11 @@ from pettingzoo import ParallelEnv
 
 from stigmergy import render as rendering
 from stigmergy.config import ForagingConfig
-from stigmergy.constants import N_MOTIONS
+from stigmergy.constants import N_MOTIONS, N_STATE_CHANNELS
+from stigmergy.counters import COUNTERS
+from stigmergy.knowledge import Knowledge
 from stigmergy.spaces import action_space, flat_space, flatten_batch, observation_space
-from stigmergy.types import COUNTERS, WorldLayout
+from stigmergy.types import WorldLayout
 from stigmergy.world import Streams, World, check_engine
 
 if TYPE_CHECKING:
@@ -143,7 +145,7 @@ class ForagingParallelEnv(ParallelEnv):
         self.engine = engine
         self.render_mode = render_mode
         self.observation_form = observation_form
-        self.fixed_world = world
+        self.fixed_layout = world
         self.possible_agents = [f"robot_{i}" for i in range(self.config.n_robots)]
         self.agents: list[str] = []
         self._index = {agent: i for i, agent in enumerate(self.possible_agents)}
@@ -154,7 +156,9 @@ class ForagingParallelEnv(ParallelEnv):
         )
         self._action_space = action_space(self.config)
         h, w = self.config.height + 2, self.config.width + 2
-        self.state_space = spaces.Box(0, max(self.config.n_robots, 7), (6, h, w), dtype=np.int16)
+        self.state_space = spaces.Box(
+            0, max(self.config.n_robots, 7), (N_STATE_CHANNELS, h, w), dtype=np.int16
+        )
         self.world: World | None = None
         self._seeder: np.random.Generator | None = None
         self._viewer: Viewer | None = None
@@ -185,11 +189,11 @@ class ForagingParallelEnv(ParallelEnv):
         world_seed, next_seed = episode_seed.spawn(2)
         self._seeder = np.random.default_rng(next_seed)
         self.world = World(
-            self.config, Streams.from_seed_sequence(world_seed), self.fixed_world, self.engine
+            self.config, Streams.from_seed_sequence(world_seed), self.fixed_layout, self.engine
         )
         self.agents = list(self.possible_agents)
         infos = self._infos()
-        knowledge = self._knowledge()
+        knowledge = Knowledge.from_config(self.config).to_dict()
         for info in infos.values():
             info.update(knowledge)
         return self._observations(), infos
@@ -330,18 +334,4 @@ class ForagingParallelEnv(ParallelEnv):
         return {
             agent: dict(zip(keys, [*row, step], strict=True))
             for agent, row in zip(self.possible_agents, state.counters.tolist(), strict=True)
-        }
-
-    def _knowledge(self) -> dict[str, Any]:
-        """What a robot knows a priori (paper §3): the goal lies along a wall, and
-        how many resources must be collected; plus its own sensors' ranges."""
-        c = self.config
-        return {
-            "n_targets": c.n_targets,
-            "collect_type_b": c.collect_type_b,
-            "goal_along_wall": True,
-            "laser_range": c.laser_range,
-            "heat_radius": c.heat_radius,
-            "n_deposit_levels": c.n_deposit_levels,
-            "pheromone_radius": c.pheromone_radius,
         }

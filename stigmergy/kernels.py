@@ -6,51 +6,124 @@ and the sensors of :mod:`stigmergy.sensors` — in one pass over robots and cell
 writing into arrays it is given. Tests run whole episodes on both engines and hold
 them equal. Random draws stay outside the kernels, in the same order as the
 reference, so both engines consume the episode's streams identically.
+
+The kernels take the world's arrays as one :class:`WorldArrays`, built once per
+world from the same array objects as its :class:`~stigmergy.types.WorldState`.
 """
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
-from stigmergy.constants import HEADINGS, N_HEADINGS, Motion
+from stigmergy.constants import HEADINGS, N_HEADINGS, Item, Motion, ResourceStatus, Surface
+from stigmergy.counters import Counter
 
 _FORWARD = HEADINGS
-_STAY, _MOVE, _LEFT, _RIGHT, _GRAB, _DROP = (int(m) for m in Motion)
-# Counter columns, as in stigmergy.types.COUNTERS.
-_MOVES, _TURNS, _BLOCKED, _GRABS, _DROPS, _DELIVERIES_A = 0, 1, 2, 3, 4, 5
-_ON_FLOOR, _CARRIED, _DELIVERED = 0, 1, 2
-NEEDS_PRIORITY = -1
+_MOVE, _LEFT, _RIGHT = int(Motion.FORWARD), int(Motion.TURN_LEFT), int(Motion.TURN_RIGHT)
+_GRAB, _DROP = int(Motion.GRAB), int(Motion.DROP)
+_MOVES, _TURNS, _BLOCKED = int(Counter.MOVES), int(Counter.TURNS), int(Counter.BLOCKED_MOVES)
+_GRABS, _DROPS, _DELIVERIES_A = int(Counter.GRABS), int(Counter.DROPS), int(Counter.DELIVERIES_A)
+_ON_FLOOR, _CARRIED = int(ResourceStatus.ON_FLOOR), int(ResourceStatus.CARRIED)
+_DELIVERED = int(ResourceStatus.DELIVERED)
+_TYPE_A, _TYPE_B = int(Item.TYPE_A), int(Item.TYPE_B)
+_FLOOR, _GOAL_A = int(Surface.FLOOR), int(Surface.GOAL_A)
+
+
+class WorldArrays(NamedTuple):
+    """The arrays of a :class:`~stigmergy.types.WorldState` that the kernels read and
+    write in place (same objects, same shapes and dtypes)."""
+
+    solid: np.ndarray  # (H, W) bool
+    goal: np.ndarray  # (H, W) int8
+    resource_at: np.ndarray  # (H, W) int64
+    occupancy: np.ndarray  # (H, W) int64
+    resource_type: np.ndarray  # (N,) int8
+    resource_status: np.ndarray  # (N,) int8
+    robot_pos: np.ndarray  # (n, 2) int64
+    robot_heading: np.ndarray  # (n,) int64
+    robot_load: np.ndarray  # (n,) int64
+    counters: np.ndarray  # (n, N_COUNTERS) int64
+    blocked: np.ndarray  # (n,) bool
+    heat: np.ndarray  # (H, W) float64
+
+
+class StepBuffers(NamedTuple):
+    """Scratch and output arrays of :func:`step_robots`, kept across steps."""
+
+    claim: np.ndarray  # (H·W,) int64, all -1 between calls
+    floor_events: np.ndarray  # (n,) int64: -1 took a resource off the floor, +1 left one
+    target: np.ndarray  # (n,) int64: flat cell a robot moves into, -1 if it does not
+    heading: np.ndarray  # (n,) int64: heading after this step's turn
+
+
+class SensorTables(NamedTuple):
+    """Egocentric offset tables of :mod:`stigmergy.sensors`, per heading."""
+
+    laser: np.ndarray  # (8, laser_range, 2)
+    thermal: np.ndarray  # (8, 9, 2)
+    thermal_sight: np.ndarray  # (8, 9, S, 2)
+    window: np.ndarray  # (8, k², 2)
+    colour_signatures: np.ndarray  # (5, 2) float32
+
+
+class SensorReadings(NamedTuple):
+    """Outputs of :func:`read_sensors`, one row per robot, written in place."""
+
+    laser: np.ndarray  # (n, 1) int64
+    colour: np.ndarray  # (n, 2) float32
+    thermal: np.ndarray  # (n, 9) float32
+    heading: np.ndarray  # (n, 1) int64
+    carrying: np.ndarray  # (n, 1) int64
+    blocked: np.ndarray  # (n, 1) int64
+    pheromone_own: np.ndarray  # (n, k²) float32
+    pheromone_others: np.ndarray  # (n, k²) float32
+
+
+# -- motion ------------------------------------------------------------------------
 
 
 @njit(cache=True, nogil=True)
-def step_robots(
-    solid, goal, floor, occupancy, resource_type, resource_status,
-    robot_pos, robot_heading, robot_load, counters, blocked,
-    motion, priority, type_b_target, rewards, claim, floor_events,
-):  # fmt: skip
+def step_robots(world, motion, priority, type_b_target, rewards, buffers):
     """Turn, move, grab and drop for every robot; see :mod:`stigmergy.dynamics`.
 
     Args:
+        world: The :class:`WorldArrays`, changed in place.
+        motion: (n,) int64 motions.
         priority: (n,) int64 tie-break ranks, or an empty array when none was
             drawn; if two robots aim at one cell and ``priority`` is empty, the
-            kernel changes nothing and returns NEEDS_PRIORITY.
+            kernel changes nothing and asks for one.
+        type_b_target: Whether type B counts as a target.
         rewards: (n,) float32 output, +1 per delivery.
-        claim: (H·W,) int64 scratch, all -1 on entry and on return.
-        floor_events: (n,) int64 output: -1 where robot ``i`` took a resource off the
-            floor at its cell, +1 where it left one there, 0 otherwise.
+        buffers: The :class:`StepBuffers`.
 
     Returns:
-        NEEDS_PRIORITY, or ``2 · deliveries + floor_changed``: the number of targets
-        delivered, and 1 if a resource left or reached the floor.
+        ``(needs_priority, floor_changed, deliveries)``: whether the call must be
+        repeated with a priority (nothing changed), whether a resource left or
+        reached the floor, and the number of targets delivered.
     """
-    n = robot_pos.shape[0]
-    width = solid.shape[1]
-    target = np.empty(n, dtype=np.int64)  # flat cell a robot moves into, -1 if it does not
-    heading = np.empty(n, dtype=np.int64)
+    conflict = _aim(world, motion, buffers)
+    if conflict and priority.shape[0] == 0:
+        _release_claims(buffers)
+        return True, False, 0
+    if conflict:
+        _settle_conflicts(priority, buffers)
+    _release_claims(buffers)
+    _move(world, motion, buffers)
+    floor_changed, deliveries = _grab_and_drop(world, motion, type_b_target, rewards, buffers)
+    return False, floor_changed, deliveries
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _aim(world, motion, buffers):
+    """New headings, and the free cell each forward mover claims; True on a conflict."""
+    width = world.solid.shape[1]
+    target, heading, claim = buffers.target, buffers.heading, buffers.claim
     conflict = False
-    for i in range(n):
-        h = robot_heading[i]
+    for i in range(world.robot_pos.shape[0]):
+        h = world.robot_heading[i]
         if motion[i] == _RIGHT:
             h = (h + 1) % N_HEADINGS
         elif motion[i] == _LEFT:
@@ -58,94 +131,120 @@ def step_robots(
         heading[i] = h
         target[i] = -1
         if motion[i] == _MOVE:
-            r = robot_pos[i, 0] + _FORWARD[h, 0]
-            c = robot_pos[i, 1] + _FORWARD[h, 1]
-            if not solid[r, c] and occupancy[r, c] < 0:
+            r = world.robot_pos[i, 0] + _FORWARD[h, 0]
+            c = world.robot_pos[i, 1] + _FORWARD[h, 1]
+            if not world.solid[r, c] and world.occupancy[r, c] < 0:
                 t = r * width + c
                 target[i] = t
                 conflict |= claim[t] >= 0
                 claim[t] = i
-    if conflict and priority.shape[0] == 0:
-        for i in range(n):
-            if target[i] >= 0:
-                claim[target[i]] = -1
-        return NEEDS_PRIORITY
-    if conflict:
-        # Robots aiming at one cell: the highest priority wins, the others are blocked.
-        for i in range(n):
-            if target[i] >= 0:
-                claim[target[i]] = -1
-        for i in range(n):
-            t = target[i]
-            if t < 0:
-                continue
-            other = claim[t]
-            if other < 0:
-                claim[t] = i
-            elif priority[i] > priority[other]:
-                target[other] = -1
-                claim[t] = i
-            else:
-                target[i] = -1
-    for i in range(n):
-        if target[i] >= 0:
-            claim[target[i]] = -1
-
-    for i in range(n):
-        if heading[i] != robot_heading[i]:
-            counters[i, _TURNS] += 1
-            robot_heading[i] = heading[i]
-        moving = target[i] >= 0
-        blocked[i] = motion[i] == _MOVE and not moving
-        if blocked[i]:
-            counters[i, _BLOCKED] += 1
-        if moving:
-            occupancy[robot_pos[i, 0], robot_pos[i, 1]] = -1
-    for i in range(n):
-        if target[i] >= 0:
-            r, c = target[i] // width, target[i] % width
-            robot_pos[i, 0] = r
-            robot_pos[i, 1] = c
-            occupancy[r, c] = i
-            counters[i, _MOVES] += 1
-
-    floor_changed = 0
-    deliveries = 0
-    for i in range(n):
-        rewards[i] = 0.0
-        floor_events[i] = 0
-        r, c = robot_pos[i, 0], robot_pos[i, 1]
-        if motion[i] == _GRAB and robot_load[i] < 0 and floor[r, c] >= 0:
-            k = floor[r, c]
-            robot_load[i] = k
-            resource_status[k] = _CARRIED
-            floor[r, c] = -1
-            counters[i, _GRABS] += 1
-            floor_events[i] = -1
-            floor_changed = 1
-        elif motion[i] == _DROP and robot_load[i] >= 0:
-            k = robot_load[i]
-            kind = resource_type[k]
-            is_target = kind == 1 or (kind == 2 and type_b_target)
-            if is_target and goal[r, c] == kind:
-                resource_status[k] = _DELIVERED
-                counters[i, _DELIVERIES_A + kind - 1] += 1
-                rewards[i] = 1.0
-                deliveries += 1
-            elif floor[r, c] < 0:
-                resource_status[k] = _ON_FLOOR
-                floor[r, c] = k
-                floor_events[i] = 1
-                floor_changed = 1
-            else:
-                continue  # a resource already lies here: the drop does nothing
-            robot_load[i] = -1
-            counters[i, _DROPS] += 1
-    return 2 * deliveries + floor_changed
+    return conflict
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _diffuse_row(above, here, below, w_keep, w_share, floor, row):
+def _release_claims(buffers):
+    """Back to all -1, touching only the cells claimed."""
+    for t in buffers.target:
+        if t >= 0:
+            buffers.claim[t] = -1
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _settle_conflicts(priority, buffers):
+    """Robots aiming at one cell: the highest priority wins, the others are blocked."""
+    target, claim = buffers.target, buffers.claim
+    _release_claims(buffers)
+    for i in range(target.shape[0]):
+        t = target[i]
+        if t < 0:
+            continue
+        other = claim[t]
+        if other < 0:
+            claim[t] = i
+        elif priority[i] > priority[other]:
+            target[other] = -1
+            claim[t] = i
+        else:
+            target[i] = -1
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _move(world, motion, buffers):
+    """Apply the turns and the settled moves, and count them."""
+    width = world.solid.shape[1]
+    target, heading, counters = buffers.target, buffers.heading, world.counters
+    pos, occupancy = world.robot_pos, world.occupancy
+    n = pos.shape[0]
+    for i in range(n):
+        if heading[i] != world.robot_heading[i]:
+            counters[i, _TURNS] += 1
+            world.robot_heading[i] = heading[i]
+        moving = target[i] >= 0
+        world.blocked[i] = motion[i] == _MOVE and not moving
+        if world.blocked[i]:
+            counters[i, _BLOCKED] += 1
+        if moving:
+            occupancy[pos[i, 0], pos[i, 1]] = -1
+    # Vacate every old cell before filling any new one.
+    for i in range(n):
+        if target[i] >= 0:
+            r, c = target[i] // width, target[i] % width
+            pos[i, 0] = r
+            pos[i, 1] = c
+            occupancy[r, c] = i
+            counters[i, _MOVES] += 1
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _grab_and_drop(world, motion, type_b_target, rewards, buffers):
+    """Grabs, drops and deliveries; returns ``(floor_changed, deliveries)``."""
+    floor_changed = False
+    deliveries = 0
+    resource_at, status, load, counters = (
+        world.resource_at,
+        world.resource_status,
+        world.robot_load,
+        world.counters,
+    )
+    events = buffers.floor_events
+    for i in range(world.robot_pos.shape[0]):
+        rewards[i] = 0.0
+        events[i] = 0
+        r, c = world.robot_pos[i, 0], world.robot_pos[i, 1]
+        if motion[i] == _GRAB and load[i] < 0 and resource_at[r, c] >= 0:
+            k = resource_at[r, c]
+            load[i] = k
+            status[k] = _CARRIED
+            resource_at[r, c] = -1
+            counters[i, _GRABS] += 1
+            events[i] = -1
+            floor_changed = True
+        elif motion[i] == _DROP and load[i] >= 0:
+            k = load[i]
+            kind = world.resource_type[k]
+            is_target = kind == _TYPE_A or (kind == _TYPE_B and type_b_target)
+            if is_target and world.goal[r, c] == kind:
+                status[k] = _DELIVERED
+                counters[i, _DELIVERIES_A + kind - _TYPE_A] += 1
+                rewards[i] = 1.0
+                deliveries += 1
+            elif resource_at[r, c] < 0:
+                status[k] = _ON_FLOOR
+                resource_at[r, c] = k
+                events[i] = 1
+                floor_changed = True
+            else:
+                continue  # a resource already lies here: the drop does nothing
+            load[i] = -1
+            counters[i, _DROPS] += 1
+    return floor_changed, deliveries
+
+
+# -- pheromone physics ---------------------------------------------------------------
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _diffuse_row(above, here, below, w_keep, w_share, flush_below, row):
     """One interior row of the physics: ``row[1:-1]`` from the rows around it."""
     zero = row.dtype.type(0.0)
     # Same order of additions as the numpy path, so both give the same floats.
@@ -156,12 +255,12 @@ def _diffuse_row(above, here, below, w_keep, w_share, floor, row):
             + below[j] + below[j + 1] + below[j + 2]
         )  # fmt: skip
         value = w_keep[j] * here[j + 1] + w_share[j] * around
-        row[j + 1] = value if value >= floor else zero
+        row[j + 1] = value if value >= flush_below else zero
 
 
 @njit(cache=True, nogil=True)
 def deposit_and_diffuse(
-    fields, out, robot_pos, deposit_level, deposit_unit, keep, share, floor, total
+    fields, out, robot_pos, deposit_level, deposit_unit, keep, share, flush_below, total
 ):  # fmt: skip
     """Deposit ``level[i] · unit`` into field ``i`` at robot ``i``'s cell, then write
     one physics step of every field into ``out``.
@@ -171,9 +270,9 @@ def deposit_and_diffuse(
     ``(0, 0, 0)`` array, and then the step is done in place with copies of two rows
     at a time, for stacks too large to keep twice. ``keep`` and ``share`` are the
     interior weights of :class:`~stigmergy.pheromone.PheromonePhysics` (evaporation
-    folded in). When ``total`` has the shape of a field it receives, in float64, the
-    sum of all fields after the step (fields added in order), which the sensors of a
-    large team read instead of every field.
+    folded in); values below ``flush_below`` become 0. When ``total`` has the shape of
+    a field it receives, in float64, the sum of all fields after the step (fields
+    added in order), which the sensors of a large team read instead of every field.
     """
     for i in range(robot_pos.shape[0]):
         if deposit_level[i]:
@@ -184,13 +283,13 @@ def deposit_and_diffuse(
     if summing:
         total[:] = 0.0
     if out.shape[0] == 0:
-        _diffuse_in_place(fields, keep, share, floor)
+        _diffuse_in_place(fields, keep, share, flush_below)
     else:
         for k in range(n):
             old, new = fields[k], out[k]
             for i in range(1, height - 1):
                 _diffuse_row(
-                    old[i - 1], old[i], old[i + 1], keep[i - 1], share[i - 1], floor, new[i]
+                    old[i - 1], old[i], old[i + 1], keep[i - 1], share[i - 1], flush_below, new[i]
                 )
         fields = out
     if summing:
@@ -203,7 +302,7 @@ def deposit_and_diffuse(
 
 
 @njit(cache=True, nogil=True)
-def _diffuse_in_place(fields, keep, share, floor):
+def _diffuse_in_place(fields, keep, share, flush_below):
     """The physics step written over its own input, keeping two rows as they were."""
     width = fields.shape[2]
     above = np.empty(width, dtype=fields.dtype)
@@ -213,89 +312,111 @@ def _diffuse_in_place(fields, keep, share, floor):
         above[:] = field[0]
         for i in range(1, fields.shape[1] - 1):
             here[:] = field[i]
-            _diffuse_row(above, here, field[i + 1], keep[i - 1], share[i - 1], floor, field[i])
+            _diffuse_row(
+                above, here, field[i + 1], keep[i - 1], share[i - 1], flush_below, field[i]
+            )
             above[:] = here
 
 
-@njit(cache=True, nogil=True)
-def read_sensors(
-    solid, occupancy, floor, goal, resource_type, heat, fields,
-    robot_pos, robot_heading, robot_load, blocked,
-    laser_offsets, thermal_offsets, thermal_sight, window_offsets,
-    colour_signatures, colour_noise, thermal_noise, total,
-    laser_out, colour_out, thermal_out, heading_out, carrying_out, blocked_out,
-    own_out, others_out,
-):  # fmt: skip
-    """Every sensor of every robot; see :mod:`stigmergy.sensors`.
+# -- sensors -------------------------------------------------------------------------
 
-    Offsets are the egocentric tables of :func:`stigmergy.sensors.egocentric_offsets`
-    (per heading). The noise is drawn by the caller, in the reference's order:
-    ``colour_noise`` (n, 2) is added to the colour readings, ``thermal_noise``
-    (n, 9) multiplies the heat (an empty array: no thermal noise). ``total`` is
-    the float64 sum of all fields, or a (1, 1) array to sum per window. Outputs are
-    written in place, one row per robot: laser, heading, carrying and blocked
-    (n, 1); colour (n, 2); thermal (n, 9); own and others (n, k²).
+
+@njit(cache=True, nogil=True)
+def read_sensors(world, fields, total, tables, colour_noise, thermal_noise, out):
+    """The sensors of :mod:`stigmergy.sensors` that :data:`SensorReadings` holds, for
+    every robot.
+
+    Args:
+        world: The :class:`WorldArrays`.
+        fields: (n, H, W) float32 pheromone stack.
+        total: (H, W) float64 sum of all fields, or a (1, 1) array to sum per window.
+        tables: The :class:`SensorTables`.
+        colour_noise: (n, 2) added to the colour readings (drawn by the caller).
+        thermal_noise: (n, 9) factors of the heat, or an empty array: no noise.
+        out: The :class:`SensorReadings`, written in place.
     """
-    n = robot_pos.shape[0]
-    height, width = solid.shape
-    n_fields = fields.shape[0]
-    noisy_heat = thermal_noise.shape[0] > 0
+    height, width = world.solid.shape
     # A large team reads the sum of all fields (from the physics step) minus its own.
     use_total = total.shape[0] == height and total.shape[1] == width
-    full_scale = colour_signatures.max()
-    for i in range(n):
-        r0, c0, h = robot_pos[i, 0], robot_pos[i, 1], robot_heading[i]
-        heading_out[i, 0] = h
-        load = robot_load[i]
-        carrying_out[i, 0] = resource_type[load] if load >= 0 else 0
-        blocked_out[i, 0] = 1 if blocked[i] else 0
-        # Laser: free cells ahead before the first solid cell or robot.
-        reach = laser_offsets.shape[1]
-        distance = reach
-        for d in range(reach):
-            r = min(max(r0 + laser_offsets[h, d, 0], 0), height - 1)
-            c = min(max(c0 + laser_offsets[h, d, 1], 0), width - 1)
-            if solid[r, c] or occupancy[r, c] >= 0:
-                distance = d
+    for i in range(world.robot_pos.shape[0]):
+        h = world.robot_heading[i]
+        out.heading[i, 0] = h
+        load = world.robot_load[i]
+        out.carrying[i, 0] = world.resource_type[load] if load >= 0 else 0
+        out.blocked[i, 0] = 1 if world.blocked[i] else 0
+        out.laser[i, 0] = _laser(world, i, tables.laser[h])
+        _colour(world, i, tables.colour_signatures, colour_noise[i], out.colour[i])
+        _thermal(
+            world, i, tables.thermal[h], tables.thermal_sight[h], thermal_noise, out.thermal[i]
+        )
+        _pheromone(world, fields, total, use_total, i, tables.window[h], out)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _clipped(world, i, offset):
+    """The cell at ``offset`` from robot ``i``, clipped to the grid (border is solid)."""
+    height, width = world.solid.shape
+    r = min(max(world.robot_pos[i, 0] + offset[0], 0), height - 1)
+    c = min(max(world.robot_pos[i, 1] + offset[1], 0), width - 1)
+    return r, c
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _laser(world, i, offsets):
+    """Free cells ahead before the first solid cell or robot."""
+    for d in range(offsets.shape[0]):
+        r, c = _clipped(world, i, offsets[d])
+        if world.solid[r, c] or world.occupancy[r, c] >= 0:
+            return d
+    return offsets.shape[0]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _colour(world, i, signatures, noise, out):
+    """[green, blue] of the surface under robot ``i``; a resource hides the goal."""
+    r, c = world.robot_pos[i, 0], world.robot_pos[i, 1]
+    lying = world.resource_at[r, c]
+    if lying >= 0:
+        surface = world.resource_type[lying]
+    elif world.goal[r, c] > 0:
+        surface = world.goal[r, c] + _GOAL_A - _TYPE_A
+    else:
+        surface = _FLOOR
+    full_scale = signatures.max()
+    for channel in range(2):
+        value = signatures[surface, channel] + noise[channel]
+        out[channel] = min(max(value, 0.0), full_scale)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _thermal(world, i, offsets, sightlines, noise, out):
+    """Heat of the cells ahead that robot ``i`` can see, times its noise if any."""
+    noisy = noise.shape[0] > 0
+    for cell in range(offsets.shape[0]):
+        hidden = False
+        for s in range(sightlines.shape[1]):
+            r, c = _clipped(world, i, sightlines[cell, s])
+            if world.solid[r, c]:
+                hidden = True
                 break
-        laser_out[i, 0] = distance
-        # Colour: a resource on the cell hides the goal under it.
-        lying = floor[r0, c0]
-        if lying >= 0:
-            surface = resource_type[lying]
-        elif goal[r0, c0] > 0:
-            surface = goal[r0, c0] + 2
+        r, c = _clipped(world, i, offsets[cell])
+        value = 0.0 if hidden else world.heat[r, c]
+        # Multiplied in float64 before the float32 store, as the reference does.
+        out[cell] = value * noise[i, cell] if noisy else value
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _pheromone(world, fields, total, use_total, i, offsets, out):
+    """Own field and the sum of the others in robot ``i``'s window."""
+    for cell in range(offsets.shape[0]):
+        r, c = _clipped(world, i, offsets[cell])
+        own = fields[i, r, c]
+        if use_total:
+            others = max(total[r, c] - own, 0.0)
         else:
-            surface = 0
-        for channel in range(2):
-            value = colour_signatures[surface, channel] + colour_noise[i, channel]
-            colour_out[i, channel] = min(max(value, 0.0), full_scale)
-        # Thermal: heat of the cells ahead that the robot can see.
-        for cell in range(thermal_offsets.shape[1]):
-            hidden = False
-            for s in range(thermal_sight.shape[2]):
-                r = min(max(r0 + thermal_sight[h, cell, s, 0], 0), height - 1)
-                c = min(max(c0 + thermal_sight[h, cell, s, 1], 0), width - 1)
-                if solid[r, c]:
-                    hidden = True
-                    break
-            r = min(max(r0 + thermal_offsets[h, cell, 0], 0), height - 1)
-            c = min(max(c0 + thermal_offsets[h, cell, 1], 0), width - 1)
-            value = 0.0 if hidden else heat[r, c]
-            if noisy_heat:
-                value = value * thermal_noise[i, cell]
-            thermal_out[i, cell] = value
-        # Pheromone: own field and the sum of the others in the window.
-        for cell in range(window_offsets.shape[1]):
-            r = min(max(r0 + window_offsets[h, cell, 0], 0), height - 1)
-            c = min(max(c0 + window_offsets[h, cell, 1], 0), width - 1)
-            own = fields[i, r, c]
-            if use_total:
-                others = max(total[r, c] - own, 0.0)
-            else:
-                others = 0.0
-                for f in range(n_fields):
-                    if f != i:
-                        others += fields[f, r, c]
-            own_out[i, cell] = own
-            others_out[i, cell] = others
+            others = 0.0
+            for f in range(fields.shape[0]):
+                if f != i:
+                    others += fields[f, r, c]
+        out.pheromone_own[i, cell] = own
+        out.pheromone_others[i, cell] = others

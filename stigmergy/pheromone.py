@@ -8,7 +8,7 @@ A stack holds one field per robot, shape ``(n, H, W)``, on the walled grid of
    flows into a wall or an obstacle; the part meant for one stays where it was, so
    diffusion alone conserves every field's total.
 2. **Evaporation**: every value is multiplied by ``1 - evaporation_rate``.
-3. **Floor**: values below ``pheromone_floor`` become 0 — they carry no signal, and
+3. **Flush**: values below ``pheromone_floor`` become 0 — they carry no signal, and
    denormal floats would slow the arithmetic many times.
 
 :func:`step_reference` is the definition, written with :func:`scipy.ndimage.convolve`;
@@ -35,7 +35,7 @@ def step_reference(
     solid: np.ndarray,
     diffusion_rate: float,
     evaporation_rate: float,
-    floor: float = 0.0,
+    flush_below: float = 0.0,
 ) -> np.ndarray:
     """One physics step by convolution, in float64; the definition of the physics.
 
@@ -44,7 +44,7 @@ def step_reference(
         solid: (H, W) bool — walls and obstacles.
         diffusion_rate: Share of each cell's value spread to its neighbours.
         evaporation_rate: Share of every value lost.
-        floor: Values below it become 0.
+        flush_below: Values below it become 0 (``pheromone_floor``).
 
     Returns:
         (n, H, W) float64, a new array.
@@ -55,7 +55,7 @@ def step_reference(
     outflow = values * (diffusion_rate / 8) * free_neighbours(solid)
     diffused = np.where(free, values - outflow + inflow, 0.0)
     evaporated = diffused * (1.0 - evaporation_rate)
-    return np.where(evaporated < floor, 0.0, evaporated)
+    return np.where(evaporated < flush_below, 0.0, evaporated)
 
 
 class PheromonePhysics:
@@ -68,11 +68,15 @@ class PheromonePhysics:
         solid: (H, W) bool — walls and obstacles. The border must be solid.
         diffusion_rate: Share of each cell's value spread to its neighbours.
         evaporation_rate: Share of every value lost per step.
-        floor: Values below it become 0.
+        flush_below: Values below it become 0 (``pheromone_floor``).
     """
 
     def __init__(
-        self, solid: np.ndarray, diffusion_rate: float, evaporation_rate: float, floor: float
+        self,
+        solid: np.ndarray,
+        diffusion_rate: float,
+        evaporation_rate: float,
+        flush_below: float,
     ) -> None:
         if not (solid[[0, -1], :].all() and solid[:, [0, -1]].all()):
             raise ValueError("the border of the grid must be solid")
@@ -83,7 +87,7 @@ class PheromonePhysics:
         #: (H-2, W-2) float32 weights of a cell's own value and of each neighbour's.
         self.keep = np.where(interior, kept * decay, 0.0).astype(np.float32)
         self.share = np.where(interior, diffusion_rate / 8 * decay, 0.0).astype(np.float32)
-        self.floor = np.float32(floor)
+        self.flush_below = np.float32(flush_below)
         self._scratch: np.ndarray | None = None
 
     def step(self, fields: np.ndarray) -> None:
@@ -102,7 +106,7 @@ class PheromonePhysics:
         centre = fields[:, 1:-1, 1:-1]
         np.multiply(centre, self.keep, out=centre)
         np.add(centre, acc, out=centre)
-        centre[centre < self.floor] = 0.0
+        centre[centre < self.flush_below] = 0.0
 
 
 def deposit(fields: np.ndarray, robot_pos: np.ndarray, amount: np.ndarray) -> None:

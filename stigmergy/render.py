@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from stigmergy.constants import Item
+from stigmergy.constants import N_STATE_CHANNELS, Item, StateChannel
 from stigmergy.types import WorldState
 
 FLOOR_RGB = (255, 255, 255)
@@ -46,9 +46,9 @@ def ansi(state: WorldState) -> str:
     grid = np.full(state.solid.shape, ".", dtype="<U1")
     grid[state.goal == Item.TYPE_A] = "A"
     grid[state.goal == Item.TYPE_B] = "B"
-    lying = state.floor >= 0
-    kinds = state.resource_type[state.floor[lying]]
-    grid[lying] = np.where(kinds == Item.TYPE_A, "a", "b")
+    kinds = resource_cells(state)
+    lying = kinds > 0
+    grid[lying] = np.where(kinds[lying] == Item.TYPE_A, "a", "b")
     grid[state.solid] = "#"
     carried = state.robot_load >= 0
     for (row, col), heading, loaded in zip(
@@ -75,8 +75,8 @@ def background_colours(state: WorldState) -> np.ndarray:
 def resource_cells(state: WorldState) -> np.ndarray:
     """(H, W) int8 — type of the resource lying on each cell, 0 for none."""
     kinds = np.zeros(state.solid.shape, dtype=np.int8)
-    lying = state.floor >= 0
-    kinds[lying] = state.resource_type[state.floor[lying]]
+    lying = state.resource_at >= 0
+    kinds[lying] = state.resource_type[state.resource_at[lying]]
     return kinds
 
 
@@ -96,18 +96,16 @@ def robot_rgb(index: int) -> tuple[int, int, int]:
 
 
 def state_channels(state: WorldState) -> np.ndarray:
-    """(6, H, W) int16 global state, walls included.
-
-    Channels: 0 solid; 1 goal type; 2 type of the resource on the floor; 3 robot
-    index + 1; 4 type carried by the robot on the cell; 5 heading of that robot.
-    """
-    channels = np.zeros((6, *state.solid.shape), dtype=np.int16)
-    channels[0] = state.solid
-    channels[1] = state.goal
-    lying = state.floor >= 0
-    channels[2][lying] = state.resource_type[state.floor[lying]]
+    """(N_STATE_CHANNELS, H, W) int16 global state, walls included, one channel per
+    :class:`~stigmergy.constants.StateChannel`: solid, goal type, type of the
+    resource on the floor, robot index + 1, type carried by the robot on the cell,
+    heading of that robot."""
+    channels = np.zeros((N_STATE_CHANNELS, *state.solid.shape), dtype=np.int16)
+    channels[StateChannel.SOLID] = state.solid
+    channels[StateChannel.GOAL] = state.goal
+    channels[StateChannel.RESOURCE] = resource_cells(state)
     rows, cols = state.robot_pos[:, 0], state.robot_pos[:, 1]
-    channels[3, rows, cols] = np.arange(1, state.n_robots + 1)
-    channels[4, rows, cols] = state.carried_type()
-    channels[5, rows, cols] = state.robot_heading
+    channels[StateChannel.ROBOT, rows, cols] = np.arange(1, state.n_robots + 1)
+    channels[StateChannel.CARRIED, rows, cols] = state.carried_type()
+    channels[StateChannel.HEADING, rows, cols] = state.robot_heading
     return channels

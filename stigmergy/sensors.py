@@ -82,17 +82,21 @@ def laser(state: WorldState, laser_range: int) -> np.ndarray:
 def surface_under(state: WorldState) -> np.ndarray:
     """(n,) int64 Surface code of each robot's cell; a resource hides the goal."""
     rows, cols = state.robot_pos[:, 0], state.robot_pos[:, 1]
-    resource = state.floor[rows, cols]
+    resource = state.resource_at[rows, cols]
     lying = np.where(resource >= 0, state.resource_type[np.maximum(resource, 0)], 0)
     goal = state.goal[rows, cols].astype(np.int64)
     goal_surface = np.where(goal > 0, goal + (Surface.GOAL_A - 1), Surface.FLOOR)
     return np.where(lying > 0, lying, goal_surface).astype(np.int64)
 
 
-def colour(surface: np.ndarray, noise: float, rng: np.random.Generator) -> np.ndarray:
-    """(n, 2) float32 [green, blue] readings of the given surfaces."""
-    clean = COLOUR_SIGNATURES[surface]
-    noisy = clean + rng.normal(0.0, noise * COLOUR_FULL_SCALE, size=clean.shape)
+def colour_noise(noise: float, rng: np.random.Generator, n_robots: int) -> np.ndarray:
+    """(n, 2) float64 Gaussian noise of the colour sensors, ``noise`` of full scale."""
+    return rng.normal(0.0, noise * COLOUR_FULL_SCALE, size=(n_robots, 2))
+
+
+def colour(surface: np.ndarray, noise: np.ndarray) -> np.ndarray:
+    """(n, 2) float32 [green, blue] readings of the given surfaces plus ``noise`` (n, 2)."""
+    noisy = COLOUR_SIGNATURES[surface] + noise
     return noisy.clip(0.0, COLOUR_FULL_SCALE).astype(np.float32)
 
 
@@ -139,8 +143,20 @@ def thermal_sightlines() -> np.ndarray:
     return between
 
 
-def thermal(state: WorldState, noise: float, rng: np.random.Generator) -> np.ndarray:
-    """(n, 3, 3) float32 heat ahead; rows far to near, columns left to right."""
+def thermal_noise(noise: float, rng: np.random.Generator, n_robots: int) -> np.ndarray | None:
+    """(n, 9) float64 factors in ``1 ± noise`` of the thermal cells; None without noise."""
+    if not noise:
+        return None
+    return rng.uniform(1.0 - noise, 1.0 + noise, size=(n_robots, THERMAL_DEPTH * 3))
+
+
+def thermal(state: WorldState, noise: np.ndarray | None) -> np.ndarray:
+    """(n, 3, 3) float32 heat ahead; rows far to near, columns left to right.
+
+    Args:
+        state: The world.
+        noise: (n, 9) factors from :func:`thermal_noise`, or None.
+    """
     offsets = thermal_offsets()
     rows, cols = _gather_cells(state, offsets)
     heat = state.heat[rows, cols]
@@ -151,8 +167,8 @@ def thermal(state: WorldState, noise: float, rng: np.random.Generator) -> np.nda
         between[..., 0].clip(0, height - 1), between[..., 1].clip(0, width - 1)
     ].any(axis=2)
     heat = np.where(hidden, 0.0, heat)
-    if noise:
-        heat = heat * rng.uniform(1.0 - noise, 1.0 + noise, size=heat.shape)
+    if noise is not None:
+        heat = heat * noise
     return heat.reshape(-1, THERMAL_DEPTH, 3).astype(np.float32)
 
 

@@ -4,7 +4,8 @@ An action is one integer of ``Discrete(6 · n_deposit_levels)``: ``motion + 6 ·
 deposit_level`` (:func:`~stigmergy.constants.encode_action`), so that the first six
 ids are the bare motions. The environment also takes a ``(motion, deposit_level)``
 pair.
-An observation is a :class:`gymnasium.spaces.Dict` of the sensor readings below, or
+An observation is a :class:`gymnasium.spaces.Dict` of the sensor readings below (the
+entries of :data:`stigmergy.sensor_table.SENSORS`, which a test holds this table to), or
 (``observation_form="flat"``) the same values concatenated, in this order, into one
 float32 :class:`~gymnasium.spaces.Box`.
 
@@ -31,68 +32,33 @@ import numpy as np
 from gymnasium import spaces
 
 from stigmergy.config import ForagingConfig
-from stigmergy.constants import COLOUR_FULL_SCALE, N_HEADINGS, N_MOTIONS
-from stigmergy.sensors import THERMAL_DEPTH
+from stigmergy.constants import N_MOTIONS
+from stigmergy.sensor_table import OBSERVATION_KEYS, SENSORS, Sensor
 
-OBSERVATION_KEYS = (
-    "laser",
-    "colour",
-    "thermal",
-    "heading",
-    "carrying",
-    "blocked",
-    "stage",
-    "pheromone_own",
-    "pheromone_others",
-)
+__all__ = ["OBSERVATION_KEYS", "action_space", "flat_space", "flatten_batch", "observation_space"]
 
 
 def action_space(config: ForagingConfig) -> spaces.Discrete:
     return spaces.Discrete(N_MOTIONS * config.n_deposit_levels)
 
 
-def observation_space(config: ForagingConfig) -> spaces.Dict:
-    side = 2 * config.pheromone_radius + 1
-    # A field never holds more than all that its robot has laid and not lost:
-    # at most d per step, kept for 1/evaporation_rate steps on average.
-    laid = (config.n_deposit_levels - 1) * config.deposit_unit
-    kept_steps = config.max_cycles
-    if config.evaporation_rate > 0:
-        kept_steps = min(kept_steps, 1.0 / config.evaporation_rate)
-    max_own = max(1.01 * laid * kept_steps, 1.0)
-    max_heat = (config.n_type_a + config.n_type_b) * (1.0 + config.thermal_noise)
-
-    def integer(high: int) -> spaces.Box:
-        return spaces.Box(0, high, shape=(1,), dtype=np.int64)
-
-    def real(high: float, shape: tuple[int, ...]) -> spaces.Box:
-        return spaces.Box(0.0, high, shape=shape, dtype=np.float32)
-
-    return spaces.Dict(
-        {
-            "laser": integer(config.laser_range),
-            "colour": real(COLOUR_FULL_SCALE, (2,)),
-            "thermal": real(max_heat, (THERMAL_DEPTH, 3)),
-            "heading": integer(N_HEADINGS - 1),
-            "carrying": integer(2),
-            "blocked": integer(1),
-            "stage": integer(1),
-            "pheromone_own": real(max_own, (side, side)),
-            "pheromone_others": real(max_own * max(config.n_robots - 1, 1), (side, side)),
-        }
-    )
+def observation_space(config: ForagingConfig, table: tuple[Sensor, ...] = SENSORS) -> spaces.Dict:
+    """The Dict space of the sensors of ``table``, in table order."""
+    return spaces.Dict({sensor.name: sensor.space(config) for sensor in table})
 
 
-def flat_space(dict_space: spaces.Dict) -> spaces.Box:
-    """The float32 Box of a Dict space's values concatenated in OBSERVATION_KEYS order."""
-    low = np.concatenate([dict_space[k].low.ravel() for k in OBSERVATION_KEYS])
-    high = np.concatenate([dict_space[k].high.ravel() for k in OBSERVATION_KEYS])
+def flat_space(dict_space: spaces.Dict, keys: tuple[str, ...] = OBSERVATION_KEYS) -> spaces.Box:
+    """The float32 Box of a Dict space's values concatenated in the order of ``keys``
+    (a Dict space sorts its own keys)."""
+    low = np.concatenate([dict_space[k].low.ravel() for k in keys])
+    high = np.concatenate([dict_space[k].high.ravel() for k in keys])
     return spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
 
 
 def flatten_batch(batch: dict[str, np.ndarray]) -> np.ndarray:
-    """(n, D) float32 — per-robot arrays of a batch concatenated in OBSERVATION_KEYS order."""
-    n = len(batch["laser"])
-    return np.concatenate([batch[k].reshape(n, -1) for k in OBSERVATION_KEYS], axis=1).astype(
+    """(n, D) float32 — per-robot arrays of a batch concatenated in the batch's key order
+    (the observation's order)."""
+    n = len(next(iter(batch.values())))
+    return np.concatenate([value.reshape(n, -1) for value in batch.values()], axis=1).astype(
         np.float32
     )

@@ -13,12 +13,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: Counter columns of :attr:`WorldState.counters`, in order.
-COUNTERS = ("moves", "turns", "blocked_moves", "grabs", "drops", "deliveries_a", "deliveries_b")
-MOVES, TURNS, BLOCKED, GRABS, DROPS, DELIVERIES_A, DELIVERIES_B = range(len(COUNTERS))
+from stigmergy.constants import Item
+from stigmergy.counters import Counter
 
-#: Values of :attr:`WorldState.resource_status`.
-ON_FLOOR, CARRIED, DELIVERED = 0, 1, 2
+# The viewer's column names; every other module indexes by Counter directly.
+MOVES, TURNS, BLOCKED = Counter.MOVES, Counter.TURNS, Counter.BLOCKED_MOVES
 
 
 @dataclass(frozen=True)
@@ -54,8 +53,8 @@ class WorldState:
         solid: (H, W) bool — walls and obstacles (static).
         goal: (H, W) int8 — goal type per cell (static).
         resource_type: (N,) int8 — 1 A, 2 B.
-        resource_status: (N,) int8 — ON_FLOOR, CARRIED or DELIVERED.
-        floor: (H, W) int64 — index of the resource lying on a cell, -1 for none.
+        resource_status: (N,) int8 — a :class:`~stigmergy.constants.ResourceStatus`.
+        resource_at: (H, W) int64 — index of the resource lying on a cell, -1 for none.
         robot_pos: (n, 2) int64 — current cell of each robot.
         robot_heading: (n,) int64 — heading 0..7 (0 north, clockwise).
         robot_load: (n,) int64 — index of the carried resource, -1 for none.
@@ -63,7 +62,8 @@ class WorldState:
         heat: (H, W) float64 — heat field of the resources on the floor.
         pheromone: (n, H, W) float32 — one pheromone field per robot.
         blocked: (n,) bool — whether each robot's last forward move was blocked.
-        counters: (n, len(COUNTERS)) int64 — cumulative per-robot counters.
+        counters: (n, N_COUNTERS) int64 — cumulative per-robot counters, one column
+            per :class:`~stigmergy.counters.Counter`.
         step: steps taken in this episode.
     """
 
@@ -71,7 +71,7 @@ class WorldState:
     goal: np.ndarray
     resource_type: np.ndarray
     resource_status: np.ndarray
-    floor: np.ndarray
+    resource_at: np.ndarray
     robot_pos: np.ndarray
     robot_heading: np.ndarray
     robot_load: np.ndarray
@@ -81,6 +81,11 @@ class WorldState:
     blocked: np.ndarray
     counters: np.ndarray
     step: int = 0
+
+    @property
+    def floor(self) -> np.ndarray:
+        """The former name of :attr:`resource_at`, still read by some callers."""
+        return self.resource_at
 
     @property
     def n_robots(self) -> int:
@@ -93,4 +98,5 @@ class WorldState:
 
     def delivered(self, resource_type: int) -> int:
         """Resources of ``resource_type`` (1 A, 2 B) delivered so far, by all robots."""
-        return int(self.counters[:, DELIVERIES_A + resource_type - 1].sum())
+        column = Counter.DELIVERIES_A + resource_type - Item.TYPE_A
+        return int(self.counters[:, column].sum())

@@ -137,7 +137,7 @@ def test_dropping_off_the_goal_leaves_the_resource_and_restores_its_heat():
     obs, rewards, terminations, *_ = act(env, robot_0=D)
     assert rewards["robot_0"] == 0 and not terminations["robot_0"]
     assert obs["robot_0"]["carrying"][0] == 0
-    assert env.world.state.floor[1, 3] >= 0
+    assert env.world.state.resource_at[1, 3] >= 0
     # Lying again, one cell further east, it heats the floor as before.
     assert env.world.state.heat.sum() == pytest.approx(heat_before.sum(), rel=0.3)
     assert env.world.state.heat[1, 3] == pytest.approx(1.0)
@@ -158,7 +158,7 @@ def test_type_b_on_its_goal_is_not_delivered_before_all_of_a():
         assert tuple(env.world.state.robot_pos[0]) == (3, 1)  # on goal B
         obs, rewards, *_ = act(env, robot_0=D)
         assert rewards["robot_0"] == 0 and obs["robot_0"]["stage"][0] == 0
-        assert env.world.state.floor[3, 1] >= 0  # left lying on the goal
+        assert env.world.state.resource_at[3, 1] >= 0  # left lying on the goal
 
 
 def test_staged_collection_makes_b_a_target_after_all_of_a():

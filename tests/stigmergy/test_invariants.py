@@ -5,8 +5,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import stigmergy
+from stigmergy.constants import ResourceStatus
 from stigmergy.pheromone import step_reference
-from stigmergy.types import CARRIED, DELIVERED, ON_FLOOR
 
 
 @settings(max_examples=12, deadline=None)
@@ -53,9 +53,9 @@ def test_world_invariants_hold_under_random_play(
         state = env.world.state
         # Resources are conserved: on the floor + carried + delivered = total.
         status = state.resource_status
-        counts = [np.count_nonzero(status == s) for s in (ON_FLOOR, CARRIED, DELIVERED)]
+        counts = [np.count_nonzero(status == s) for s in ResourceStatus]
         assert sum(counts) == total
-        assert np.count_nonzero(state.floor >= 0) == counts[0]
+        assert np.count_nonzero(state.resource_at >= 0) == counts[0]
         assert np.count_nonzero(state.robot_load >= 0) == counts[1]
         # No robot inside a wall or obstacle, none sharing a cell.
         pos = state.robot_pos

@@ -82,7 +82,7 @@ def test_fast_engine_equals_reference_over_an_episode(
         assert out_f[1:] == out_r[1:]  # rewards, terminations, truncations, infos
         sf, sr = fast.world.state, reference.world.state
         for name in (
-            "floor",
+            "resource_at",
             "occupancy",
             "robot_pos",
             "robot_heading",
@@ -126,7 +126,7 @@ def test_pheromone_kernel_equals_scipy_reference(shape, in_place):
     total = np.zeros(shape[1:])
     kernels.deposit_and_diffuse(
         work, out, robot_pos, levels, np.float32(1.0), physics.keep, physics.share,
-        physics.floor, total,
+        physics.flush_below, total,
     )  # fmt: skip
     result = work if in_place else out
     np.testing.assert_allclose(total, result.sum(axis=0, dtype=np.float64), rtol=1e-12)
@@ -139,9 +139,9 @@ def test_pheromone_kernel_equals_scipy_reference(shape, in_place):
 
 
 def test_large_stacks_run_in_place_and_equal_the_reference(monkeypatch):
-    from stigmergy import world
+    from stigmergy import engines
 
-    monkeypatch.setattr(world, "DOUBLE_BUFFER_BYTES", 0)  # every stack counts as large
+    monkeypatch.setattr(engines, "DOUBLE_BUFFER_BYTES", 0)  # every stack counts as large
     fast, reference = twin_envs(
         2,
         n_robots=4,
@@ -153,7 +153,7 @@ def test_large_stacks_run_in_place_and_equal_the_reference(monkeypatch):
         diffusion_rate=0.3,
         evaporation_rate=0.02,
     )
-    assert fast.world._spare_pheromone.size == 0
+    assert fast.world.engine.spare_pheromone.size == 0
     stack = fast.world.state.pheromone
     rng = np.random.default_rng(2)
     for _ in range(100):
@@ -192,6 +192,6 @@ def test_heat_updated_stamp_by_stamp_equals_the_field_summed_afresh():
         fast.step({a: int(rng.choice([1, 2, 4, 5])) for a in fast.agents})
         state = fast.world.state
         changes += not np.array_equal(before, state.heat)
-        afresh = fast.world.heat_model.field(np.argwhere(state.floor >= 0))
+        afresh = fast.world.heat_model.field(np.argwhere(state.resource_at >= 0))
         np.testing.assert_array_equal(state.heat, afresh)  # exact, not approximately
     assert changes > 20

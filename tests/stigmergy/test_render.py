@@ -42,7 +42,7 @@ def test_ansi_draws_the_world_as_its_ascii_art():
 def test_ansi_marks_a_carrying_robot():
     s = state()
     s.robot_load[0] = 0  # robot_0 holds the type-A resource
-    s.floor[1, 3] = -1
+    s.resource_at[1, 3] = -1
     assert ansi(s).splitlines()[1] == "#R....#"
 
 

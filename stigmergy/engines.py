@@ -1,0 +1,181 @@
+"""The two engines that advance and observe a :class:`~stigmergy.world.World`.
+
+An engine is chosen by name (:data:`ENGINES`) and built once per world, holding
+its own buffers. Both compute the same thing: ``"reference"`` runs the numpy
+functions of :mod:`stigmergy.dynamics`, :mod:`stigmergy.pheromone` and the
+references of :mod:`stigmergy.sensor_table`, which define the world; ``"fast"``
+runs the compiled kernels of :mod:`stigmergy.kernels`, which tests hold equal to
+them. Both draw their random numbers at the same points, in the same order.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Protocol
+
+import numpy as np
+
+from stigmergy import kernels, sensors
+from stigmergy.constants import COLOUR_SIGNATURES
+from stigmergy.dynamics import StepEvents, apply_motions, targets_left, type_b_is_target
+from stigmergy.pheromone import deposit
+from stigmergy.sensor_table import SENSORS, Sensor, draw_noise
+
+if TYPE_CHECKING:
+    from stigmergy.world import World
+
+_NO_PRIORITY = np.empty(0, dtype=np.int64)
+#: The "no second stack" marker of :func:`stigmergy.kernels.deposit_and_diffuse`.
+IN_PLACE = np.zeros((0, 0, 0), dtype=np.float32)
+#: Pheromone stacks up to this size are double-buffered (32 MiB).
+DOUBLE_BUFFER_BYTES = 32 * 2**20
+_NO_NOISE = np.empty((0, 9), dtype=np.float64)
+_NO_KERNEL_NOISE = np.empty((0, 0), dtype=np.float64)
+
+
+class Engine(Protocol):
+    """How a world takes a step and reads its sensors."""
+
+    name: str
+
+    def step(self, world: World, motion: np.ndarray, deposit_level: np.ndarray) -> StepEvents:
+        """Advance ``world`` one step: motions, heat, deposits, pheromone physics."""
+        ...
+
+    def observe(self, world: World) -> dict[str, np.ndarray]:
+        """Every robot's readings of every sensor, one row per robot, in fresh arrays."""
+        ...
+
+
+class ReferenceEngine:
+    """The numpy definition of the world."""
+
+    name = "reference"
+
+    def __init__(self, world: World, table: tuple[Sensor, ...] = SENSORS) -> None:
+        self.table = table
+
+    def step(self, world: World, motion: np.ndarray, deposit_level: np.ndarray) -> StepEvents:
+        state, config = world.state, world.config
+        events = apply_motions(state, config, motion, world.streams.tie_break)
+        world.targets_left = targets_left(state, config)
+        if events.floor_changed:
+            world.refresh_heat()
+        amount = deposit_level * np.float32(config.deposit_unit)
+        deposit(state.pheromone, state.robot_pos, amount)
+        world.physics.step(state.pheromone)
+        return events
+
+    def observe(self, world: World) -> dict[str, np.ndarray]:
+        state, config = world.state, world.config
+        noise = draw_noise(self.table, config, world.streams.sensors, state.n_robots)
+        return {s.name: s.reference(state, config, noise.get(s.name)) for s in self.table}
+
+
+class FastEngine:
+    """The compiled kernels, with the buffers and lookup tables they need."""
+
+    name = "fast"
+
+    def __init__(self, world: World, table: tuple[Sensor, ...] = SENSORS) -> None:
+        config, state = world.config, world.state
+        self.table = table
+        self.arrays = kernels.WorldArrays(
+            state.solid, state.goal, state.resource_at, state.occupancy, state.resource_type,
+            state.resource_status, state.robot_pos, state.robot_heading, state.robot_load,
+            state.counters, state.blocked, state.heat,
+        )  # fmt: skip
+        n = state.n_robots
+        self.buffers = kernels.StepBuffers(
+            claim=np.full(state.solid.size, -1, dtype=np.int64),
+            floor_events=np.zeros(n, dtype=np.int64),
+            target=np.empty(n, dtype=np.int64),
+            heading=np.empty(n, dtype=np.int64),
+        )
+        # A second stack makes the physics step fastest; past DOUBLE_BUFFER_BYTES the
+        # step runs in place instead, so that large worlds keep one stack in memory.
+        self.spare_pheromone = (
+            np.zeros_like(state.pheromone)
+            if state.pheromone.nbytes <= DOUBLE_BUFFER_BYTES
+            else IN_PLACE
+        )
+        self.deposit_unit = np.float32(config.deposit_unit)
+        self.tables = kernels.SensorTables(
+            sensors.laser_offsets(config.laser_range),
+            sensors.thermal_offsets(),
+            sensors.thermal_sightlines(),
+            sensors.window_offsets(config.pheromone_radius),
+            COLOUR_SIGNATURES,
+        )
+        side = 2 * config.pheromone_radius + 1
+        # A large team reads others' pheromone from the sum of all fields, kept by the
+        # physics step, rather than from every field at every window cell: the sum adds
+        # one streamed add per cell and field, the gather n · k² scattered reads per
+        # field, several times dearer each.
+        summed = 8 * config.n_robots * side * side > state.solid.size
+        self.total = np.zeros(state.solid.shape if summed else (1, 1))
+        spaces = [(s, s.space(config)) for s in table]
+        self._outputs = [(s.name, (n, *space.shape), space.dtype) for s, space in spaces]
+        self._separate = [s for s in table if not s.fused]
+
+    def step(self, world: World, motion: np.ndarray, deposit_level: np.ndarray) -> StepEvents:
+        state, config, buffers = world.state, world.config, self.buffers
+        rewards = np.empty(state.n_robots, dtype=np.float32)
+        type_b = config.collect_type_b and type_b_is_target(state, config)
+        needs_priority, floor_changed, deliveries = kernels.step_robots(
+            self.arrays, motion, _NO_PRIORITY, type_b, rewards, buffers
+        )
+        if needs_priority:
+            # Drawn exactly when the reference draws it, so both engines agree.
+            priority = world.streams.tie_break.permutation(state.n_robots)
+            _, floor_changed, deliveries = kernels.step_robots(
+                self.arrays, motion, priority, type_b, rewards, buffers
+            )
+        state.step += 1
+        if floor_changed:
+            # Exact updates of the stamps that changed (see stigmergy.heat).
+            events = buffers.floor_events
+            for robot in np.flatnonzero(events):
+                world.heat_model.add(state.heat, state.robot_pos[robot], float(events[robot]))
+        world.targets_left -= deliveries
+        physics = world.physics
+        kernels.deposit_and_diffuse(
+            state.pheromone, self.spare_pheromone, state.robot_pos, deposit_level,
+            self.deposit_unit, physics.keep, physics.share, physics.flush_below, self.total,
+        )  # fmt: skip
+        if self.spare_pheromone is not IN_PLACE:
+            # Double buffering: the new fields were written into the spare stack.
+            state.pheromone, self.spare_pheromone = self.spare_pheromone, state.pheromone
+        return StepEvents(rewards=rewards, floor_changed=floor_changed, deliveries=deliveries)
+
+    def observe(self, world: World) -> dict[str, np.ndarray]:
+        state, config = world.state, world.config
+        n = state.n_robots
+        noise = draw_noise(self.table, config, world.streams.sensors, n)
+        readings = {name: np.empty(shape, dtype=dtype) for name, shape, dtype in self._outputs}
+        fused = kernels.SensorReadings(
+            *(readings[name].reshape(n, -1) for name in kernels.SensorReadings._fields)
+        )
+        kernels.read_sensors(
+            self.arrays, state.pheromone, self.total, self.tables, noise["colour"],
+            noise.get("thermal", _NO_NOISE), fused,
+        )  # fmt: skip
+        for sensor in self._separate:
+            if sensor.kernel is None:
+                readings[sensor.name] = sensor.reference(state, config, noise.get(sensor.name))
+            else:
+                out = readings[sensor.name].reshape(n, -1)
+                sensor.kernel(self.arrays, noise.get(sensor.name, _NO_KERNEL_NOISE), out)
+        return readings
+
+
+#: The engines by name.
+ENGINES: dict[str, type[FastEngine] | type[ReferenceEngine]] = {
+    FastEngine.name: FastEngine,
+    ReferenceEngine.name: ReferenceEngine,
+}
+
+
+def check_engine(engine: str) -> None:
+    """Raise a ValueError unless ``engine`` names one of :data:`ENGINES`."""
+    if engine not in ENGINES:
+        raise ValueError(f"engine={engine!r}: must be one of {tuple(ENGINES)}")

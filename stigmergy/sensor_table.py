@@ -1,0 +1,217 @@
+"""The sensors as one table: everything the world knows about an observation key.
+
+One :class:`Sensor` per key of the observation, in the order of the observation
+(and of its flat form). Each entry names its Gymnasium space (built from the
+config), its numpy reference, its noise draw and how the compiled engine reads
+it. The spaces (:mod:`stigmergy.spaces`), both engines of
+:class:`~stigmergy.world.World`, the documentation tables and the tests all read
+:data:`SENSORS`; a new sensor is one entry here, its reference in
+:mod:`stigmergy.sensors` and its kernel in :mod:`stigmergy.kernels`.
+
+The noise of every sensor is drawn by :func:`draw_noise` alone, in table order,
+for both engines, so that they consume the sensor stream identically.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from gymnasium import spaces
+
+from stigmergy import sensors
+from stigmergy.config import ForagingConfig
+from stigmergy.constants import COLOUR_FULL_SCALE, N_HEADINGS, Item
+from stigmergy.dynamics import type_b_is_target
+from stigmergy.types import WorldState
+
+#: ``reference(state, config, noise) -> (n, *shape)`` array of the space's dtype.
+Reference = Callable[[WorldState, ForagingConfig, "np.ndarray | None"], np.ndarray]
+#: ``noise(config, rng, n_robots) -> array or None`` — one sensor's draw for a step.
+NoiseDraw = Callable[[ForagingConfig, np.random.Generator, int], "np.ndarray | None"]
+
+
+@dataclass(frozen=True)
+class Sensor:
+    """One observation key.
+
+    Attributes:
+        name: The key in the observation dict.
+        shape: Its per-robot shape, for the documentation (e.g. ``"(k, k)"``).
+        meaning: What the reading is, for the documentation.
+        space: ``space(config)`` — its :class:`gymnasium.spaces.Box`, whose shape and
+            dtype are those of every robot's reading.
+        reference: ``reference(state, config, noise)`` — the numpy definition, one
+            row per robot, shape ``(n, *space.shape)``.
+        noise: ``noise(config, rng, n_robots)`` — this step's draw handed to both
+            engines (None: a noiseless sensor; a draw may also return None).
+        kernel: A compiled ``kernel(world, noise, out)`` of the fast engine: reads the
+            :class:`~stigmergy.kernels.WorldArrays` and writes ``out`` (n, size) in
+            place (``noise`` an empty array when none). None: the fast engine uses
+            ``reference`` — unless ``fused``.
+        fused: Read by :func:`stigmergy.kernels.read_sensors`, into the
+            :class:`~stigmergy.kernels.SensorReadings` field of the same name.
+    """
+
+    name: str
+    shape: str
+    meaning: str
+    space: Callable[[ForagingConfig], spaces.Box]
+    reference: Reference
+    noise: NoiseDraw | None = None
+    kernel: Callable | None = None
+    fused: bool = False
+
+
+def integer_box(high: int) -> spaces.Box:
+    """An int64 reading of shape (1,) in 0 … ``high``."""
+    return spaces.Box(0, high, shape=(1,), dtype=np.int64)
+
+
+def real_box(high: float, shape: tuple[int, ...]) -> spaces.Box:
+    """A float32 reading in 0 … ``high``."""
+    return spaces.Box(0.0, high, shape=shape, dtype=np.float32)
+
+
+def max_own_pheromone(config: ForagingConfig) -> float:
+    """Upper bound of one robot's own field.
+
+    A field never holds more than all that its robot has laid and not lost: at most
+    d per step, kept for 1/evaporation_rate steps on average.
+    """
+    laid = (config.n_deposit_levels - 1) * config.deposit_unit
+    kept_steps = config.max_cycles
+    if config.evaporation_rate > 0:
+        kept_steps = min(kept_steps, 1.0 / config.evaporation_rate)
+    return max(1.01 * laid * kept_steps, 1.0)
+
+
+def _window(config: ForagingConfig) -> tuple[int, int]:
+    side = 2 * config.pheromone_radius + 1
+    return side, side
+
+
+def _thermal_space(config: ForagingConfig) -> spaces.Box:
+    max_heat = (config.n_type_a + config.n_type_b) * (1.0 + config.thermal_noise)
+    return real_box(max_heat, (sensors.THERMAL_DEPTH, 3))
+
+
+def _others_space(config: ForagingConfig) -> spaces.Box:
+    return real_box(max_own_pheromone(config) * max(config.n_robots - 1, 1), _window(config))
+
+
+def _stage(state: WorldState, config: ForagingConfig, noise: None) -> np.ndarray:
+    return np.full((state.n_robots, 1), int(type_b_is_target(state, config)), dtype=np.int64)
+
+
+def _pheromone_own(state: WorldState, config: ForagingConfig, noise: None) -> np.ndarray:
+    return sensors.pheromone_window(state, config.pheromone_radius)[0]
+
+
+def _pheromone_others(state: WorldState, config: ForagingConfig, noise: None) -> np.ndarray:
+    return sensors.pheromone_window(state, config.pheromone_radius)[1]
+
+
+SENSORS: tuple[Sensor, ...] = (
+    Sensor(
+        "laser", "(1,)", "free cells ahead, 0 … laser_range",
+        space=lambda config: integer_box(config.laser_range),
+        reference=lambda state, config, noise: sensors.laser(state, config.laser_range)[:, None],
+        fused=True,
+    ),
+    Sensor(
+        "colour", "(2,)", "[green, blue] under the robot, 0 … 10",
+        space=lambda config: real_box(COLOUR_FULL_SCALE, (2,)),
+        reference=lambda state, config, noise: sensors.colour(sensors.surface_under(state), noise),
+        noise=lambda config, rng, n: sensors.colour_noise(config.colour_noise, rng, n),
+        fused=True,
+    ),
+    Sensor(
+        "thermal", "(3, 3)", "heat ahead; rows far → near, columns left → right",
+        space=_thermal_space,
+        reference=lambda state, config, noise: sensors.thermal(state, noise),
+        noise=lambda config, rng, n: sensors.thermal_noise(config.thermal_noise, rng, n),
+        fused=True,
+    ),
+    Sensor(
+        "heading", "(1,)", "compass, 0 = north … 7 = north-west (clockwise)",
+        space=lambda config: integer_box(N_HEADINGS - 1),
+        reference=lambda state, config, noise: state.robot_heading.copy()[:, None],
+        fused=True,
+    ),
+    Sensor(
+        "carrying", "(1,)", "0 nothing, 1 type A, 2 type B",
+        space=lambda config: integer_box(int(max(Item))),
+        reference=lambda state, config, noise: state.carried_type()[:, None],
+        fused=True,
+    ),
+    Sensor(
+        "blocked", "(1,)", "1 if this step's forward move was blocked",
+        space=lambda config: integer_box(1),
+        reference=lambda state, config, noise: state.blocked.astype(np.int64)[:, None],
+        fused=True,
+    ),
+    Sensor(
+        "stage", "(1,)", "1 once type B has become a target",
+        space=lambda config: integer_box(1),
+        reference=_stage,
+    ),
+    Sensor(
+        "pheromone_own", "(k, k)", "own field around the robot, row 0 ahead",
+        space=lambda config: real_box(max_own_pheromone(config), _window(config)),
+        reference=_pheromone_own,
+        fused=True,
+    ),
+    Sensor(
+        "pheromone_others", "(k, k)", "sum of the other robots' fields, same window",
+        space=_others_space,
+        reference=_pheromone_others,
+        fused=True,
+    ),
+)  # fmt: skip
+
+#: The observation's keys, in order.
+OBSERVATION_KEYS: tuple[str, ...] = tuple(sensor.name for sensor in SENSORS)
+
+
+def draw_noise(
+    table: tuple[Sensor, ...], config: ForagingConfig, rng: np.random.Generator, n_robots: int
+) -> dict[str, np.ndarray]:
+    """This step's noise of every noisy sensor, drawn in table order from ``rng``.
+
+    Both engines call this, so they draw the same numbers in the same order.
+    """
+    drawn = {}
+    for sensor in table:
+        if sensor.noise is not None:
+            value = sensor.noise(config, rng, n_robots)
+            if value is not None:
+                drawn[sensor.name] = value
+    return drawn
+
+
+def observation_table(table: tuple[Sensor, ...] = SENSORS) -> str:
+    """The reStructuredText table of the observation keys, as in :mod:`stigmergy.spaces`."""
+    config = ForagingConfig()
+    rows = [(f"``{s.name}``", str(s.space(config).dtype), s.shape, s.meaning) for s in table]
+    return _grid(("key", "dtype", "shape", "meaning"), rows, (24, 7, 8, 51), rst=True)
+
+
+def markdown_table(table: tuple[Sensor, ...] = SENSORS) -> str:
+    """The same table in Markdown, for the README."""
+    config = ForagingConfig()
+    rows = [(f"`{s.name}`", str(s.space(config).dtype), s.shape, s.meaning) for s in table]
+    return _grid(("key", "dtype", "shape", "meaning"), rows, None, rst=False)
+
+
+def _grid(header, rows, widths, *, rst: bool) -> str:
+    if not rst:
+        lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+        return "\n".join(lines + ["| " + " | ".join(row) + " |" for row in rows])
+    rule = "  ".join("=" * w for w in widths)
+
+    def line(cells):
+        return "  ".join(cell.ljust(w) for cell, w in zip(cells, widths, strict=True)).rstrip()
+
+    return "\n".join([rule, line(header), rule, *(line(row) for row in rows), rule])
