@@ -30,6 +30,7 @@ IN_PLACE = np.zeros((0, 0, 0), dtype=np.float32)
 DOUBLE_BUFFER_BYTES = 32 * 2**20
 _NO_NOISE = np.empty((0, 9), dtype=np.float64)
 _NO_KERNEL_NOISE = np.empty((0, 0), dtype=np.float64)
+_FUSED = kernels.SensorReadings._fields
 
 
 class Engine(Protocol):
@@ -116,19 +117,23 @@ class FastEngine:
         spaces = [(s, s.space(config)) for s in table]
         self._outputs = [(s.name, (n, *space.shape), space.dtype) for s, space in spaces]
         self._separate = [s for s in table if not s.fused]
+        self._noisy = tuple(s for s in table if s.noise is not None)
+        # Flattened once: the kernels take their named tuples as trailing arrays.
+        self._step_arrays = (*self.arrays, *self.buffers)
+        self._sensor_arrays = (*self.arrays, *self.tables)
 
     def step(self, world: World, motion: np.ndarray, deposit_level: np.ndarray) -> StepEvents:
         state, config, buffers = world.state, world.config, self.buffers
         rewards = np.empty(state.n_robots, dtype=np.float32)
         type_b = config.collect_type_b and type_b_is_target(state, config)
         needs_priority, floor_changed, deliveries = kernels.step_robots(
-            self.arrays, motion, _NO_PRIORITY, type_b, rewards, buffers
+            motion, _NO_PRIORITY, type_b, rewards, *self._step_arrays
         )
         if needs_priority:
             # Drawn exactly when the reference draws it, so both engines agree.
             priority = world.streams.tie_break.permutation(state.n_robots)
             _, floor_changed, deliveries = kernels.step_robots(
-                self.arrays, motion, priority, type_b, rewards, buffers
+                motion, priority, type_b, rewards, *self._step_arrays
             )
         state.step += 1
         if floor_changed:
@@ -150,14 +155,11 @@ class FastEngine:
     def observe(self, world: World) -> dict[str, np.ndarray]:
         state, config = world.state, world.config
         n = state.n_robots
-        noise = draw_noise(self.table, config, world.streams.sensors, n)
+        noise = draw_noise(self._noisy, config, world.streams.sensors, n)
         readings = {name: np.empty(shape, dtype=dtype) for name, shape, dtype in self._outputs}
-        fused = kernels.SensorReadings(
-            *(readings[name].reshape(n, -1) for name in kernels.SensorReadings._fields)
-        )
         kernels.read_sensors(
-            self.arrays, state.pheromone, self.total, self.tables, noise["colour"],
-            noise.get("thermal", _NO_NOISE), fused,
+            state.pheromone, self.total, noise["colour"], noise.get("thermal", _NO_NOISE),
+            *self._sensor_arrays, *[readings[name] for name in _FUSED],
         )  # fmt: skip
         for sensor in self._separate:
             if sensor.kernel is None:

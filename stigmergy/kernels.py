@@ -7,8 +7,12 @@ writing into arrays it is given. Tests run whole episodes on both engines and ho
 them equal. Random draws stay outside the kernels, in the same order as the
 reference, so both engines consume the episode's streams identically.
 
-The kernels take the world's arrays as one :class:`WorldArrays`, built once per
+The kernels work on the world's arrays as one :class:`WorldArrays`, built once per
 world from the same array objects as its :class:`~stigmergy.types.WorldState`.
+The two entry points :func:`step_robots` and :func:`read_sensors` take their named
+tuples flattened into trailing ``*arrays`` and rebuild them on entry: numba types
+plain array arguments in C, but a named tuple argument in Python, which costs
+several microseconds per call — more than a one-robot step's motions.
 """
 
 from __future__ import annotations
@@ -70,40 +74,46 @@ class SensorTables(NamedTuple):
 
 
 class SensorReadings(NamedTuple):
-    """Outputs of :func:`read_sensors`, one row per robot, written in place."""
+    """Outputs of :func:`read_sensors`, one row per robot, written in place; shaped
+    as the observation's values (C-contiguous)."""
 
     laser: np.ndarray  # (n, 1) int64
     colour: np.ndarray  # (n, 2) float32
-    thermal: np.ndarray  # (n, 9) float32
+    thermal: np.ndarray  # (n, 3, 3) float32
     heading: np.ndarray  # (n, 1) int64
     carrying: np.ndarray  # (n, 1) int64
     blocked: np.ndarray  # (n, 1) int64
-    pheromone_own: np.ndarray  # (n, k²) float32
-    pheromone_others: np.ndarray  # (n, k²) float32
+    pheromone_own: np.ndarray  # (n, k, k) float32
+    pheromone_others: np.ndarray  # (n, k, k) float32
+
+
+_N_WORLD = len(WorldArrays._fields)
+_TABLES_END = _N_WORLD + len(SensorTables._fields)
 
 
 # -- motion ------------------------------------------------------------------------
 
 
 @njit(cache=True, nogil=True)
-def step_robots(world, motion, priority, type_b_target, rewards, buffers):
+def step_robots(motion, priority, type_b_target, rewards, *arrays):
     """Turn, move, grab and drop for every robot; see :mod:`stigmergy.dynamics`.
 
     Args:
-        world: The :class:`WorldArrays`, changed in place.
         motion: (n,) int64 motions.
         priority: (n,) int64 tie-break ranks, or an empty array when none was
             drawn; if two robots aim at one cell and ``priority`` is empty, the
             kernel changes nothing and asks for one.
         type_b_target: Whether type B counts as a target.
         rewards: (n,) float32 output, +1 per delivery.
-        buffers: The :class:`StepBuffers`.
+        *arrays: The fields of a :class:`WorldArrays` (changed in place), then those
+            of the :class:`StepBuffers`.
 
     Returns:
         ``(needs_priority, floor_changed, deliveries)``: whether the call must be
         repeated with a priority (nothing changed), whether a resource left or
         reached the floor, and the number of targets delivered.
     """
+    world, buffers = WorldArrays(*arrays[:_N_WORLD]), StepBuffers(*arrays[_N_WORLD:])
     conflict = _aim(world, motion, buffers)
     if conflict and priority.shape[0] == 0:
         _release_claims(buffers)
@@ -322,19 +332,21 @@ def _diffuse_in_place(fields, keep, share, flush_below):
 
 
 @njit(cache=True, nogil=True)
-def read_sensors(world, fields, total, tables, colour_noise, thermal_noise, out):
+def read_sensors(fields, total, colour_noise, thermal_noise, *arrays):
     """The sensors of :mod:`stigmergy.sensors` that :data:`SensorReadings` holds, for
     every robot.
 
     Args:
-        world: The :class:`WorldArrays`.
         fields: (n, H, W) float32 pheromone stack.
         total: (H, W) float64 sum of all fields, or a (1, 1) array to sum per window.
-        tables: The :class:`SensorTables`.
         colour_noise: (n, 2) added to the colour readings (drawn by the caller).
         thermal_noise: (n, 9) factors of the heat, or an empty array: no noise.
-        out: The :class:`SensorReadings`, written in place.
+        *arrays: The fields of a :class:`WorldArrays`, of the :class:`SensorTables`
+            and of the :class:`SensorReadings` (written in place), in this order.
     """
+    world = WorldArrays(*arrays[:_N_WORLD])
+    tables = SensorTables(*arrays[_N_WORLD:_TABLES_END])
+    out = SensorReadings(*arrays[_TABLES_END:])
     height, width = world.solid.shape
     # A large team reads the sum of all fields (from the physics step) minus its own.
     use_total = total.shape[0] == height and total.shape[1] == width
@@ -346,10 +358,10 @@ def read_sensors(world, fields, total, tables, colour_noise, thermal_noise, out)
         out.blocked[i, 0] = 1 if world.blocked[i] else 0
         out.laser[i, 0] = _laser(world, i, tables.laser[h])
         _colour(world, i, tables.colour_signatures, colour_noise[i], out.colour[i])
-        _thermal(
-            world, i, tables.thermal[h], tables.thermal_sight[h], thermal_noise, out.thermal[i]
-        )
-        _pheromone(world, fields, total, use_total, i, tables.window[h], out)
+        thermal = out.thermal[i].reshape(-1)
+        _thermal(world, i, tables.thermal[h], tables.thermal_sight[h], thermal_noise, thermal)
+        own, others = out.pheromone_own[i].reshape(-1), out.pheromone_others[i].reshape(-1)
+        _pheromone(world, fields, total, use_total, i, tables.window[h], own, others)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -406,7 +418,7 @@ def _thermal(world, i, offsets, sightlines, noise, out):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _pheromone(world, fields, total, use_total, i, offsets, out):
+def _pheromone(world, fields, total, use_total, i, offsets, own_out, others_out):
     """Own field and the sum of the others in robot ``i``'s window."""
     for cell in range(offsets.shape[0]):
         r, c = _clipped(world, i, offsets[cell])
@@ -418,5 +430,5 @@ def _pheromone(world, fields, total, use_total, i, offsets, out):
             for f in range(fields.shape[0]):
                 if f != i:
                     others += fields[f, r, c]
-        out.pheromone_own[i, cell] = own
-        out.pheromone_others[i, cell] = others
+        own_out[cell] = own
+        others_out[cell] = others
