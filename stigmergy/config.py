@@ -149,13 +149,30 @@ class ForagingConfig:
                 f"and resources ({free - resources})"
             )
         if self.layout == "clustered":
-            patch = self.n_clusters * (2 * self.cluster_radius + 1) ** 2
-            if self.n_type_a > patch // 2:
-                raise ValueError(
-                    f"n_type_a={self.n_type_a}: {self.n_clusters} patches of radius "
-                    f"{self.cluster_radius} hold {patch} cells; at most half of them "
-                    f"({patch // 2}) may carry resources — raise n_clusters or cluster_radius"
-                )
+            self._check_clusters_fit(free)
+
+    def _check_clusters_fit(self, free: int) -> None:
+        """The clustered layout keeps at most half of its patches' cells for type A."""
+        arena = f"a {self.width}×{self.height} arena"
+        if self.n_clusters > free:
+            raise ValueError(
+                f"n_clusters={self.n_clusters}: more patch centres than the free non-goal "
+                f"cells of {arena} ({free}); lower n_clusters"
+            )
+        if 2 * self.n_type_a > free:
+            raise ValueError(
+                f"n_type_a={self.n_type_a}: the clustered layout fills at most half of the "
+                f"cells around its patches, and {arena} with {self.n_obstacles} obstacles "
+                f"and two goals of {self.goal_length} cells has {free} free cells "
+                f"({2 * self.n_type_a} needed); lower n_type_a or use layout='uniform'"
+            )
+        patch = self.n_clusters * (2 * self.cluster_radius + 1) ** 2
+        if self.n_type_a > patch // 2:
+            raise ValueError(
+                f"n_type_a={self.n_type_a}: {self.n_clusters} patches of radius "
+                f"{self.cluster_radius} hold {patch} cells; at most half of them "
+                f"({patch // 2}) may carry resources — raise n_clusters or cluster_radius"
+            )
 
     @property
     def n_targets(self) -> int:

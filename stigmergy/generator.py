@@ -16,6 +16,9 @@ from stigmergy.constants import CARDINAL_HEADINGS, Item
 from stigmergy.types import WorldLayout
 
 _FOUR_CONNECTED = ndimage.generate_binary_structure(2, 1)
+#: Random obstacle draws before the lattice fallback, which bounds the time a dense
+#: world takes (well under a second); sparse worlds place theirs within far fewer.
+_MAX_OBSTACLE_TRIES = 20_000
 
 
 def generate_layout(config: ForagingConfig, rng: np.random.Generator) -> WorldLayout:
@@ -72,9 +75,13 @@ def _obstacle_corners(config: ForagingConfig, rng: np.random.Generator) -> list[
     # Arena cells are 1..height; an obstacle keeps a free cell to the wall.
     rows = np.arange(2, config.height - size + 1)
     cols = np.arange(2, config.width - size + 1)
+    tries = 0
     for _attempt in range(20):
         corners: list[tuple[int, int]] = []
         for _ in range(200 * n):
+            tries += 1
+            if tries > _MAX_OBSTACLE_TRIES:
+                break
             top, left = int(rng.choice(rows)), int(rng.choice(cols))
             # A gap of at least one cell in the Chebyshev sense between squares.
             if all(abs(top - t) > size or abs(left - c) > size for t, c in corners):
@@ -139,10 +146,12 @@ def _clustered_cells(
     config: ForagingConfig, free: np.ndarray, rng: np.random.Generator
 ) -> np.ndarray:
     """Type-A cells inside ``n_clusters`` square patches around random centres."""
-    radius = config.cluster_radius
     free_cells = np.flatnonzero(free)
     rows, cols = np.indices(free.shape)
-    while True:
+    # Patches cut by walls and obstacles are widened until they fit; once a patch
+    # spans the grid every free cell is a candidate, and the config has checked that
+    # there are at least twice as many as resources — so the loop always returns.
+    for radius in range(config.cluster_radius, max(free.shape) + 1):
         for _ in range(50):
             centres = _cells_to_pos(
                 rng.choice(free_cells, size=config.n_clusters, replace=False), free.shape
@@ -153,7 +162,11 @@ def _clustered_cells(
             candidates = np.flatnonzero(near & free)
             if len(candidates) >= 2 * config.n_type_a:
                 return rng.choice(candidates, size=config.n_type_a, replace=False)
-        radius += 1  # patches cut by walls and obstacles: widen them until they fit
+    raise ValueError(
+        f"clustered layout: cannot place n_type_a={config.n_type_a} resources on the "
+        f"{len(free_cells)} free cells of a {config.width}×{config.height} arena; "
+        "lower n_type_a or use layout='uniform'"
+    )
 
 
 def _cells_to_pos(cells: np.ndarray, shape: tuple[int, int]) -> np.ndarray:

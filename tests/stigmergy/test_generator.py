@@ -1,8 +1,12 @@
+import signal
+import time
+
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
+import stigmergy
 from stigmergy import ForagingConfig
 from stigmergy.constants import CARDINAL_HEADINGS
 from stigmergy.generator import generate_layout, is_connected
@@ -105,3 +109,67 @@ def test_dense_obstacles_fall_back_to_the_lattice():
 @pytest.mark.parametrize("seed", range(5))
 def test_one_robot_starts_on_a_cardinal_heading(seed):
     assert layout(seed).robot_heading[0] in CARDINAL_HEADINGS
+
+
+def test_a_clustered_world_too_small_for_its_resources_fails_at_once_naming_them():
+    started = time.perf_counter()
+    with pytest.raises(ValueError) as error:
+        ForagingConfig(
+            width=4, height=4, n_obstacles=0, n_type_a=8, n_type_b=0, goal_length=1,
+            layout="clustered",
+        )  # fmt: skip
+    assert time.perf_counter() - started < 0.5
+    message = str(error.value)
+    for part in ("n_type_a=8", "4×4", "14 free cells", "16 needed", "layout='uniform'"):
+        assert part in message
+
+
+class _Timeout(Exception):
+    pass
+
+
+def _on_alarm(signum, frame):
+    raise _Timeout
+
+
+#: Small worlds of every shape validation may accept, dense ones included.
+small_configs = st.fixed_dictionaries(
+    {
+        "n_robots": st.integers(1, 6),
+        "width": st.integers(2, 9),
+        "height": st.integers(2, 9),
+        "n_obstacles": st.integers(0, 6),
+        "obstacle_size": st.integers(1, 3),
+        "n_type_a": st.integers(1, 20),
+        "n_type_b": st.integers(0, 6),
+        "goal_length": st.integers(1, 9),
+        "layout": st.sampled_from(["uniform", "clustered"]),
+        "n_clusters": st.integers(1, 8),
+        "cluster_radius": st.integers(0, 3),
+    }
+)
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
+@given(params=small_configs, seed=st.integers(0, 2**32 - 1))
+def test_every_accepted_config_generates_or_fails_clearly_within_a_bound(params, seed):
+    try:
+        config = ForagingConfig(**params)
+    except ValueError:
+        assume(False)
+    previous = signal.signal(signal.SIGALRM, _on_alarm)
+    signal.setitimer(signal.ITIMER_REAL, 2.0)
+    try:
+        env = stigmergy.parallel_env(config=config)
+        env.reset(seed=seed)
+    except ValueError as error:
+        assert str(error)  # a message for the user, not a bare error
+    except _Timeout:
+        pytest.fail(f"reset of {params} with seed {seed} took over 2 s")
+    else:
+        layout = env.world.layout
+        assert len(layout.resource_pos) == config.n_type_a + config.n_type_b
+        assert len(layout.robot_pos) == config.n_robots
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
+        signal.signal(signal.SIGALRM, previous)
