@@ -8,8 +8,10 @@ from hypothesis import strategies as st
 import stigmergy
 from stigmergy import kernels
 from stigmergy.pheromone import PheromonePhysics, step_reference
+from stigmergy.sensor_table import SENSORS
 
-FLOATS = ("colour", "thermal", "pheromone_own", "pheromone_others")
+#: Keys compared to float tolerance: the sensors whose space is real-valued.
+FLOATS = tuple(s.name for s in SENSORS if s.space(stigmergy.ForagingConfig()).dtype.kind == "f")
 
 
 #: A 10×10 arena without obstacles, room for a crowd.
