@@ -347,40 +347,42 @@ def read_sensors(fields, total, colour_noise, thermal_noise, *arrays):
     world = WorldArrays(*arrays[:_N_WORLD])
     tables = SensorTables(*arrays[_N_WORLD:_TABLES_END])
     out = SensorReadings(*arrays[_TABLES_END:])
+    n = world.robot_pos.shape[0]
     height, width = world.solid.shape
     # A large team reads the sum of all fields (from the physics step) minus its own.
     use_total = total.shape[0] == height and total.shape[1] == width
-    for i in range(world.robot_pos.shape[0]):
+    # Flat views made once per call: a view per robot or cell costs reference counting.
+    thermal = out.thermal.reshape(n, -1)
+    own, others = out.pheromone_own.reshape(n, -1), out.pheromone_others.reshape(n, -1)
+    for i in range(n):
         h = world.robot_heading[i]
         out.heading[i, 0] = h
         load = world.robot_load[i]
         out.carrying[i, 0] = world.resource_type[load] if load >= 0 else 0
         out.blocked[i, 0] = 1 if world.blocked[i] else 0
-        out.laser[i, 0] = _laser(world, i, tables.laser[h])
-        _colour(world, i, tables.colour_signatures, colour_noise[i], out.colour[i])
-        thermal = out.thermal[i].reshape(-1)
-        _thermal(world, i, tables.thermal[h], tables.thermal_sight[h], thermal_noise, thermal)
-        own, others = out.pheromone_own[i].reshape(-1), out.pheromone_others[i].reshape(-1)
-        _pheromone(world, fields, total, use_total, i, tables.window[h], own, others)
+        out.laser[i, 0] = _laser(world, i, h, tables.laser)
+        _colour(world, i, tables.colour_signatures, colour_noise, out.colour)
+        _thermal(world, i, h, tables.thermal, tables.thermal_sight, thermal_noise, thermal)
+        _pheromone(world, fields, total, use_total, i, h, tables.window, own, others)
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _clipped(world, i, offset):
-    """The cell at ``offset`` from robot ``i``, clipped to the grid (border is solid)."""
+def _clipped(world, i, d_row, d_col):
+    """The cell at (d_row, d_col) from robot ``i``, clipped to the grid (border is solid)."""
     height, width = world.solid.shape
-    r = min(max(world.robot_pos[i, 0] + offset[0], 0), height - 1)
-    c = min(max(world.robot_pos[i, 1] + offset[1], 0), width - 1)
+    r = min(max(world.robot_pos[i, 0] + d_row, 0), height - 1)
+    c = min(max(world.robot_pos[i, 1] + d_col, 0), width - 1)
     return r, c
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _laser(world, i, offsets):
+def _laser(world, i, h, offsets):
     """Free cells ahead before the first solid cell or robot."""
-    for d in range(offsets.shape[0]):
-        r, c = _clipped(world, i, offsets[d])
+    for d in range(offsets.shape[1]):
+        r, c = _clipped(world, i, offsets[h, d, 0], offsets[h, d, 1])
         if world.solid[r, c] or world.occupancy[r, c] >= 0:
             return d
-    return offsets.shape[0]
+    return offsets.shape[1]
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -396,32 +398,32 @@ def _colour(world, i, signatures, noise, out):
         surface = _FLOOR
     full_scale = signatures.max()
     for channel in range(2):
-        value = signatures[surface, channel] + noise[channel]
-        out[channel] = min(max(value, 0.0), full_scale)
+        value = signatures[surface, channel] + noise[i, channel]
+        out[i, channel] = min(max(value, 0.0), full_scale)
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _thermal(world, i, offsets, sightlines, noise, out):
+def _thermal(world, i, h, offsets, sightlines, noise, out):
     """Heat of the cells ahead that robot ``i`` can see, times its noise if any."""
     noisy = noise.shape[0] > 0
-    for cell in range(offsets.shape[0]):
+    for cell in range(offsets.shape[1]):
         hidden = False
-        for s in range(sightlines.shape[1]):
-            r, c = _clipped(world, i, sightlines[cell, s])
+        for s in range(sightlines.shape[2]):
+            r, c = _clipped(world, i, sightlines[h, cell, s, 0], sightlines[h, cell, s, 1])
             if world.solid[r, c]:
                 hidden = True
                 break
-        r, c = _clipped(world, i, offsets[cell])
+        r, c = _clipped(world, i, offsets[h, cell, 0], offsets[h, cell, 1])
         value = 0.0 if hidden else world.heat[r, c]
         # Multiplied in float64 before the float32 store, as the reference does.
-        out[cell] = value * noise[i, cell] if noisy else value
+        out[i, cell] = value * noise[i, cell] if noisy else value
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _pheromone(world, fields, total, use_total, i, offsets, own_out, others_out):
+def _pheromone(world, fields, total, use_total, i, h, offsets, own_out, others_out):
     """Own field and the sum of the others in robot ``i``'s window."""
-    for cell in range(offsets.shape[0]):
-        r, c = _clipped(world, i, offsets[cell])
+    for cell in range(offsets.shape[1]):
+        r, c = _clipped(world, i, offsets[h, cell, 0], offsets[h, cell, 1])
         own = fields[i, r, c]
         if use_total:
             others = max(total[r, c] - own, 0.0)
@@ -430,5 +432,5 @@ def _pheromone(world, fields, total, use_total, i, offsets, own_out, others_out)
             for f in range(fields.shape[0]):
                 if f != i:
                     others += fields[f, r, c]
-        own_out[cell] = own
-        others_out[cell] = others
+        own_out[i, cell] = own
+        others_out[i, cell] = others
