@@ -141,8 +141,6 @@ def write_snapshot(
     Raises:
         RuntimeError: if the re-run does not reproduce the stored record.
     """
-    from experiments import recording
-
     label = label or snapshot_label(results)
     if label is None:
         return []
@@ -156,9 +154,45 @@ def write_snapshot(
         title = f"{label}, seed {record.seed}: {ending} at step {record.steps}"
         figures = folder / "figures"
         written = [plots.pheromone_snapshot(env, figures / "pheromone_snapshot.png", title)]
-        return written + recording.report_media(env, record, figures, gif=gif)
+        return written + report_media(env, record, figures, gif=gif)
     finally:
         env.close()
+
+
+def report_media(env: Any, record: Any, folder: Path, *, gif: bool = False) -> list[Path]:
+    """The viewer's pictures for a report of ``record``'s episode, written into ``folder``.
+
+    A still of ``env`` (the env :func:`experiments.episode.simulate` left at the end of
+    the episode) with every robot's pheromone, ``last_frame.png``; with ``gif``, also a
+    film of the whole episode, ``episode.gif``, of at most about 150 frames. Without
+    pygame there are no pictures to draw: a warning says so and the list is empty.
+
+    Args:
+        env: The episode's env in its final state.
+        record: Its :class:`~experiments.episode.EpisodeRecord` (config, team, seed, steps).
+        folder: Where the pictures go (a report's ``figures/``).
+        gif: Also film the episode (re-running it).
+    """
+    import warnings
+
+    from gymnasium.error import DependencyNotInstalled
+
+    from experiments.session import record_episode
+    from stigmergy.ui.recording import save_still
+
+    try:
+        written = [save_still(env, Path(folder) / "last_frame.png")]
+        if gif:
+            every = max(1, -(-record.steps // 150))
+            film = record_episode(
+                record.config, record.team, record.seed, Path(folder) / "episode.gif",
+                every=every, max_frames=200, overlay="all",
+            )  # fmt: skip
+            written.append(film.path)
+    except DependencyNotInstalled as error:
+        warnings.warn(f"no viewer pictures in the report: {error}", stacklevel=2)
+        return []
+    return written
 
 
 def write_report(

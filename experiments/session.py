@@ -16,10 +16,12 @@ actually took, so that it can keep track.
 from __future__ import annotations
 
 from collections import deque
+from pathlib import Path
 from typing import Any
 
 from experiments.episode import make_policies, resolve_world
 from experiments.team import canonical_team
+from stigmergy.ui.recording import Recording, record
 
 #: Status labels of manual actions, by motion id.
 MANUAL_LABELS = ("wait", "forward", "turn left", "turn right", "grab", "drop")
@@ -135,3 +137,13 @@ class Session:
     def _check(self, robot_id: str) -> None:
         if robot_id not in self.env.possible_agents:
             raise KeyError(f"unknown robot {robot_id!r}")
+
+
+def record_episode(world: Any, team: Any, seed: int, path: Path, **options: Any) -> Recording:
+    """Film the episode of ``world``, ``team`` and ``seed`` (the one ``stigmergy run``
+    records) from its start; ``options`` as for :func:`stigmergy.ui.recording.record`."""
+    session = Session(world, team, seed, render_mode="rgb_array")
+    try:
+        return record(session, path, **options)
+    finally:
+        session.close()

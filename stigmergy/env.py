@@ -54,7 +54,7 @@ from stigmergy.types import COUNTERS, WorldLayout
 from stigmergy.world import Streams, World, check_engine
 
 if TYPE_CHECKING:
-    from stigmergy.viewer import Viewer
+    from stigmergy.ui.viewer import Viewer
 
 OBSERVATION_FORMS = ("dict", "flat")
 
@@ -244,7 +244,7 @@ class ForagingParallelEnv(ParallelEnv):
         built on first use (needs pygame). Its ``selected`` and ``overlay`` pick the
         robot and the pheromone shown."""
         if self._viewer is None:
-            from stigmergy.viewer import Viewer
+            from stigmergy.ui.viewer import Viewer
 
             self._viewer = Viewer(
                 self.config, window=self.render_mode == "human", fps=self.metadata["render_fps"]

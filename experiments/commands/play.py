@@ -9,17 +9,13 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
 from experiments.commands.common import add_episode_options, world_params
-from experiments.controls import DEFAULT_SPEED, KEYS, Controls, keys_help
-from experiments.recording import DEFAULT_MAX_FRAMES, record
 from experiments.session import Session
-
-#: Frames per second of the window; the world steps at its own speed (see the keys).
-WINDOW_FPS = 60
+from stigmergy.ui.controls import DEFAULT_SPEED, KEYS, keys_help, watch
+from stigmergy.ui.recording import DEFAULT_MAX_FRAMES, record
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -93,7 +89,10 @@ def play(args: argparse.Namespace) -> int:
         return film(args, world, team)
     session = Session(world, team, args.seed, render_mode="human")
     try:
-        watch(session, args)
+        watch(
+            session, speed=args.speed, paused=args.paused, overlay=args.overlay,
+            selected=args.select,
+        )  # fmt: skip
     except KeyboardInterrupt:
         return 130
     finally:
@@ -123,28 +122,3 @@ def film(args: argparse.Namespace, world: dict[str, Any], team: Any) -> int:
         f" at {args.fps:g} fps; stopped at {ending}"
     )
     return 0
-
-
-def watch(session: Session, args: argparse.Namespace) -> None:
-    """The window's loop: read keys and clicks, step the world at its speed, draw."""
-    from stigmergy.viewer import import_pygame
-
-    pygame = import_pygame()
-    viewer = session.env.viewer
-    viewer.fps = WINDOW_FPS
-    viewer.title = f"stigmergy play — seed {session.seed}"
-    viewer.set_keys(KEYS)
-    controls = Controls(
-        session, viewer, speed=args.speed, paused=args.paused, overlay=args.overlay,
-        selected=args.select,
-    )  # fmt: skip
-    last = time.perf_counter()
-    while not controls.quit:
-        session.env.render()  # draws, then pumps events; read them below
-        for event in pygame.event.get():
-            controls.handle_event(event)
-        now = time.perf_counter()
-        controls.advance(now - last)
-        last = now
-        controls.sync_viewer()
-    print(f"left at step {session.steps}: {controls.status()}", file=sys.stderr)

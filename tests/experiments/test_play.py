@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
 import pytest
 
@@ -12,12 +10,12 @@ pygame = pytest.importorskip("pygame")
 from experiment_helpers import SMALL_WORLD, WANDER  # noqa: E402
 
 from experiments.cli import main  # noqa: E402
-from experiments.commands.play import watch  # noqa: E402
-from experiments.controls import KEYS, SPEEDS, Controls, keys_help  # noqa: E402
 from experiments.episode import simulate  # noqa: E402
-from experiments.recording import record, record_episode, save_still  # noqa: E402
-from experiments.session import Session  # noqa: E402
+from experiments.report import report_media  # noqa: E402
+from experiments.session import Session, record_episode  # noqa: E402
 from stigmergy.fixtures import world_from_ascii  # noqa: E402
+from stigmergy.ui.controls import KEYS, SPEEDS, Controls, keys_help, watch  # noqa: E402
+from stigmergy.ui.recording import record, save_still  # noqa: E402
 
 # robot_0 faces east at (1, 2), a type-A resource just ahead; robot_1 faces south.
 ART = """
@@ -181,13 +179,12 @@ def test_every_key_is_listed_in_help(capsys):
 
 def test_the_window_loop_reads_real_key_events():
     s = session(render_mode="human")
-    args = argparse.Namespace(speed=10, paused=True, overlay="all", select=0)
     pygame.display.init()
     pygame.display.set_mode((10, 10))
     for name in ("up", "g", "q"):
         pygame.event.post(key(name))
     try:
-        watch(s, args)
+        watch(s, speed=10, paused=True, overlay="all", selected=0)
         assert robot(s) == ((1, 3), 2, 1) and s.steps == 2
         assert s.env.viewer.overlay == "all"
         assert pygame.display.get_surface().get_size() == s.env.viewer.size  # keys panel
@@ -275,8 +272,6 @@ def test_still_of_the_last_frame_shows_the_pheromone(tmp_path):
 def test_report_media_are_a_still_and_a_film_of_the_whole_episode(tmp_path):
     from PIL import Image
 
-    from experiments.recording import report_media
-
     record_, env = simulate(dict(SMALL_WORLD, max_cycles=40), WANDER, 2)
     written = report_media(env, record_, tmp_path, gif=True)
     env.close()
@@ -287,8 +282,6 @@ def test_report_media_are_a_still_and_a_film_of_the_whole_episode(tmp_path):
 
 def test_report_media_without_pygame_warn_and_draw_nothing(tmp_path, monkeypatch):
     import sys
-
-    from experiments.recording import report_media
 
     record_, env = simulate(dict(SMALL_WORLD, max_cycles=5), WANDER, 2)
     monkeypatch.setitem(sys.modules, "pygame", None)

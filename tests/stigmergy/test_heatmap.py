@@ -6,8 +6,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from stigmergy import heatmap
-from stigmergy.viewer import LEGEND
+from stigmergy.ui import heatmap
+from stigmergy.ui.viewer import LEGEND
 
 LOW, HIGH = 1e-4, 30.0
 

@@ -23,7 +23,7 @@ from stigmergy.render import (  # noqa: E402
     TYPE_B_RGB,
     robot_rgb,
 )
-from stigmergy.viewer import LEGEND, Viewer  # noqa: E402
+from stigmergy.ui.viewer import LEGEND, Viewer  # noqa: E402
 
 # robot_0 faces east at (1, 2) next to a type-A resource; robot_1 faces south at (3, 7).
 ART = """

@@ -2,7 +2,8 @@
 
 :data:`KEYS` is the one table of bindings; the window's keys panel and ``--help``
 are printed from it. :class:`Controls` applies a key (by its pygame name) to a
-:class:`~experiments.session.Session` and its viewer. Manual control is the paper's
+:class:`~stigmergy.ui.session.PlaySession` and its viewer; :func:`watch` is the
+window's loop. Manual control is the paper's
 manual control window: a motion key takes the selected robot over at once (its
 policy pauses), ``m`` hands it back. While the run is paused, a motion key also
 advances the world by one step, so a robot can be driven step by step while the
@@ -11,11 +12,13 @@ others follow their policies.
 
 from __future__ import annotations
 
+import sys
 import time
 from typing import Any
 
-from experiments.session import Session
 from stigmergy.constants import Motion
+from stigmergy.ui.session import PlaySession
+from stigmergy.ui.viewer import import_pygame
 
 #: (keys, what they do): keys are pygame key names, several separated by " / ".
 KEYS: tuple[tuple[str, str], ...] = (
@@ -48,6 +51,8 @@ _MOTION_KEYS = {
     "d": Motion.DROP,
 }
 _OVERLAYS = ("off", "own", "all")
+#: Frames per second of the window; the world steps at its own speed (see the keys).
+WINDOW_FPS = 60
 
 
 def keys_help() -> str:
@@ -72,7 +77,7 @@ class Controls:
     """
 
     def __init__(
-        self, session: Session, viewer: Any = None, *, speed: float = DEFAULT_SPEED,
+        self, session: PlaySession, viewer: Any = None, *, speed: float = DEFAULT_SPEED,
         paused: bool = False, overlay: str = "off", selected: int = 0,
     ) -> None:  # fmt: skip
         if overlay not in _OVERLAYS:
@@ -142,8 +147,6 @@ class Controls:
 
     def handle_event(self, event: Any) -> None:
         """Apply one pygame event: a key, a click on the map or closing the window."""
-        from stigmergy.viewer import import_pygame
-
         pygame = import_pygame()
         if event.type == pygame.QUIT:
             self.quit = True
@@ -189,3 +192,33 @@ class Controls:
             self.viewer.selected = self.selected
             self.viewer.overlay = self.overlay
             self.viewer.note = self.status()
+
+
+def watch(
+    session: PlaySession, *, speed: float = DEFAULT_SPEED, paused: bool = False,
+    overlay: str = "off", selected: int = 0,
+) -> None:  # fmt: skip
+    """The window's loop: read keys and clicks, step the world at its speed, draw.
+
+    Args:
+        session: An episode whose env renders ``"human"``.
+        speed, paused, overlay, selected: As for :class:`Controls`.
+    """
+    pygame = import_pygame()
+    viewer = session.env.viewer
+    viewer.fps = WINDOW_FPS
+    viewer.title = f"stigmergy play — seed {session.seed}"
+    viewer.set_keys(KEYS)
+    controls = Controls(
+        session, viewer, speed=speed, paused=paused, overlay=overlay, selected=selected
+    )
+    last = time.perf_counter()
+    while not controls.quit:
+        session.env.render()  # draws, then pumps events; read them below
+        for event in pygame.event.get():
+            controls.handle_event(event)
+        now = time.perf_counter()
+        controls.advance(now - last)
+        last = now
+        controls.sync_viewer()
+    print(f"left at step {session.steps}: {controls.status()}", file=sys.stderr)

@@ -14,7 +14,7 @@ B blue, goals teal. A robot is a disc of its own colour with a dark line towards
 heading, a square of its load's colour in its centre when it carries, and a dark
 frame around its cell when it is the selected one. The pheromone overlay shows the
 selected robot's own field or the sum of all fields as a logarithmic heat map
-(:mod:`stigmergy.heatmap`) over floor and goals, under resources and robots.
+(:mod:`stigmergy.ui.heatmap`) over floor and goals, under resources and robots.
 
 Everything is drawn onto an off-screen ``pygame.Surface``; :meth:`Viewer.frame`
 returns it as an RGB array and :meth:`Viewer.show` copies it into a window, so a
@@ -33,9 +33,9 @@ from typing import Any
 import numpy as np
 from gymnasium.error import DependencyNotInstalled
 
-from stigmergy import heatmap
 from stigmergy.config import ForagingConfig
 from stigmergy.constants import HEADING_NAMES, HEADINGS, Item
+from stigmergy.counters import Counter
 from stigmergy.render import (
     FLOOR_RGB,
     GOAL_A_RGB,
@@ -48,7 +48,8 @@ from stigmergy.render import (
     resource_cells,
     robot_rgb,
 )
-from stigmergy.types import BLOCKED, MOVES, TURNS, WorldState
+from stigmergy.types import WorldState
+from stigmergy.ui import heatmap
 
 #: Overlay modes: none, the selected robot's own field, the sum of every robot's field.
 OVERLAYS = ("off", "own", "all")
@@ -396,8 +397,8 @@ class Viewer:
         lines = (
             f"robot_{i}",
             f"heading {HEADING_NAMES[heading]} ({heading})",
-            f"moves {int(counters[MOVES])}   turns {int(counters[TURNS])}",
-            f"blocked moves {int(counters[BLOCKED])}",
+            f"moves {int(counters[Counter.MOVES])}   turns {int(counters[Counter.TURNS])}",
+            f"blocked moves {int(counters[Counter.BLOCKED_MOVES])}",
             f"carrying {_item_name(carried)}",
         )
         for n, line in enumerate(lines):

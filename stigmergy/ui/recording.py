@@ -6,7 +6,8 @@ Pillow, every frame reduced to one palette of the viewer's colours
 (:func:`gif_palette`) as it is taken, so one byte per pixel is held until the file
 is written; MP4s stream through imageio's ffmpeg plugin (``pip install
 imageio-ffmpeg``); a ``.png`` recording is a still of one frame. :func:`save_still`
-draws an env as it stands, by default with every robot's pheromone overlaid.
+draws an env as it stands, by default with every robot's pheromone overlaid. What is
+filmed is any :class:`~stigmergy.ui.session.PlaySession`.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from experiments.session import Session
+from stigmergy.ui.session import PlaySession
 
 FILM_SUFFIXES = (".gif", ".mp4", ".png")
 #: Frames a film holds unless told otherwise; at 10 fps, half a minute.
@@ -44,7 +45,8 @@ def gif_palette() -> np.ndarray:
     panels' colours exactly, the heat map over floor and goals at many levels, and
     greys and tints for anti-aliased text.
     """
-    from stigmergy import heatmap, render, viewer
+    from stigmergy import render
+    from stigmergy.ui import heatmap, viewer
 
     exact = [
         render.FLOOR_RGB, render.SOLID_RGB, render.TYPE_A_RGB, render.TYPE_B_RGB,
@@ -187,7 +189,7 @@ def film_writer(path: Path, fps: float) -> GifWriter | Mp4Writer | StillWriter:
 
 
 def record(
-    session: Session,
+    session: PlaySession,
     path: Path,
     *,
     fps: float = 10,
@@ -243,16 +245,6 @@ def record(
     return Recording(Path(path), frames, first_step, session.steps, session.done)
 
 
-def record_episode(world: Any, team: Any, seed: int, path: Path, **options: Any) -> Recording:
-    """Film the episode of ``world``, ``team`` and ``seed`` (the one ``stigmergy run``
-    records) from its start; ``options`` as for :func:`record`."""
-    session = Session(world, team, seed, render_mode="rgb_array")
-    try:
-        return record(session, path, **options)
-    finally:
-        session.close()
-
-
 def save_still(env: Any, path: Path, *, overlay: str = "all", selected: int = 0) -> Path:
     """Write a PNG of the viewer's picture of ``env`` as it stands now.
 
@@ -275,7 +267,7 @@ def save_still(env: Any, path: Path, *, overlay: str = "all", selected: int = 0)
     return path
 
 
-def _film_note(session: Session) -> str:
+def _film_note(session: PlaySession) -> str:
     if session.done:
         ending = "completed" if session.completed else "truncated"
         return f"episode {ending} at step {session.steps}"
@@ -290,36 +282,3 @@ def _pad_to(frame: np.ndarray, block: int) -> np.ndarray:
     if not (tall or wide):
         return frame
     return np.pad(frame, ((0, tall), (0, wide), (0, 0)), mode="edge")
-
-
-def report_media(env: Any, record: Any, folder: Path, *, gif: bool = False) -> list[Path]:
-    """The viewer's pictures for a report of ``record``'s episode, written into ``folder``.
-
-    A still of ``env`` (the env :func:`experiments.episode.simulate` left at the end of
-    the episode) with every robot's pheromone, ``last_frame.png``; with ``gif``, also a
-    film of the whole episode, ``episode.gif``, of at most about 150 frames. Without
-    pygame there are no pictures to draw: a warning says so and the list is empty.
-
-    Args:
-        env: The episode's env in its final state.
-        record: Its :class:`~experiments.episode.EpisodeRecord` (config, team, seed, steps).
-        folder: Where the pictures go (a report's ``figures/``).
-        gif: Also film the episode (re-running it).
-    """
-    import warnings
-
-    from gymnasium.error import DependencyNotInstalled
-
-    try:
-        written = [save_still(env, Path(folder) / "last_frame.png")]
-        if gif:
-            every = max(1, -(-record.steps // 150))
-            film = record_episode(
-                record.config, record.team, record.seed, Path(folder) / "episode.gif",
-                every=every, max_frames=200, overlay="all",
-            )  # fmt: skip
-            written.append(film.path)
-    except DependencyNotInstalled as error:
-        warnings.warn(f"no viewer pictures in the report: {error}", stacklevel=2)
-        return []
-    return written
