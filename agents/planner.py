@@ -23,9 +23,11 @@ from gymnasium import spaces
 
 from agents.base import PrivilegedPolicy
 from agents.odometry import DROP, FORWARD, GRAB, STAY, TURN_LEFT, readonly_actions, turn_towards
-from stigmergy.constants import HEADINGS
+from stigmergy.constants import HEADINGS, StateChannel
 
-SOLID, GOAL, FLOOR, ROBOT, CARRIED, HEADING = range(6)
+# Plain ints: state[channel] runs every robot-step.
+SOLID, GOAL = int(StateChannel.SOLID), int(StateChannel.GOAL)
+RESOURCE, ROBOT = int(StateChannel.RESOURCE), int(StateChannel.ROBOT)
 
 
 class PrivilegedPlanner(PrivilegedPolicy):
@@ -72,7 +74,7 @@ class PrivilegedPlanner(PrivilegedPolicy):
         heading = observation["heading"].item()
         carrying = observation["carrying"].item()
         wanted_type = 2 if self.collect_type_b and observation["stage"].item() else 1
-        floor, goal = state[FLOOR].ravel(), state[GOAL].ravel()
+        floor, goal = state[RESOURCE].ravel(), state[GOAL].ravel()
         if carrying and goal[here] == carrying:
             self._path = []
             return DROP, "deliver"

@@ -17,12 +17,19 @@ from typing import Any
 from experiments.canonical import stable_hash
 from experiments.seeds import policy_rng
 from experiments.team import PolicySpec, canonical_team
+from stigmergy.counters import COUNTERS, Counter
 
 #: Bumped whenever a record's fields or their meaning change; part of every key.
 RECORD_SCHEMA = 1
 
-#: Per-robot counters the environment reports in ``infos``.
-COUNTERS = ("moves", "turns", "blocked_moves", "grabs", "drops", "deliveries_a", "deliveries_b")
+#: The scalar figures of an episode (:meth:`EpisodeRecord.metrics`): its own, then the
+#: team's total of every per-robot counter of :mod:`stigmergy.counters`.
+METRICS: tuple[str, ...] = (
+    "steps", "completed", "delivered", "delivered_share", "efficiency", *COUNTERS,
+)  # fmt: skip
+
+#: The counter that counts deliveries of each item type (1: A, 2: B).
+DELIVERY_COUNTERS = {1: COUNTERS[Counter.DELIVERIES_A], 2: COUNTERS[Counter.DELIVERIES_B]}
 
 
 def code_version() -> str:
@@ -50,28 +57,51 @@ def episode_key(config: Mapping[str, Any], team: Sequence[PolicySpec], seed: int
 class RobotRecord:
     """What one robot did in an episode.
 
+    Every counter of :mod:`stigmergy.counters` reads as an attribute too:
+    ``record.moves`` is ``record.counters["moves"]``.
+
     Attributes:
         robot_id: ``robot_i``.
         policy: Its canonical policy spec.
-        moves, turns, blocked_moves, grabs, drops: Cumulative counters at the end.
-        deliveries_a, deliveries_b: Resources of each type it delivered to their goal.
+        counters: Each per-robot counter's value at the end, by name, in the order of
+            :data:`stigmergy.counters.COUNTERS`.
         behaviours: Steps spent under each behaviour label the policy reported.
     """
 
     robot_id: str
     policy: PolicySpec
-    moves: int
-    turns: int
-    blocked_moves: int
-    grabs: int
-    drops: int
-    deliveries_a: int
-    deliveries_b: int
+    counters: dict[str, int]
     behaviours: dict[str, int]
+
+    def __getattr__(self, name: str) -> int:
+        # Looked up only when no field or property has the name: the counters.
+        counters = self.__dict__.get("counters", {})
+        if name in counters:
+            return counters[name]
+        raise AttributeError(f"{type(self).__name__} has no attribute or counter {name!r}")
 
     @property
     def deliveries(self) -> int:
-        return self.deliveries_a + self.deliveries_b
+        """Resources of every type it delivered to their goal."""
+        return sum(self.counters[name] for name in DELIVERY_COUNTERS.values())
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-JSON form: the counters stand beside the other fields, one key each."""
+        return {
+            "robot_id": self.robot_id,
+            "policy": dict(self.policy),
+            **self.counters,
+            "behaviours": dict(self.behaviours),
+        }
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> RobotRecord:
+        return cls(
+            robot_id=data["robot_id"],
+            policy=dict(data["policy"]),
+            counters={name: int(data[name]) for name in COUNTERS},
+            behaviours=dict(data["behaviours"]),
+        )
 
 
 @dataclass(frozen=True)
@@ -114,7 +144,7 @@ class EpisodeRecord:
         return len(self.deliveries)
 
     def total(self, counter: str) -> int:
-        """Sum of a per-robot counter (``"moves"``, ``"turns"``, …) over the team."""
+        """Sum over the team of a per-robot counter (``"moves"``, …) or ``"deliveries"``."""
         return sum(getattr(robot, counter) for robot in self.robots)
 
     @property
@@ -125,17 +155,13 @@ class EpisodeRecord:
     def metrics(self) -> dict[str, float]:
         """The scalar results of the episode, one name per figure (tables, stats, CSV)."""
         figures: dict[str, float] = {
-            "completed": float(self.completed),
             "steps": float(self.steps),
+            "completed": float(self.completed),
             "delivered": float(self.delivered),
             "delivered_share": self.delivered / self.n_targets,
             "efficiency": self.efficiency,
-            "deliveries_a": float(self.total("deliveries_a")),
-            "deliveries_b": float(self.total("deliveries_b")),
         }
-        for counter in ("moves", "turns", "blocked_moves", "grabs", "drops"):
-            figures[counter] = float(self.total(counter))
-        return figures
+        return figures | {counter: float(self.total(counter)) for counter in COUNTERS}
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-JSON form; :meth:`from_dict` inverts it exactly."""
@@ -149,9 +175,7 @@ class EpisodeRecord:
             "steps": self.steps,
             "n_targets": self.n_targets,
             "deliveries": [list(event) for event in self.deliveries],
-            "robots": [
-                robot.__dict__ | {"behaviours": dict(robot.behaviours)} for robot in self.robots
-            ],
+            "robots": [robot.to_dict() for robot in self.robots],
             "wall_time_s": self.wall_time_s,
         }
 
@@ -167,7 +191,7 @@ class EpisodeRecord:
             steps=int(data["steps"]),
             n_targets=int(data["n_targets"]),
             deliveries=tuple(tuple(int(x) for x in event) for event in data["deliveries"]),
-            robots=tuple(RobotRecord(**robot) for robot in data["robots"]),
+            robots=tuple(RobotRecord.from_dict(robot) for robot in data["robots"]),
             wall_time_s=float(data.get("wall_time_s", 0.0)),
         )
 
@@ -217,6 +241,88 @@ def make_policies(env: Any, specs: Sequence[PolicySpec], seed: int, infos: Mappi
     return policies
 
 
+def team_actions(
+    env: Any,
+    policies: Mapping[str, Any],
+    observations: Mapping[str, Any],
+    manual: Mapping[str, tuple[int, str]] | None = None,
+) -> tuple[dict[str, Any], dict[str, str]]:
+    """This step's action of every robot still in the episode, and its behaviour label.
+
+    A policy acts on its robot's observation (a privileged one on ``env.state()`` as
+    well). A robot in ``manual`` takes the ``(action, label)`` given there instead, and
+    its policy's ``overridden(observation, action)``, if it has one, is told.
+
+    Returns:
+        ``(actions, labels)``, both keyed by robot id.
+    """
+    manual = manual or {}
+    privileged = any(getattr(policies[r], "privileged", False) for r in env.agents)
+    state = env.state() if privileged else None
+    actions: dict[str, Any] = {}
+    labels: dict[str, str] = {}
+    for robot_id in env.agents:
+        policy, observation = policies[robot_id], observations[robot_id]
+        if robot_id in manual:
+            actions[robot_id], labels[robot_id] = manual[robot_id]
+            overridden = getattr(policy, "overridden", None)
+            if overridden is not None:
+                overridden(observation, actions[robot_id])
+            continue
+        if getattr(policy, "privileged", False):
+            actions[robot_id] = policy.act(observation, state)
+        else:
+            actions[robot_id] = policy.act(observation)
+        labels[robot_id] = str(getattr(policy, "behaviour", ""))
+    return actions, labels
+
+
+class EpisodeTally:
+    """What an episode's record needs, gathered step by step.
+
+    Args:
+        robot_ids: The env's ``possible_agents``.
+    """
+
+    def __init__(self, robot_ids: Sequence[str]) -> None:
+        self.robot_ids = list(robot_ids)
+        self.steps = 0
+        self.behaviours: dict[str, dict[str, int]] = {rid: {} for rid in self.robot_ids}
+        self.deliveries: list[tuple[int, int, int]] = []
+        # Every counter starts at zero; the step infos carry the running totals.
+        self.counters = {rid: dict.fromkeys(COUNTERS, 0) for rid in self.robot_ids}
+
+    def count_behaviours(self, labels: Mapping[str, str]) -> None:
+        """One more step under each robot's label."""
+        for robot_id, label in labels.items():
+            histogram = self.behaviours[robot_id]
+            histogram[label] = histogram.get(label, 0) + 1
+
+    def count_step(self, infos: Mapping[str, Mapping]) -> None:
+        """Take in a step's ``infos``: the counters, and the deliveries they reveal."""
+        self.steps += 1
+        for index, robot_id in enumerate(self.robot_ids):
+            if robot_id not in infos:
+                continue
+            info, before = infos[robot_id], self.counters[robot_id]
+            for item, counter in DELIVERY_COUNTERS.items():
+                new = int(info[counter]) - before[counter]
+                self.deliveries.extend((self.steps, index, item) for _ in range(new))
+            self.counters[robot_id] = {name: int(info[name]) for name in COUNTERS}
+
+    def robot_records(self, specs: Sequence[PolicySpec]) -> tuple[RobotRecord, ...]:
+        """Each robot's record, with its counters as the last step's ``infos`` gave them."""
+        return tuple(
+            RobotRecord(
+                robot_id=robot_id,
+                policy=spec,
+                counters=dict(self.counters[robot_id]),
+                behaviours=dict(sorted(self.behaviours[robot_id].items())),
+            )
+            for robot_id, spec in zip(self.robot_ids, specs, strict=True)
+        )
+
+
 def simulate(world: Any, team: Any, seed: int) -> tuple[EpisodeRecord, Any]:
     """Like :func:`run_episode`, but also return the env, left in its final state
     (for snapshots of the pheromone fields). The caller closes it."""
@@ -227,51 +333,18 @@ def simulate(world: Any, team: Any, seed: int) -> tuple[EpisodeRecord, Any]:
     specs = canonical_team(team, config.n_robots)
     env = stigmergy.parallel_env(config=config)
     observations, infos = env.reset(seed=seed)
-    robot_ids = list(env.possible_agents)
     policies = make_policies(env, specs, seed, infos)
-    privileged = {rid for rid, policy in policies.items() if getattr(policy, "privileged", False)}
-    behaviours: dict[str, dict[str, int]] = {rid: {} for rid in robot_ids}
-    delivered = dict.fromkeys(robot_ids, (0, 0))
-    deliveries: list[tuple[int, int, int]] = []
-    last_infos = {rid: dict(infos[rid]) for rid in robot_ids}
+    tally = EpisodeTally(env.possible_agents)
     completed = truncated = False
-    steps = 0
     while env.agents and not (completed or truncated):
-        state = env.state() if privileged else None
-        actions = {}
-        for robot_id in env.agents:
-            policy = policies[robot_id]
-            if robot_id in privileged:
-                actions[robot_id] = policy.act(observations[robot_id], state)
-            else:
-                actions[robot_id] = policy.act(observations[robot_id])
-            label = str(getattr(policy, "behaviour", ""))
-            behaviours[robot_id][label] = behaviours[robot_id].get(label, 0) + 1
+        actions, labels = team_actions(env, policies, observations)
+        tally.count_behaviours(labels)
         observations, _, terminations, truncations, infos = env.step(actions)
-        steps += 1
-        for index, robot_id in enumerate(robot_ids):
-            if robot_id not in infos:
-                continue
-            info = infos[robot_id]
-            last_infos[robot_id] = dict(info)
-            now = (int(info["deliveries_a"]), int(info["deliveries_b"]))
-            before = delivered[robot_id]
-            deliveries.extend((steps, index, 1) for _ in range(now[0] - before[0]))
-            deliveries.extend((steps, index, 2) for _ in range(now[1] - before[1]))
-            delivered[robot_id] = now
+        tally.count_step(infos)
         completed = any(terminations.values())
         truncated = not completed and any(truncations.values())
     # The last behaviours, for the status panel of a picture of the final state.
-    env.annotate({rid: str(getattr(policies[rid], "behaviour", "")) for rid in robot_ids})
-    robots = tuple(
-        RobotRecord(
-            robot_id=robot_id,
-            policy=spec,
-            **{counter: int(last_infos[robot_id].get(counter, 0)) for counter in COUNTERS},
-            behaviours=dict(sorted(behaviours[robot_id].items())),
-        )
-        for robot_id, spec in zip(robot_ids, specs, strict=True)
-    )
+    env.annotate({rid: str(getattr(policy, "behaviour", "")) for rid, policy in policies.items()})
     config_dict = config.to_dict()
     record = EpisodeRecord(
         key=episode_key(config_dict, specs, seed),
@@ -280,10 +353,10 @@ def simulate(world: Any, team: Any, seed: int) -> tuple[EpisodeRecord, Any]:
         seed=int(seed),
         completed=completed,
         truncated=truncated,
-        steps=steps,
+        steps=tally.steps,
         n_targets=config.n_targets,
-        deliveries=tuple(deliveries),
-        robots=robots,
+        deliveries=tuple(tally.deliveries),
+        robots=tally.robot_records(specs),
         wall_time_s=time.perf_counter() - started,
     )
     return record, env

@@ -17,15 +17,15 @@ from matplotlib.figure import Figure
 
 from experiments import stats
 from experiments.tables import Results
+from stigmergy.constants import StateChannel
+from stigmergy.counters import COUNTER_SPECS
 
 METRIC_TITLES = {
     "steps": "steps to completion",
     "efficiency": "deliveries per 1000 robot-steps",
-    "moves": "moves (team total)",
-    "turns": "turns (team total)",
     "delivered_share": "share of targets delivered",
     "completed": "completion rate",
-}
+} | {spec.name: f"{spec.description} (team total)" for spec in COUNTER_SPECS}
 
 
 def _save(figure: Figure, path: Path) -> Path:
@@ -181,8 +181,10 @@ def pheromone_snapshot(env: Any, path: Path, title: str = "") -> Path:
     obstacles (grey), goals (squares), resources left (dots; green A, blue B) and robots
     (triangles); beside it one small panel per robot's own field (at most 8)."""
     fields = np.asarray(env.pheromone_fields(), dtype=float)  # (n_robots, H, W)
-    state = np.asarray(env.state())[:, 1:-1, 1:-1]  # (6, H, W), walls cut off
-    solid, goals, resources, robots = state[0] > 0, state[1], state[2], state[3]
+    state = np.asarray(env.state())[:, 1:-1, 1:-1]  # (channels, H, W), walls cut off
+    solid = state[StateChannel.SOLID] > 0
+    goals, resources = state[StateChannel.GOAL], state[StateChannel.RESOURCE]
+    robots = state[StateChannel.ROBOT]
     panels = min(len(fields), 8) if len(fields) > 1 else 0
     columns = (panels + 1) // 2
     figure = Figure(figsize=(5.5 + 1.8 * columns, 4.8), layout="constrained")
@@ -192,18 +194,12 @@ def pheromone_snapshot(env: Any, path: Path, title: str = "") -> Path:
     rows, cols = np.nonzero(robots)
     ax.scatter(cols, rows, s=40, marker="^", c="w", edgecolors="k", linewidths=0.5, label="robot")
     figure.colorbar(image, ax=ax, fraction=0.046, label="pheromone (all robots)")
-    figure.suptitle(title or f"pheromone at step {env_step(env)}", fontsize=9)
+    figure.suptitle(title or f"pheromone at step {env.world.state.step}", fontsize=9)
     for index in range(panels):
         small = figure.add_subplot(grid[index % 2, 1 + index // 2])
         _draw_field(small, fields[index], solid, goals, resources, marks=False)
         small.set_title(f"robot_{index}", fontsize=8)
     return _save(figure, path)
-
-
-def env_step(env: Any) -> int:
-    """The env's step counter, read from its infos when it has one."""
-    infos = getattr(env, "infos", None) or {}
-    return next((int(info.get("step", 0)) for info in infos.values()), 0)
 
 
 def _draw_field(ax: Any, field: np.ndarray, solid, goals, resources, marks: bool = True) -> Any:

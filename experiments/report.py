@@ -27,8 +27,7 @@ SUMMARY_COLUMNS = (
     ("steps_mean", "mean"),
     ("steps_ci", "95 % CI"),
     ("efficiency_median", "deliveries/1000 robot-steps"),
-    ("moves_mean", "moves"),
-    ("turns_mean", "turns"),
+    *((f"{counter}_mean", counter) for counter in tables.SUMMARY_COUNTERS),
 )
 COMPARISON_COLUMNS = (
     ("label", "configuration"),

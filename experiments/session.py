@@ -19,8 +19,9 @@ from collections import deque
 from pathlib import Path
 from typing import Any
 
-from experiments.episode import make_policies, resolve_world
+from experiments.episode import make_policies, resolve_world, team_actions
 from experiments.team import canonical_team
+from stigmergy.constants import Motion, encode_action
 from stigmergy.ui.recording import Recording, record
 
 #: Status labels of manual actions, by motion id.
@@ -97,32 +98,11 @@ class Session:
 
     def step(self) -> None:
         """Advance one step: each policy acts, manual robots take their next queued action."""
-        from stigmergy.constants import Motion, encode_action
-
         if self.done:
             return
         env = self.env
-        privileged = any(getattr(self.policies[r], "privileged", False) for r in env.agents)
-        state = env.state() if privileged else None
-        actions, labels = {}, {}
-        for robot_id in env.agents:
-            if robot_id in self.manual:
-                queue = self._queued.get(robot_id)
-                motion, level = queue.popleft() if queue else (Motion.STAY, 0)
-                actions[robot_id] = encode_action(motion, level)
-                deposit = f", deposit {level}" if level else ""
-                labels[robot_id] = f"manual: {MANUAL_LABELS[motion]}{deposit}"
-                overridden = getattr(self.policies[robot_id], "overridden", None)
-                if overridden is not None:
-                    overridden(self.observations[robot_id], actions[robot_id])
-                continue
-            policy = self.policies[robot_id]
-            observation = self.observations[robot_id]
-            if getattr(policy, "privileged", False):
-                actions[robot_id] = policy.act(observation, state)
-            else:
-                actions[robot_id] = policy.act(observation)
-            labels[robot_id] = str(getattr(policy, "behaviour", ""))
+        manual = {r: self._manual_action(r) for r in env.agents if r in self.manual}
+        actions, labels = team_actions(env, self.policies, self.observations, manual)
         env.annotate(labels)
         self.behaviours = labels
         self.observations, _, terminations, truncations, infos = env.step(actions)
@@ -130,6 +110,13 @@ class Session:
         self.steps += 1
         self.completed = any(terminations.values())
         self.truncated = not self.completed and any(truncations.values())
+
+    def _manual_action(self, robot_id: str) -> tuple[int, str]:
+        """The next queued action of a manual robot (``STAY`` when none), and its label."""
+        queue = self._queued.get(robot_id)
+        motion, level = queue.popleft() if queue else (Motion.STAY, 0)
+        deposit = f", deposit {level}" if level else ""
+        return encode_action(motion, level), f"manual: {MANUAL_LABELS[motion]}{deposit}"
 
     def close(self) -> None:
         self.env.close()

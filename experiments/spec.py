@@ -37,7 +37,7 @@ from pathlib import Path
 from typing import Any
 
 from experiments.canonical import plain, stable_hash
-from experiments.episode import episode_key
+from experiments.episode import METRICS, episode_key
 from experiments.seeds import replicate_seed
 from experiments.team import PolicySpec, canonical_team, team_label
 
@@ -46,10 +46,6 @@ TOP_LEVEL_KEYS = (
     "world", "team", "grid", "variants", "reference",
 )  # fmt: skip
 VARIANT_KEYS = ("name", "world", "team")
-METRICS = (
-    "steps", "completed", "delivered", "delivered_share", "efficiency", "moves", "turns",
-    "blocked_moves", "grabs", "drops", "deliveries_a", "deliveries_b",
-)  # fmt: skip
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,10 @@ from experiments.episode import EpisodeRecord
 from experiments.spec import Study
 from experiments.store import ResultStore
 from experiments.team import team_label
+from stigmergy.counters import COUNTERS, Counter
+
+#: Counters a summary shows beside the study's metric: the paper's moves and turns.
+SUMMARY_COUNTERS = (COUNTERS[Counter.MOVES], COUNTERS[Counter.TURNS])
 
 
 @dataclass
@@ -88,7 +92,7 @@ def summary_table(results: Results, metrics: tuple[str, ...] | None = None) -> p
     of each metric (the study's metric first, then efficiency, moves and turns)."""
     study, frame = results.study, results.episodes
     metrics = metrics or tuple(
-        dict.fromkeys((study.metric, "steps", "efficiency", "moves", "turns"))
+        dict.fromkeys((study.metric, "steps", "efficiency", *SUMMARY_COUNTERS))
     )
     rows = []
     for point in study.points:
@@ -159,7 +163,7 @@ def long_frame(results: Results) -> pd.DataFrame:
         for name, value in record.metrics().items():
             rows.append(base | {"robot": "team", "metric": name, "value": value})
         for robot in record.robots:
-            for name in ("moves", "turns", "blocked_moves", "grabs", "drops", "deliveries"):
+            for name in (*COUNTERS, "deliveries"):
                 value = float(getattr(robot, name))
                 rows.append(base | {"robot": robot.robot_id, "metric": name, "value": value})
     return pd.DataFrame(rows)

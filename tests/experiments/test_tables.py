@@ -16,6 +16,7 @@ from experiments.tables import (
     long_frame,
     summary_table,
 )
+from stigmergy.counters import COUNTERS
 
 
 @pytest.fixture(scope="module")
@@ -67,7 +68,8 @@ def test_long_form_has_one_row_per_episode_robot_and_figure(results):
     long = long_frame(results)
     figures = len(next(iter(results.records.values())).metrics())
     robots = sum(r.n_robots for r in results.records.values())
-    assert len(long) == 18 * figures + robots * 6
+    per_robot = len(COUNTERS) + 1  # every counter, and deliveries of either type
+    assert len(long) == 18 * figures + robots * per_robot
     turns = long[(long.robot == "robot_1") & (long.metric == "turns")]
     for row in turns.to_dict("records"):
         assert row["value"] == results.records[row["key"]].robots[1].turns
