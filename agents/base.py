@@ -1,15 +1,17 @@
 """The policy interface: what drives one robot.
 
 A policy is reset at the start of every episode with its robot's id, spaces, a
-seeded generator and the robot's a-priori knowledge, then asked for one action per
-observation. It sees only its own robot's sensor readings; a policy that reads the
-world state says so with ``privileged = True`` and gets ``env.state()`` as well.
+seeded generator and the robot's a-priori knowledge (a
+:class:`~stigmergy.knowledge.Knowledge`), then asked for one action per
+observation. An action is one int, the Discrete action id
+``encode_action(motion, deposit_level)``. A policy sees only its own robot's sensor
+readings; a policy that reads the world state says so with ``privileged = True``
+and gets ``env.state()`` as well.
 
 A complete custom policy::
 
-    import numpy as np
     from agents import Policy
-    from stigmergy.constants import Motion
+    from stigmergy.constants import Motion, encode_action
 
     class Straight(Policy):
         name = "straight"
@@ -17,9 +19,9 @@ A complete custom policy::
         def act(self, observation):
             if observation["laser"][0] == 0:          # wall ahead: turn
                 self.behaviour = "turn"
-                return np.array([Motion.TURN_RIGHT, 0])
+                return encode_action(Motion.TURN_RIGHT)
             self.behaviour = "forward"
-            return np.array([Motion.FORWARD, 1])       # move and lay pheromone
+            return encode_action(Motion.FORWARD, 1)   # move and lay pheromone
 """
 
 from __future__ import annotations
@@ -30,9 +32,11 @@ from typing import Any, ClassVar
 import numpy as np
 from gymnasium import spaces
 
+from stigmergy.knowledge import Knowledge
+
 
 class Policy:
-    """Base class of policies; subclasses override :meth:`act` and maybe :meth:`reset`.
+    """Base class of policies; subclasses override :meth:`act` and maybe :meth:`on_reset`.
 
     Attributes:
         name: Registry name of the policy.
@@ -57,26 +61,31 @@ class Policy:
         observation_space: spaces.Space,
         action_space: spaces.Space,
         rng: np.random.Generator,
-        knowledge: Mapping[str, Any],
+        knowledge: Knowledge | Mapping[str, Any],
     ) -> None:
-        """Prepare for a new episode.
+        """Prepare for a new episode, then call :meth:`on_reset`.
 
         Args:
             robot_id: The robot this instance drives, e.g. ``"robot_3"``.
             observation_space: The robot's (Dict) observation space.
             action_space: The robot's ``Discrete(6 · n_deposit_levels)`` space.
             rng: The policy's own generator, seeded from the episode seed.
-            knowledge: The robot's a-priori knowledge (the env's reset infos).
+            knowledge: The robot's a-priori knowledge; a mapping holding its fields
+                (the env's reset infos) is read with ``Knowledge.from_mapping``.
         """
         self.robot_id = robot_id
         self.observation_space = observation_space
         self.action_space = action_space
         self.rng = rng
-        self.knowledge = dict(knowledge)
+        self.knowledge = Knowledge.from_mapping(knowledge)
         self.behaviour = "idle"
+        self.on_reset()
 
-    def act(self, observation: Mapping[str, np.ndarray]) -> np.ndarray:
-        """The action ``[motion, deposit_level]`` for this step's observation."""
+    def on_reset(self) -> None:
+        """Hook: set up the episode's state; every attribute :meth:`reset` sets is there."""
+
+    def act(self, observation: Mapping[str, np.ndarray]) -> int:
+        """The Discrete action id ``encode_action(motion, deposit_level)`` for this step."""
         raise NotImplementedError
 
 
@@ -87,5 +96,5 @@ class PrivilegedPolicy(Policy):
 
     def act(  # type: ignore[override]
         self, observation: Mapping[str, np.ndarray], state: np.ndarray
-    ) -> np.ndarray:
+    ) -> int:
         raise NotImplementedError

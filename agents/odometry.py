@@ -10,9 +10,7 @@ tuples, never on numpy arrays.
 
 from __future__ import annotations
 
-import numpy as np
-
-from stigmergy.constants import COLOUR_FULL_SCALE, HEADINGS, Motion, Surface
+from stigmergy.constants import COLOUR_FULL_SCALE, HEADINGS, Motion, Surface, encode_action
 
 #: (d_row, d_col) of each heading, as plain ints.
 STEP: tuple[tuple[int, int], ...] = tuple((int(r), int(c)) for r, c in HEADINGS)
@@ -97,18 +95,7 @@ class Navigator:
         return best
 
 
-def readonly_actions(n_levels: int) -> list[list[np.ndarray]]:
-    """``actions[motion][level]`` — one read-only int64 array per action, built once.
-
-    ``act`` returns these shared arrays instead of allocating one per step; the
-    environment only reads them.
-    """
-    table = []
-    for motion in range(len(Motion)):
-        row = []
-        for level in range(n_levels):
-            action = np.array([motion, level], dtype=np.int64)
-            action.setflags(write=False)
-            row.append(action)
-        table.append(row)
-    return table
+def action_table(n_levels: int) -> list[list[int]]:
+    """``actions[motion][level]`` — the Discrete action id of each motion and deposit
+    level, as plain ints (``act`` looks its answer up instead of encoding it)."""
+    return [[encode_action(motion, level) for level in range(n_levels)] for motion in Motion]

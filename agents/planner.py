@@ -16,13 +16,12 @@ has gone (another robot took the resource) is replanned.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any
 
 import numpy as np
-from gymnasium import spaces
 
 from agents.base import PrivilegedPolicy
-from agents.odometry import DROP, FORWARD, GRAB, STAY, TURN_LEFT, readonly_actions, turn_towards
+from agents.odometry import DROP, FORWARD, GRAB, STAY, TURN_LEFT, action_table, turn_towards
+from agents.validation import check_int
 from stigmergy.constants import HEADINGS, StateChannel
 
 # Plain ints: state[channel] runs every robot-step.
@@ -41,29 +40,19 @@ class PrivilegedPlanner(PrivilegedPolicy):
 
     def __init__(self, *, patience: int = 2) -> None:
         super().__init__()
-        if isinstance(patience, bool) or not isinstance(patience, int) or patience < 0:
-            raise ValueError(f"patience={patience!r}: must be an integer >= 0")
-        self.patience = patience
+        self.patience = check_int("patience", patience, 0)
 
-    def reset(
-        self,
-        robot_id: str,
-        observation_space: spaces.Space,
-        action_space: spaces.Space,
-        rng: np.random.Generator,
-        knowledge: Mapping[str, Any],
-    ) -> None:
-        super().reset(robot_id, observation_space, action_space, rng, knowledge)
-        self.index = int(robot_id.rsplit("_", 1)[1])
-        self.collect_type_b = bool(knowledge.get("collect_type_b", False))
-        self._actions = readonly_actions(int(knowledge.get("n_deposit_levels", 1)))
+    def on_reset(self) -> None:
+        self.index = int(self.robot_id.rsplit("_", 1)[1])
+        self.collect_type_b = self.knowledge.collect_type_b
+        self._actions = action_table(self.knowledge.n_deposit_levels)
         self._path: list[int] = []
         self._target = -1
         self._waited = 0
         self._avoid_robots = False
         self._parking_now = False
 
-    def act(self, observation: Mapping[str, np.ndarray], state: np.ndarray) -> np.ndarray:
+    def act(self, observation: Mapping[str, np.ndarray], state: np.ndarray) -> int:
         motion, self.behaviour = self._decide(observation, state)
         return self._actions[motion][0]
 

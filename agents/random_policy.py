@@ -7,7 +7,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from agents.base import Policy
-from stigmergy.constants import N_MOTIONS
+from stigmergy.constants import N_MOTIONS, encode_action
 
 
 class RandomPolicy(Policy):
@@ -15,7 +15,7 @@ class RandomPolicy(Policy):
 
     name = "random"
 
-    def act(self, observation: Mapping[str, np.ndarray]) -> np.ndarray:
+    def act(self, observation: Mapping[str, np.ndarray]) -> int:
         self.behaviour = "random"
-        levels = int(self.knowledge.get("n_deposit_levels", 1))
-        return np.array([self.rng.integers(N_MOTIONS), self.rng.integers(levels)], dtype=np.int64)
+        levels = self.knowledge.n_deposit_levels
+        return encode_action(self.rng.integers(N_MOTIONS), self.rng.integers(levels))

@@ -72,11 +72,9 @@ that happens is the goal's (0, 0).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from typing import Any
+from collections.abc import Mapping, Sequence
 
 import numpy as np
-from gymnasium import spaces
 
 from agents.base import Policy
 from agents.odometry import (
@@ -93,11 +91,12 @@ from agents.odometry import (
     TYPE_A,
     TYPE_B,
     Navigator,
-    readonly_actions,
+    action_table,
     surface,
     turn_towards,
 )
 from agents.sweep import Bounds, Sweep
+from agents.validation import check_bool, check_float, check_int, check_optional
 from agents.watchdog import LoopWatchdog
 from stigmergy.constants import decode_action
 
@@ -120,24 +119,33 @@ def _ahead_distance(heading: int, d_row: int, d_col: int) -> int:
     return 0
 
 
-def _check_int(name: str, value: Any, low: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise ValueError(f"{name}={value!r}: must be an integer >= {low}")
-    if value < low:
-        raise ValueError(f"{name}={value!r}: must be >= {low}")
-    return int(value)
-
-
-def _check_float(name: str, value: Any, low: float, high: float = float("inf")) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise ValueError(f"{name}={value!r}: must be a number in [{low}, {high}]")
-    if not low <= value <= high:
-        raise ValueError(f"{name}={value!r}: must lie in [{low}, {high}]")
-    return float(value)
-
-
 class ReactivePolicy(Policy):
     """The paper's reactive robot; see the module docstring for the rules.
+
+    ## Hooks for subclasses
+    A subclass changes the robot by overriding these methods (each is called by
+    :meth:`act` at one point of the decision, and the defaults are the paper's robot);
+    :class:`~agents.stigmergic.StigmergicPolicy` is built from them alone.
+
+    * :meth:`on_reset` — set up the subclass's own episode state; call ``super()``
+      first. The knowledge (``self.knowledge``) and every attribute below are set.
+    * :meth:`decide` — the whole decision, ``(motion, label)``, after this step's
+      readings are taken in; the behaviours in priority order by default.
+    * :meth:`explore` — nothing carried, nothing to grab, no heat to follow: what
+      to do, ``(motion, label)``; by default :meth:`wander`.
+    * :meth:`covered_ahead` — while sweeping, whether the lane ahead is already
+      covered (True ends the lane here); by default False.
+    * :meth:`column_rule_allowed` — whether faint heat (no cell hot enough to hold a
+      resource) may steer the robot now; by default True.
+    * :meth:`deposit_level` — the deposit level to send with a motion; by default 0.
+    * :meth:`on_grab`, :meth:`on_delivery` — told when the robot grabs a target or
+      delivers one; call ``super()``, which forgets the aims the event fulfils.
+
+    What a hook may read: this step's readings ``laser``, ``heading``, ``surface``,
+    ``carrying``, ``stage``, ``thermal`` and the whole ``observation``; the dead
+    reckoned ``row`` and ``col``; ``steps`` taken; what the robot has learnt
+    (``goal_cells``, ``known_b``, ``known_solid``, ``bounds``). To commit the robot to
+    several actions, :meth:`queue_motions` them.
 
     Args:
         watchdog: Detect loops and perturb the robot out of them.
@@ -175,38 +183,31 @@ class ReactivePolicy(Policy):
         restart_sweep: bool = True,
     ) -> None:
         super().__init__()
-        if not isinstance(watchdog, bool):
-            raise ValueError(f"watchdog={watchdog!r}: must be true or false")
-        if not isinstance(restart_sweep, bool):
-            raise ValueError(f"restart_sweep={restart_sweep!r}: must be true or false")
-        self.use_watchdog = watchdog
-        self.restart_sweep = restart_sweep
-        self.watchdog_repeats = _check_int("watchdog_repeats", watchdog_repeats, 2)
-        self.watchdog_window = _check_int("watchdog_window", watchdog_window, self.watchdog_repeats)
-        self.lane_spacing = (
-            None if lane_spacing is None else _check_int("lane_spacing", lane_spacing, 1)
-        )
-        self.waypoint_step = _check_int("waypoint_step", waypoint_step, 1)
-        self.resource_heat = _check_float("resource_heat", resource_heat, 0.0)
-        self.min_heat = _check_float("min_heat", min_heat, 0.0)
-        self.heat_patience = _check_int("heat_patience", heat_patience, 0)
-        self.wall_wait = _check_int("wall_wait", wall_wait, 0)
+        self.use_watchdog = check_bool("watchdog", watchdog)
+        self.restart_sweep = check_bool("restart_sweep", restart_sweep)
+        self.watchdog_repeats = check_int("watchdog_repeats", watchdog_repeats, 2)
+        self.watchdog_window = check_int("watchdog_window", watchdog_window, self.watchdog_repeats)
+        self.lane_spacing = check_optional("lane_spacing", lane_spacing, check_int, 1)
+        self.waypoint_step = check_int("waypoint_step", waypoint_step, 1)
+        self.resource_heat = check_float("resource_heat", resource_heat, 0.0)
+        self.min_heat = check_float("min_heat", min_heat, 0.0)
+        self.heat_patience = check_int("heat_patience", heat_patience, 0)
+        self.wall_wait = check_int("wall_wait", wall_wait, 0)
 
     # -- episode start -----------------------------------------------------------------
 
-    def reset(
-        self,
-        robot_id: str,
-        observation_space: spaces.Space,
-        action_space: spaces.Space,
-        rng: np.random.Generator,
-        knowledge: Mapping[str, Any],
-    ) -> None:
-        super().reset(robot_id, observation_space, action_space, rng, knowledge)
-        self.n_levels = int(knowledge.get("n_deposit_levels", 1))
-        self._actions = readonly_actions(self.n_levels)
-        heat_radius = int(knowledge.get("heat_radius", 4))
-        self.heat_radius = heat_radius
+    def on_reset(self) -> None:
+        self._learn_knowledge()
+        self._reset_odometry()
+        self._reset_memory()
+        self._reset_behaviours()
+
+    def _learn_knowledge(self) -> None:
+        """What the robot knows a priori, in the forms its rules use."""
+        knowledge = self.knowledge
+        self.n_levels = knowledge.n_deposit_levels
+        self._actions = action_table(self.n_levels)
+        heat_radius = self.heat_radius = knowledge.heat_radius
         # Heat a resource gives a cell at offset (d_row, d_col), over-estimated by
         # the thermal noise so that what is left of a known type B does not steer.
         self._b_heat = [
@@ -220,16 +221,20 @@ class ReactivePolicy(Policy):
         ]
         self.half_width = heat_radius
         self.spacing = self.lane_spacing or 2 * heat_radius + 1
-        self.collect_type_b = bool(knowledge.get("collect_type_b", False))
-        self.laser_range = int(knowledge.get("laser_range", 6))
-        # Dead reckoning, from the start cell.
+        self.collect_type_b = knowledge.collect_type_b
+        self.laser_range = knowledge.laser_range
+
+    def _reset_odometry(self) -> None:
+        """Dead reckoning, from the start cell."""
         self.row = self.col = 0
         self.heading = 0
         self.last_motion = STAY
         self.steps = 0
         self._bbox = [0, 0, 0, 0]
         self._bbox_grew = 0
-        # What the robot has learnt.
+
+    def _reset_memory(self) -> None:
+        """What the robot has learnt: nothing yet."""
         self.phase = FIND_GOAL
         self.goal_origin: tuple[int, int] | None = None
         self.goal_cells: dict[int, set[tuple[int, int]]] = {1: set(), 2: set()}
@@ -237,7 +242,9 @@ class ReactivePolicy(Policy):
         self.known_solid: set[tuple[int, int]] = set()
         self.ignored: dict[tuple[int, int], int] = {}
         self.bounds: Bounds | None = None
-        # Behaviour state.
+
+    def _reset_behaviours(self) -> None:
+        """The behaviours' own state: no manoeuvre, target, sweep or loop yet."""
         self._queue: list[int] = []
         self._queue_label = "avoid obstacle"
         self._perturbing = False
@@ -261,20 +268,20 @@ class ReactivePolicy(Policy):
 
     # -- the step ------------------------------------------------------------------------
 
-    def act(self, observation: Mapping[str, np.ndarray]) -> np.ndarray:
+    def act(self, observation: Mapping[str, np.ndarray]) -> int:
         self._read(observation)
-        motion, label = self._decide()
+        motion, label = self.decide()
         self.last_motion = motion
         self.behaviour = label
-        return self._actions[motion][self._deposit_level(motion)]
+        return self._actions[motion][self.deposit_level(motion)]
 
-    def overridden(self, observation: Mapping[str, np.ndarray], action: Any) -> None:
+    def overridden(self, observation: Mapping[str, np.ndarray], action: int) -> None:
         """This step's action was chosen by hand (``stigmergy play``): read the
         observation as :meth:`act` would and remember the motion taken, so that dead
         reckoning stays exact when the robot is handed back; a manoeuvre under way is
         dropped."""
         self._read(observation)
-        self.last_motion = _motion_of(action)
+        self.last_motion = decode_action(action)[0]
         self._queue.clear()
         self.behaviour = "manual"
 
@@ -282,13 +289,6 @@ class ReactivePolicy(Policy):
     def position(self) -> tuple[int, int]:
         """Dead-reckoned ``(row, col)`` offset from the start cell."""
         return self.row, self.col
-
-    @property
-    def relative_to_goal(self) -> tuple[int, int] | None:
-        """Dead-reckoned offset from the goal's (0, 0), once it has been found."""
-        if self.goal_origin is None:
-            return None
-        return self.row - self.goal_origin[0], self.col - self.goal_origin[1]
 
     def _read(self, observation: Mapping[str, np.ndarray]) -> None:
         """Take in this step's readings, once, before any rule runs."""
@@ -345,7 +345,8 @@ class ReactivePolicy(Policy):
             if self.bounds is not None:
                 self.bounds = Bounds(*box)
 
-    def _deposit_level(self, motion: int) -> int:
+    def deposit_level(self, motion: int) -> int:
+        """Hook: the deposit level sent with ``motion`` (0 … n_levels − 1); none by default."""
         return 0
 
     def _b_is_target(self) -> bool:
@@ -353,16 +354,18 @@ class ReactivePolicy(Policy):
 
     # -- decisions -----------------------------------------------------------------------
 
-    def _decide(self) -> tuple[int, str]:
+    def decide(self) -> tuple[int, str]:
+        """Hook: this step's ``(motion, label)``, the readings taken in; the behaviours in
+        priority order (see the module docstring)."""
         if self.phase != FORAGE:
             return self._find_goal()
         surface_here, carrying = self.surface, self.carrying
         b_target = self._b_is_target()
         if carrying and surface_here == _GOAL_SURFACE[carrying] and (carrying == 1 or b_target):
-            self._delivered()
+            self.on_delivery()
             return DROP, "detect goal: drop"
         if not carrying and (surface_here == TYPE_A or (surface_here == TYPE_B and b_target)):
-            self._grabbed()
+            self.on_grab()
             return GRAB, "detect reward: grab"
         queued = self._queued()
         if queued is not None:
@@ -373,21 +376,32 @@ class ReactivePolicy(Policy):
         if heat is not None:
             return heat
         if surface_here == TYPE_B:
-            motion, _ = self._explore()
+            motion, _ = self.explore()
             return motion, "detect avoid: leave type B"
-        return self._explore()
+        return self.explore()
 
-    def _explore(self) -> tuple[int, str]:
-        """What to do with nothing carried and no heat sensed (a hook for subclasses)."""
-        return self._wander()
+    def explore(self) -> tuple[int, str]:
+        """Hook: ``(motion, label)`` with nothing carried, nothing to grab and no heat to
+        follow; by default :meth:`wander`."""
+        return self.wander()
 
-    def _covered_ahead(self) -> bool:
-        """Whether the lane ahead is known to be covered already (a hook)."""
+    def covered_ahead(self) -> bool:
+        """Hook: while sweeping along a lane, whether the cell ahead is known to be
+        covered already (True ends the lane here); never by default."""
         return False
 
-    def _column_rule_allowed(self) -> bool:
-        """Whether faint heat may steer the robot now (a hook)."""
+    def column_rule_allowed(self) -> bool:
+        """Hook: whether faint heat may steer the robot now (the paper's column rule);
+        always by default."""
         return True
+
+    def queue_motions(self, motions: Sequence[int], label: str) -> None:
+        """Commit the robot to ``motions`` on the next steps, in order, under ``label``.
+
+        A queued forward move that the laser shows blocked cancels the rest.
+        """
+        self._queue = list(reversed(motions))
+        self._queue_label = label
 
     def _queued(self) -> tuple[int, str] | None:
         if not self._queue:
@@ -404,7 +418,9 @@ class ReactivePolicy(Policy):
             return None
         return self._queue.pop(), label
 
-    def _grabbed(self) -> None:
+    def on_grab(self) -> None:
+        """Hook: the robot grabs a target now; call ``super()``, which forgets the heat
+        target and the goal cell it was heading for."""
         self._goal_target = None
         self.heat_target = None
         self._heat_steps = 0
@@ -412,7 +428,9 @@ class ReactivePolicy(Policy):
         self.watchdog.progress()
         self._escalation = 0
 
-    def _delivered(self) -> None:
+    def on_delivery(self) -> None:
+        """Hook: the robot delivers its load now; call ``super()``, which drops the
+        manoeuvre under way and (with ``restart_sweep``) the sweep."""
         self._goal_target = None
         self.watchdog.progress()
         self._escalation = 0
@@ -436,7 +454,7 @@ class ReactivePolicy(Policy):
             return GRAB, "detect reward: grab"
         if self.phase == LAP and self._lap_complete(here):
             self._start_foraging()
-            return self._decide()
+            return self.decide()
         queued = self._queued()
         if queued is not None:
             return queued[0], self.phase
@@ -541,55 +559,76 @@ class ReactivePolicy(Policy):
     # -- detect_object: the thermal rule -------------------------------------------------------
 
     def _detect_object(self, b_target: bool) -> tuple[int, str] | None:
+        """detect_object: a step toward heat, or None when there is none to follow."""
         label = "detect object: approach heat"
         if self.heat_target is not None:
-            target = self.heat_target
-            if (self.row, self.col) == target or self.steps > self._heat_target_deadline:
-                self.ignored[target] = self.steps + 2000
-                self.heat_target = None
-            else:
-                step = self._go_to(target, label)
-                if step is not None:
-                    return step
-                self.heat_target = None
+            step = self._approach_heat_target(label)
+            if step is not None:
+                return step
         if b_target and self.known_b:
             remembered = self._nearest(self.known_b)
             if remembered is not None:
                 return self._set_heat_target(remembered, "collect type B")
         if self.steps < self._heat_ignore_until or self.heading & 1:
             return None
-        heat = self.thermal.tolist()
-        row0, row1, row2 = heat
-        flat = row0 + row1 + row2
-        total = sum(flat)
-        if total < self.min_heat:
+        heat = self._sensed_heat(b_target)
+        if heat is None:
             self._heat_steps = 0
             return None
-        if self.known_b and not b_target:
-            heat = self._discount_known_b(heat)
-            row0, row1, row2 = heat
-            flat = row0 + row1 + row2
-            if sum(flat) < self.min_heat:
-                self._heat_steps = 0
-                return None
         # A cell hot enough to hold a resource: go there.
+        flat = heat[0] + heat[1] + heat[2]
         if max(flat) >= self.resource_heat:
-            best, best_heat = None, self.resource_heat
-            for k, value in enumerate(flat):
-                if value >= best_heat:
-                    cell = self._window_cell(k)
-                    if self.ignored.get(cell, -1) <= self.steps and cell not in self.known_b:
-                        best, best_heat = cell, value
+            best = self._hottest_new_cell(flat)
             if best is not None:
                 return self._set_heat_target(best, label)
-        # The paper's column rule.
-        if not self._column_rule_allowed():
+        if not self.column_rule_allowed():
             return None
         self._heat_steps += 1
         if self._heat_steps > self.heat_patience:
             self._heat_steps = 0
             self._heat_ignore_until = self.steps + 2 * self.heat_patience
             return None
+        return self._column_rule(heat, label)
+
+    def _approach_heat_target(self, label: str) -> tuple[int, str] | None:
+        """A step toward the heat target; None (and the target dropped) once reached,
+        overdue or unreachable."""
+        target = self.heat_target
+        if (self.row, self.col) == target or self.steps > self._heat_target_deadline:
+            self.ignored[target] = self.steps + 2000
+            self.heat_target = None
+            return None
+        step = self._go_to(target, label)
+        if step is None:
+            self.heat_target = None
+        return step
+
+    def _sensed_heat(self, b_target: bool) -> list[list[float]] | None:
+        """The 3×3 thermal reading, less the heat of known type-B cells that are not
+        targets; None when what is left is below ``min_heat``."""
+        heat = self.thermal.tolist()
+        if sum(heat[0] + heat[1] + heat[2]) < self.min_heat:
+            return None
+        if self.known_b and not b_target:
+            heat = self._discount_known_b(heat)
+            if sum(heat[0] + heat[1] + heat[2]) < self.min_heat:
+                return None
+        return heat
+
+    def _hottest_new_cell(self, flat: list[float]) -> tuple[int, int] | None:
+        """The hottest window cell reading at least ``resource_heat`` that is neither
+        ignored nor a known type B (the last of equals, row-major)."""
+        best, best_heat = None, self.resource_heat
+        for k, value in enumerate(flat):
+            if value >= best_heat:
+                cell = self._window_cell(k)
+                if self.ignored.get(cell, -1) <= self.steps and cell not in self.known_b:
+                    best, best_heat = cell, value
+        return best
+
+    def _column_rule(self, heat: list[list[float]], label: str) -> tuple[int, str]:
+        """The paper's column rule: toward the hottest column, sharply when its near
+        row is the hotter."""
         left = heat[0][0] + heat[1][0] + heat[2][0]
         middle = heat[0][1] + heat[1][1] + heat[2][1]
         right = heat[0][2] + heat[1][2] + heat[2][2]
@@ -599,12 +638,12 @@ class ReactivePolicy(Policy):
             return FORWARD, label
         column, side = (0, TURN_LEFT) if left > right else (2, TURN_RIGHT)
         if heat[2][column] > heat[0][column]:
-            self._queue, self._queue_label = [side], "detect object: sharp turn"
+            self.queue_motions([side], "detect object: sharp turn")
             return side, self._queue_label
         if self.laser == 0:
-            self._queue, self._queue_label = [side], "detect object: turn"
+            self.queue_motions([side], "detect object: turn")
             return side, self._queue_label
-        self._queue, self._queue_label = [side, side], "detect object: forward, then turn"
+        self.queue_motions([side, side], "detect object: forward, then turn")
         return FORWARD, self._queue_label
 
     def _set_heat_target(self, cell: tuple[int, int], label: str) -> tuple[int, str] | None:
@@ -648,7 +687,8 @@ class ReactivePolicy(Policy):
 
     # -- wander: the sweep -------------------------------------------------------------------
 
-    def _wander(self) -> tuple[int, str]:
+    def wander(self) -> tuple[int, str]:
+        """``(motion, label)`` of the S-shaped sweep from the nearest corner."""
         for _ in range(64):
             if self.sweep is None or self.sweep.done:
                 self._new_sweep()
@@ -666,7 +706,7 @@ class ReactivePolicy(Policy):
                 continue
             step = self._go_to(waypoint, "wander")
             if step is not None:
-                if step[0] == FORWARD and self._along_lane() and self._covered_ahead():
+                if step[0] == FORWARD and self._along_lane() and self.covered_ahead():
                     self.sweep.end_lane_here(self.sweep.along_of(self.row, self.col))
                     continue
                 return step
@@ -676,7 +716,7 @@ class ReactivePolicy(Policy):
     def _along_lane(self) -> bool:
         """Whether the robot heads along its lane, past the lane's first waypoint."""
         sweep = self.sweep
-        if sweep is None or sweep._index == 0:
+        if sweep is None or not sweep.past_first_waypoint:
             return False
         return (self.heading in (2, 6)) == sweep.rows
 
@@ -716,8 +756,3 @@ class ReactivePolicy(Policy):
         self._queue = [FORWARD] * moves + [side] * (2 * quarters)
         self._perturbing = True
 
-
-def _motion_of(action: Any) -> int:
-    """The motion of an action given as a Discrete id or a (motion, level) pair."""
-    values = np.asarray(action).ravel()
-    return int(values[0]) if values.size == 2 else decode_action(int(values[0]))[0]

@@ -29,14 +29,11 @@ are in deposit units as sensed.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from typing import Any
 
-import numpy as np
-from gymnasium import spaces
-
 from agents.odometry import FORWARD, GRAB, STEP, TURN_LEFT, TURN_RIGHT
-from agents.reactive import ReactivePolicy, _check_float, _check_int
+from agents.reactive import ReactivePolicy
+from agents.validation import check_float, check_int, check_optional
 
 #: Egocentric window offsets (row, col) from the centre — ahead, left, right, behind —
 #: and the 45° turns that face each.
@@ -76,28 +73,17 @@ class StigmergicPolicy(ReactivePolicy):
         **reactive: Any,
     ) -> None:
         super().__init__(**reactive)
-        self.travel_level = _check_int("travel_level", travel_level, 0)
-        self.trail_level = (
-            None if trail_level is None else _check_int("trail_level", trail_level, 0)
-        )
-        self.follow_threshold = _check_float("follow_threshold", follow_threshold, 0.0)
-        self.follow_ratio = _check_float("follow_ratio", follow_ratio, 0.0, 1.0)
-        self.avoid_threshold = _check_float("avoid_threshold", avoid_threshold, 0.0)
-        self.own_avoid_threshold = (
-            None
-            if own_avoid_threshold is None
-            else _check_float("own_avoid_threshold", own_avoid_threshold, 0.0)
+        self.travel_level = check_int("travel_level", travel_level, 0)
+        self.trail_level = check_optional("trail_level", trail_level, check_int, 0)
+        self.follow_threshold = check_float("follow_threshold", follow_threshold, 0.0)
+        self.follow_ratio = check_float("follow_ratio", follow_ratio, 0.0, 1.0)
+        self.avoid_threshold = check_float("avoid_threshold", avoid_threshold, 0.0)
+        self.own_avoid_threshold = check_optional(
+            "own_avoid_threshold", own_avoid_threshold, check_float, 0.0
         )
 
-    def reset(
-        self,
-        robot_id: str,
-        observation_space: spaces.Space,
-        action_space: spaces.Space,
-        rng: np.random.Generator,
-        knowledge: Mapping[str, Any],
-    ) -> None:
-        super().reset(robot_id, observation_space, action_space, rng, knowledge)
+    def on_reset(self) -> None:
+        super().on_reset()
         top = self.n_levels - 1
         for name, level in (("travel_level", self.travel_level), ("trail_level", self.trail_level)):
             if level is not None and level > top:
@@ -111,7 +97,7 @@ class StigmergicPolicy(ReactivePolicy):
 
     # -- deposits -----------------------------------------------------------------------
 
-    def _deposit_level(self, motion: int) -> int:
+    def deposit_level(self, motion: int) -> int:
         # One deposit per cell entered: marks laid while turning on the spot would
         # make hot spots that the trail-follower takes for the trail's strong end.
         if motion == GRAB:
@@ -122,13 +108,13 @@ class StigmergicPolicy(ReactivePolicy):
             return self._trail
         return 0 if self._following else self.travel_level
 
-    def _grabbed(self) -> None:
-        super()._grabbed()
+    def on_grab(self) -> None:
+        super().on_grab()
         self._following = False
         self._look_turns = 0
 
-    def _delivered(self) -> None:
-        super()._delivered()
+    def on_delivery(self) -> None:
+        super().on_delivery()
         self._following = True
         self._trail_visited = set()
         self._trail_home = (self.row, self.col)
@@ -136,7 +122,7 @@ class StigmergicPolicy(ReactivePolicy):
 
     # -- after a delivery: back along the trail ------------------------------------------------
 
-    def _explore(self) -> tuple[int, str]:
+    def explore(self) -> tuple[int, str]:
         if self._following:
             step = self._follow_trail()
             if step is not None:
@@ -144,7 +130,7 @@ class StigmergicPolicy(ReactivePolicy):
         if self._look_turns:
             self._look_turns -= 1
             return TURN_LEFT, "look around"
-        return self._wander()
+        return self.wander()
 
     def _window(self, key: str) -> list[list[float]]:
         return self.observation[key].tolist()
@@ -189,17 +175,16 @@ class StigmergicPolicy(ReactivePolicy):
             self._trail_visited.add((self.row, self.col))
             return FORWARD, "follow trail"
         turn = TURN_RIGHT if best_turn > 0 else TURN_LEFT
-        self._queue = [turn] * (abs(best_turn) - 1)
-        self._queue_label = "follow trail"
+        self.queue_motions([turn] * (abs(best_turn) - 1), "follow trail")
         return turn, "follow trail"
 
-    def _column_rule_allowed(self) -> bool:
+    def column_rule_allowed(self) -> bool:
         # Faint heat would pull the robot off its trail, which leads to surer heat.
         return not self._following
 
     # -- sweeping: others' ground is covered ground ---------------------------------------------
 
-    def _covered_ahead(self) -> bool:
+    def covered_ahead(self) -> bool:
         others = self._window("pheromone_others")
         centre = len(others) // 2
         if others[centre - 1][centre] >= self.avoid_threshold:

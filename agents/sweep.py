@@ -29,9 +29,6 @@ class Bounds:
         corner_col = self.col_min if col - self.col_min <= self.col_max - col else self.col_max
         return corner_row, corner_col
 
-    def contains(self, row: int, col: int) -> bool:
-        return self.row_min <= row <= self.row_max and self.col_min <= col <= self.col_max
-
 
 def lane_offsets(extent: int, spacing: int, half_width: int) -> list[int]:
     """Offsets of the lanes from the starting wall across ``extent + 1`` cells."""
@@ -88,9 +85,9 @@ class Sweep:
         self._next_lane()
 
     @property
-    def along_sign(self) -> int:
-        """+1 when the current lane runs toward increasing along-coordinates."""
-        return 1 if self._waypoints and self._waypoints[-1] >= self._lane_start else -1
+    def past_first_waypoint(self) -> bool:
+        """Whether the robot has left the current lane's first waypoint behind."""
+        return self._index > 0
 
     def waypoint(self) -> tuple[int, int]:
         """The cell to head for now."""
@@ -131,7 +128,6 @@ class Sweep:
         end = high if high - start >= start - low else low
         sign = 1 if end >= start else -1
         points = list(range(start, end, sign * self.step)) + [end]
-        self._lane_start = start
         self._waypoints = points
         self._index = 0
         self._locate()

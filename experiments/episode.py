@@ -18,6 +18,7 @@ from experiments.canonical import stable_hash
 from experiments.seeds import policy_rng
 from experiments.team import PolicySpec, canonical_team
 from stigmergy.counters import COUNTERS, Counter
+from stigmergy.knowledge import Knowledge
 
 #: Bumped whenever a record's fields or their meaning change; part of every key.
 RECORD_SCHEMA = 1
@@ -223,7 +224,8 @@ def run_episode(world: Any, team: Any, seed: int) -> EpisodeRecord:
 
 def make_policies(env: Any, specs: Sequence[PolicySpec], seed: int, infos: Mapping) -> dict:
     """``robot_id → policy``, each built from its spec and reset with its own generator
-    (``policy_rng(seed, index)``) and its robot's a-priori knowledge (reset ``infos``)."""
+    (``policy_rng(seed, index)``) and its robot's a-priori knowledge, the
+    :class:`~stigmergy.knowledge.Knowledge` its reset ``infos`` hold."""
     import agents
 
     policies = {}
@@ -235,7 +237,7 @@ def make_policies(env: Any, specs: Sequence[PolicySpec], seed: int, infos: Mappi
             env.observation_space(robot_id),
             env.action_space(robot_id),
             policy_rng(seed, index),
-            dict(infos[robot_id]),
+            Knowledge.from_mapping(infos[robot_id]),
         )
         policies[robot_id] = policy
     return policies

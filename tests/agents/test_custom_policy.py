@@ -4,9 +4,6 @@ from __future__ import annotations
 
 import re
 
-import numpy as np
-import pytest
-
 import agents
 import agents.base
 
@@ -62,10 +59,17 @@ def test_make_team_takes_classes_names_tables_and_import_specs():
     assert type(team["robot_3"]).__name__ == "ReactivePolicy"
 
 
-def test_shared_action_arrays_cannot_be_modified_by_a_caller():
-    episode = run("reactive", seed=0, max_steps=3)
-    policy = episode.policies["robot_0"]
-    action = policy._actions[1][0]
-    with pytest.raises(ValueError):
-        action[0] = 3
-    assert np.array_equal(action, [1, 0])
+def test_every_built_in_policy_acts_with_one_action_type_a_plain_int():
+    import stigmergy
+    from experiments.episode import make_policies, team_actions
+
+    team = ["reactive", "stigmergic", "random", "privileged_planner"]
+    env = stigmergy.parallel_env(n_robots=len(team), max_cycles=50)
+    observations, infos = env.reset(seed=0)
+    policies = make_policies(env, [{"policy": name} for name in team], 0, infos)
+    for _ in range(30):
+        actions, _ = team_actions(env, policies, observations)
+        for robot_id, action in actions.items():
+            assert type(action) is int, (policies[robot_id].name, action)
+            assert env.action_space(robot_id).contains(action)
+        observations, *_ = env.step(actions)

@@ -11,7 +11,7 @@ from agents.odometry import FORWARD, TURN_LEFT, TURN_RIGHT
 from agents.reactive import FORAGE, ReactivePolicy
 from agents.sweep import Bounds
 from agents.watchdog import LoopWatchdog
-from stigmergy.constants import Motion, encode_action
+from stigmergy.constants import Motion, decode_action, encode_action
 from stigmergy.fixtures import world_from_ascii
 
 from .conftest import LoopMonitor, run
@@ -115,8 +115,8 @@ def test_avoidance_gets_round_a_4x4_obstacle_between_robot_and_goal():
 class Clumsy(ReactivePolicy):
     """A reactive robot that now and then moves forward blindly, into walls and robots."""
 
-    def _decide(self):
-        motion, label = super()._decide()
+    def decide(self):
+        motion, label = super().decide()
         if self.rng.random() < 0.25:
             return FORWARD, "blind forward"
         return motion, label
@@ -191,7 +191,7 @@ def _fresh_forager():
 
 
 def _motion(policy, thermal):
-    return int(policy.act(_observation(thermal))[0])
+    return decode_action(policy.act(_observation(thermal)))[0]
 
 
 def test_thermal_rule_heads_for_the_hotter_column():

@@ -8,6 +8,7 @@ import pytest
 import agents
 from agents.odometry import FORWARD
 from agents.stigmergic import StigmergicPolicy
+from stigmergy.constants import decode_action
 from stigmergy.fixtures import world_from_ascii
 
 from .conftest import LoopMonitor, run
@@ -39,7 +40,7 @@ def test_deposits_travel_marks_searching_and_a_strong_trail_carrying():
 
     def spy(observation):
         action = original(observation)
-        motion, level = int(action[0]), int(action[1])
+        motion, level = decode_action(action)
         if motion in (2, 3):
             levels["turning"].add(level)
         elif motion != FORWARD or policy._following:
@@ -112,9 +113,9 @@ def test_a_lane_marked_by_another_robot_is_left():
         "pheromone_others": np.array([[0, 0.6, 0], [0, 0, 0], [0, 0, 0]], dtype=np.float32),
         "pheromone_own": np.zeros((3, 3), dtype=np.float32),
     }
-    assert policy._covered_ahead()
+    assert policy.covered_ahead()
     policy.observation["pheromone_others"][0, 1] = 0.4
-    assert not policy._covered_ahead()
+    assert not policy.covered_ahead()
 
 
 def test_parameters_are_validated_with_their_names():
