@@ -1,0 +1,59 @@
+"""The shape of the code: short functions, pygame only in the UI package, and the world
+package free of the policies and the experiments."""
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("stigmergy", "agents", "experiments")
+#: Packages whose every function must fit in :data:`MAX_FUNCTION_LINES`.
+SHORT_FUNCTION_PACKAGES = ("agents", "experiments", "stigmergy/ui")
+MAX_FUNCTION_LINES = 80
+
+
+def modules(package: str) -> list[Path]:
+    return sorted((ROOT / package).rglob("*.py"))
+
+
+def imported(path: Path) -> set[str]:
+    """Top-level names of every module ``path`` imports, lazily or not."""
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            names |= {alias.name.split(".")[0] for alias in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
+            names.add(node.module.split(".")[0])
+    return names
+
+
+@pytest.mark.parametrize("package", SHORT_FUNCTION_PACKAGES)
+def test_no_function_is_longer_than_80_lines(package):
+    long = [
+        f"{path.relative_to(ROOT)}:{node.lineno} {node.name} ({lines} lines)"
+        for path in modules(package)
+        for node in ast.walk(ast.parse(path.read_text()))
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef)
+        and (lines := node.end_lineno - node.lineno + 1) > MAX_FUNCTION_LINES
+    ]
+    assert long == []
+
+
+def test_only_the_ui_package_imports_pygame():
+    importers = [
+        str(path.relative_to(ROOT))
+        for package in PACKAGES
+        for path in modules(package)
+        if "pygame" in imported(path)
+    ]
+    assert importers and all(name.startswith("stigmergy/ui/") for name in importers), importers
+
+
+def test_the_world_package_imports_neither_policies_nor_experiments():
+    offenders = [
+        str(path.relative_to(ROOT))
+        for path in modules("stigmergy")
+        if imported(path) & {"agents", "experiments"}
+    ]
+    assert offenders == []
