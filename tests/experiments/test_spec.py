@@ -1,4 +1,3 @@
-import importlib.util
 from pathlib import Path
 
 import pytest
@@ -153,8 +152,6 @@ def test_a_world_that_cannot_exist_is_refused_at_load():
 
 @pytest.mark.parametrize("path", sorted(SPECS.glob("*.toml")), ids=lambda p: p.name)
 def test_shipped_specs_load(path):
-    if not all(importlib.util.find_spec(f"agents.{m}") for m in ("reactive", "stigmergic")):
-        pytest.skip("the reactive and stigmergic policies are not written yet")
     study = load_study(path)
     assert study.points and study.replicates >= 10
     for point in study.points:
