@@ -63,24 +63,24 @@ class PrivilegedPlanner(PrivilegedPolicy):
         heading = observation["heading"].item()
         carrying = observation["carrying"].item()
         wanted_type = 2 if self.collect_type_b and observation["stage"].item() else 1
-        floor, goal = state[RESOURCE].ravel(), state[GOAL].ravel()
+        resources, goal = state[RESOURCE].ravel(), state[GOAL].ravel()
         if carrying and goal[here] == carrying:
             self._path = []
             return DROP, "deliver"
-        if not carrying and floor[here] == wanted_type:
+        if not carrying and resources[here] == wanted_type:
             self._path = []
             return GRAB, "grab"
         label = "fetch" if not carrying else "deliver"
         if self._path:
             target = self._target
-            still = goal[target] == carrying if carrying else floor[target] == wanted_type
+            still = goal[target] == carrying if carrying else resources[target] == wanted_type
             if not (still or self._parking_now):
                 self._path = []  # someone else took it
             elif self._path[0] == here:
                 self._path.pop(0)
         if not self._path:
             # Full target masks only when planning: act() runs every robot-step.
-            targets = goal == carrying if carrying else floor == wanted_type
+            targets = goal == carrying if carrying else resources == wanted_type
             self._parking_now = not targets.any()
             if self._parking_now:
                 # Nothing left to fetch: clear the goals for the robots still carrying.
