@@ -755,4 +755,3 @@ class ReactivePolicy(Policy):
         moves = 3 + 2 * min(self._escalation, 5)
         self._queue = [FORWARD] * moves + [side] * (2 * quarters)
         self._perturbing = True
-
