@@ -197,6 +197,8 @@ class ReactivePolicy(Policy):
     # -- episode start -----------------------------------------------------------------
 
     def on_reset(self) -> None:
+        """Hook: the episode's state, from the knowledge; a subclass calls ``super()``
+        first, then sets up its own."""
         self._learn_knowledge()
         self._reset_odometry()
         self._reset_memory()

@@ -141,3 +141,22 @@ def test_a_team_shares_the_work_without_loops():
     )
     assert episode.completed
     assert monitor.stuck == []
+
+
+def test_the_stigmergic_robot_overrides_only_public_hooks_of_the_reactive_one():
+    from agents.base import Policy
+    from agents.planner import PrivilegedPlanner
+    from agents.reactive import ReactivePolicy
+
+    for subclass, parent in ((StigmergicPolicy, ReactivePolicy), (PrivilegedPlanner, Policy)):
+        overridden = {
+            name
+            for name, value in vars(subclass).items()
+            if callable(value) and hasattr(parent, name) and not name.startswith("__")
+        }
+        assert overridden and all(not name.startswith("_") for name in overridden), overridden
+    hooks = ("on_reset", "decide", "explore", "covered_ahead", "column_rule_allowed",
+             "deposit_level", "on_grab", "on_delivery")  # fmt: skip
+    for hook in hooks:
+        assert f":meth:`{hook}`" in ReactivePolicy.__doc__, hook  # documented in the list
+        assert getattr(ReactivePolicy, hook).__doc__, hook  # with its contract
