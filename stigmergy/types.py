@@ -16,9 +16,6 @@ import numpy as np
 from stigmergy.constants import Item
 from stigmergy.counters import Counter
 
-# The viewer's column names; every other module indexes by Counter directly.
-MOVES, TURNS, BLOCKED = Counter.MOVES, Counter.TURNS, Counter.BLOCKED_MOVES
-
 
 @dataclass(frozen=True)
 class WorldLayout:
