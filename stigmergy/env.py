@@ -30,7 +30,7 @@ Termination for every robot once every target is delivered; truncation after
 ## Arguments
 ``config`` (a :class:`~stigmergy.config.ForagingConfig`) and/or any of its fields by
 name, ``render_mode`` (``"human"``: a pygame window of the paper's panels, see
-:mod:`stigmergy.viewer`; ``"rgb_array"``: the same picture as an array; ``"ansi"``:
+:mod:`stigmergy.ui.viewer`; ``"rgb_array"``: the same picture as an array; ``"ansi"``:
 text), ``observation_form``
 (``"dict"`` or ``"flat"``), ``world`` (a fixed :class:`~stigmergy.types.WorldLayout`).
 
@@ -244,7 +244,7 @@ class ForagingParallelEnv(ParallelEnv):
 
     @property
     def viewer(self) -> Viewer:
-        """The :class:`~stigmergy.viewer.Viewer` behind ``"human"`` and ``"rgb_array"``;
+        """The :class:`~stigmergy.ui.viewer.Viewer` behind ``"human"`` and ``"rgb_array"``;
         built on first use (needs pygame). Its ``selected`` and ``overlay`` pick the
         robot and the pheromone shown."""
         if self._viewer is None:

@@ -4,7 +4,7 @@ Colours follow the paper's figure 2: walls and obstacles black, type A green,
 type B blue, goals teal; each robot has a colour of its own and a dark line from
 its centre towards the way it faces; a robot that carries shows its load's colour
 in its centre.
-The picture itself is drawn by :mod:`stigmergy.viewer` from these colours; this
+The picture itself is drawn by :mod:`stigmergy.ui.viewer` from these colours; this
 module needs nothing beyond numpy.
 """
 

@@ -80,11 +80,6 @@ class WorldState:
     step: int = 0
 
     @property
-    def floor(self) -> np.ndarray:
-        """The former name of :attr:`resource_at`, still read by some callers."""
-        return self.resource_at
-
-    @property
     def n_robots(self) -> int:
         return len(self.robot_pos)
 

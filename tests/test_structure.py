@@ -9,7 +9,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("stigmergy", "agents", "experiments")
 #: Packages whose every function must fit in :data:`MAX_FUNCTION_LINES`.
-SHORT_FUNCTION_PACKAGES = ("agents", "experiments", "stigmergy/ui")
+SHORT_FUNCTION_PACKAGES = ("agents", "experiments", "stigmergy")
 MAX_FUNCTION_LINES = 80
 
 

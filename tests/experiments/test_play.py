@@ -92,7 +92,7 @@ def test_manual_keys_drive_the_selected_robot_as_documented(paused):
     controls.handle_event(key("down"))
     assert robot(s) == ((1, 3), 3, 1) and s.behaviours["robot_0"] == "manual: wait"
     controls.handle_event(key("d"))
-    assert robot(s)[2] == 0 and s.env.world.state.floor[1, 3] >= 0  # left on the floor
+    assert robot(s)[2] == 0 and s.env.world.state.resource_at[1, 3] >= 0  # left on the floor
     assert s.steps == 7
     assert robot(s, 1) == ((3, 7), 4, 0)  # robot_1 followed its own policy (sitting)
 
