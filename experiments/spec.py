@@ -39,7 +39,7 @@ from pathlib import Path
 from typing import Any
 
 from experiments.canonical import plain, stable_hash
-from experiments.episode import episode_key
+from experiments.episode import METRICS, episode_key
 from experiments.seeds import replicate_seed
 from experiments.team import PolicySpec, canonical_team, team_label
 
@@ -52,10 +52,6 @@ VARIANT_KEYS = ("name", "world", "team")
 MAX_EPISODES = 100_000
 #: Keys of which a spec must give one: a spec with none of them says nothing to run.
 CONTENT_KEYS = ("world", "team", "grid", "variants")
-METRICS = (
-    "steps", "completed", "delivered", "delivered_share", "efficiency", "moves", "turns",
-    "blocked_moves", "grabs", "drops", "deliveries_a", "deliveries_b",
-)  # fmt: skip
 
 
 @dataclass(frozen=True)

@@ -1,3 +1,5 @@
+import re
+
 import pytest
 from experiment_helpers import WANDER, InterruptingRunner
 
@@ -58,9 +60,9 @@ def test_a_failing_episode_is_reported_and_the_others_are_kept(tmp_path, tiny_ta
     assert summary.ran == 6 and len(summary.failures) == 6
     assert all("this policy always fails" in failure.error for failure in summary.failures)
     assert all(failure.label.startswith("bad") for failure in summary.failures)
-    assert {failure.message for failure in summary.failures} == {
-        "PolicyError: policy 'experiment_helpers:Crasher' of robot_0 at step 1: "
-        "RuntimeError: this policy always fails (experiment_helpers.py:102)"
+    assert {re.sub(r":\d+\)$", ")", f.message) for f in summary.failures} == {
+        "PolicyError: policy 'crasher' of robot_0 at step 1: "
+        "RuntimeError: this policy always fails (experiment_helpers.py)"
     }
     assert {r.team[0]["policy"] for r in records.values()} == {WANDER}
 
