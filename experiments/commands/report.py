@@ -42,6 +42,12 @@ def handle(args: argparse.Namespace) -> int:
     results = load(args.results, args.study)
     print(results_text(results))
     folder = args.results.parent if args.results.suffix == ".sqlite" else args.results
-    path = write_report(results, args.out or folder, snapshot=args.snapshot, gif=args.gif)
+    try:
+        path = write_report(results, args.out or folder, snapshot=args.snapshot, gif=args.gif)
+    except PermissionError as error:  # read-only results: the tables above are printed
+        raise ValueError(
+            f"{error.filename}: cannot write the figures and report there ({error.strerror}): "
+            "pass --out DIR to write them elsewhere"
+        ) from None
     print(f"\nreport: {path}")
     return 0
