@@ -192,7 +192,8 @@ class Gated(Wanderer):
 
     With ``$STIGMERGY_TEST_GATE`` set to a folder holding a file ``after`` (a number K),
     the episode that starts after K others waits at reset until a file ``open`` appears
-    there (two minutes at most); it announces itself with a file ``held``. Every other
+    there (two minutes at most); it announces itself with a file ``held`` that holds its
+    process id. Every other
     episode — and every episode without the variable — runs as a Wanderer, so records
     do not depend on the gate.
     """
@@ -210,9 +211,11 @@ class Gated(Wanderer):
         if len(list(gate.glob("started-*"))) <= int((gate / "after").read_text()):
             return
         try:
-            os.close(os.open(gate / "held", os.O_CREAT | os.O_EXCL))
+            held = os.open(gate / "held", os.O_CREAT | os.O_EXCL | os.O_WRONLY)
         except FileExistsError:
             return  # another episode holds the gate
+        os.write(held, str(os.getpid()).encode())  # the process that holds it
+        os.close(held)
         deadline = time.monotonic() + 120
         while not (gate / "open").exists() and time.monotonic() < deadline:
             time.sleep(0.02)
@@ -234,3 +237,21 @@ class KillingRunner:
                 (Path(self.folder) / f"run-{runs}").touch()
                 os.kill(os.getpid(), signal.SIGKILL)
         return run_trial(payload)
+
+
+#: Environment variable naming the file where :class:`Counted` logs its episodes.
+EPISODE_LOG = "STIGMERGY_TEST_EPISODES"
+
+
+class Counted(Wanderer):
+    """A Wanderer that appends one line to ``$STIGMERGY_TEST_EPISODES`` per episode it
+    starts (at robot_0's reset): how often each episode was computed, across processes."""
+
+    name = "counted"
+
+    def reset(self, robot_id, observation_space, action_space, rng, knowledge):
+        super().reset(robot_id, observation_space, action_space, rng, knowledge)
+        log = os.environ.get(EPISODE_LOG)
+        if log and robot_id == "robot_0":
+            with open(log, "a", encoding="utf-8") as handle:
+                handle.write(f"{os.getpid()}\n")

@@ -8,6 +8,7 @@ import subprocess
 import sys
 import threading
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -57,26 +58,47 @@ def test_dask_cluster_gives_the_local_records(study, local_records, cluster, tmp
         assert store.records() == local_records
 
 
-def test_a_worker_killed_mid_sweep_loses_nothing(study, local_records, cluster, tmp_path):
+def test_a_worker_killed_mid_episode_loses_nothing(study, tmp_path, monkeypatch):
+    gated = Study(
+        **{
+            **study.__dict__,
+            "points": tuple(
+                replace(p, team=tuple(s | {"policy": GATED} for s in p.team)) for p in study.points
+            ),
+        }
+    )
+    with ResultStore(tmp_path / "local") as store:  # before the gate exists: never held
+        run_study(gated, store, workers=1, progress=False)
+        local_records = store.records()
+    # The gate holds the fifth episode to start on its worker: the kill lands mid-episode.
+    gate = tmp_path / "gate"
+    gate.mkdir()
+    (gate / "after").write_text("4")
+    monkeypatch.setenv(GATE, str(gate))  # inherited by the cluster's worker processes
     killed = {}
 
-    def kill_a_worker_part_way():
+    def kill_the_held_worker():
         deadline = time.monotonic() + 60
-        while stored_count(tmp_path / "results.sqlite") < 4 and time.monotonic() < deadline:
+        while not (gate / "held").exists() or not (gate / "held").read_text():
+            if time.monotonic() > deadline:
+                return
             time.sleep(0.02)
-        with distributed.Client(cluster.scheduler_address, set_as_default=False) as client:
-            address, pid = sorted(client.run(os.getpid).items())[0]
-            killed["at"] = stored_count(tmp_path / "results.sqlite")
-            os.kill(pid, signal.SIGKILL)  # a worker process of the cluster this test started
-            killed["pid"] = pid
+        pid = int((gate / "held").read_text())
+        killed["stored"] = stored_count(tmp_path / "results.sqlite")
+        os.kill(pid, signal.SIGKILL)  # a worker process of the cluster this test started
+        killed["pid"] = pid
 
-    killer = threading.Thread(target=kill_a_worker_part_way)
-    killer.start()
-    with ResultStore(tmp_path) as store:
-        summary = run_study(study, store, scheduler=cluster.scheduler_address, progress=False)
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+        dashboard_address="127.0.0.1:0",
+    ) as gated_cluster, ResultStore(tmp_path) as store:  # fmt: skip
+        killer = threading.Thread(target=kill_the_held_worker)
+        killer.start()
+        summary = run_study(gated, store, scheduler=gated_cluster.scheduler_address,
+                            progress=False)  # fmt: skip
         killer.join()
-        assert "pid" in killed and 4 <= killed["at"] < len(study.trials())
-        assert summary.failures == []
+        assert "pid" in killed and killed["stored"] < len(study.trials())
+        assert (summary.ran, summary.failures) == (len(study.trials()), [])
         assert store.records() == local_records
 
 

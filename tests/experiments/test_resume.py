@@ -1,5 +1,10 @@
 """Killing a sweep — SIGKILL or Ctrl-C — loses no finished episode, and running it again
-finishes exactly the rest."""
+finishes exactly the rest.
+
+The kill lands at a known point, whatever the machine's speed: the study's policy is
+experiment_helpers.Gated, whose gate holds one episode back once all others have started,
+so that at the kill exactly TOTAL - 1 episodes are stored and one is running.
+"""
 
 import os
 import signal
@@ -8,7 +13,7 @@ import sys
 import time
 
 import pytest
-from experiment_helpers import SLOW_SPEC, finished_at, stored_count
+from experiment_helpers import GATE, SLOW_SPEC, WANDER, finished_at, stored_count
 
 from experiments.execute import run_study
 from experiments.spec import load_study
@@ -20,7 +25,7 @@ TOTAL = 32  # episodes of SLOW_SPEC: 4 team sizes × 8 seeds
 @pytest.fixture(scope="module")
 def spec_file(tmp_path_factory):
     path = tmp_path_factory.mktemp("spec") / "resumable.toml"
-    path.write_text(SLOW_SPEC, encoding="utf-8")
+    path.write_text(SLOW_SPEC.replace(WANDER, "experiment_helpers:Gated"), encoding="utf-8")
     return path
 
 
@@ -33,29 +38,41 @@ def clean_records(spec_file, tmp_path_factory):
         return store.records()
 
 
-def sweep(spec_file, results, log):
+def sweep(spec_file, results, log, gate=None):
     command = [sys.executable, "-m", "experiments.cli", "sweep", str(spec_file),
                "--results", str(results), "--workers", "2", "--no-snapshot"]  # fmt: skip
-    return subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+    env = os.environ | ({GATE: str(gate)} if gate else {})
+    return subprocess.Popen(
+        command, stdout=log, stderr=subprocess.STDOUT, start_new_session=True, env=env
+    )
 
 
-def stop_part_way(process, database, sig, at_least=5, timeout=60.0):
+def stop_at_the_gate(spec_file, results, log, sig, timeout=120.0):
+    """Run the sweep until TOTAL - 1 episodes are stored and the last is held at the
+    gate, then send ``sig`` to the sweep and its workers; returns the exit status."""
+    gate = results / "gate"
+    gate.mkdir()
+    (gate / "after").write_text(str(TOTAL - 2))  # the (TOTAL-1)-th to start is held
+    process = sweep(spec_file, results, log, gate)
     deadline = time.monotonic() + timeout
-    while stored_count(database) < at_least:
-        assert process.poll() is None, "the sweep ended before it could be stopped"
-        assert time.monotonic() < deadline, "the sweep stored nothing in time"
+    while not (gate / "held").exists() or stored_count(results / "results.sqlite") < TOTAL - 1:
+        assert process.poll() is None, "the sweep ended before it reached the gate"
+        assert time.monotonic() < deadline, "the sweep did not reach the gate in time"
         time.sleep(0.02)
     os.killpg(process.pid, sig)  # the sweep and its workers: a process group we started
-    return process.wait(timeout=60)
+    try:
+        return process.wait(timeout=60)
+    finally:
+        (gate / "open").touch()  # a worker that outlived the kill goes on, and ends
 
 
 def test_sigkill_then_restart_loses_nothing_and_repeats_nothing(spec_file, clean_records, tmp_path):
     database = tmp_path / "results.sqlite"
     with open(tmp_path / "first.log", "w") as log:
-        returncode = stop_part_way(sweep(spec_file, tmp_path, log), database, signal.SIGKILL)
+        returncode = stop_at_the_gate(spec_file, tmp_path, log, signal.SIGKILL)
     assert returncode == -signal.SIGKILL
     before = finished_at(database)
-    assert 5 <= len(before) < TOTAL, "the kill should land part-way through the sweep"
+    assert len(before) == TOTAL - 1  # the held episode, and only it, is missing
 
     with open(tmp_path / "second.log", "w") as log:
         assert sweep(spec_file, tmp_path, log).wait(timeout=120) == 0
@@ -70,14 +87,14 @@ def test_sigkill_then_restart_loses_nothing_and_repeats_nothing(spec_file, clean
 
 
 def test_ctrl_c_stops_cleanly_and_keeps_finished_episodes(spec_file, clean_records, tmp_path):
-    database = tmp_path / "results.sqlite"
     with open(tmp_path / "log", "w") as log:
-        returncode = stop_part_way(sweep(spec_file, tmp_path, log), database, signal.SIGINT)
+        returncode = stop_at_the_gate(spec_file, tmp_path, log, signal.SIGINT)
     output = (tmp_path / "log").read_text()
     assert returncode == 130, output
     assert "interrupted: finished episodes are stored" in output
     assert "Traceback" not in output
+    assert f"{TOTAL - 1} run, 0 already stored, 0 failed, 1 missing" in output
     with ResultStore(tmp_path) as store:
         kept = store.records()
-    assert len(kept) >= 5
+    assert len(kept) == TOTAL - 1
     assert all(clean_records[key] == record for key, record in kept.items())
