@@ -10,7 +10,8 @@ never records of another configuration that share the folder.
 Only coordinating processes write; workers return records to them. Several coordinators
 may share a folder: each claims an episode in the ``claims`` table before running it, and
 keeps its claims alive with a heartbeat, so an episode is computed once, and the episodes
-of a coordinator that died are run by another once their claims go stale.
+of a coordinator that died are run by another once their claims go stale — at once when
+it ran on the same host and its process is gone.
 
 A database that fails SQLite's integrity check is never written to, and a read-only one
 is opened read-only; every such fault is a :class:`StoreError` that names the file and
@@ -21,6 +22,8 @@ from __future__ import annotations
 
 import contextlib
 import json
+import os
+import socket
 import sqlite3
 import time
 from collections.abc import Iterable, Iterator
@@ -224,8 +227,9 @@ class ResultStore:
                         "SELECT owner, heartbeat FROM claims WHERE key = ?", (key,)
                     ).fetchone()
                     if holder and holder[0] != owner and now - holder[1] < stale_after:
-                        taken.add(key)
-                        continue
+                        if claimer_alive(holder[0]):
+                            taken.add(key)
+                            continue
                     self._db.execute(
                         "INSERT OR REPLACE INTO claims VALUES (?, ?, ?)", (key, owner, now)
                     )
@@ -334,6 +338,22 @@ class ResultStore:
                     self._db.execute("ROLLBACK")
                 raise
             self._db.execute("COMMIT")
+
+
+def claimer_alive(owner: str) -> bool:
+    """Whether the coordinator ``owner`` (``host:pid:random``) may still be running: one
+    on this host whose process is gone (killed) is not, and its claims lapse at once."""
+    host, _, rest = owner.partition(":")
+    pid = rest.partition(":")[0]
+    if host != socket.gethostname() or not pid.isdigit():
+        return True  # another machine's: only its heartbeat tells
+    try:
+        os.kill(int(pid), 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True  # alive, another user's
+    return True
 
 
 def _check_kinds(results: Path, database: Path) -> None:

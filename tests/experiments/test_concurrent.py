@@ -5,6 +5,7 @@ say who ran what."""
 
 import os
 import re
+import socket
 import subprocess
 import sys
 import time
@@ -68,6 +69,19 @@ def test_a_long_dead_claim_is_taken_over_at_once(tmp_path, tiny_table):
         assert (summary.ran, summary.by_others) == (6, 0)
         claims = store._db.execute("SELECT COUNT(*) FROM claims").fetchone()[0]
         assert claims == 0  # finished episodes drop their claims
+
+
+def test_the_claims_of_a_killed_coordinator_on_this_host_lapse_at_once(tmp_path, tiny_table):
+    study = build_study(tiny_table)
+    gone = subprocess.Popen([sys.executable, "-c", "pass"])
+    gone.wait()  # its pid now names no process
+    with ResultStore(tmp_path) as store:
+        store.register(study)
+        store.claim([t.key for t in study.trials()], f"{socket.gethostname()}:{gone.pid}:x", 60)
+        started = time.monotonic()
+        summary = run_study(study, store, workers=1, progress=False)
+        assert (summary.ran, summary.by_others) == (6, 0)
+        assert time.monotonic() - started < 30  # not the 60 s of the claim timeout
 
 
 COUNTS = re.compile(
