@@ -255,3 +255,16 @@ class Counted(Wanderer):
         if log and robot_id == "robot_0":
             with open(log, "a", encoding="utf-8") as handle:
                 handle.write(f"{os.getpid()}\n")
+
+
+def within(seconds, call):
+    """``call()``'s result, failing the test if it has not returned in ``seconds`` (the
+    call goes on in a daemon thread: a hang fails the test instead of stalling the suite)."""
+    import threading
+
+    outcome = {}
+    thread = threading.Thread(target=lambda: outcome.update(value=call()), daemon=True)
+    thread.start()
+    thread.join(seconds)
+    assert not thread.is_alive(), f"still running after {seconds} s"
+    return outcome["value"]

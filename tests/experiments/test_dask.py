@@ -12,7 +12,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import pytest
-from experiment_helpers import GATE, SLOW_SPEC, WANDER, stored_count
+from experiment_helpers import GATE, SLOW_SPEC, WANDER, stored_count, within
 
 from experiments import backends
 from experiments.cli import main
@@ -108,15 +108,6 @@ def test_a_worker_killed_mid_episode_loses_nothing(study, tmp_path, monkeypatch)
 #: to 2 s for them; connecting to a dead address takes CONNECT_TIMEOUT_S, 5 s).
 BOUND_S = 60
 HERE = Path(__file__).resolve().parent
-
-
-def within(seconds, call):
-    outcome = {}
-    thread = threading.Thread(target=lambda: outcome.update(value=call()), daemon=True)
-    thread.start()
-    thread.join(seconds)
-    assert not thread.is_alive(), f"still running after {seconds} s"
-    return outcome["value"]
 
 
 @pytest.fixture

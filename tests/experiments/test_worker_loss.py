@@ -5,10 +5,8 @@ line. Each ends within a stated bound, and nothing stored is lost.
 """
 
 import sys
-import threading
-import time
 
-from experiment_helpers import KillingRunner
+from experiment_helpers import KillingRunner, within
 
 from experiments.execute import MAX_ATTEMPTS, run_study
 from experiments.spec import build_study
@@ -17,17 +15,6 @@ from experiments.store import ResultStore
 #: Seconds within which each run below must end: spawning two workers and six tiny
 #: episodes take a few seconds; a hang would take forever.
 BOUND_S = 60
-
-
-def within(seconds, call):
-    """``call()``'s result, failing the test if it has not returned in ``seconds``."""
-    outcome = {}
-    thread = threading.Thread(target=lambda: outcome.update(value=call()), daemon=True)
-    started = time.monotonic()
-    thread.start()
-    thread.join(seconds)
-    assert not thread.is_alive(), f"still running after {seconds} s"
-    return outcome["value"], time.monotonic() - started
 
 
 def reference(tmp_path, study):
@@ -41,7 +28,7 @@ def test_a_worker_killed_under_its_episode_is_replaced_and_the_episode_rerun(tmp
     victim = study.trials()[2].key
     runner = KillingRunner(victim, tmp_path, times=1)
     with ResultStore(tmp_path / "killed") as store:
-        summary, _ = within(BOUND_S, lambda: run_study(
+        summary = within(BOUND_S, lambda: run_study(
             study, store, workers=2, progress=False, runner=runner))  # fmt: skip
         assert (summary.ran, summary.failures, summary.stopped) == (6, [], "")
         assert len(list(tmp_path.glob("run-*"))) == 1  # it was killed once, then re-run
@@ -53,7 +40,7 @@ def test_an_episode_that_kills_every_worker_is_reported_failed(tmp_path, tiny_ta
     trial = study.trials()[0]
     runner = KillingRunner(trial.key, tmp_path, times=99)
     with ResultStore(tmp_path / "killed") as store:
-        summary, _ = within(BOUND_S, lambda: run_study(
+        summary = within(BOUND_S, lambda: run_study(
             study, store, workers=2, progress=False, runner=runner))  # fmt: skip
         assert summary.ran == 5 and len(store) == 5
         (failure,) = summary.failures
@@ -83,7 +70,7 @@ def test_workers_that_die_as_they_start_stop_the_run_and_keep_what_is_stored(
     (tmp_path / "parent_only.py").unlink()  # gone before any worker looks for it
 
     with ResultStore(tmp_path / "out") as store:
-        summary, elapsed = within(BOUND_S, lambda: run_study(
+        summary = within(BOUND_S, lambda: run_study(
             study, store, workers=2, progress=False, runner=parent_only.runner))  # fmt: skip
         assert summary.stopped.startswith("no worker left: 3 worker processes in a row died")
         assert "exit code 1" in summary.stopped
