@@ -3,7 +3,7 @@
 A spec is one of:
 
 * a built-in name: ``"random"``, ``"reactive"``, ``"stigmergic"``,
-  ``"privileged_planner"``;
+  ``"privileged_planner"``, ``"learned"`` (a trained model, :mod:`agents.learned`);
 * an import spec ``"package.module:ClassName"`` naming a :class:`~agents.base.Policy`
   subclass (or any class with ``reset`` and ``act``);
 * a mapping ``{"policy": <name or import spec>, **params}`` (a TOML table);
@@ -26,6 +26,7 @@ BUILTINS: dict[str, str] = {
     "reactive": "agents.reactive:ReactivePolicy",
     "stigmergic": "agents.stigmergic:StigmergicPolicy",
     "privileged_planner": "agents.planner:PrivilegedPlanner",
+    "learned": "agents.learned:LearnedPolicy",
 }
 
 

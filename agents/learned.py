@@ -1,0 +1,262 @@
+"""``learned``: robots driven by a trained Stable-Baselines3 model.
+
+The model is any actor-critic policy of Stable-Baselines3 or SB3-Contrib (PPO, A2C,
+MaskablePPO) trained on this world's flat observations, for example by
+``examples/train_ppo.py``. It needs the ``rl`` extra: ``pip install 'stigmergy[rl]'``.
+
+Parameters (``--param`` on the command line, keys of a team table in a spec):
+
+* ``model`` — path of the ``.zip`` file that ``model.save(path)`` wrote; a relative
+  path is read from the current directory.
+* ``deterministic`` — take the most probable action instead of sampling (default false).
+
+How it acts:
+
+* The observation is flattened in the env's flat order
+  (:func:`stigmergy.spaces.flatten_batch`), exactly what the model saw in training
+  with ``observation_form="flat"``.
+* The actor's logits are computed without gradients; a policy network made of linear
+  layers and element-wise activations (SB3's ``MlpPolicy``, the usual case) is run in
+  numpy, which costs a few microseconds per robot instead of a torch call's tens.
+* The action is drawn from those probabilities with the policy's own generator, so the
+  same episode seed gives the same record; torch's global generator is never used.
+* An observation carrying an ``action_mask`` (PettingZoo's convention: 1 = allowed)
+  restricts the draw, and the argmax, to the allowed actions.
+* All robots of a process that load the same file share one copy of the network,
+  cached by the file's SHA-256, which is also the policy's :meth:`~LearnedPolicy.fingerprint`:
+  a changed model file is a changed policy.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import os
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+from agents.base import Policy
+from stigmergy.spaces import flat_space, flatten_batch
+
+INSTALL_HINT = "pip install 'stigmergy[rl]'"
+
+#: Logits of a batch: (n, D) float32 observations → (n, n_actions) float64.
+Forward = Callable[[np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class Actor:
+    """The part of a trained model that chooses actions.
+
+    Attributes:
+        observation_space: The space the model was trained on.
+        n_actions: Size of its ``Discrete`` action space.
+        logits: Its forward pass, see :data:`Forward`.
+        engine: ``"numpy"`` or ``"torch"``: what runs the forward pass.
+    """
+
+    observation_space: spaces.Space
+    n_actions: int
+    logits: Forward
+    engine: str
+
+
+#: One actor per model file content in this process: SHA-256 → actor.
+_ACTORS: dict[str, Actor] = {}
+
+
+class LearnedPolicy(Policy):
+    """A robot driven by a Stable-Baselines3 actor-critic model (see the module docstring).
+
+    Args:
+        model: Path of the saved model (``.zip``); relative to the current directory.
+        deterministic: Take the most probable allowed action instead of sampling.
+
+    Raises:
+        ValueError: for a model file that is missing, unreadable or not a model this
+            policy can run, or when the ``rl`` extra is not installed.
+    """
+
+    name = "learned"
+
+    def __init__(self, model: str | os.PathLike | None = None, deterministic: bool = False):
+        super().__init__()
+        if model is None:
+            raise ValueError("learned: needs model=<path of a saved Stable-Baselines3 .zip>")
+        if not isinstance(model, str | os.PathLike):
+            raise ValueError(f"learned: model={model!r}: must be the path of a .zip file")
+        if not isinstance(deterministic, bool):
+            raise ValueError(f"learned: deterministic={deterministic!r}: must be true or false")
+        self.model_path = Path(model)
+        self.deterministic = deterministic
+        content = _read_model(self.model_path)
+        self._sha256 = hashlib.sha256(content).hexdigest()
+        if self._sha256 not in _ACTORS:
+            _ACTORS[self._sha256] = load_actor(content, self.model_path)
+        self.actor = _ACTORS[self._sha256]
+
+    def fingerprint(self) -> str:
+        """SHA-256 (hex) of the model file: what this policy loads beside its code."""
+        return self._sha256
+
+    def reset(
+        self,
+        robot_id: str,
+        observation_space: spaces.Space,
+        action_space: spaces.Space,
+        rng: np.random.Generator,
+        knowledge: Mapping[str, Any],
+    ) -> None:
+        """Prepare for an episode; checks that the model fits this robot's spaces.
+
+        Raises:
+            ValueError: when the model was trained on other observations or actions.
+        """
+        super().reset(robot_id, observation_space, action_space, rng, knowledge)
+        expected = self.actor.observation_space
+        offered = flat_space(observation_space)
+        if not (isinstance(expected, spaces.Box) and expected.shape == offered.shape):
+            raise ValueError(
+                f"learned: {self.model_path} was trained on observations {expected}; this "
+                f"world's flat observations are {offered}"
+            )
+        n_actions = getattr(action_space, "n", None)
+        if n_actions != self.actor.n_actions:
+            raise ValueError(
+                f"learned: {self.model_path} chooses among {self.actor.n_actions} actions; "
+                f"this world has {action_space}"
+            )
+
+    def act(self, observation: Mapping[str, np.ndarray]) -> int:
+        """The action id for this step's observation (see the module docstring)."""
+        self.behaviour = "learned"
+        readings = {k: np.asarray(v)[None] for k, v in observation.items() if k != "action_mask"}
+        features = flatten_batch(readings)
+        logits = self.actor.logits(features)[0]
+        mask = observation.get("action_mask")
+        if mask is not None:
+            logits = np.where(np.asarray(mask) > 0, logits, -np.inf)
+        if self.deterministic:
+            return int(np.argmax(logits))
+        return sample_categorical(logits, self.rng)
+
+
+def sample_categorical(logits: np.ndarray, rng: np.random.Generator) -> int:
+    """One draw from the softmax of ``logits`` ((A,) float, -inf for excluded entries)."""
+    weights = np.exp(logits - np.max(logits))
+    cumulative = np.cumsum(weights)
+    # side="right": a draw of exactly a boundary goes past an entry of weight 0.
+    return int(np.searchsorted(cumulative, rng.random() * cumulative[-1], side="right"))
+
+
+def _read_model(path: Path) -> bytes:
+    try:
+        return path.read_bytes()
+    except FileNotFoundError:
+        where = "" if path.is_absolute() else f" (relative paths are read from {os.getcwd()})"
+        raise ValueError(f"learned: model file {str(path)!r} not found{where}") from None
+    except OSError as error:
+        raise ValueError(
+            f"learned: model file {str(path)!r} cannot be read: {error.strerror}"
+        ) from None
+
+
+def load_actor(content: bytes, path: Path) -> Actor:
+    """The actor of a saved Stable-Baselines3 model (the bytes of its ``.zip``).
+
+    Raises:
+        ValueError: when the ``rl`` extra is missing, or the file is not a saved
+            actor-critic model with a ``Discrete`` action space and a ``Box`` observation.
+    """
+    try:
+        import torch
+        from stable_baselines3.common.policies import ActorCriticPolicy
+        from stable_baselines3.common.save_util import load_from_zip_file
+    except ImportError as error:
+        raise ValueError(f"learned: needs the rl extra ({INSTALL_HINT}): {error}") from None
+    try:
+        data, parameters, _ = load_from_zip_file(io.BytesIO(content), device="cpu")
+    except Exception:  # noqa: BLE001 - any failure means "not a saved model"
+        # The loader's own message names a buffer, not the file: leave it out.
+        raise ValueError(f"learned: {str(path)!r} is not a saved Stable-Baselines3 model") from None
+    policy_class = data.get("policy_class") if data else None
+    if not (isinstance(policy_class, type) and issubclass(policy_class, ActorCriticPolicy)):
+        raise ValueError(
+            f"learned: {str(path)!r} holds {getattr(policy_class, '__name__', policy_class)}; "
+            "learned runs actor-critic models (PPO, A2C, MaskablePPO)"
+        )
+    observation_space, action_space = data["observation_space"], data["action_space"]
+    if not isinstance(action_space, spaces.Discrete) or not isinstance(
+        observation_space, spaces.Box
+    ):
+        raise ValueError(
+            f"learned: {str(path)!r} maps {observation_space} to {action_space}; learned "
+            "runs models of flat (Box) observations and Discrete actions"
+        )
+    # Inference needs no optimiser, and building one of torch's imports its compiler,
+    # several seconds per process: a stand-in takes its place.
+    kwargs = {**data.get("policy_kwargs", {}), "optimizer_class": _NoOptimizer}
+    policy = policy_class(observation_space, action_space, lambda _: 0.0, **kwargs)
+    policy.load_state_dict(parameters["policy"])
+    policy.set_training_mode(False)
+    logits = _numpy_forward(policy, torch)
+    engine = "numpy"
+    if logits is None:
+        logits, engine = _torch_forward(policy, torch), "torch"
+    return Actor(observation_space, int(action_space.n), logits, engine)
+
+
+class _NoOptimizer:
+    def __init__(self, parameters: Any, **kwargs: Any) -> None:
+        pass
+
+
+def _numpy_forward(policy: Any, torch: Any) -> Forward | None:
+    """The actor's logits in numpy, when its layers are all ones numpy can run:
+    a flattening feature extractor, linear layers and element-wise activations."""
+    from stable_baselines3.common.torch_layers import FlattenExtractor
+
+    if not isinstance(policy.pi_features_extractor, FlattenExtractor):
+        return None
+    activations = {
+        torch.nn.Tanh: np.tanh,
+        torch.nn.ReLU: lambda x: np.maximum(x, 0.0),
+        torch.nn.Identity: lambda x: x,
+    }
+    layers: list[Callable[[np.ndarray], np.ndarray]] = []
+    for module in (*policy.mlp_extractor.policy_net, policy.action_net):
+        if isinstance(module, torch.nn.Linear):
+            weight = module.weight.detach().numpy().T.astype(np.float64)
+            bias = module.bias.detach().numpy().astype(np.float64)
+            layers.append(lambda x, w=weight, b=bias: x @ w + b)
+        elif type(module) in activations:
+            layers.append(activations[type(module)])
+        else:
+            return None
+
+    def logits(observations: np.ndarray) -> np.ndarray:
+        values = observations.astype(np.float64)
+        for layer in layers:
+            values = layer(values)
+        return values
+
+    return logits
+
+
+def _torch_forward(policy: Any, torch: Any) -> Forward:
+    from stable_baselines3.common.preprocessing import preprocess_obs
+
+    def logits(observations: np.ndarray) -> np.ndarray:
+        with torch.no_grad():
+            tensor = preprocess_obs(
+                torch.as_tensor(observations), policy.observation_space, policy.normalize_images
+            )
+            latent = policy.mlp_extractor.forward_actor(policy.pi_features_extractor(tensor))
+            return policy.action_net(latent).numpy().astype(np.float64)
+
+    return logits

@@ -1,0 +1,223 @@
+"""The ``learned`` policy: a Stable-Baselines3 model trained by examples/train_ppo.py, run as
+a team member by the experiments, with its own seeded draws and its model file's hash."""
+
+import hashlib
+import importlib.util
+import shutil
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+import agents
+from agents import learned
+from experiments import ResultStore, build_study, run_episode, run_study
+from experiments.cli import main
+
+ROOT = Path(__file__).resolve().parents[2]
+WORLD = {
+    "n_robots": 2,
+    "width": 6,
+    "height": 6,
+    "n_obstacles": 0,
+    "n_type_a": 4,
+    "n_type_b": 0,
+    "goal_length": 3,
+    "max_cycles": 60,
+}
+TINY_PPO = {"n_steps": 64, "batch_size": 128, "n_epochs": 2, "learning_rate": 1e-3}
+
+
+def load_example():
+    spec = importlib.util.spec_from_file_location("train_ppo", ROOT / "examples" / "train_ppo.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="module")
+def example():
+    return load_example()
+
+
+@pytest.fixture(scope="module")
+def trained(example, tmp_path_factory):
+    """A PPO model trained for 2,048 robot-steps through SuperSuit, as the example trains."""
+    path = tmp_path_factory.mktemp("model") / "ppo.zip"
+    return example.train(WORLD, 2048, path, copies=2, seed=1, settings=TINY_PPO)
+
+
+@pytest.fixture(scope="module")
+def retrained(example, tmp_path_factory):
+    path = tmp_path_factory.mktemp("model") / "ppo.zip"
+    return example.train(WORLD, 2048, path, copies=2, seed=2, settings=TINY_PPO)
+
+
+def episode_observations(n=200):
+    """Flat observations of a random team's episode in WORLD, (n, D) float32."""
+    import stigmergy
+
+    env = stigmergy.parallel_env(observation_form="flat", **WORLD)
+    observations, _ = env.reset(seed=5)
+    rows, rng = [], np.random.default_rng(0)
+    while len(rows) < n and env.agents:
+        rows.extend(observations.values())
+        actions = {a: int(rng.integers(env.action_space(a).n)) for a in env.agents}
+        observations, *_ = env.step(actions)
+    return np.array(rows[:n], dtype=np.float32)
+
+
+def test_learned_is_a_builtin_that_runs_a_team(trained):
+    record = run_episode(WORLD, {"policy": "learned", "model": str(trained)}, seed=3)
+    assert record.steps > 0 and record.team[0]["policy"] == "learned"
+    assert {robot.behaviours.get("learned") for robot in record.robots} == {record.steps}
+    assert agents.resolve("learned") is learned.LearnedPolicy
+
+
+def test_its_logits_are_the_models_own(trained):
+    from stable_baselines3 import PPO
+
+    model = PPO.load(trained, device="cpu")
+    observations = episode_observations()
+    actor = agents.make("learned", model=str(trained)).actor
+    assert actor.engine == "numpy"
+    with torch.no_grad():
+        expected = model.policy.get_distribution(torch.as_tensor(observations))
+        probabilities = expected.distribution.probs.numpy()
+    logits = actor.logits(observations)
+    ours = np.exp(logits - logits.max(axis=1, keepdims=True))
+    ours /= ours.sum(axis=1, keepdims=True)
+    np.testing.assert_allclose(ours, probabilities, atol=1e-5)
+    greedy, _ = model.predict(observations, deterministic=True)
+    np.testing.assert_array_equal(np.argmax(logits, axis=1), greedy)
+
+
+def test_a_network_numpy_cannot_run_goes_through_torch(example, tmp_path):
+    settings = TINY_PPO | {"policy_kwargs": {"activation_fn": torch.nn.SiLU}}
+    path = example.train(WORLD, 128, tmp_path / "silu.zip", copies=1, settings=settings)
+    from stable_baselines3 import PPO
+
+    actor = agents.make("learned", model=str(path)).actor
+    assert actor.engine == "torch"
+    observations = episode_observations(50)
+    greedy, _ = PPO.load(path, device="cpu").predict(observations, deterministic=True)
+    np.testing.assert_array_equal(np.argmax(actor.logits(observations), axis=1), greedy)
+
+
+def test_the_same_seed_gives_the_same_record_whatever_torchs_generator_holds(trained):
+    team = {"policy": "learned", "model": str(trained)}
+    torch.manual_seed(0)
+    first = run_episode(WORLD, team, seed=11)
+    torch.manual_seed(12345)
+    torch.rand(1000)
+    second = run_episode(WORLD, team, seed=11)
+    assert first == second
+    other = run_episode(WORLD, team, seed=12)
+    assert other.robots != first.robots  # the seed does drive the draws
+
+
+def test_draws_follow_the_softmax_of_the_logits():
+    rng = np.random.default_rng(0)
+    logits = np.array([0.0, np.log(3.0), -np.inf, 0.0])
+    draws = np.array([learned.sample_categorical(logits, rng) for _ in range(20_000)])
+    shares = np.bincount(draws, minlength=4) / len(draws)
+    np.testing.assert_allclose(shares, [0.2, 0.6, 0.0, 0.2], atol=0.015)
+
+
+def test_an_action_mask_limits_the_choice(trained):
+    import stigmergy
+
+    env = stigmergy.parallel_env(**WORLD)
+    observations, infos = env.reset(seed=0)
+    for deterministic in (False, True):
+        policy = agents.make("learned", model=str(trained), deterministic=deterministic)
+        robot = "robot_0"
+        space = env.action_space(robot)
+        policy.reset(robot, env.observation_space(robot), space, np.random.default_rng(0), {})
+        mask = np.zeros(space.n, dtype=np.int8)
+        mask[[1, 7]] = 1
+        chosen = {policy.act(observations[robot] | {"action_mask": mask}) for _ in range(200)}
+        assert chosen <= {1, 7} and (deterministic or chosen == {1, 7})
+
+
+def test_the_fingerprint_is_the_model_files_sha256(trained, retrained, tmp_path):
+    policy = agents.make("learned", model=str(trained))
+    assert policy.fingerprint() == hashlib.sha256(trained.read_bytes()).hexdigest()
+    moved = tmp_path / "same.zip"
+    shutil.copy(trained, moved)
+    assert agents.make("learned", model=str(moved)).fingerprint() == policy.fingerprint()
+    shutil.copy(retrained, moved)  # another model behind the same path
+    assert agents.make("learned", model=str(moved)).fingerprint() != policy.fingerprint()
+
+
+def test_a_relative_model_path_is_read_from_the_current_directory(trained, tmp_path, monkeypatch):
+    shutil.copy(trained, tmp_path / "ppo.zip")
+    monkeypatch.chdir(tmp_path)
+    assert (
+        agents.make("learned", model="ppo.zip").fingerprint()
+        == hashlib.sha256(trained.read_bytes()).hexdigest()
+    )
+
+
+@pytest.mark.parametrize(
+    ("params", "message"),
+    [
+        ({}, "needs model="),
+        ({"model": "missing.zip"}, "model file 'missing.zip' not found"),
+        ({"model": 3}, "must be the path of a .zip file"),
+        ({"model": "garbage.zip"}, "is not a saved Stable-Baselines3 model"),
+    ],
+)
+def test_a_bad_model_is_one_line_naming_it(params, message, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "garbage.zip").write_bytes(b"not a zip")
+    with pytest.raises(ValueError, match=message) as caught:
+        agents.make("learned", **params)
+    assert "\n" not in str(caught.value)
+
+
+def test_without_the_rl_extra_the_error_names_it(trained, monkeypatch):
+    monkeypatch.setattr(learned, "_ACTORS", {})
+    for name in [name for name in sys.modules if name.startswith("stable_baselines3")]:
+        monkeypatch.setitem(sys.modules, name, None)  # as if it were not installed
+    with pytest.raises(ValueError, match=r"pip install 'stigmergy\[rl\]'"):
+        agents.make("learned", model=str(trained))
+
+
+def test_a_model_of_another_action_space_is_refused_at_reset(trained):
+    world = WORLD | {"n_deposit_levels": 2}
+    with pytest.raises(ValueError, match="chooses among 24 actions"):
+        run_episode(world, {"policy": "learned", "model": str(trained)}, seed=0)
+
+
+def test_the_command_line_runs_a_learned_team(trained, tmp_path, monkeypatch, capsys):
+    shutil.copy(trained, tmp_path / "ppo.zip")
+    monkeypatch.chdir(tmp_path)
+    world = [f"--set={key}={value}" for key, value in WORLD.items()]
+    assert main(["run", "--team", "learned", "--param", "model=ppo.zip", *world]) == 0
+    assert "learned(model=ppo.zip) × 2" in capsys.readouterr().out
+    assert main(["run", "--team", "learned", "--param", "model=other.zip", *world]) == 2
+    error = capsys.readouterr().err.strip()
+    assert error.startswith("stigmergy run: error: learned: model file 'other.zip' not found")
+    assert "\n" not in error
+
+
+def test_a_sweep_compares_learned_with_reactive(trained, tmp_path):
+    learned_spec = {"policy": "learned", "model": str(trained)}
+    study = build_study(
+        {
+            "name": "learned-vs-reactive",
+            "replicates": 2,
+            "world": WORLD,
+            "grid": {"policy": ["reactive", learned_spec]},
+        }
+    )
+    with ResultStore(tmp_path / "results") as store:
+        summary = run_study(study, store, workers=1, progress=False)
+        records = store.records()
+    assert summary.ran == 4 and not summary.failures
+    assert (
+        sorted(r.team[0]["policy"] for r in records.values()) == ["learned"] * 2 + ["reactive"] * 2
+    )
