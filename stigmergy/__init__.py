@@ -4,7 +4,8 @@ Entry points:
     parallel_env(**kwargs): the PettingZoo parallel environment.
     env(**kwargs): the same world in PettingZoo's AEC form.
     ForagingConfig: the frozen, validated parameters behind both.
-    gymnasium.make("stigmergy/Foraging-v0"): one robot as a Gymnasium env.
+    gymnasium.make("stigmergy/Foraging-v0"): one robot as a Gymnasium env, with
+        ``spec.max_episode_steps`` the world's ``max_cycles`` (20,000).
 
 Where the installed PettingZoo has a registry (1.28 and later), the same id makes
 the parallel and AEC forms: ``pettingzoo.make("parallel", "stigmergy/Foraging-v0")``.
@@ -31,7 +32,14 @@ __all__ = ["ForagingConfig", "ForagingParallelEnv", "env", "parallel_env", "__ve
 
 ENV_ID = "stigmergy/Foraging-v0"
 
-gymnasium.register(id=ENV_ID, entry_point="stigmergy.gym_adapter:SingleRobotEnv")
+# The horizon libraries read from the spec is the world's own: the paper's max_cycles.
+# ``gymnasium.make(ENV_ID, max_episode_steps=500)`` shortens episodes with a TimeLimit,
+# ``max_cycles=500`` in the world itself; both truncate.
+gymnasium.register(
+    id=ENV_ID,
+    entry_point="stigmergy.gym_adapter:SingleRobotEnv",
+    max_episode_steps=ForagingConfig().max_cycles,
+)
 try:  # PettingZoo ≥ 1.28 keeps a registry of its own
     from pettingzoo.env_registry import registration as _pettingzoo_registry
 except ImportError:  # older PettingZoo: environments are imported by module

@@ -21,6 +21,16 @@ def test_single_robot_adapter_passes_gymnasiums_checker(form):
     assert info["n_targets"] == 20
 
 
+def test_the_registered_env_declares_its_horizon():
+    assert (
+        gymnasium.spec(stigmergy.ENV_ID).max_episode_steps == stigmergy.ForagingConfig().max_cycles
+    )
+    env = gymnasium.make(stigmergy.ENV_ID, max_episode_steps=5, max_cycles=200)
+    env.reset(seed=0)
+    truncated = [env.step(0)[3] for _ in range(5)]
+    assert truncated == [False] * 4 + [True]  # the time limit, before the world's own
+
+
 def test_single_robot_adapter_refuses_teams():
     with pytest.raises(ValueError, match="one robot"):
         gymnasium.make(stigmergy.ENV_ID, n_robots=2)
