@@ -2,7 +2,7 @@
 
 Run from the repository's root, with the ``rl`` extra installed::
 
-    python examples/train_ppo.py                  # 300,000 robot-steps: a few minutes on 2 cores
+    python examples/train_ppo.py                  # 500,000 robot-steps: a few minutes on 2 cores
     python examples/train_ppo.py --steps 20000    # a quick look (the robots learn little)
 
 Training: every robot of the world is one environment of a SuperSuit vector env
@@ -27,7 +27,8 @@ from typing import Any
 
 import stigmergy
 
-#: Four robots, ten type-A resources, a 10×10 arena: small enough to learn in minutes.
+#: Four robots, ten type-A resources, a 10×10 arena, and no pheromone to lay (one deposit
+#: level: six actions instead of 24): small enough to learn in minutes.
 WORLD: dict[str, Any] = {
     "n_robots": 4,
     "width": 10,
@@ -37,6 +38,7 @@ WORLD: dict[str, Any] = {
     "n_type_b": 0,
     "goal_length": 4,
     "max_cycles": 200,
+    "n_deposit_levels": 1,
 }
 
 #: PPO's settings: rollouts of 128 steps from every robot of every copy of the world.
@@ -164,7 +166,7 @@ def table(rows: Sequence[Mapping[str, Any]], n_targets: int) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.partition("\n")[0])
-    parser.add_argument("--steps", type=int, default=300_000, help="robot-steps of training")
+    parser.add_argument("--steps", type=int, default=500_000, help="robot-steps of training")
     parser.add_argument("--copies", type=int, default=8, help="copies of the world per update")
     parser.add_argument("--replicates", type=int, default=20, help="seeds per policy compared")
     parser.add_argument("--workers", type=int, default=None, help="processes of the comparison")
