@@ -23,6 +23,14 @@ key                       dtype    shape     meaning
 ========================  =======  ========  ===================================================
 
 ``k = 2 · pheromone_radius + 1``.
+
+The bounds follow from the sensors alone — never from the team, the resources or the
+arena — so that one space serves every world with the same sensors: the ranges above;
+heat up to :func:`max_heat` (every cell within ``heat_radius`` holding a resource, with
+the largest noise: 25.5 for the paper's sensor); both pheromone windows up to
+:func:`max_pheromone` (``d · (1 − e) / e`` for the largest deposit ``d`` and the
+evaporation rate ``e``: 300 for the paper's). Values near those bounds are rare; the
+``normalised`` form (:mod:`stigmergy.forms`) scales readings for learning.
 """
 
 from __future__ import annotations
@@ -32,6 +40,7 @@ from gymnasium import spaces
 
 from stigmergy.config import ForagingConfig
 from stigmergy.constants import COLOUR_FULL_SCALE, N_HEADINGS, N_MOTIONS
+from stigmergy.heat import gradient_offsets
 from stigmergy.sensors import THERMAL_DEPTH
 
 OBSERVATION_KEYS = (
@@ -51,16 +60,39 @@ def action_space(config: ForagingConfig) -> spaces.Discrete:
     return spaces.Discrete(N_MOTIONS * config.n_deposit_levels)
 
 
-def observation_space(config: ForagingConfig) -> spaces.Dict:
-    side = 2 * config.pheromone_radius + 1
-    # A field never holds more than all that its robot has laid and not lost:
-    # at most d per step, kept for 1/evaporation_rate steps on average.
+def max_pheromone(config: ForagingConfig) -> float:
+    """Upper bound of any cell of a robot's field, and of the sum of all robots' fields.
+
+    Robots never share a cell, so a step adds at most ``d = (n_deposit_levels - 1) ·
+    deposit_unit`` to any cell over all fields together; diffusion averages a cell with
+    its neighbours, which never raises the largest value, and evaporation then keeps the
+    share ``1 - e``. So after ``t`` steps no cell of the summed field exceeds
+    ``d · min(t, (1 - e) / e)``, whatever the team's size: ``d · (1 - e) / e`` unless
+    evaporation is so slow that the episode ends first (``t = max_cycles``).
+    """
     laid = (config.n_deposit_levels - 1) * config.deposit_unit
-    kept_steps = config.max_cycles
-    if config.evaporation_rate > 0:
-        kept_steps = min(kept_steps, 1.0 / config.evaporation_rate)
-    max_own = max(1.01 * laid * kept_steps, 1.0)
-    max_heat = (config.n_type_a + config.n_type_b) * (1.0 + config.thermal_noise)
+    rate = config.evaporation_rate
+    kept_steps = float(config.max_cycles)
+    if rate > 0:
+        kept_steps = min(kept_steps, (1.0 - rate) / rate)
+    # The margin covers float32 rounding of the fields; the floor keeps the Box non-empty.
+    return float(np.clip(1.01 * laid * kept_steps, 1.0, np.finfo(np.float32).max))
+
+
+def max_heat(config: ForagingConfig) -> float:
+    """Upper bound of a thermal reading: every cell within ``heat_radius`` of the cell
+    holding a resource (one resource per cell at most), with the largest noise."""
+    _, gradient = gradient_offsets(config.heat_radius)
+    return float(gradient.sum()) * (1.0 + config.thermal_noise)
+
+
+def observation_space(config: ForagingConfig) -> spaces.Dict:
+    """The Dict space of the readings; its bounds depend only on the sensors' physics
+    (ranges, noise, the pheromone's deposit and evaporation), never on the team, the
+    resources or the arena, so that a model trained in one world loads into another
+    with the same sensors."""
+    side = 2 * config.pheromone_radius + 1
+    most_pheromone = max_pheromone(config)
 
     def integer(high: int) -> spaces.Box:
         return spaces.Box(0, high, shape=(1,), dtype=np.int64)
@@ -72,13 +104,13 @@ def observation_space(config: ForagingConfig) -> spaces.Dict:
         {
             "laser": integer(config.laser_range),
             "colour": real(COLOUR_FULL_SCALE, (2,)),
-            "thermal": real(max_heat, (THERMAL_DEPTH, 3)),
+            "thermal": real(max_heat(config), (THERMAL_DEPTH, 3)),
             "heading": integer(N_HEADINGS - 1),
             "carrying": integer(2),
             "blocked": integer(1),
             "stage": integer(1),
-            "pheromone_own": real(max_own, (side, side)),
-            "pheromone_others": real(max_own * max(config.n_robots - 1, 1), (side, side)),
+            "pheromone_own": real(most_pheromone, (side, side)),
+            "pheromone_others": real(most_pheromone, (side, side)),
         }
     )
 
