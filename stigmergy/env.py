@@ -13,8 +13,16 @@ level ``k`` adds ``k · deposit_unit`` pheromone at the robot's cell after it mo
 A ``(motion, deposit_level)`` pair is accepted too.
 
 ## Observation Space
-A ``Dict`` of sensor readings (see :mod:`stigmergy.spaces`), or with
-``observation_form="flat"`` the same values as one float32 vector.
+A ``Dict`` of sensor readings (see :mod:`stigmergy.spaces`), or one vector of the same
+values (``observation_form`` ``"flat"``, ``"normalised"`` in [0, 1], or ``"gymnasium"``,
+the order and dtype of ``FlattenObservation``; see :mod:`stigmergy.forms`). The bounds
+depend only on the sensors, never on the team or the resources, so one space serves
+every world with the same sensors; each robot has its own space objects.
+
+## Action Masks
+With ``action_masks=True`` each robot's mask of the actions that can change the world
+(:mod:`stigmergy.masks`; int8, 1 = allowed, PettingZoo's convention) is the
+``action_mask`` key of its Dict observation, or of its ``infos`` for the vector forms.
 
 ## Rewards
 +1 to the robot that delivers a target resource to the goal of its type.
@@ -31,8 +39,8 @@ Termination for every robot once every target is delivered; truncation after
 ``config`` (a :class:`~stigmergy.config.ForagingConfig`) and/or any of its fields by
 name, ``render_mode`` (``"human"``: a pygame window of the paper's panels, see
 :mod:`stigmergy.viewer`; ``"rgb_array"``: the same picture as an array; ``"ansi"``:
-text), ``observation_form``
-(``"dict"`` or ``"flat"``), ``world`` (a fixed :class:`~stigmergy.types.WorldLayout`).
+text), ``observation_form`` (``"dict"``, ``"flat"``, ``"normalised"``, ``"gymnasium"``),
+``action_masks`` (bool), ``world`` (a fixed :class:`~stigmergy.types.WorldLayout`).
 
 ## Version History
 * v0: first release.
@@ -46,17 +54,17 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
+from stigmergy import masks
 from stigmergy import render as rendering
 from stigmergy.config import ForagingConfig
 from stigmergy.constants import N_MOTIONS
-from stigmergy.spaces import action_space, flat_space, flatten_batch, observation_space
+from stigmergy.forms import OBSERVATION_FORMS, encode, vector_space
+from stigmergy.spaces import action_space, observation_space
 from stigmergy.types import COUNTERS, WorldLayout
 from stigmergy.world import Streams, World, check_engine
 
 if TYPE_CHECKING:
     from stigmergy.viewer import Viewer
-
-OBSERVATION_FORMS = ("dict", "flat")
 
 
 def decode_actions(values: list[Any], n_levels: int) -> tuple[np.ndarray, np.ndarray, bool]:
@@ -120,6 +128,7 @@ class ForagingParallelEnv(ParallelEnv):
         *,
         render_mode: str | None = None,
         observation_form: str = "dict",
+        action_masks: bool = False,
         world: WorldLayout | None = None,
         engine: str = "fast",
         **world_params: Any,
@@ -143,16 +152,17 @@ class ForagingParallelEnv(ParallelEnv):
         self.engine = engine
         self.render_mode = render_mode
         self.observation_form = observation_form
+        self.action_masks = bool(action_masks)
         self.fixed_world = world
         self.possible_agents = [f"robot_{i}" for i in range(self.config.n_robots)]
         self.agents: list[str] = []
         self._index = {agent: i for i, agent in enumerate(self.possible_agents)}
         self._info_keys = (*COUNTERS, "step")
-        dict_space = observation_space(self.config)
-        self._observation_space = (
-            flat_space(dict_space) if observation_form == "flat" else dict_space
-        )
-        self._action_space = action_space(self.config)
+        self._readings = observation_space(self.config)
+        # Built on first request, then kept: one object per robot, so that seeding one
+        # robot's space draws nothing from another's.
+        self._observation_spaces: dict[str, spaces.Space] = {}
+        self._action_spaces: dict[str, spaces.Discrete] = {}
         h, w = self.config.height + 2, self.config.width + 2
         self.state_space = spaces.Box(0, max(self.config.n_robots, 7), (6, h, w), dtype=np.int16)
         self.world: World | None = None
@@ -161,12 +171,24 @@ class ForagingParallelEnv(ParallelEnv):
         self._behaviours: tuple[World | None, dict[str, str]] = (None, {})
 
     def observation_space(self, agent: str) -> spaces.Space:
-        self._check_known(agent)
-        return self._observation_space
+        space = self._observation_spaces.get(agent)
+        if space is None:
+            self._check_known(agent)
+            space = self._observation_spaces[agent] = self._new_observation_space()
+        return space
 
-    def action_space(self, agent: str) -> spaces.Space:
+    def action_space(self, agent: str) -> spaces.Discrete:
+        space = self._action_spaces.get(agent)
+        if space is None:
+            self._check_known(agent)
+            space = self._action_spaces[agent] = action_space(self.config)
+        return space
+
+    def action_mask(self, agent: str) -> np.ndarray:
+        """(6 · n_deposit_levels,) int8 — which of ``agent``'s actions can change the
+        world now (:mod:`stigmergy.masks`), whether or not ``action_masks`` is on."""
         self._check_known(agent)
-        return self._action_space
+        return self._masks()[self._index[agent]]
 
     def reset(
         self, seed: int | None = None, options: dict | None = None
@@ -297,9 +319,10 @@ class ForagingParallelEnv(ParallelEnv):
             bad = (level < 0) | (level >= self.config.n_deposit_levels)
             bad |= (motion < 0) | (motion >= N_MOTIONS)
             agent = robots[int(np.argmax(bad))]
+            n_actions = N_MOTIONS * n_levels
             raise ValueError(
-                f"action {actions[agent]!r} of {agent} is outside {self._action_space}: give "
-                f"an integer 0…{self._action_space.n - 1} or a (motion, deposit_level) pair "
+                f"action {actions[agent]!r} of {agent} is outside Discrete({n_actions}): give "
+                f"an integer 0…{n_actions - 1} or a (motion, deposit_level) pair "
                 f"with motion 0…{N_MOTIONS - 1} and level 0…{self.config.n_deposit_levels - 1}"
             )
         if index is None:
@@ -309,11 +332,23 @@ class ForagingParallelEnv(ParallelEnv):
         every_motion[index], every_level[index] = motion, level
         return every_motion, every_level
 
+    def _new_observation_space(self) -> spaces.Space:
+        if self.observation_form != "dict":
+            return vector_space(self.observation_form, self._readings)
+        if not self.action_masks:
+            return observation_space(self.config)
+        n_actions = N_MOTIONS * self.config.n_deposit_levels
+        mask = spaces.Box(0, 1, shape=(n_actions,), dtype=np.int8)
+        return spaces.Dict({**observation_space(self.config).spaces, "action_mask": mask})
+
     def _observations(self) -> dict[str, Any]:
         batch = self._require_world().observe()
         agents = self.possible_agents
-        if self.observation_form == "flat":
-            return dict(zip(agents, flatten_batch(batch), strict=True))
+        if self.observation_form != "dict":
+            vectors = encode(self.observation_form, batch, self._readings)
+            return dict(zip(agents, vectors, strict=True))
+        if self.action_masks:
+            batch["action_mask"] = self._masks()
         if len(agents) < 16:
             return {agent: {k: v[i] for k, v in batch.items()} for i, agent in enumerate(agents)}
         # For teams, splitting each batch into rows in C beats indexing per robot.
@@ -327,10 +362,17 @@ class ForagingParallelEnv(ParallelEnv):
     def _infos(self) -> dict[str, dict]:
         state = self._require_world().state
         keys, step = self._info_keys, state.step
-        return {
+        infos = {
             agent: dict(zip(keys, [*row, step], strict=True))
             for agent, row in zip(self.possible_agents, state.counters.tolist(), strict=True)
         }
+        if self.action_masks and self.observation_form != "dict":
+            for info, mask in zip(infos.values(), self._masks(), strict=True):
+                info["action_mask"] = mask
+        return infos
+
+    def _masks(self) -> np.ndarray:
+        return masks.action_masks(self._require_world().state, self.config)
 
     def _knowledge(self) -> dict[str, Any]:
         """What a robot knows a priori (paper §3): the goal lies along a wall, and

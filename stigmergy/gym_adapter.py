@@ -2,7 +2,8 @@
 
 ``gymnasium.make("stigmergy/Foraging-v0")`` builds it (registered on import of
 :mod:`stigmergy`). It accepts the same arguments as :func:`stigmergy.parallel_env`
-except ``n_robots``, which is 1.
+except ``n_robots``, which is 1. Its :meth:`~SingleRobotEnv.action_masks` is what
+SB3-Contrib's ``MaskablePPO`` reads, so masked training needs no wrapper.
 """
 
 from __future__ import annotations
@@ -48,6 +49,11 @@ class SingleRobotEnv(gym.Env):
             truncations[ROBOT],
             infos[ROBOT],
         )
+
+    def action_masks(self) -> np.ndarray:
+        """(n_actions,) bool — the actions that can change the world now
+        (:mod:`stigmergy.masks`): what SB3-Contrib's ``MaskablePPO`` asks an env for."""
+        return self._env.action_mask(ROBOT).astype(bool)
 
     def render(self):
         return self._env.render()

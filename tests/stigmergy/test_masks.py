@@ -1,9 +1,11 @@
 """Action masks mark exactly the motions that change the world (stay aside, by design)."""
 
 import copy
+import warnings
 
 import numpy as np
 import pytest
+from pettingzoo.test import parallel_api_test
 
 import stigmergy
 from stigmergy.constants import N_MOTIONS, Motion, encode_action
@@ -109,3 +111,35 @@ def test_every_deposit_level_of_a_motion_shares_its_mask():
             np.testing.assert_array_equal(
                 masks[:, encode_action(motion, level)], motions[:, motion]
             )
+
+
+@pytest.mark.parametrize("form", ["dict", "flat"])
+def test_the_env_hands_out_masks_in_pettingzoos_convention(form):
+    env = stigmergy.parallel_env(
+        n_robots=3, width=8, height=8, n_obstacles=1, goal_length=4, observation_form=form,
+        action_masks=True, max_cycles=40,
+    )  # fmt: skip
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        parallel_api_test(env, num_cycles=40)  # samples its actions through the masks
+    observations, infos = env.reset(seed=3)
+    rng = np.random.default_rng(0)
+    while env.agents:
+        expected = action_masks(env.world.state, env.config)
+        for index, robot in enumerate(env.agents):
+            holder = observations[robot] if form == "dict" else infos[robot]
+            mask = holder["action_mask"]
+            assert mask.dtype == np.int8
+            np.testing.assert_array_equal(mask, expected[index])
+            np.testing.assert_array_equal(env.action_mask(robot), expected[index])
+            if form == "dict":
+                assert env.observation_space(robot).contains(observations[robot])
+        actions = {r: int(rng.integers(env.action_space(r).n)) for r in env.agents}
+        observations, _, _, _, infos = env.step(actions)
+
+
+def test_masks_are_off_unless_asked_for():
+    env = stigmergy.parallel_env(n_robots=2, width=8, height=8, n_obstacles=1, goal_length=4)
+    observations, infos = env.reset(seed=0)
+    assert "action_mask" not in observations["robot_0"] and "action_mask" not in infos["robot_0"]
+    assert "action_mask" not in env.observation_space("robot_0").spaces

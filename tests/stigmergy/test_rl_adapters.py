@@ -52,3 +52,45 @@ def test_parallel_env_trains_through_supersuit_vector_envs():
         assert observations.shape[0] == 6 and rewards.shape == (6,)
     assert truncated_seen  # episodes of 30 steps end and restart inside the vector env
     vec.close()
+
+
+def sb3_vector_env(form, **world):
+    import supersuit
+
+    env = stigmergy.parallel_env(observation_form=form, max_cycles=40, **world)
+    robots = supersuit.pettingzoo_env_to_vec_env_v1(env)
+    return supersuit.concat_vec_envs_v1(robots, 1, num_cpus=0, base_class="stable_baselines3")
+
+
+@pytest.mark.parametrize("form", ["flat", "normalised"])
+def test_a_model_trained_with_four_robots_runs_eight_and_other_resources(form, tmp_path):
+    from stable_baselines3 import PPO
+
+    world = {"width": 10, "height": 10, "n_obstacles": 0, "goal_length": 4}
+    model = PPO("MlpPolicy", sb3_vector_env(form, n_robots=4, n_type_a=6, **world), n_steps=16,
+                batch_size=64, n_epochs=1, device="cpu")  # fmt: skip
+    model.learn(64)
+    model.save(tmp_path / "four.zip")
+    for other in ({"n_robots": 8, "n_type_a": 6}, {"n_robots": 4, "n_type_a": 12, "n_type_b": 5}):
+        env = sb3_vector_env(form, **world, **other)
+        loaded = PPO.load(tmp_path / "four.zip", env=env, device="cpu")  # checks the spaces
+        actions, _ = loaded.predict(env.reset())
+        assert actions.shape == (other["n_robots"],)
+
+
+def test_maskable_ppo_trains_on_the_single_robot_env_and_keeps_to_the_masks():
+    from sb3_contrib import MaskablePPO
+
+    env = gymnasium.make(
+        stigmergy.ENV_ID, observation_form="normalised", width=8, height=8, n_obstacles=1,
+        goal_length=4, max_cycles=64,
+    )  # fmt: skip
+    model = MaskablePPO("MlpPolicy", env, n_steps=64, batch_size=64, n_epochs=1, seed=0,
+                        device="cpu")  # fmt: skip
+    model.learn(128)
+    observation, _ = env.reset(seed=1)
+    for _ in range(64):
+        mask = env.unwrapped.action_masks()
+        action, _ = model.predict(observation, action_masks=mask)
+        assert mask[action]
+        observation, *_ = env.step(action)
