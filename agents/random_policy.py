@@ -11,11 +11,16 @@ from stigmergy.constants import N_MOTIONS
 
 
 class RandomPolicy(Policy):
-    """Uniform random motion and deposit level each step."""
+    """Uniform random motion and deposit level each step; with an ``action_mask`` in the
+    observation (``action_masks=True``), uniform over the actions it allows."""
 
     name = "random"
 
-    def act(self, observation: Mapping[str, np.ndarray]) -> np.ndarray:
+    def act(self, observation: Mapping[str, np.ndarray]) -> np.ndarray | int:
         self.behaviour = "random"
+        mask = observation.get("action_mask")
+        if mask is not None:
+            allowed = np.flatnonzero(mask)
+            return int(allowed[self.rng.integers(len(allowed))])
         levels = int(self.knowledge.get("n_deposit_levels", 1))
         return np.array([self.rng.integers(N_MOTIONS), self.rng.integers(levels)], dtype=np.int64)
