@@ -8,7 +8,9 @@ Run from the repository's root, with the ``rl`` extra installed::
 Training: every robot of the world is one environment of a SuperSuit vector env
 (``pettingzoo_env_to_vec_env_v1``), and several copies of the world are stacked
 (``concat_vec_envs_v1``), so one PPO network is trained on every robot's experience
-(parameter sharing) and drives every robot. The robots see the flat observation form.
+(parameter sharing) and drives every robot. The robots see the normalised observation
+form (every reading in [0, 1], :mod:`stigmergy.forms`); ``--form flat`` trains on the
+raw readings instead.
 
 Comparison: a study of the three policies on the same replicate seeds, run through
 :mod:`experiments` like any sweep; the trained model enters the team as the
@@ -26,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 import stigmergy
+from stigmergy.forms import VECTOR_FORMS
 
 #: Four robots, ten type-A resources, a 10×10 arena, and no pheromone to lay (one deposit
 #: level: six actions instead of 24): small enough to learn in minutes.
@@ -52,11 +55,12 @@ PPO_SETTINGS: dict[str, Any] = {
 }
 
 
-def vector_env(world: Mapping[str, Any], copies: int, seed: int) -> Any:
-    """A Stable-Baselines3 vector env of ``copies × n_robots`` robots of ``world``."""
+def vector_env(world: Mapping[str, Any], copies: int, seed: int, form: str = "normalised") -> Any:
+    """A Stable-Baselines3 vector env of ``copies × n_robots`` robots of ``world``, seeing
+    the observation form ``form``."""
     import supersuit
 
-    env = stigmergy.parallel_env(observation_form="flat", **world)
+    env = stigmergy.parallel_env(observation_form=form, **world)
     robots = supersuit.pettingzoo_env_to_vec_env_v1(env)
     vec = supersuit.concat_vec_envs_v1(robots, copies, num_cpus=0, base_class="stable_baselines3")
     # The copies' first worlds come from seed, seed + 1, …; every later episode of a copy
@@ -72,9 +76,11 @@ def train(
     *,
     copies: int = 8,
     seed: int = 0,
+    form: str = "normalised",
     settings: Mapping[str, Any] | None = None,
 ) -> Path:
-    """Train PPO for ``steps`` robot-steps and save the model to ``path`` (a ``.zip``)."""
+    """Train PPO for ``steps`` robot-steps on observations of ``form`` and save the model
+    to ``path`` (a ``.zip``)."""
     import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.utils import set_random_seed
@@ -88,7 +94,7 @@ def train(
     try:
         model = PPO(
             "MlpPolicy",
-            vector_env(world, copies, seed),
+            vector_env(world, copies, seed, form),
             device="cpu",
             verbose=0,
             **(PPO_SETTINGS if settings is None else settings),
@@ -172,12 +178,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--workers", type=int, default=None, help="processes of the comparison")
     parser.add_argument("--seed", type=int, default=0, help="seed of the training run")
     parser.add_argument(
+        "--form", default="normalised", choices=VECTOR_FORMS, help="observation form to learn on"
+    )
+    parser.add_argument(
         "--results", type=Path, default=Path("results/train_ppo"), help="folder of the outputs"
     )
     args = parser.parse_args(argv)
     model = args.results / "ppo.zip"
     started = time.perf_counter()
-    train(WORLD, args.steps, model, copies=args.copies, seed=args.seed)
+    train(WORLD, args.steps, model, copies=args.copies, seed=args.seed, form=args.form)
     trained = time.perf_counter() - started
     print(f"trained PPO for {args.steps} robot-steps in {trained:.0f} s: {model}")
     rows = compare(WORLD, model, args.results, replicates=args.replicates, workers=args.workers)
