@@ -1,7 +1,8 @@
 """``learned``: robots driven by a trained Stable-Baselines3 model.
 
 The model is any actor-critic policy of Stable-Baselines3 or SB3-Contrib (PPO, A2C,
-MaskablePPO) trained on this world's flat observations, for example by
+MaskablePPO) trained on one of this world's vector observation forms (``flat``,
+``normalised`` or ``gymnasium``, :mod:`stigmergy.forms`), for example by
 ``examples/train_ppo.py``. It needs the ``rl`` extra: ``pip install 'stigmergy[rl]'``.
 
 Parameters (``--param`` on the command line, keys of a team table in a spec):
@@ -12,9 +13,9 @@ Parameters (``--param`` on the command line, keys of a team table in a spec):
 
 How it acts:
 
-* The observation is flattened in the env's flat order
-  (:func:`stigmergy.spaces.flatten_batch`), exactly what the model saw in training
-  with ``observation_form="flat"``.
+* The robot's Dict observation is turned into the form the model was trained on, which
+  is recognised by its space (the spaces of the forms differ in bounds or dtype, and
+  depend on the sensors only, not on the team).
 * The actor's logits are computed without gradients; a policy network made of linear
   layers and element-wise activations (SB3's ``MlpPolicy``, the usual case) is run in
   numpy, which costs a few microseconds per robot instead of a torch call's tens.
@@ -41,7 +42,8 @@ import numpy as np
 from gymnasium import spaces
 
 from agents.base import Policy
-from stigmergy.spaces import flat_space, flatten_batch
+from stigmergy.forms import VECTOR_FORMS, encode, vector_space
+from stigmergy.spaces import OBSERVATION_KEYS
 
 INSTALL_HINT = "pip install 'stigmergy[rl]'"
 
@@ -118,13 +120,16 @@ class LearnedPolicy(Policy):
             ValueError: when the model was trained on other observations or actions.
         """
         super().reset(robot_id, observation_space, action_space, rng, knowledge)
+        self._readings = spaces.Dict({key: observation_space[key] for key in OBSERVATION_KEYS})
+        offered = {form: vector_space(form, self._readings) for form in VECTOR_FORMS}
         expected = self.actor.observation_space
-        offered = flat_space(observation_space)
-        if not (isinstance(expected, spaces.Box) and expected.shape == offered.shape):
+        matching = [form for form, space in offered.items() if space == expected]
+        if not matching:
             raise ValueError(
-                f"learned: {self.model_path} was trained on observations {expected}; this "
-                f"world's flat observations are {offered}"
+                f"learned: {self.model_path} was trained on observations {expected}, none of "
+                f"this world's forms: {', '.join(f'{f} {s}' for f, s in offered.items())}"
             )
+        self._form = matching[0]
         n_actions = getattr(action_space, "n", None)
         if n_actions != self.actor.n_actions:
             raise ValueError(
@@ -135,8 +140,8 @@ class LearnedPolicy(Policy):
     def act(self, observation: Mapping[str, np.ndarray]) -> int:
         """The action id for this step's observation (see the module docstring)."""
         self.behaviour = "learned"
-        readings = {k: np.asarray(v)[None] for k, v in observation.items() if k != "action_mask"}
-        features = flatten_batch(readings)
+        readings = {key: np.asarray(observation[key])[None] for key in OBSERVATION_KEYS}
+        features = encode(self._form, readings, self._readings)
         logits = self.actor.logits(features)[0]
         mask = observation.get("action_mask")
         if mask is not None:
@@ -254,7 +259,9 @@ def _torch_forward(policy: Any, torch: Any) -> Forward:
     def logits(observations: np.ndarray) -> np.ndarray:
         with torch.no_grad():
             tensor = preprocess_obs(
-                torch.as_tensor(observations), policy.observation_space, policy.normalize_images
+                torch.as_tensor(observations, dtype=torch.float32),
+                policy.observation_space,
+                policy.normalize_images,
             )
             latent = policy.mlp_extractor.forward_actor(policy.pi_features_extractor(tensor))
             return policy.action_net(latent).numpy().astype(np.float64)

@@ -55,18 +55,18 @@ def retrained(example, tmp_path_factory):
     return example.train(WORLD, 2048, path, copies=2, seed=2, settings=TINY_PPO)
 
 
-def episode_observations(n=200):
-    """Flat observations of a random team's episode in WORLD, (n, D) float32."""
+def episode_observations(n=200, form="normalised"):
+    """Observations of a random team's episode in WORLD, (n, D), in a vector form."""
     import stigmergy
 
-    env = stigmergy.parallel_env(observation_form="flat", **WORLD)
+    env = stigmergy.parallel_env(observation_form=form, **WORLD)
     observations, _ = env.reset(seed=5)
     rows, rng = [], np.random.default_rng(0)
     while len(rows) < n and env.agents:
         rows.extend(observations.values())
         actions = {a: int(rng.integers(env.action_space(a).n)) for a in env.agents}
         observations, *_ = env.step(actions)
-    return np.array(rows[:n], dtype=np.float32)
+    return np.array(rows[:n])
 
 
 def test_learned_is_a_builtin_that_runs_a_team(trained):
@@ -96,14 +96,36 @@ def test_its_logits_are_the_models_own(trained):
 
 def test_a_network_numpy_cannot_run_goes_through_torch(example, tmp_path):
     settings = TINY_PPO | {"policy_kwargs": {"activation_fn": torch.nn.SiLU}}
-    path = example.train(WORLD, 128, tmp_path / "silu.zip", copies=1, settings=settings)
+    path = tmp_path / "silu.zip"
+    example.train(WORLD, 128, path, copies=1, form="gymnasium", settings=settings)
     from stable_baselines3 import PPO
 
     actor = agents.make("learned", model=str(path)).actor
     assert actor.engine == "torch"
-    observations = episode_observations(50)
+    observations = episode_observations(50, form="gymnasium")  # float64, as trained
     greedy, _ = PPO.load(path, device="cpu").predict(observations, deterministic=True)
     np.testing.assert_array_equal(np.argmax(actor.logits(observations), axis=1), greedy)
+
+
+@pytest.mark.parametrize("form", ["flat", "gymnasium"])
+def test_a_model_of_any_vector_form_is_recognised_by_its_space(example, form, tmp_path):
+    path = example.train(WORLD, 128, tmp_path / "m.zip", copies=1, form=form, settings=TINY_PPO)
+    import stigmergy
+
+    env = stigmergy.parallel_env(**WORLD)
+    observations, infos = env.reset(seed=0)
+    policy = agents.make("learned", model=str(path), deterministic=True)
+    policy.reset("robot_0", env.observation_space("robot_0"), env.action_space("robot_0"),
+                 np.random.default_rng(0), infos["robot_0"])  # fmt: skip
+    vector = stigmergy.parallel_env(observation_form=form, **WORLD).reset(seed=0)[0]["robot_0"]
+    logits = policy.actor.logits(vector[None].astype(np.float32))
+    assert policy.act(observations["robot_0"]) == int(np.argmax(logits))
+
+
+def test_a_model_of_other_sensors_is_refused_at_reset(trained):
+    team = {"policy": "learned", "model": str(trained)}
+    with pytest.raises(ValueError, match="none of this world's forms"):
+        run_episode(WORLD | {"pheromone_radius": 2}, team, seed=1)
 
 
 def test_the_same_seed_gives_the_same_record_whatever_torchs_generator_holds(trained):
@@ -187,7 +209,8 @@ def test_without_the_rl_extra_the_error_names_it(trained, monkeypatch):
 
 
 def test_a_model_of_another_action_space_is_refused_at_reset(trained):
-    world = WORLD | {"n_deposit_levels": 2}
+    # Three levels of 1.5 units lay at most what four of 1 do: the same observation space.
+    world = WORLD | {"n_deposit_levels": 3, "deposit_unit": 1.5}
     with pytest.raises(ValueError, match="chooses among 24 actions"):
         run_episode(world, {"policy": "learned", "model": str(trained)}, seed=0)
 
