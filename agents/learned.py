@@ -42,6 +42,7 @@ import numpy as np
 from gymnasium import spaces
 
 from agents.base import Policy
+from agents.validation import check_bool
 from stigmergy.forms import VECTOR_FORMS, encode, vector_space
 from stigmergy.spaces import OBSERVATION_KEYS
 
@@ -92,10 +93,8 @@ class LearnedPolicy(Policy):
             raise ValueError("learned: needs model=<path of a saved Stable-Baselines3 .zip>")
         if not isinstance(model, str | os.PathLike):
             raise ValueError(f"learned: model={model!r}: must be the path of a .zip file")
-        if not isinstance(deterministic, bool):
-            raise ValueError(f"learned: deterministic={deterministic!r}: must be true or false")
         self.model_path = Path(model)
-        self.deterministic = deterministic
+        self.deterministic = check_bool("deterministic", deterministic)
         content = _read_model(self.model_path)
         self._sha256 = hashlib.sha256(content).hexdigest()
         if self._sha256 not in _ACTORS:
@@ -106,21 +105,14 @@ class LearnedPolicy(Policy):
         """SHA-256 (hex) of the model file: what this policy loads beside its code."""
         return self._sha256
 
-    def reset(
-        self,
-        robot_id: str,
-        observation_space: spaces.Space,
-        action_space: spaces.Space,
-        rng: np.random.Generator,
-        knowledge: Mapping[str, Any],
-    ) -> None:
-        """Prepare for an episode; checks that the model fits this robot's spaces.
+    def on_reset(self) -> None:
+        """Check that the model fits this robot's spaces, and pick its observation form.
 
         Raises:
             ValueError: when the model was trained on other observations or actions.
         """
-        super().reset(robot_id, observation_space, action_space, rng, knowledge)
-        self._readings = spaces.Dict({key: observation_space[key] for key in OBSERVATION_KEYS})
+        readings = {key: self.observation_space[key] for key in OBSERVATION_KEYS}
+        self._readings = spaces.Dict(readings)
         offered = {form: vector_space(form, self._readings) for form in VECTOR_FORMS}
         expected = self.actor.observation_space
         matching = [form for form, space in offered.items() if space == expected]
@@ -130,11 +122,11 @@ class LearnedPolicy(Policy):
                 f"this world's forms: {', '.join(f'{f} {s}' for f, s in offered.items())}"
             )
         self._form = matching[0]
-        n_actions = getattr(action_space, "n", None)
+        n_actions = getattr(self.action_space, "n", None)
         if n_actions != self.actor.n_actions:
             raise ValueError(
                 f"learned: {self.model_path} chooses among {self.actor.n_actions} actions; "
-                f"this world has {action_space}"
+                f"this world has {self.action_space}"
             )
 
     def act(self, observation: Mapping[str, np.ndarray]) -> int:

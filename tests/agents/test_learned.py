@@ -157,7 +157,9 @@ def test_an_action_mask_limits_the_choice(trained):
         policy = agents.make("learned", model=str(trained), deterministic=deterministic)
         robot = "robot_0"
         space = env.action_space(robot)
-        policy.reset(robot, env.observation_space(robot), space, np.random.default_rng(0), {})
+        policy.reset(
+            robot, env.observation_space(robot), space, np.random.default_rng(0), infos[robot]
+        )
         mask = np.zeros(space.n, dtype=np.int8)
         mask[[1, 7]] = 1
         chosen = {policy.act(observations[robot] | {"action_mask": mask}) for _ in range(200)}
