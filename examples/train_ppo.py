@@ -8,9 +8,9 @@ Run from the repository's root, with the ``rl`` extra installed::
 Training: every robot of the world is one environment of a SuperSuit vector env
 (``pettingzoo_env_to_vec_env_v1``), and several copies of the world are stacked
 (``concat_vec_envs_v1``), so one PPO network is trained on every robot's experience
-(parameter sharing) and drives every robot. The robots see the normalised observation
-form (every reading in [0, 1], :mod:`stigmergy.forms`); ``--form flat`` trains on the
-raw readings instead.
+(parameter sharing) and drives every robot. The robots see the flat observation form,
+the raw readings; ``--form normalised`` trains on readings scaled into [0, 1]
+(:mod:`stigmergy.forms`), which learned less in the same steps here.
 
 Comparison: a study of the three policies on the same replicate seeds, run through
 :mod:`experiments` like any sweep; the trained model enters the team as the
@@ -55,7 +55,7 @@ PPO_SETTINGS: dict[str, Any] = {
 }
 
 
-def vector_env(world: Mapping[str, Any], copies: int, seed: int, form: str = "normalised") -> Any:
+def vector_env(world: Mapping[str, Any], copies: int, seed: int, form: str = "flat") -> Any:
     """A Stable-Baselines3 vector env of ``copies × n_robots`` robots of ``world``, seeing
     the observation form ``form``."""
     import supersuit
@@ -76,7 +76,7 @@ def train(
     *,
     copies: int = 8,
     seed: int = 0,
-    form: str = "normalised",
+    form: str = "flat",
     settings: Mapping[str, Any] | None = None,
 ) -> Path:
     """Train PPO for ``steps`` robot-steps on observations of ``form`` and save the model
@@ -178,7 +178,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--workers", type=int, default=None, help="processes of the comparison")
     parser.add_argument("--seed", type=int, default=0, help="seed of the training run")
     parser.add_argument(
-        "--form", default="normalised", choices=VECTOR_FORMS, help="observation form to learn on"
+        "--form", default="flat", choices=VECTOR_FORMS, help="observation form to learn on"
     )
     parser.add_argument(
         "--results", type=Path, default=Path("results/train_ppo"), help="folder of the outputs"
