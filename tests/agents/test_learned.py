@@ -55,7 +55,7 @@ def retrained(example, tmp_path_factory):
     return example.train(WORLD, 2048, path, copies=2, seed=2, settings=TINY_PPO)
 
 
-def episode_observations(n=200, form="normalised"):
+def episode_observations(n=200, form="flat"):
     """Observations of a random team's episode in WORLD, (n, D), in a vector form."""
     import stigmergy
 
@@ -107,7 +107,7 @@ def test_a_network_numpy_cannot_run_goes_through_torch(example, tmp_path):
     np.testing.assert_array_equal(np.argmax(actor.logits(observations), axis=1), greedy)
 
 
-@pytest.mark.parametrize("form", ["flat", "gymnasium"])
+@pytest.mark.parametrize("form", ["normalised", "gymnasium"])
 def test_a_model_of_any_vector_form_is_recognised_by_its_space(example, form, tmp_path):
     path = example.train(WORLD, 128, tmp_path / "m.zip", copies=1, form=form, settings=TINY_PPO)
     import stigmergy
