@@ -6,7 +6,8 @@ ids are the bare motions. The environment also takes a ``(motion, deposit_level)
 pair.
 An observation is a :class:`gymnasium.spaces.Dict` of the sensor readings below, or
 (``observation_form="flat"``) the same values concatenated, in this order, into one
-float32 :class:`~gymnasium.spaces.Box`.
+float32 :class:`~gymnasium.spaces.Box`; :mod:`stigmergy.forms` has the other vector
+forms (normalised, and the order and dtype of gymnasium's ``FlattenObservation``).
 
 ========================  =======  ========  ===================================================
 key                       dtype    shape     meaning
