@@ -30,6 +30,7 @@ bad values, policies that do not import — and every error names the file and t
 from __future__ import annotations
 
 import itertools
+import json
 import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -39,7 +40,7 @@ from typing import Any
 from experiments.canonical import plain, stable_hash
 from experiments.episode import METRICS, episode_key
 from experiments.seeds import replicate_seed
-from experiments.team import PolicySpec, canonical_team, team_label
+from experiments.team import PolicySpec, canonical_policy, canonical_team, team_label
 
 TOP_LEVEL_KEYS = (
     "name", "description", "root_seed", "replicates", "metric", "baseline",
@@ -280,7 +281,9 @@ def _point(
             team = _with_param(team, key.removeprefix("team."), value)
         elif key != "variant":
             params[key] = value
-    label = ", ".join(f"{k}={v}" if k != "variant" else str(v) for k, v in coords.items())
+    label = ", ".join(
+        f"{k}={coordinate_text(v)}" if k != "variant" else str(v) for k, v in coords.items()
+    )
     where = f"{source}: point {label or 'base'!r}"
     try:
         config = ForagingConfig.from_mapping(params, source=where)
@@ -289,6 +292,16 @@ def _point(
         message = str(error)
         raise ValueError(message if message.startswith(source) else f"{where}: {message}") from None
     return Point(label or team_label(specs), dict(coords), config.to_dict(), specs)
+
+
+def coordinate_text(value: Any) -> str:
+    """A swept value as text for labels and table cells: a policy table as its team label
+    (``learned(model=ppo.zip)``), any other table or list as JSON, a scalar as itself."""
+    if isinstance(value, Mapping) and isinstance(value.get("policy"), str):
+        return team_label((canonical_policy(value),))
+    if isinstance(value, Mapping | list):
+        return json.dumps(plain(value), sort_keys=True)
+    return str(value)
 
 
 def _with_policy(team: Any, policy: Any) -> Any:

@@ -11,7 +11,7 @@ import pandas as pd
 
 from experiments import stats
 from experiments.episode import EpisodeRecord
-from experiments.spec import Study
+from experiments.spec import Study, coordinate_text
 from experiments.store import ResultStore
 from experiments.team import team_label
 from stigmergy.counters import COUNTERS, Counter
@@ -64,7 +64,7 @@ def episode_frame(
         point = study.point(member["label"])
         rows.append(
             {"study": study.name, "label": member["label"]}
-            | {f"coord.{k}": v for k, v in point.coords.items()}
+            | _coordinate_cells(point.coords)
             | {
                 "replicate": member["replicate"],
                 "seed": record.seed,
@@ -83,6 +83,15 @@ def episode_frame(
     return frame
 
 
+def _coordinate_cells(coords: dict[str, Any]) -> dict[str, Any]:
+    """``coord.<dim>`` columns; a table-valued coordinate (a policy with parameters) as
+    text, so that every column holds one type (Parquet needs it)."""
+    return {
+        f"coord.{k}": coordinate_text(v) if isinstance(v, dict | list) else v
+        for k, v in coords.items()
+    }
+
+
 def _by(order: dict[str, int]) -> Any:
     return lambda column: column.map(order) if column.name == "label" else column
 
@@ -97,9 +106,7 @@ def summary_table(results: Results, metrics: tuple[str, ...] | None = None) -> p
     rows = []
     for point in study.points:
         episodes = frame[frame["label"] == point.label] if not frame.empty else frame
-        row: dict[str, Any] = {"label": point.label} | {
-            f"coord.{k}": v for k, v in point.coords.items()
-        }
+        row: dict[str, Any] = {"label": point.label} | _coordinate_cells(point.coords)
         row["episodes"] = len(episodes)
         row["completion_rate"] = stats.completion_rate(
             episodes["completed"].astype(bool) if len(episodes) else []

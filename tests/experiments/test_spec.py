@@ -86,6 +86,18 @@ def test_policy_parameters_and_variants_can_be_swept():
         build_study(table)  # the policy takes no parameter 'level'
 
 
+def test_a_swept_policy_table_is_labelled_by_its_team_label():
+    table = tiny_study_table(
+        grid={"policy": ["reactive", {"policy": "stigmergic", "trail_level": 2}]}, baseline=None
+    )
+    study = build_study(table)
+    assert [point.label for point in study.points] == [
+        "policy=reactive",
+        "policy=stigmergic(trail_level=2)",
+    ]
+    assert study.points[1].team[0] == {"policy": "stigmergic", "trail_level": 2}
+
+
 def test_variants_times_grid():
     table = tiny_study_table(
         grid={"n_robots": [1, 2]},
