@@ -13,7 +13,7 @@ import torch
 
 import agents
 from agents import learned
-from experiments import ResultStore, build_study, run_episode, run_study
+from experiments import ResultStore, run_episode
 from experiments.cli import main
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -229,20 +229,20 @@ def test_the_command_line_runs_a_learned_team(trained, tmp_path, monkeypatch, ca
     assert "\n" not in error
 
 
-def test_a_sweep_compares_learned_with_reactive(trained, tmp_path):
-    learned_spec = {"policy": "learned", "model": str(trained)}
-    study = build_study(
-        {
-            "name": "learned-vs-reactive",
-            "replicates": 2,
-            "world": WORLD,
-            "grid": {"policy": ["reactive", learned_spec]},
-        }
+def test_a_sweep_spec_compares_learned_with_reactive(trained, tmp_path, monkeypatch, capsys):
+    shutil.copy(trained, tmp_path / "ppo.zip")
+    monkeypatch.chdir(tmp_path)
+    world = "\n".join(f"{key} = {value}" for key, value in WORLD.items())
+    (tmp_path / "spec.toml").write_text(
+        'name = "learned-vs-reactive"\nreplicates = 2\nmetric = "delivered"\n'
+        f"[world]\n{world}\n"
+        '[grid]\npolicy = ["reactive", { policy = "learned", model = "ppo.zip" }]\n'
     )
-    with ResultStore(tmp_path / "results") as store:
-        summary = run_study(study, store, workers=1, progress=False)
-        records = store.records()
-    assert summary.ran == 4 and not summary.failures
-    assert (
-        sorted(r.team[0]["policy"] for r in records.values()) == ["learned"] * 2 + ["reactive"] * 2
-    )
+    command = ["sweep", "spec.toml", "--workers", "1", "--results", "out", "--no-snapshot"]
+    assert main(command) == 0
+    assert "4 episodes (2 configurations × 2 seeds): 4 run" in capsys.readouterr().out
+    with ResultStore(tmp_path / "out") as store:
+        teams = sorted(record.team[0]["policy"] for record in store.records().values())
+    assert teams == ["learned", "learned", "reactive", "reactive"]
+    assert main(command) == 0  # the same model: the stored episodes are reused
+    assert "0 run, 4 already stored" in capsys.readouterr().out
