@@ -10,9 +10,12 @@ from gymnasium.utils.env_checker import check_env
 import stigmergy
 
 
-@pytest.mark.parametrize("form", ["dict", "flat"])
-def test_single_robot_adapter_passes_gymnasiums_checker(form):
-    env = gymnasium.make(stigmergy.ENV_ID, observation_form=form, max_cycles=200)
+@pytest.mark.parametrize("masks", [False, True])
+@pytest.mark.parametrize("form", ["dict", "flat", "normalised", "gymnasium"])
+def test_single_robot_adapter_passes_gymnasiums_checker(form, masks):
+    env = gymnasium.make(
+        stigmergy.ENV_ID, observation_form=form, action_masks=masks, max_cycles=200
+    )
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         check_env(env.unwrapped)
