@@ -38,7 +38,7 @@ Termination for every robot once every target is delivered; truncation after
 ## Arguments
 ``config`` (a :class:`~stigmergy.config.ForagingConfig`) and/or any of its fields by
 name, ``render_mode`` (``"human"``: a pygame window of the paper's panels, see
-:mod:`stigmergy.viewer`; ``"rgb_array"``: the same picture as an array; ``"ansi"``:
+:mod:`stigmergy.ui.viewer`; ``"rgb_array"``: the same picture as an array; ``"ansi"``:
 text), ``observation_form`` (``"dict"``, ``"flat"``, ``"normalised"``, ``"gymnasium"``),
 ``action_masks`` (bool), ``world`` (a fixed :class:`~stigmergy.types.WorldLayout`).
 
@@ -57,10 +57,12 @@ from pettingzoo import ParallelEnv
 from stigmergy import masks
 from stigmergy import render as rendering
 from stigmergy.config import ForagingConfig
-from stigmergy.constants import N_MOTIONS
+from stigmergy.constants import N_MOTIONS, N_STATE_CHANNELS
+from stigmergy.counters import COUNTERS
 from stigmergy.forms import OBSERVATION_FORMS, encode, vector_space
+from stigmergy.knowledge import Knowledge
 from stigmergy.spaces import action_space, observation_space
-from stigmergy.types import COUNTERS, WorldLayout
+from stigmergy.types import WorldLayout
 from stigmergy.world import Streams, World, check_engine
 
 if TYPE_CHECKING:
@@ -153,7 +155,7 @@ class ForagingParallelEnv(ParallelEnv):
         self.render_mode = render_mode
         self.observation_form = observation_form
         self.action_masks = bool(action_masks)
-        self.fixed_world = world
+        self.fixed_layout = world
         self.possible_agents = [f"robot_{i}" for i in range(self.config.n_robots)]
         self.agents: list[str] = []
         self._index = {agent: i for i, agent in enumerate(self.possible_agents)}
@@ -164,7 +166,9 @@ class ForagingParallelEnv(ParallelEnv):
         self._observation_spaces: dict[str, spaces.Space] = {}
         self._action_spaces: dict[str, spaces.Discrete] = {}
         h, w = self.config.height + 2, self.config.width + 2
-        self.state_space = spaces.Box(0, max(self.config.n_robots, 7), (6, h, w), dtype=np.int16)
+        self.state_space = spaces.Box(
+            0, max(self.config.n_robots, 7), (N_STATE_CHANNELS, h, w), dtype=np.int16
+        )
         self.world: World | None = None
         self._seeder: np.random.Generator | None = None
         self._viewer: Viewer | None = None
@@ -207,11 +211,11 @@ class ForagingParallelEnv(ParallelEnv):
         world_seed, next_seed = episode_seed.spawn(2)
         self._seeder = np.random.default_rng(next_seed)
         self.world = World(
-            self.config, Streams.from_seed_sequence(world_seed), self.fixed_world, self.engine
+            self.config, Streams.from_seed_sequence(world_seed), self.fixed_layout, self.engine
         )
         self.agents = list(self.possible_agents)
         infos = self._infos()
-        knowledge = self._knowledge()
+        knowledge = Knowledge.from_config(self.config).to_dict()
         for info in infos.values():
             info.update(knowledge)
         return self._observations(), infos
@@ -262,7 +266,7 @@ class ForagingParallelEnv(ParallelEnv):
 
     @property
     def viewer(self) -> Viewer:
-        """The :class:`~stigmergy.viewer.Viewer` behind ``"human"`` and ``"rgb_array"``;
+        """The :class:`~stigmergy.ui.viewer.Viewer` behind ``"human"`` and ``"rgb_array"``;
         built on first use (needs pygame). Its ``selected`` and ``overlay`` pick the
         robot and the pheromone shown."""
         if self._viewer is None:
@@ -373,17 +377,3 @@ class ForagingParallelEnv(ParallelEnv):
 
     def _masks(self) -> np.ndarray:
         return masks.action_masks(self._require_world().state, self.config)
-
-    def _knowledge(self) -> dict[str, Any]:
-        """What a robot knows a priori (paper §3): the goal lies along a wall, and
-        how many resources must be collected; plus its own sensors' ranges."""
-        c = self.config
-        return {
-            "n_targets": c.n_targets,
-            "collect_type_b": c.collect_type_b,
-            "goal_along_wall": True,
-            "laser_range": c.laser_range,
-            "heat_radius": c.heat_radius,
-            "n_deposit_levels": c.n_deposit_levels,
-            "pheromone_radius": c.pheromone_radius,
-        }

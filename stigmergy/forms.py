@@ -70,7 +70,7 @@ def encode(form: str, batch: dict[str, np.ndarray], readings: spaces.Dict) -> np
         readings: The Dict space of the readings (its bounds scale the normalised form).
     """
     if form == "flat":
-        return flatten_batch(batch)
+        return flatten_batch({key: batch[key] for key in OBSERVATION_KEYS})
     n = len(batch[OBSERVATION_KEYS[0]])
     if form == "normalised":
         parts = [_normalised(k, batch[k].reshape(n, -1), readings[k]) for k in OBSERVATION_KEYS]

@@ -37,7 +37,7 @@ def motion_masks(state: WorldState, config: ForagingConfig) -> np.ndarray:
     rows, cols = state.robot_pos[:, 0], state.robot_pos[:, 1]
     ahead = state.robot_pos + HEADINGS[state.robot_heading]
     loaded = state.robot_load >= 0
-    lying = state.floor[rows, cols] >= 0
+    lying = state.resource_at[rows, cols] >= 0
     kind = state.carried_type()
     is_target = (kind == Item.TYPE_A) | ((kind == Item.TYPE_B) & type_b_is_target(state, config))
     delivers = loaded & is_target & (state.goal[rows, cols] == kind)

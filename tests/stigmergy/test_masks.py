@@ -20,7 +20,7 @@ def physical(state):
         state.robot_pos.tobytes(),
         state.robot_heading.tobytes(),
         state.robot_load.tobytes(),
-        state.floor.tobytes(),
+        state.resource_at.tobytes(),
         state.resource_status.tobytes(),
     )
 
