@@ -134,6 +134,8 @@ def test_the_env_hands_out_masks_in_pettingzoos_convention(form):
             np.testing.assert_array_equal(env.action_mask(robot), expected[index])
             if form == "dict":
                 assert env.observation_space(robot).contains(observations[robot])
+                # Forward is masked exactly when the laser sees something right ahead.
+                assert mask[Motion.FORWARD] == (observations[robot]["laser"][0] > 0)
         actions = {r: int(rng.integers(env.action_space(r).n)) for r in env.agents}
         observations, _, _, _, infos = env.step(actions)
 
