@@ -114,9 +114,13 @@ class FastEngine:
         # field, several times dearer each.
         summed = 8 * config.n_robots * side * side > state.solid.size
         self.total = np.zeros(state.solid.shape if summed else (1, 1))
-        spaces = [(s, s.space(config)) for s in table]
-        self._outputs = [(s.name, (n, *space.shape), space.dtype) for s, space in spaces]
-        self._separate = [s for s in table if not s.fused]
+        spaces = {s.name: s.space(config) for s in table}
+        outputs = {name: ((n, *space.shape), space.dtype) for name, space in spaces.items()}
+        self._fused_outputs = [outputs[name] for name in _FUSED]
+        self._separate = [(s, *outputs[s.name]) for s in table if not s.fused]
+        self._order = tuple(s.name for s in table)
+        # The built-in table is read whole by read_sensors, already in its order.
+        self._in_kernel_order = self._order == _FUSED
         self._noisy = tuple(s for s in table if s.noise is not None)
         # Flattened once: the kernels take their named tuples as trailing arrays.
         self._step_arrays = (*self.arrays, *self.buffers)
@@ -156,18 +160,24 @@ class FastEngine:
         state, config = world.state, world.config
         n = state.n_robots
         noise = draw_noise(self._noisy, config, world.streams.sensors, n)
-        readings = {name: np.empty(shape, dtype=dtype) for name, shape, dtype in self._outputs}
+        fused = [np.empty(shape, dtype=dtype) for shape, dtype in self._fused_outputs]
         kernels.read_sensors(
             state.pheromone, self.total, noise["colour"], noise.get("thermal", _NO_NOISE),
-            *self._sensor_arrays, *[readings[name] for name in _FUSED],
+            int(type_b_is_target(state, config)), *self._sensor_arrays, *fused,
         )  # fmt: skip
-        for sensor in self._separate:
+        readings = dict(zip(_FUSED, fused, strict=True))
+        if self._in_kernel_order:
+            return readings
+        for sensor, shape, dtype in self._separate:
             if sensor.kernel is None:
                 readings[sensor.name] = sensor.reference(state, config, noise.get(sensor.name))
             else:
-                out = readings[sensor.name].reshape(n, -1)
-                sensor.kernel(self.arrays, noise.get(sensor.name, _NO_KERNEL_NOISE), out)
-        return readings
+                out = np.empty(shape, dtype=dtype)
+                sensor.kernel(
+                    self.arrays, noise.get(sensor.name, _NO_KERNEL_NOISE), out.reshape(n, -1)
+                )
+                readings[sensor.name] = out
+        return {name: readings[name] for name in self._order}
 
 
 #: The engines by name.

@@ -83,6 +83,7 @@ class SensorReadings(NamedTuple):
     heading: np.ndarray  # (n, 1) int64
     carrying: np.ndarray  # (n, 1) int64
     blocked: np.ndarray  # (n, 1) int64
+    stage: np.ndarray  # (n, 1) int64
     pheromone_own: np.ndarray  # (n, k, k) float32
     pheromone_others: np.ndarray  # (n, k, k) float32
 
@@ -332,7 +333,7 @@ def _diffuse_in_place(fields, keep, share, flush_below):
 
 
 @njit(cache=True, nogil=True)
-def read_sensors(fields, total, colour_noise, thermal_noise, *arrays):
+def read_sensors(fields, total, colour_noise, thermal_noise, stage, *arrays):
     """The sensors of :mod:`stigmergy.sensors` that :data:`SensorReadings` holds, for
     every robot.
 
@@ -341,6 +342,7 @@ def read_sensors(fields, total, colour_noise, thermal_noise, *arrays):
         total: (H, W) float64 sum of all fields, or a (1, 1) array to sum per window.
         colour_noise: (n, 2) added to the colour readings (drawn by the caller).
         thermal_noise: (n, 9) factors of the heat, or an empty array: no noise.
+        stage: 1 once type B has become a target, else 0 (the same for every robot).
         *arrays: The fields of a :class:`WorldArrays`, of the :class:`SensorTables`
             and of the :class:`SensorReadings` (written in place), in this order.
     """
@@ -351,79 +353,85 @@ def read_sensors(fields, total, colour_noise, thermal_noise, *arrays):
     height, width = world.solid.shape
     # A large team reads the sum of all fields (from the physics step) minus its own.
     use_total = total.shape[0] == height and total.shape[1] == width
+    full_scale = tables.colour_signatures.max()
     # Flat views made once per call: a view per robot or cell costs reference counting.
     thermal = out.thermal.reshape(n, -1)
     own, others = out.pheromone_own.reshape(n, -1), out.pheromone_others.reshape(n, -1)
+    solid, occupancy = world.solid, world.occupancy
     for i in range(n):
-        h = world.robot_heading[i]
+        r0, c0, h = world.robot_pos[i, 0], world.robot_pos[i, 1], world.robot_heading[i]
         out.heading[i, 0] = h
         load = world.robot_load[i]
         out.carrying[i, 0] = world.resource_type[load] if load >= 0 else 0
         out.blocked[i, 0] = 1 if world.blocked[i] else 0
-        out.laser[i, 0] = _laser(world, i, h, tables.laser)
-        _colour(world, i, tables.colour_signatures, colour_noise, out.colour)
-        _thermal(world, i, h, tables.thermal, tables.thermal_sight, thermal_noise, thermal)
-        _pheromone(world, fields, total, use_total, i, h, tables.window, own, others)
+        out.stage[i, 0] = stage
+        out.laser[i, 0] = _laser(solid, occupancy, r0, c0, tables.laser[h])
+        surface = _surface(world.resource_at, world.goal, world.resource_type, r0, c0)
+        for channel in range(2):
+            value = tables.colour_signatures[surface, channel] + colour_noise[i, channel]
+            out.colour[i, channel] = min(max(value, 0.0), full_scale)
+        _thermal(
+            solid, world.heat, r0, c0, tables.thermal[h], tables.thermal_sight[h],
+            thermal_noise, i, thermal[i],
+        )  # fmt: skip
+        _pheromone(fields, total, use_total, i, r0, c0, tables.window[h], own[i], others[i])
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _clipped(world, i, d_row, d_col):
-    """The cell at (d_row, d_col) from robot ``i``, clipped to the grid (border is solid)."""
-    height, width = world.solid.shape
-    r = min(max(world.robot_pos[i, 0] + d_row, 0), height - 1)
-    c = min(max(world.robot_pos[i, 1] + d_col, 0), width - 1)
-    return r, c
+def _clip(value, size):
+    """``value`` clipped to ``0 … size − 1`` (the grid's border is solid)."""
+    return min(max(value, 0), size - 1)
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _laser(world, i, h, offsets):
-    """Free cells ahead before the first solid cell or robot."""
-    for d in range(offsets.shape[1]):
-        r, c = _clipped(world, i, offsets[h, d, 0], offsets[h, d, 1])
-        if world.solid[r, c] or world.occupancy[r, c] >= 0:
+def _laser(solid, occupancy, r0, c0, offsets):
+    """Free cells ahead of (r0, c0) before the first solid cell or robot."""
+    height, width = solid.shape
+    for d in range(offsets.shape[0]):
+        r = _clip(r0 + offsets[d, 0], height)
+        c = _clip(c0 + offsets[d, 1], width)
+        if solid[r, c] or occupancy[r, c] >= 0:
             return d
-    return offsets.shape[1]
+    return offsets.shape[0]
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _colour(world, i, signatures, noise, out):
-    """[green, blue] of the surface under robot ``i``; a resource hides the goal."""
-    r, c = world.robot_pos[i, 0], world.robot_pos[i, 1]
-    lying = world.resource_at[r, c]
+def _surface(resource_at, goal, resource_type, r, c):
+    """Surface code under (r, c); a resource hides the goal."""
+    lying = resource_at[r, c]
     if lying >= 0:
-        surface = world.resource_type[lying]
-    elif world.goal[r, c] > 0:
-        surface = world.goal[r, c] + _GOAL_A - _TYPE_A
-    else:
-        surface = _FLOOR
-    full_scale = signatures.max()
-    for channel in range(2):
-        value = signatures[surface, channel] + noise[i, channel]
-        out[i, channel] = min(max(value, 0.0), full_scale)
+        return resource_type[lying]
+    if goal[r, c] > 0:
+        return goal[r, c] + _GOAL_A - _TYPE_A
+    return _FLOOR
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _thermal(world, i, h, offsets, sightlines, noise, out):
-    """Heat of the cells ahead that robot ``i`` can see, times its noise if any."""
+def _thermal(solid, heat, r0, c0, offsets, sightlines, noise, i, out):
+    """Heat of the cells ahead of (r0, c0) that the robot can see, times its noise."""
+    height, width = solid.shape
     noisy = noise.shape[0] > 0
-    for cell in range(offsets.shape[1]):
+    for cell in range(offsets.shape[0]):
         hidden = False
-        for s in range(sightlines.shape[2]):
-            r, c = _clipped(world, i, sightlines[h, cell, s, 0], sightlines[h, cell, s, 1])
-            if world.solid[r, c]:
+        for s in range(sightlines.shape[1]):
+            if solid[_clip(r0 + sightlines[cell, s, 0], height),
+                     _clip(c0 + sightlines[cell, s, 1], width)]:  # fmt: skip
                 hidden = True
                 break
-        r, c = _clipped(world, i, offsets[h, cell, 0], offsets[h, cell, 1])
-        value = 0.0 if hidden else world.heat[r, c]
+        r = _clip(r0 + offsets[cell, 0], height)
+        c = _clip(c0 + offsets[cell, 1], width)
+        value = 0.0 if hidden else heat[r, c]
         # Multiplied in float64 before the float32 store, as the reference does.
-        out[i, cell] = value * noise[i, cell] if noisy else value
+        out[cell] = value * noise[i, cell] if noisy else value
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _pheromone(world, fields, total, use_total, i, h, offsets, own_out, others_out):
-    """Own field and the sum of the others in robot ``i``'s window."""
-    for cell in range(offsets.shape[1]):
-        r, c = _clipped(world, i, offsets[h, cell, 0], offsets[h, cell, 1])
+def _pheromone(fields, total, use_total, i, r0, c0, offsets, own_out, others_out):
+    """Own field and the sum of the others in the window around (r0, c0)."""
+    height, width = fields.shape[1], fields.shape[2]
+    for cell in range(offsets.shape[0]):
+        r = _clip(r0 + offsets[cell, 0], height)
+        c = _clip(c0 + offsets[cell, 1], width)
         own = fields[i, r, c]
         if use_total:
             others = max(total[r, c] - own, 0.0)
@@ -432,5 +440,5 @@ def _pheromone(world, fields, total, use_total, i, h, offsets, own_out, others_o
             for f in range(fields.shape[0]):
                 if f != i:
                     others += fields[f, r, c]
-        own_out[i, cell] = own
-        others_out[i, cell] = others
+        own_out[cell] = own
+        others_out[cell] = others

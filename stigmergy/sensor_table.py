@@ -156,6 +156,7 @@ SENSORS: tuple[Sensor, ...] = (
         "stage", "(1,)", "1 once type B has become a target",
         space=lambda config: integer_box(1),
         reference=_stage,
+        fused=True,
     ),
     Sensor(
         "pheromone_own", "(k, k)", "own field around the robot, row 0 ahead",
