@@ -18,7 +18,7 @@ from stigmergy import kernels, sensors
 from stigmergy.constants import COLOUR_SIGNATURES
 from stigmergy.dynamics import StepEvents, apply_motions, targets_left, type_b_is_target
 from stigmergy.pheromone import deposit
-from stigmergy.sensor_table import SENSORS, Sensor, draw_noise
+from stigmergy.sensor_table import SENSORS, Sensor, draw_noise, reading_layouts
 
 if TYPE_CHECKING:
     from stigmergy.world import World
@@ -114,8 +114,9 @@ class FastEngine:
         # field, several times dearer each.
         summed = 8 * config.n_robots * side * side > state.solid.size
         self.total = np.zeros(state.solid.shape if summed else (1, 1))
-        spaces = {s.name: s.space(config) for s in table}
-        outputs = {name: ((n, *space.shape), space.dtype) for name, space in spaces.items()}
+        outputs = {
+            name: ((n, *shape), dtype) for name, shape, dtype in reading_layouts(table, config)
+        }
         self._fused_outputs = [outputs[name] for name in _FUSED]
         self._separate = [(s, *outputs[s.name]) for s in table if not s.fused]
         self._order = tuple(s.name for s in table)

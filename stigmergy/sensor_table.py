@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from gymnasium import spaces
@@ -174,6 +175,19 @@ SENSORS: tuple[Sensor, ...] = (
 
 #: The observation's keys, in order.
 OBSERVATION_KEYS: tuple[str, ...] = tuple(sensor.name for sensor in SENSORS)
+
+
+@lru_cache(maxsize=64)
+def reading_layouts(
+    table: tuple[Sensor, ...], config: ForagingConfig
+) -> tuple[tuple[str, tuple[int, ...], np.dtype], ...]:
+    """``(name, shape, dtype)`` of one robot's reading of every sensor, from its space.
+
+    Cached per table and config: building the spaces costs more than a reset's other
+    work, and every world of a config has the same layouts.
+    """
+    spaces = [(s.name, s.space(config)) for s in table]
+    return tuple((name, space.shape, space.dtype) for name, space in spaces)
 
 
 def draw_noise(
