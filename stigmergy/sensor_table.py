@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from gymnasium import spaces
@@ -24,6 +25,7 @@ from stigmergy import sensors
 from stigmergy.config import ForagingConfig
 from stigmergy.constants import COLOUR_FULL_SCALE, N_HEADINGS, Item
 from stigmergy.dynamics import type_b_is_target
+from stigmergy.heat import gradient_offsets
 from stigmergy.types import WorldState
 
 #: ``reference(state, config, noise) -> (n, *shape)`` array of the space's dtype.
@@ -74,17 +76,30 @@ def real_box(high: float, shape: tuple[int, ...]) -> spaces.Box:
     return spaces.Box(0.0, high, shape=shape, dtype=np.float32)
 
 
-def max_own_pheromone(config: ForagingConfig) -> float:
-    """Upper bound of one robot's own field.
+def max_pheromone(config: ForagingConfig) -> float:
+    """Upper bound of any cell of a robot's field, and of the sum of all robots' fields.
 
-    A field never holds more than all that its robot has laid and not lost: at most
-    d per step, kept for 1/evaporation_rate steps on average.
+    Robots never share a cell, so a step adds at most ``d = (n_deposit_levels - 1) ·
+    deposit_unit`` to any cell over all fields together; diffusion averages a cell with
+    its neighbours, which never raises the largest value, and evaporation then keeps the
+    share ``1 - e``. So after ``t`` steps no cell of the summed field exceeds
+    ``d · min(t, (1 - e) / e)``, whatever the team's size: ``d · (1 - e) / e`` unless
+    evaporation is so slow that the episode ends first (``t = max_cycles``).
     """
     laid = (config.n_deposit_levels - 1) * config.deposit_unit
-    kept_steps = config.max_cycles
-    if config.evaporation_rate > 0:
-        kept_steps = min(kept_steps, 1.0 / config.evaporation_rate)
-    return max(1.01 * laid * kept_steps, 1.0)
+    rate = config.evaporation_rate
+    kept_steps = float(config.max_cycles)
+    if rate > 0:
+        kept_steps = min(kept_steps, (1.0 - rate) / rate)
+    # The margin covers float32 rounding of the fields; the floor keeps the Box non-empty.
+    return float(np.clip(1.01 * laid * kept_steps, 1.0, np.finfo(np.float32).max))
+
+
+def max_heat(config: ForagingConfig) -> float:
+    """Upper bound of a thermal reading: every cell within ``heat_radius`` of the cell
+    holding a resource (one resource per cell at most), with the largest noise."""
+    _, gradient = gradient_offsets(config.heat_radius)
+    return float(gradient.sum()) * (1.0 + config.thermal_noise)
 
 
 def _window(config: ForagingConfig) -> tuple[int, int]:
@@ -92,13 +107,8 @@ def _window(config: ForagingConfig) -> tuple[int, int]:
     return side, side
 
 
-def _thermal_space(config: ForagingConfig) -> spaces.Box:
-    max_heat = (config.n_type_a + config.n_type_b) * (1.0 + config.thermal_noise)
-    return real_box(max_heat, (sensors.THERMAL_DEPTH, 3))
-
-
-def _others_space(config: ForagingConfig) -> spaces.Box:
-    return real_box(max_own_pheromone(config) * max(config.n_robots - 1, 1), _window(config))
+def _pheromone_space(config: ForagingConfig) -> spaces.Box:
+    return real_box(max_pheromone(config), _window(config))
 
 
 def _stage(state: WorldState, config: ForagingConfig, noise: None) -> np.ndarray:
@@ -129,7 +139,7 @@ SENSORS: tuple[Sensor, ...] = (
     ),
     Sensor(
         "thermal", "(3, 3)", "heat ahead; rows far → near, columns left → right",
-        space=_thermal_space,
+        space=lambda config: real_box(max_heat(config), (sensors.THERMAL_DEPTH, 3)),
         reference=lambda state, config, noise: sensors.thermal(state, noise),
         noise=lambda config, rng, n: sensors.thermal_noise(config.thermal_noise, rng, n),
         fused=True,
@@ -156,16 +166,17 @@ SENSORS: tuple[Sensor, ...] = (
         "stage", "(1,)", "1 once type B has become a target",
         space=lambda config: integer_box(1),
         reference=_stage,
+        fused=True,
     ),
     Sensor(
         "pheromone_own", "(k, k)", "own field around the robot, row 0 ahead",
-        space=lambda config: real_box(max_own_pheromone(config), _window(config)),
+        space=_pheromone_space,
         reference=_pheromone_own,
         fused=True,
     ),
     Sensor(
         "pheromone_others", "(k, k)", "sum of the other robots' fields, same window",
-        space=_others_space,
+        space=_pheromone_space,
         reference=_pheromone_others,
         fused=True,
     ),
@@ -173,6 +184,19 @@ SENSORS: tuple[Sensor, ...] = (
 
 #: The observation's keys, in order.
 OBSERVATION_KEYS: tuple[str, ...] = tuple(sensor.name for sensor in SENSORS)
+
+
+@lru_cache(maxsize=64)
+def reading_layouts(
+    table: tuple[Sensor, ...], config: ForagingConfig
+) -> tuple[tuple[str, tuple[int, ...], np.dtype], ...]:
+    """``(name, shape, dtype)`` of one robot's reading of every sensor, from its space.
+
+    Cached per table and config: building the spaces costs more than a reset's other
+    work, and every world of a config has the same layouts.
+    """
+    spaces = [(s.name, s.space(config)) for s in table]
+    return tuple((name, space.shape, space.dtype) for name, space in spaces)
 
 
 def draw_noise(

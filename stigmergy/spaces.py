@@ -7,7 +7,8 @@ pair.
 An observation is a :class:`gymnasium.spaces.Dict` of the sensor readings below (the
 entries of :data:`stigmergy.sensor_table.SENSORS`, which a test holds this table to), or
 (``observation_form="flat"``) the same values concatenated, in this order, into one
-float32 :class:`~gymnasium.spaces.Box`.
+float32 :class:`~gymnasium.spaces.Box`; :mod:`stigmergy.forms` has the other vector
+forms (normalised, and the order and dtype of gymnasium's ``FlattenObservation``).
 
 ========================  =======  ========  ===================================================
 key                       dtype    shape     meaning
@@ -24,6 +25,15 @@ key                       dtype    shape     meaning
 ========================  =======  ========  ===================================================
 
 ``k = 2 · pheromone_radius + 1``.
+
+The bounds follow from the sensors alone — never from the team, the resources or the
+arena — so that one space serves every world with the same sensors: the ranges above;
+heat up to :func:`~stigmergy.sensor_table.max_heat` (every cell within ``heat_radius``
+holding a resource, with the largest noise: 25.5 for the paper's sensor); both
+pheromone windows up to :func:`~stigmergy.sensor_table.max_pheromone` (``d · (1 − e) /
+e`` for the largest deposit ``d`` and the evaporation rate ``e``: 300 for the paper's).
+Values near those bounds are rare; the ``normalised`` form (:mod:`stigmergy.forms`)
+scales readings for learning.
 """
 
 from __future__ import annotations
