@@ -268,3 +268,12 @@ def within(seconds, call):
     thread.join(seconds)
     assert not thread.is_alive(), f"still running after {seconds} s"
     return outcome["value"]
+
+
+class OutOfRange(Policy):
+    """Returns an action outside the action space on its first step."""
+
+    name = "out_of_range"
+
+    def act(self, observation):
+        return 999

@@ -153,3 +153,38 @@ def test_a_bad_spec_is_reported_before_anything_runs(tmp_path, capsys, monkeypat
 def test_report_of_a_missing_folder_fails_clearly(tmp_path, capsys):
     assert main(["report", str(tmp_path / "nowhere")]) == 2
     assert "no results stored there" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("policy", "error"),
+    [
+        ("Crasher", "RuntimeError: this policy always fails (experiment_helpers.py:"),
+        ("OutOfRange", "ValueError: action 999 of robot_0 is outside Discrete(24)"),
+    ],
+)
+def test_failed_episodes_are_one_line_each_with_tracebacks_in_a_log(tmp_path, capsys, policy,
+                                                                     error):  # fmt: skip
+    spec = tmp_path / "failing.toml"
+    spec.write_text(
+        SWEEP_SPEC.replace("[grid]", f'[[variants]]\nname = "good"\n[[variants]]\nname = "bad"\n'
+                           f'team = "experiment_helpers:{policy}"\n[grid]')
+        .replace("baseline = {", 'baseline = { variant = "good", '),
+        encoding="utf-8",
+    )  # fmt: skip
+    results = tmp_path / "out"
+    assert main(["sweep", str(spec), "--results", str(results), "--workers", "1"]) == 1
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    name = {"Crasher": "crasher", "OutOfRange": "out_of_range"}[policy]
+    assert len(lines) == 12 + 1 and "Traceback" not in err  # 4 bad points × 3 seeds
+    for line in lines[:-1]:
+        assert re.fullmatch(r"episode 'bad, .*' seed \d+ failed: PolicyError: .*", line), line
+        assert f"policy '{name}' of robot_0 at step 1: {error}" in line
+    log = results / "failures.log"
+    assert lines[-1] == f"tracebacks of the failed episodes: {log}"
+    text = log.read_text()
+    assert text.count("=== ") == 12  # one entry per failed episode, with the chained causes
+    assert text.count("Traceback (most recent call last)") == 24
+    assert error.split(" (")[0] in text
+    with ResultStore(results) as store:
+        assert len(store) == 12  # the good variant's episodes are stored
