@@ -114,10 +114,11 @@ def _check_type(key: str, value: Any, kind: type) -> None:
         raise TypeError(f"{key}={value!r}: must be true or false")
     if kind is str and not isinstance(value, str):
         raise TypeError(f"{key}={value!r}: must be a string")
-    if kind in (int, float) and (isinstance(value, bool) or not isinstance(value, int | float)):
-        raise TypeError(f"{key}={value!r}: must be a number")
-    if kind is int and isinstance(value, float):
+    number = isinstance(value, int | float) and not isinstance(value, bool)
+    if kind is int and not (number and isinstance(value, int)):
         raise TypeError(f"{key}={value!r}: must be an integer")
+    if kind is float and not number:
+        raise TypeError(f"{key}={value!r}: must be a number")
 
 
 def world_and_team(args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
