@@ -15,6 +15,7 @@ from importlib import metadata
 from typing import Any
 
 from experiments.canonical import stable_hash
+from experiments.fingerprint import team_fingerprints
 from experiments.seeds import policy_rng
 from experiments.team import PolicySpec, canonical_team
 
@@ -33,8 +34,21 @@ def code_version() -> str:
         return "0+unknown"
 
 
-def episode_key(config: Mapping[str, Any], team: Sequence[PolicySpec], seed: int) -> str:
-    """Stable key of an episode: a hash of everything that determines its record."""
+def episode_key(
+    config: Mapping[str, Any],
+    team: Sequence[PolicySpec],
+    seed: int,
+    code: Mapping[str, Any] | None = None,
+) -> str:
+    """Stable key of an episode: a hash of everything that determines its record.
+
+    Args:
+        config: Every world parameter.
+        team: Canonical policy spec of each robot.
+        seed: Episode seed.
+        code: The team's :func:`~experiments.fingerprint.team_fingerprints`; computed
+            here when not given (a study computes them once for all its episodes).
+    """
     return stable_hash(
         {
             "schema": RECORD_SCHEMA,
@@ -42,6 +56,7 @@ def episode_key(config: Mapping[str, Any], team: Sequence[PolicySpec], seed: int
             "config": dict(config),
             "team": list(team),
             "seed": seed,
+            "code": dict(team_fingerprints(team) if code is None else code),
         }
     )
 

@@ -38,6 +38,7 @@ from typing import Any
 
 from experiments.canonical import plain, stable_hash
 from experiments.episode import episode_key
+from experiments.fingerprint import team_fingerprints
 from experiments.seeds import replicate_seed
 from experiments.team import PolicySpec, canonical_team, team_label
 
@@ -94,6 +95,7 @@ class Study:
     baseline: dict[str, Any] | None = None
     description: str = ""
     reference: dict[str, float] = field(default_factory=dict)
+    code: dict[str, dict[str, Any]] = field(default_factory=dict)
 
     @property
     def study_id(self) -> str:
@@ -105,9 +107,10 @@ class Study:
 
     def trials(self) -> list[Trial]:
         """Every episode of the study, replicate-major so that early results cover every point."""
+        code = {point.label: self.code_of(point.team) for point in self.points}
         return [
             Trial(
-                key=episode_key(point.config, point.team, seed),
+                key=episode_key(point.config, point.team, seed, code[point.label]),
                 label=point.label,
                 replicate=replicate,
                 seed=seed,
@@ -117,6 +120,13 @@ class Study:
             for replicate, seed in enumerate(self.seeds())
             for point in self.points
         ]
+
+    def code_of(self, team: Sequence[PolicySpec]) -> dict[str, dict[str, Any]]:
+        """The fingerprints of a team's policies, as they were when the study was built."""
+        wanted = {stable_hash(spec): spec for spec in team}
+        if any(key not in self.code for key in wanted):
+            return team_fingerprints(team)
+        return {key: self.code[key] for key in wanted}
 
     def point(self, label: str) -> Point:
         for point in self.points:
@@ -144,6 +154,7 @@ class Study:
                 "metric": self.metric,
                 "baseline": self.baseline,
                 "reference": self.reference,
+                "code": self.code,
                 "dims": list(self.dims),
                 "points": [
                     {"label": p.label, "coords": p.coords, "config": p.config, "team": list(p.team)}
@@ -168,6 +179,7 @@ class Study:
             baseline=data["baseline"],
             description=data.get("description", ""),
             reference=dict(data.get("reference", {})),
+            code=dict(data.get("code", {})),
         )
 
 
@@ -223,6 +235,7 @@ def build_study(table: Mapping[str, Any], *, source: str = "<spec>") -> Study:
         baseline=baseline,
         description=_typed(table, "description", str, source, ""),
         reference={str(k): float(v) for k, v in reference.items()},
+        code=team_fingerprints([spec for point in points for spec in point.team]),
     )
 
 
