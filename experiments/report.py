@@ -14,7 +14,7 @@ from typing import Any
 
 import pandas as pd
 
-from experiments import plots, tables
+from experiments import plots, stats, tables
 from experiments.episode import simulate
 from experiments.tables import Results
 
@@ -35,10 +35,13 @@ COMPARISON_COLUMNS = (
     ("baseline", "baseline"),
     ("median", "median"),
     ("median_baseline", "baseline median"),
-    ("a12", "A12"),
+    ("ratio_text", "ratio (95 % CI)"),
+    ("a12_text", "A12 (95 % CI)"),
     ("effect", "effect"),
+    ("test_text", "test, n"),
     ("p", "p"),
     ("p_holm", "p (Holm)"),
+    ("power_text", "n for 80 % power"),
 )
 
 
@@ -75,16 +78,85 @@ def summary_for_display(results: Results) -> pd.DataFrame:
     return table
 
 
+def every_episode_completed(results: Results) -> bool:
+    """Whether every stored episode delivered every target: then efficiency is
+    ``1000 · targets / (steps · robots)``, the steps again, and is not shown apart."""
+    frame = results.episodes
+    return not frame.empty and bool(frame["completed"].all())
+
+
+def comparison_for_display(comparison: pd.DataFrame) -> pd.DataFrame:
+    """The comparison table with its intervals, tests and power as short texts."""
+    table = comparison.copy()
+    table["ratio_text"] = [
+        f"{_cell(r)} ({_cell(lo)}–{_cell(hi)})"
+        for r, lo, hi in zip(table.ratio, table.ratio_ci_low, table.ratio_ci_high, strict=True)
+    ]
+    table["a12_text"] = [
+        f"{a:.2f} ({lo:.2f}–{hi:.2f})"
+        for a, lo, hi in zip(table.a12, table.a12_ci_low, table.a12_ci_high, strict=True)
+    ]
+    table["test_text"] = [
+        ("signed-rank" if test == stats.PAIRED_TEST else "U") + f" ({method}), {n}"
+        for test, method, n in zip(table.test, table.method, table.n, strict=True)
+    ]
+    table["power_text"] = [
+        ("∞" if math.isinf(needed) else f"{math.ceil(needed)}") + (" ⚠" if low else "")
+        for needed, low in zip(table.n_needed, table.underpowered, strict=True)
+    ]
+    return table
+
+
+def comparison_text(comparison: pd.DataFrame, metric: str) -> str:
+    """Which test was used and why, and the comparison table."""
+    paired = comparison["test"] == stats.PAIRED_TEST
+    if paired.all():
+        why = (
+            f"{stats.PAIRED_TEST} test on seed-matched pairs: every configuration runs on the "
+            "same replicate seeds, so each one meets its baseline on the same worlds and the "
+            "per-seed differences remove the variation between worlds. The ratio is the "
+            "median of the per-seed ratios configuration / baseline."
+        )
+    elif not paired.any():
+        why = (
+            f"{stats.UNPAIRED_TEST} test (unpaired): the configurations ran on different "
+            "seeds, so no episode has a partner. The ratio is that of the medians."
+        )
+    else:
+        why = (
+            f"{stats.PAIRED_TEST} test on seed-matched pairs where a configuration shares its "
+            f"baseline's seeds, {stats.UNPAIRED_TEST} where it does not (column \"test\")."
+        )
+    notes = [
+        f"Against the baseline on {metric}, two-sided. {why} p-values are Holm-adjusted over "
+        "the family of comparisons; A12 = P(configuration > baseline) with a bootstrap 95 % CI "
+        "(pairs resampled together)."
+    ]
+    flagged = int(comparison["underpowered"].sum())
+    if flagged:
+        notes.append(
+            f"⚠ {flagged} of {len(comparison)} comparisons have fewer pairs than a test needs to "
+            f"detect the effect they show with {stats.POWER:.0%} power at α = {stats.ALPHA} "
+            "(Noether's approximation): a p above 0.05 there does not mean no effect."
+        )
+    table = markdown_table(comparison_for_display(comparison), COMPARISON_COLUMNS)
+    return "\n\n".join([*notes, table])
+
+
 def results_text(results: Results) -> str:
     """The summary and comparison tables, as printed by the CLI."""
-    parts = [markdown_table(summary_for_display(results), SUMMARY_COLUMNS)]
+    summary_columns = SUMMARY_COLUMNS
+    parts = []
+    if every_episode_completed(results):
+        summary_columns = tuple(c for c in SUMMARY_COLUMNS if c[0] != "efficiency_median")
+        parts.append(
+            "Every episode completed, so deliveries per robot-step are 1000 · targets / "
+            "(steps · robots), the steps again: that column is left out."
+        )
+    parts.append(markdown_table(summary_for_display(results), summary_columns))
     comparison = tables.comparison_table(results)
     if not comparison.empty:
-        parts.append(
-            f"Against the baseline on {results.study.metric} (Mann–Whitney U two-sided, "
-            "Holm-adjusted; A12 = P(configuration > baseline)):"
-        )
-        parts.append(markdown_table(comparison, COMPARISON_COLUMNS))
+        parts.append(comparison_text(comparison, results.study.metric))
     if results.missing:
         parts.append(f"{results.missing} episodes of this study are not stored yet.")
     return "\n\n".join(parts)

@@ -2,14 +2,19 @@
 
 Truncated episodes stay in: their ``steps`` is ``max_cycles``, a lower bound of their
 true time that is still at least every completed episode's, so ranks — the median,
-quartiles, Mann–Whitney U and A12 — stay exact whenever fewer than half of a sample is
-truncated, and ``completion_rate`` says how many were.
+quartiles, the signed-rank and rank-sum tests and A12 — stay exact whenever fewer than
+half of a sample is truncated, and ``completion_rate`` says how many were.
+
+Two configurations run on the same replicate seeds face the same worlds, so they are
+compared seed by seed (:func:`compare` pairs them): the Wilcoxon signed-rank test on the
+per-seed differences, and the median of the per-seed ratios as the effect. Only samples
+on different seeds fall back to the unpaired Mann–Whitney U test and the ratio of medians.
 """
 
 from __future__ import annotations
 
 import inspect
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -125,3 +130,211 @@ def completion_rate(completed: Sequence[bool]) -> float:
     """Share of episodes that delivered every target; truncated ones count as failures."""
     flags = np.asarray(completed, dtype=bool)
     return float(flags.mean()) if flags.size else float("nan")
+
+
+#: Pairs up to which the signed-rank test is exact (scipy enumerates every sign pattern).
+EXACT_PAIRS = 50
+#: Significance level and power of the "is n enough to detect this effect" check.
+ALPHA = 0.05
+POWER = 0.8
+
+
+def wilcoxon_signed_rank(x: Sequence[float], y: Sequence[float]) -> tuple[float, float, str]:
+    """Two-sided Wilcoxon signed-rank test of the pairs ``(x[i], y[i])``.
+
+    Zero differences are dropped (Wilcoxon's convention); up to :data:`EXACT_PAIRS` pairs
+    left the p-value is exact (ties included), beyond it the normal approximation.
+
+    Returns:
+        ``(W, p, method)``: the smaller of the two signed-rank sums, the p-value and
+        ``"exact"`` or ``"normal"``. Pairs that never differ give ``(0, 1, "identical")``:
+        no test can tell them apart. Fewer than one pair gives NaNs.
+    """
+    a, b = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if a.shape != b.shape:
+        raise ValueError(f"paired samples of {a.size} and {b.size} values")
+    if a.size == 0:
+        return float("nan"), float("nan"), "none"
+    differences = a - b
+    nonzero = int(np.count_nonzero(differences))
+    if nonzero == 0:
+        return 0.0, 1.0, "identical"
+    method = "exact" if nonzero <= EXACT_PAIRS else "normal"
+    result = stats.wilcoxon(differences, method="exact" if method == "exact" else "approx")
+    return float(result.statistic), float(result.pvalue), method
+
+
+def _bootstrap_ci(
+    samples: tuple[np.ndarray, ...],
+    statistic: Callable[..., float],
+    *,
+    paired: bool,
+    confidence: float = 0.95,
+    n_resamples: int = 2000,
+    seed: int = BOOTSTRAP_SEED,
+) -> tuple[float, float]:
+    """Seeded percentile bootstrap interval of ``statistic``; the point itself when the
+    data cannot vary (one value, or every resample equal)."""
+    if min(s.size for s in samples) < 2:
+        value = statistic(*samples)
+        return value, value
+    with np.errstate(all="ignore"):  # a ratio over a zero is inf; its interval then is too
+        result = stats.bootstrap(
+            samples,
+            statistic,
+            paired=paired,
+            vectorized=False,
+            confidence_level=confidence,
+            n_resamples=n_resamples,
+            method="percentile",
+            **{_BOOTSTRAP_RNG: np.random.default_rng(seed)},
+        )
+    low, high = result.confidence_interval
+    if np.isnan(low) or np.isnan(high):
+        value = statistic(*samples)
+        return value, value
+    return float(low), float(high)
+
+
+def median_ratio(x: Sequence[float], y: Sequence[float], *, paired: bool) -> float:
+    """The effect of ``x`` against ``y`` as a ratio: the median of the per-pair ratios
+    ``x[i] / y[i]`` when paired, else the ratio of the medians."""
+    a, b = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if a.size == 0 or b.size == 0:
+        return float("nan")
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return float(np.median(a / b)) if paired else float(np.median(a) / np.median(b))
+
+
+def a12_interval(x: Sequence[float], y: Sequence[float], *, paired: bool) -> tuple[float, float]:
+    """Bootstrap 95 % interval of :func:`a12`, resampling pairs when ``paired``."""
+    a, b = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if a.size == 0 or b.size == 0:
+        return float("nan"), float("nan")
+    return _bootstrap_ci((a, b), a12, paired=paired)
+
+
+def pairs_needed(x: Sequence[float], y: Sequence[float], *, paired: bool) -> float:
+    """Pairs (or episodes per sample, unpaired) a two-sided test at :data:`ALPHA` needs to
+    detect the effect the samples show with :data:`POWER`, by Noether's formulas.
+
+    Paired: ``n = (z_α/2 + z_β)² / (3 (p' − ½)²)`` with ``p' = P(D_i + D_j > 0)``, estimated
+    from the Walsh averages of the differences (the signed-rank test's own effect).
+    Unpaired: ``n = (z_α/2 + z_β)² / (6 (A12 − ½)²)`` per sample. Infinite for no effect.
+    """
+    a, b = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if a.size == 0 or b.size == 0:
+        return float("nan")
+    z = stats.norm.ppf(1 - ALPHA / 2) + stats.norm.ppf(POWER)
+    if paired:
+        d = a - b
+        walsh = (d[:, None] + d[None, :])[np.triu_indices(d.size)]
+        effect = float(np.mean(walsh > 0) + 0.5 * np.mean(walsh == 0)) - 0.5
+        scale = 3.0
+    else:
+        effect = a12(a, b) - 0.5
+        scale = 6.0
+    return float("inf") if effect == 0 else float(z**2 / (scale * effect**2))
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """One configuration against its baseline on one figure.
+
+    Attributes:
+        test: ``"Wilcoxon signed-rank"`` (seed-matched pairs) or ``"Mann–Whitney U"``.
+        method: How the p-value was computed (``exact``, ``normal``, ``identical``, …).
+        n: Pairs compared (paired), or the smaller sample's size (unpaired).
+        statistic: W (paired) or U of ``x`` (unpaired).
+        p: Two-sided p-value.
+        ratio: Median per-seed ratio x/y (paired) or ratio of the medians (unpaired).
+        ratio_low, ratio_high: Bootstrap 95 % CI of ``ratio``.
+        a12, a12_low, a12_high: Vargha–Delaney A12 of x over y with its bootstrap 95 % CI.
+        n_needed: Pairs (or episodes per sample) needed to detect the effect shown with
+            80 % power at α = 0.05 (:func:`pairs_needed`).
+    """
+
+    test: str
+    method: str
+    n: int
+    statistic: float
+    p: float
+    ratio: float
+    ratio_low: float
+    ratio_high: float
+    a12: float
+    a12_low: float
+    a12_high: float
+    n_needed: float
+
+    @property
+    def paired(self) -> bool:
+        return self.test == PAIRED_TEST
+
+    @property
+    def underpowered(self) -> bool:
+        """Too few pairs (or episodes) to detect an effect as large as the one shown."""
+        return not self.n_needed <= self.n
+
+
+PAIRED_TEST = "Wilcoxon signed-rank"
+UNPAIRED_TEST = "Mann–Whitney U"
+
+
+def compare(
+    x: Sequence[float],
+    y: Sequence[float],
+    seeds_x: Sequence[int] | None = None,
+    seeds_y: Sequence[int] | None = None,
+) -> Comparison:
+    """``x`` against ``y``, paired on seeds wherever the design allows.
+
+    When the seeds of one sample are all among the other's (every point of a study, and
+    points that stopped after different numbers of replicates, since replicate ``i`` has
+    the same seed everywhere), the values are matched seed by seed on the common seeds
+    and compared with :func:`wilcoxon_signed_rank`; otherwise with :func:`mann_whitney`.
+    """
+    a, b = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if seeds_x is not None and seeds_y is not None:
+        by_seed_x = dict(zip(map(int, seeds_x), a, strict=True))
+        by_seed_y = dict(zip(map(int, seeds_y), b, strict=True))
+        common = [s for s in by_seed_x if s in by_seed_y]
+        if common and len(common) == min(len(by_seed_x), len(by_seed_y)):
+            pa = np.array([by_seed_x[s] for s in common])
+            pb = np.array([by_seed_y[s] for s in common])
+            return _paired(pa, pb)
+    return _unpaired(a, b)
+
+
+def _paired(a: np.ndarray, b: np.ndarray) -> Comparison:
+    statistic, p, method = wilcoxon_signed_rank(a, b)
+    ratio = median_ratio(a, b, paired=True)
+    low, high = _bootstrap_ci(
+        (a, b), lambda u, v: median_ratio(u, v, paired=True), paired=True
+    )
+    a_low, a_high = a12_interval(a, b, paired=True)
+    needed = pairs_needed(a, b, paired=True)
+    return Comparison(
+        PAIRED_TEST, method, int(a.size), statistic, p, ratio, low, high,
+        a12(a, b), a_low, a_high, needed,
+    )  # fmt: skip
+
+
+def _unpaired(a: np.ndarray, b: np.ndarray) -> Comparison:
+    statistic, p = mann_whitney(a, b)
+    ratio = median_ratio(a, b, paired=False)
+    if a.size and b.size:
+        low, high = _bootstrap_ci(
+            (a, b), lambda u, v: median_ratio(u, v, paired=False), paired=False
+        )
+    else:
+        low = high = float("nan")
+    a_low, a_high = a12_interval(a, b, paired=False)
+    needed = pairs_needed(a, b, paired=False)
+    # scipy's own choice: exact when a sample has fewer than 8 values and nothing ties.
+    tied = np.unique(np.concatenate([a, b])).size < a.size + b.size
+    method = "exact" if min(a.size, b.size) < 8 and not tied else "normal"
+    return Comparison(
+        UNPAIRED_TEST, method, int(min(a.size, b.size)), statistic, p, ratio, low, high,
+        a12(a, b), a_low, a_high, needed,
+    )  # fmt: skip

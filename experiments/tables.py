@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from experiments import stats
@@ -114,8 +115,10 @@ def summary_table(results: Results, metrics: tuple[str, ...] | None = None) -> p
 
 
 def comparison_table(results: Results) -> pd.DataFrame:
-    """Every non-baseline configuration against its baseline on the study's metric:
-    Mann–Whitney U, two-sided p, Holm-adjusted p over the family, A12 and its magnitude."""
+    """Every non-baseline configuration against its baseline on the study's metric, paired
+    on seeds where they share them (:func:`experiments.stats.compare`): the test, its
+    p-value and the Holm-adjusted one over the family, the ratio effect with its CI, A12
+    with its CI and magnitude, and the n a test needs to detect the effect shown."""
     study, frame = results.study, results.episodes
     metric = study.metric
     rows = []
@@ -123,23 +126,31 @@ def comparison_table(results: Results) -> pd.DataFrame:
         baseline = study.baseline_of(point)
         if baseline is None or baseline.label == point.label or frame.empty:
             continue
-        x = frame.loc[frame["label"] == point.label, metric].to_numpy()
-        y = frame.loc[frame["label"] == baseline.label, metric].to_numpy()
-        u, p = stats.mann_whitney(x, y)
-        effect = stats.a12(x, y)
+        ours = frame[frame["label"] == point.label]
+        theirs = frame[frame["label"] == baseline.label]
+        x, y = ours[metric].to_numpy(dtype=float), theirs[metric].to_numpy(dtype=float)
+        result = stats.compare(x, y, ours["seed"].to_numpy(), theirs["seed"].to_numpy())
         rows.append(
             {
                 "label": point.label,
                 "baseline": baseline.label,
                 "metric": metric,
-                "n": len(x),
-                "n_baseline": len(y),
-                "median": float(pd.Series(x).median()) if len(x) else float("nan"),
-                "median_baseline": float(pd.Series(y).median()) if len(y) else float("nan"),
-                "U": u,
-                "p": p,
-                "a12": effect,
-                "effect": stats.effect_magnitude(effect),
+                "test": result.test,
+                "method": result.method,
+                "n": result.n,
+                "median": float(np.median(x)) if len(x) else float("nan"),
+                "median_baseline": float(np.median(y)) if len(y) else float("nan"),
+                "statistic": result.statistic,
+                "p": result.p,
+                "ratio": result.ratio,
+                "ratio_ci_low": result.ratio_low,
+                "ratio_ci_high": result.ratio_high,
+                "a12": result.a12,
+                "a12_ci_low": result.a12_low,
+                "a12_ci_high": result.a12_high,
+                "effect": stats.effect_magnitude(result.a12),
+                "n_needed": result.n_needed,
+                "underpowered": result.underpowered,
             }
         )
     table = pd.DataFrame(rows)

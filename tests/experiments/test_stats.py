@@ -71,3 +71,58 @@ def test_degenerate_samples():
 def test_completion_rate_counts_truncated_episodes():
     assert stats.completion_rate([True, False, False, True]) == 0.5
     assert math.isnan(stats.completion_rate([]))
+
+
+def test_signed_rank_exact_against_hand_enumeration():
+    # Differences 1…6 all positive: W = 0; of the 2^6 sign patterns one has W- = 0 on each
+    # side, so the exact two-sided p is 2 / 64.
+    assert stats.wilcoxon_signed_rank([1, 2, 3, 4, 5, 6], [0] * 6) == (0.0, 2 / 64, "exact")
+    # Differences 1, -2, 3, 4, 5, 6: W- = 2 (rank 2); the sign patterns with a rank sum of
+    # at most 2 are {}, {1}, {2}: p = 2 · 3 / 64.
+    x, y = [11, 8, 13, 14, 15, 16], [10] * 6
+    assert stats.wilcoxon_signed_rank(x, y) == (2.0, 6 / 64, "exact")
+
+
+def test_signed_rank_drops_zero_differences_and_knows_identical_samples():
+    # The zero pair is dropped: differences 1…5, W = 0, p = 2 / 32.
+    assert stats.wilcoxon_signed_rank([1, 2, 3, 4, 5, 9], [0, 0, 0, 0, 0, 9])[1] == 2 / 32
+    assert stats.wilcoxon_signed_rank([3, 4], [3, 4]) == (0.0, 1.0, "identical")
+
+
+def test_compare_pairs_by_seed_whatever_the_order():
+    # The same six pairs as above, listed in other orders: seeds match them up.
+    x, y = [11, 8, 13, 14, 15, 16], [10] * 6
+    y_by_seed = dict(zip([5, 4, 3, 2, 1, 0], [10, 10, 10, 10, 10, 10], strict=True))
+    result = stats.compare(x, list(y_by_seed.values()), range(6), list(y_by_seed))
+    assert result.test == stats.PAIRED_TEST and result.paired and result.n == 6
+    assert result.p == 6 / 64
+    # Per-seed ratios 1.1, 0.8, 1.3, 1.4, 1.5, 1.6: their median is 1.35.
+    assert result.ratio == pytest.approx(1.35)
+    assert result.ratio_low <= result.ratio <= result.ratio_high
+    assert result.a12_low <= result.a12 == stats.a12(x, y) <= result.a12_high
+
+
+def test_compare_pairs_the_common_seeds_of_a_shorter_sample():
+    # Replicate seeds are prefixes: a point that stopped earlier pairs on its own seeds.
+    result = stats.compare([2, 3, 4], [1, 1, 1, 9, 9], [4, 5, 6], [4, 5, 6, 7, 8])
+    assert result.paired and result.n == 3 and result.p == 2 / 8
+
+
+def test_compare_falls_back_to_mann_whitney_on_different_seeds():
+    result = stats.compare([1, 2, 3], [4, 5, 6], [0, 1, 2], [3, 4, 5])
+    assert result.test == stats.UNPAIRED_TEST and not result.paired
+    assert (result.statistic, result.p) == stats.mann_whitney([1, 2, 3], [4, 5, 6])
+    assert result.ratio == 2 / 5  # ratio of the medians
+
+
+def test_pairs_needed_follows_noethers_formula():
+    # Differences all positive: p' = 1, so n = (1.96 + 0.8416)² / (3 · 0.25) ≈ 10.47.
+    z = 1.959964 + 0.841621
+    assert stats.pairs_needed([2, 3, 4], [1, 1, 1], paired=True) == pytest.approx(
+        z**2 / 0.75, rel=1e-5
+    )
+    assert math.isinf(stats.pairs_needed([1, 2], [1, 2], paired=True))
+    # Eleven positive pairs are enough for an effect this clear (n ≈ 10.5); three are not.
+    few = stats.compare([2, 3, 4], [1, 1, 1], range(3), range(3))
+    many = stats.compare(list(range(2, 13)), [1] * 11, range(11), range(11))
+    assert few.underpowered and not many.underpowered

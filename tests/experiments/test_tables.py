@@ -51,15 +51,21 @@ def test_summary_matches_statistics_of_each_configuration(results):
         assert row["completion_rate"] == episodes["completed"].mean()
 
 
-def test_comparison_against_the_baseline(results):
+def test_comparison_pairs_the_shared_seeds(results):
     frame, table = results.episodes, comparison_table(results)
     assert list(table["label"]) == ["n_robots=2", "n_robots=3"]
     assert set(table["baseline"]) == {"n_robots=1"}
-    baseline = frame.loc[frame["label"] == "n_robots=1", "steps"]
+    baseline = frame[frame["label"] == "n_robots=1"].set_index("seed")["steps"]
     for row in table.to_dict("records"):
-        mine = frame.loc[frame["label"] == row["label"], "steps"]
+        mine = frame[frame["label"] == row["label"]].set_index("seed")["steps"]
+        # Every point runs on the study's replicate seeds: the paired test, seed by seed.
+        assert row["test"] == stats.PAIRED_TEST and row["n"] == 6
+        pairs = baseline.loc[mine.index]
+        expected = stats.wilcoxon_signed_rank(mine.to_numpy(), pairs.to_numpy())
+        assert (row["statistic"], row["p"]) == expected[:2]
+        assert row["ratio"] == np.median(mine.to_numpy() / pairs.to_numpy())
+        assert row["ratio_ci_low"] <= row["ratio"] <= row["ratio_ci_high"]
         assert row["a12"] == stats.a12(mine, baseline)
-        assert (row["U"], row["p"]) == stats.mann_whitney(mine, baseline)
     assert list(table["p_holm"]) == pytest.approx(stats.holm(list(table["p"])), nan_ok=True)
 
 
