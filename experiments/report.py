@@ -267,12 +267,37 @@ def write_report(
     ]
     if study.reference:
         lines += ["## Against the published figures", "", _reference_text(results), ""]
+    if study.code:
+        lines += ["## Code", "", _code_text(results), ""]
     lines += ["## Figures", ""]
     lines += [f"![{p.stem}](figures/{p.name})" for p in figures]
     lines += ["", "Tables (CSV, Parquet): `tables/`. Study id: `" + study.study_id + "`.", ""]
     path = folder / "report.md"
     path.write_text("\n".join(lines), encoding="utf-8")
     return path
+
+
+def _code_text(results: Results) -> str:
+    """The fingerprints the study's episodes are keyed by, one row per distinct policy."""
+    from experiments.canonical import stable_hash
+    from experiments.team import team_label
+
+    specs = {stable_hash(spec): spec for p in results.study.points for spec in p.team}
+    rows = [
+        {
+            "policy": team_label([specs[key]]) if key in specs else key,
+            "source": print_of.get("source") or "the installed version",
+            "data": print_of.get("data") or "–",
+        }
+        for key, print_of in results.study.code.items()
+    ]
+    intro = (
+        "Episodes are keyed by these fingerprints (policy module source, or the project's "
+        "source tree when it runs from one; data a policy's fingerprint() reports): a change "
+        "re-runs them."
+    )
+    columns = (("policy", "policy"), ("source", "source"), ("data", "data"))
+    return intro + "\n\n" + markdown_table(pd.DataFrame(rows), columns)
 
 
 def _reference_text(results: Results) -> str:
