@@ -273,8 +273,9 @@ class Comparison:
 
     @property
     def underpowered(self) -> bool:
-        """Too few pairs (or episodes) to detect an effect as large as the one shown."""
-        return not self.n_needed <= self.n
+        """Too few pairs (or episodes) to detect an effect as large as the one shown (an
+        effect of exactly nothing needs no test)."""
+        return bool(np.isfinite(self.n_needed) and self.n < self.n_needed)
 
 
 PAIRED_TEST = "Wilcoxon signed-rank"
@@ -309,9 +310,7 @@ def compare(
 def _paired(a: np.ndarray, b: np.ndarray) -> Comparison:
     statistic, p, method = wilcoxon_signed_rank(a, b)
     ratio = median_ratio(a, b, paired=True)
-    low, high = _bootstrap_ci(
-        (a, b), lambda u, v: median_ratio(u, v, paired=True), paired=True
-    )
+    low, high = _bootstrap_ci((a, b), lambda u, v: median_ratio(u, v, paired=True), paired=True)
     a_low, a_high = a12_interval(a, b, paired=True)
     needed = pairs_needed(a, b, paired=True)
     return Comparison(

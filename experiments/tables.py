@@ -118,7 +118,8 @@ def comparison_table(results: Results) -> pd.DataFrame:
     """Every non-baseline configuration against its baseline on the study's metric, paired
     on seeds where they share them (:func:`experiments.stats.compare`): the test, its
     p-value and the Holm-adjusted one over the family, the ratio effect with its CI, A12
-    with its CI and magnitude, and the n a test needs to detect the effect shown."""
+    with its CI and magnitude, the n a test needs to detect the effect shown, and
+    ``underpowered`` where the difference is not significant and n is below that."""
     study, frame = results.study, results.episodes
     metric = study.metric
     rows = []
@@ -156,6 +157,8 @@ def comparison_table(results: Results) -> pd.DataFrame:
     table = pd.DataFrame(rows)
     if not table.empty:
         table.insert(table.columns.get_loc("p") + 1, "p_holm", stats.holm(table["p"].tolist()))
+        # A significant difference was detected, whatever the power estimate says.
+        table["underpowered"] &= ~(table["p_holm"] < stats.ALPHA)
     return table
 
 
