@@ -221,3 +221,43 @@ def _draw_field(ax: Any, field: np.ndarray, solid, goals, resources, marks: bool
     ax.set_xticks([])
     ax.set_yticks([])
     return image
+
+
+def interaction_plot(
+    results: Results, path: Path, x: str, trace: str, metric: str | None = None
+) -> Path:
+    """Geometric mean of ``metric`` (the scale the design analysis fits) against the levels
+    of ``x``, one line per level of ``trace``, with bootstrap 95 % CIs; any other swept
+    dimension is averaged over. Parallel lines: no interaction; lines that diverge or
+    cross: the effect of ``x`` depends on ``trace``."""
+    metric = metric or results.study.metric
+    frame = results.episodes
+    points = results.study.points
+    xs = list(dict.fromkeys(p.coords[x] for p in points))
+    traces = list(dict.fromkeys(p.coords[trace] for p in points))
+    figure = Figure(figsize=(max(5.5, 0.9 * len(xs) + 3), 4.5))
+    ax = figure.subplots()
+    for index, level in enumerate(traces):
+        centres, lows, highs, positions = [], [], [], []
+        for position, value in enumerate(xs):
+            labels = [p.label for p in points if p.coords[x] == value and p.coords[trace] == level]
+            values = frame.loc[frame["label"].isin(labels), metric].to_numpy(dtype=float)
+            if not values.size or np.any(values <= 0):
+                continue
+            summary = stats.summarise(np.log(values))
+            centre = np.exp(summary.mean)
+            positions.append(position + 0.04 * (index - (len(traces) - 1) / 2))
+            centres.append(centre)
+            lows.append(centre - np.exp(summary.ci_low))
+            highs.append(np.exp(summary.ci_high) - centre)
+        ax.errorbar(
+            positions, centres, yerr=[lows, highs], marker="o", capsize=3, label=f"{trace}={level}"
+        )
+    ax.set_xticks(range(len(xs)), [str(v) for v in xs])
+    ax.set_xlabel(x)
+    ax.set_ylabel(f"{METRIC_TITLES.get(metric, metric)} (geometric mean, 95 % CI)")
+    ax.grid(alpha=0.3)
+    if ax.containers:
+        ax.legend(fontsize=8)
+    ax.set_title(f"{results.study.name}: {x} × {trace}")
+    return _save(figure, path)

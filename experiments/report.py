@@ -14,7 +14,7 @@ from typing import Any
 
 import pandas as pd
 
-from experiments import plots, stats, tables
+from experiments import design, plots, stats, tables
 from experiments.episode import simulate
 from experiments.tables import Results
 
@@ -125,7 +125,7 @@ def comparison_text(comparison: pd.DataFrame, metric: str) -> str:
     else:
         why = (
             f"{stats.PAIRED_TEST} test on seed-matched pairs where a configuration shares its "
-            f"baseline's seeds, {stats.UNPAIRED_TEST} where it does not (column \"test\")."
+            f'baseline\'s seeds, {stats.UNPAIRED_TEST} where it does not (column "test").'
         )
     notes = [
         f"Against the baseline on {metric}, two-sided. {why} p-values are Holm-adjusted over "
@@ -135,9 +135,10 @@ def comparison_text(comparison: pd.DataFrame, metric: str) -> str:
     flagged = int(comparison["underpowered"].sum())
     if flagged:
         notes.append(
-            f"⚠ {flagged} of {len(comparison)} comparisons have fewer pairs than a test needs to "
-            f"detect the effect they show with {stats.POWER:.0%} power at α = {stats.ALPHA} "
-            "(Noether's approximation): a p above 0.05 there does not mean no effect."
+            f"⚠ {flagged} of {len(comparison)} comparisons are not significant and have fewer "
+            f"pairs than a test needs to detect the effect they show with {stats.POWER:.0%} "
+            f"power at α = {stats.ALPHA} (Noether's approximation): inconclusive, not evidence "
+            "of no effect. More replicates (or `replicates = { precision = … }`) would tell."
         )
     table = markdown_table(comparison_for_display(comparison), COMPARISON_COLUMNS)
     return "\n\n".join([*notes, table])
@@ -162,6 +163,30 @@ def results_text(results: Results) -> str:
     return "\n\n".join(parts)
 
 
+def design_analysis(results: Results) -> design.DesignAnalysis | None:
+    """The factorial analysis of a study of two or more swept dimensions, else None."""
+    study = results.study
+    factors = design.swept_factors(study.dims, [p.coords for p in study.points])
+    return design.analyse(results.episodes, factors, study.metric)
+
+
+def design_text(analysis: design.DesignAnalysis) -> str:
+    """The model fitted, and its ANOVA table."""
+    block = " and the replicate seed as a block (every point met the same worlds)"
+    terms = (
+        f"OLS on {analysis.response} of {analysis.n} episodes, with "
+        f"{', '.join(analysis.factors)} as categorical factors, their two-way interactions"
+        f"{block if analysis.blocked else ''}; type II ANOVA. A small p for an interaction "
+        "says one factor's effect depends on the other's level (see the interaction plots)."
+    )
+    table = markdown_table(
+        analysis.table,
+        (("term", "term"), ("df", "df"), ("sum_sq", "sum of squares"), ("share", "share"),
+         ("F", "F"), ("p", "p")),
+    )  # fmt: skip
+    return terms + "\n\n" + table
+
+
 def write_figures(results: Results, folder: Path) -> list[Path]:
     """Every figure the study's dimensions allow; returns the files written."""
     study = results.study
@@ -170,7 +195,14 @@ def write_figures(results: Results, folder: Path) -> list[Path]:
     written.append(plots.collection_curves(results, figures / "collection_curves.png"))
     if "n_robots" in study.dims:
         written.append(plots.scaling_plot(results, figures / "scaling.png"))
-    swept = [d for d in study.dims if len({str(p.coords[d]) for p in study.points}) > 1]
+    swept = list(design.swept_factors(study.dims, [p.coords for p in study.points]))
+    levels = {d: len({repr(p.coords[d]) for p in study.points}) for d in swept}
+    for pair in itertools.islice(itertools.combinations(swept, 2), 3):
+        # The factor of more levels along the axis, the other as lines.
+        x, trace = sorted(pair, key=lambda d: -levels[d])
+        written.append(
+            plots.interaction_plot(results, figures / f"interaction_{x}_{trace}.png", x, trace)
+        )
     numeric = [d for d in swept if all(_is_number(p.coords[d]) for p in study.points)]
     if len(numeric) >= 2:
         x, y = numeric[:2]
@@ -265,6 +297,10 @@ def write_report(
         results_text(results),
         "",
     ]
+    analysis = design_analysis(results)
+    if analysis is not None:
+        lines += ["## The grid as a design: main effects and interactions", ""]
+        lines += [design_text(analysis), ""]
     if study.reference:
         lines += ["## Against the published figures", "", _reference_text(results), ""]
     if study.code:

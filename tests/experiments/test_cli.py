@@ -107,6 +107,11 @@ def test_sweep_then_report_without_rerunning(tmp_path, capsys):
     assert all(steps[key] == record.steps for key, record in records.items())
     comparison = pd.read_csv(results / "tables" / "comparison.csv")
     assert len(comparison) == 3 and (comparison["p_holm"] >= comparison["p"]).all()
+    assert set(comparison["test"]) == {"Wilcoxon signed-rank"}  # every point on the same seeds
+    report = (results / "report.md").read_text()
+    assert "Wilcoxon signed-rank test on seed-matched pairs" in report
+    assert "main effects and interactions" in report and "| evaporation_rate × n_robots |" in report
+    assert_png(results / "figures" / "interaction_evaporation_rate_n_robots.png")
     capsys.readouterr()
 
     for figure in (results / "figures").iterdir():
