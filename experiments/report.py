@@ -14,8 +14,9 @@ from typing import Any
 
 import pandas as pd
 
-from experiments import design, plots, stats, tables
+from experiments import design, plots, precision, stats, tables
 from experiments.episode import simulate
+from experiments.precision import replication_text
 from experiments.tables import Results
 
 SUMMARY_COLUMNS = (
@@ -163,6 +164,34 @@ def results_text(results: Results) -> str:
     return "\n\n".join(parts)
 
 
+def precision_text(results: Results) -> str:
+    """Where each point of a precision study stopped, and why."""
+    rule = results.study.precision
+    rows = [
+        {
+            "label": status.label,
+            "seeds": status.seeds,
+            "median": status.median,
+            "ci": f"{_cell(status.ci_low)}–{_cell(status.ci_high)}",
+            "half_width": f"±{100 * status.half_width:.1f} %" if status.seeds else "–",
+            "stopped": "precision reached"
+            if status.reached
+            else ("max reached" if status.seeds >= rule.max else "not finished"),
+        }
+        for status in precision.precision_status(results.study, results.episodes)
+    ]
+    intro = (
+        f"Seeds were added {rule.batch} at a time from {rule.min} until the bootstrap 95 % CI "
+        f"of a point's median {results.study.metric} lay within ±{rule.precision:.0%} of it, "
+        f"or {rule.max} seeds."
+    )
+    columns = (
+        ("label", "configuration"), ("seeds", "seeds"), ("median", "median"),
+        ("ci", "95 % CI of the median"), ("half_width", "CI half-width"), ("stopped", "stopped"),
+    )  # fmt: skip
+    return intro + "\n\n" + markdown_table(pd.DataFrame(rows), columns)
+
+
 def design_analysis(results: Results) -> design.DesignAnalysis | None:
     """The factorial analysis of a study of two or more swept dimensions, else None."""
     study = results.study
@@ -287,7 +316,7 @@ def write_report(
     if study.description:
         lines += [study.description, ""]
     lines += [
-        f"{len(study.points)} configurations × {study.replicates} replicate seeds "
+        f"{len(study.points)} configurations × {replication_text(study)} replicate seeds "
         f"(root seed {study.root_seed}); {len(results.episodes)} episodes stored. "
         "Truncated episodes count as not completed and enter the step statistics at "
         "max_cycles. CIs are bootstrap 95 % intervals of the mean.",
@@ -297,6 +326,8 @@ def write_report(
         results_text(results),
         "",
     ]
+    if study.precision is not None:
+        lines += ["## Replication by precision", "", precision_text(results), ""]
     analysis = design_analysis(results)
     if analysis is not None:
         lines += ["## The grid as a design: main effects and interactions", ""]

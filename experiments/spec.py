@@ -4,7 +4,7 @@ A spec names a base world and team, then sweeps any world field or policy parame
 
     name = "pheromone-sweep"
     root_seed = 2026
-    replicates = 10
+    replicates = 10                         # or { precision = 0.05, min = 10, max = 200 }
     metric = "steps"                       # the figure compared against the baseline
     baseline = { evaporation_rate = 0.01 }  # or the name of a variant
 
@@ -21,6 +21,10 @@ A spec names a base world and team, then sweeps any world field or policy parame
     world = { n_obstacles = 0 }
     [reference]                             # published figures shown beside the study's
     moves = 3041
+
+With ``replicates`` a table, seeds are added to each point in batches until the 95 % CI
+of its median (of ``metric``) lies within ± ``precision`` of the median, or ``max`` seeds
+(:mod:`experiments.precision`).
 
 Every point's baseline is the point with the same coordinates except those the
 ``baseline`` table fixes. Everything is checked when the spec is loaded — unknown keys,
@@ -82,6 +86,29 @@ class Trial:
     team: tuple[PolicySpec, ...]
 
 
+PRECISION_KEYS = ("precision", "min", "max", "batch")
+
+
+@dataclass(frozen=True)
+class Precision:
+    """Replicates chosen by precision: seeds are added ``batch`` at a time from ``min`` until
+    the 95 % CI of a point's median is within ± ``precision`` (a fraction) of it, or ``max``."""
+
+    precision: float
+    min: int = 10
+    max: int = 200
+    batch: int = 10
+
+    def __post_init__(self) -> None:
+        if not 0 < self.precision < 1:
+            raise ValueError(f"precision={self.precision!r}: must be a fraction in (0, 1)")
+        if not 1 <= self.min <= self.max or self.batch < 1:
+            raise ValueError(
+                f"min={self.min}, max={self.max}, batch={self.batch}: need 1 <= min <= max "
+                "and batch >= 1"
+            )
+
+
 @dataclass(frozen=True)
 class Study:
     """A validated batch of episodes: points × replicate seeds, and how to compare them."""
@@ -96,6 +123,11 @@ class Study:
     description: str = ""
     reference: dict[str, float] = field(default_factory=dict)
     code: dict[str, dict[str, Any]] = field(default_factory=dict)
+    #: With a precision rule, ``replicates`` is its ``max``.
+    precision: Precision | None = None
+    #: Seeds each point has so far under a precision rule (label → count; ``min`` when
+    #: absent); state of a run, not part of the study's identity.
+    progress: dict[str, int] = field(default_factory=dict, compare=False)
 
     @property
     def study_id(self) -> str:
@@ -105,9 +137,16 @@ class Study:
     def seeds(self) -> tuple[int, ...]:
         return tuple(replicate_seed(self.root_seed, i) for i in range(self.replicates))
 
+    def replicates_of(self, label: str) -> int:
+        """Seeds point ``label`` runs: all of them, or as far as its precision rule got."""
+        if self.precision is None:
+            return self.replicates
+        return self.progress.get(label, self.precision.min)
+
     def trials(self) -> list[Trial]:
         """Every episode of the study, replicate-major so that early results cover every point."""
         code = {point.label: self.code_of(point.team) for point in self.points}
+        counts = {point.label: self.replicates_of(point.label) for point in self.points}
         return [
             Trial(
                 key=episode_key(point.config, point.team, seed, code[point.label]),
@@ -119,6 +158,7 @@ class Study:
             )
             for replicate, seed in enumerate(self.seeds())
             for point in self.points
+            if replicate < counts[point.label]
         ]
 
     def code_of(self, team: Sequence[PolicySpec]) -> dict[str, dict[str, Any]]:
@@ -151,6 +191,7 @@ class Study:
                 "description": self.description,
                 "root_seed": self.root_seed,
                 "replicates": self.replicates,
+                "precision": None if self.precision is None else self.precision.__dict__,
                 "metric": self.metric,
                 "baseline": self.baseline,
                 "reference": self.reference,
@@ -180,6 +221,7 @@ class Study:
             description=data.get("description", ""),
             reference=dict(data.get("reference", {})),
             code=dict(data.get("code", {})),
+            precision=Precision(**data["precision"]) if data.get("precision") else None,
         )
 
 
@@ -204,7 +246,8 @@ def build_study(table: Mapping[str, Any], *, source: str = "<spec>") -> Study:
     check_keys(table, TOP_LEVEL_KEYS, what="spec key", source=source)
     name = _typed(table, "name", str, source, "study")
     root_seed = _typed(table, "root_seed", int, source, 0)
-    replicates = _typed(table, "replicates", int, source, 10)
+    precision = _precision(table.get("replicates"), source)
+    replicates = precision.max if precision else _typed(table, "replicates", int, source, 10)
     if root_seed < 0 or replicates < 1:
         raise ValueError(f"{source}: root_seed must be >= 0 and replicates >= 1")
     metric = _typed(table, "metric", str, source, "steps")
@@ -236,7 +279,30 @@ def build_study(table: Mapping[str, Any], *, source: str = "<spec>") -> Study:
         description=_typed(table, "description", str, source, ""),
         reference={str(k): float(v) for k, v in reference.items()},
         code=team_fingerprints([spec for point in points for spec in point.team]),
+        precision=precision,
     )
+
+
+def _precision(value: Any, source: str) -> Precision | None:
+    """The precision rule of a ``replicates`` table; None for a number of replicates."""
+    from stigmergy.config import check_keys
+
+    if not isinstance(value, dict):
+        return None
+    where = f"{source}: replicates"
+    check_keys(value, PRECISION_KEYS, what="replicates key", source=where)
+    if "precision" not in value:
+        raise ValueError(f"{where}: a table needs 'precision' (e.g. precision = 0.05)")
+    for key, kind in (("precision", float), ("min", int), ("max", int), ("batch", int)):
+        item = value.get(key)
+        if item is not None and (isinstance(item, bool) or not isinstance(item, kind | int)):
+            raise ValueError(f"{where}: {key}={item!r}: must be a {kind.__name__}")
+        if kind is int and isinstance(item, float):
+            raise ValueError(f"{where}: {key}={item!r}: must be an int")
+    try:
+        return Precision(**{k: value[k] for k in PRECISION_KEYS if k in value})
+    except ValueError as error:
+        raise ValueError(f"{where}: {error}") from None
 
 
 def _typed(table: Mapping[str, Any], key: str, kind: type, source: str, default: Any) -> Any:

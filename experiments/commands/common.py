@@ -90,14 +90,14 @@ def execute_and_report(study: Study, args: argparse.Namespace, results: Path) ->
     """Run what the study lacks, print its tables, write figures and report."""
     # Imported here: pandas and matplotlib are slow to import, and `stigmergy --version`
     # or `stigmergy run` need neither.
-    from experiments.execute import run_study
+    from experiments.precision import run_replicated
     from experiments.report import results_text, write_report
     from experiments.store import ResultStore
     from experiments.tables import load
 
     started = time.perf_counter()
     with ResultStore(results) as store:
-        summary = run_study(
+        _, summary = run_replicated(
             study, store, workers=args.workers, scheduler=args.scheduler, progress=args.progress
         )
     elapsed = time.perf_counter() - started
@@ -116,9 +116,11 @@ def execute_and_report(study: Study, args: argparse.Namespace, results: Path) ->
 
 
 def _summary_line(study: Study, summary: Any, elapsed: float, results: Path) -> str:
+    from experiments.precision import replication_text
+
     return (
         f"{study.name}: {summary.total} episodes ({len(study.points)} configurations × "
-        f"{study.replicates} seeds): {summary.ran} run, {summary.skipped} already stored, "
+        f"{replication_text(study)} seeds): {summary.ran} run, {summary.skipped} already stored, "
         f"{len(summary.failures)} failed, {summary.missing} missing; {elapsed:.1f} s; "
         f"results in {results}"
     )

@@ -28,7 +28,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def handle(args: argparse.Namespace) -> int:
     study = load_study(args.spec, replicates=args.replicates)
     if args.dry_run:
-        print(f"{study.name}: {len(study.points)} configurations × {study.replicates} seeds")
+        from experiments.precision import replication_text
+
+        seeds = replication_text(study)
+        print(f"{study.name}: {len(study.points)} configurations × {seeds} seeds")
         for point in study.points:
             print(f"  {point.label}")
         return 0
