@@ -3,7 +3,7 @@
 A spec is one of:
 
 * a built-in name: ``"random"``, ``"reactive"``, ``"stigmergic"``,
-  ``"privileged_planner"``;
+  ``"privileged_planner"``, or one of the :data:`CONTROLS`;
 * an import spec ``"package.module:ClassName"`` naming a :class:`~agents.base.Policy`
   subclass (or any class with ``reset`` and ``act``);
 * a mapping ``{"policy": <name or import spec>, **params}`` (a TOML table);
@@ -29,6 +29,33 @@ BUILTINS: dict[str, str] = {
 }
 
 
+#: Controls: built-in names for a policy with the parameters that remove one mechanism, so
+#: that a claim "this mechanism helps" is a comparison with a policy lacking only it.
+#: name → (policy, parameters, what it lacks).
+CONTROLS: dict[str, tuple[str, dict[str, Any], str]] = {
+    "memory_only": (
+        "reactive", {"restart_sweep": False},
+        "reactive that resumes its sweep after a delivery: memory, no pheromone",
+    ),
+    "no_pheromone": (
+        "stigmergic", {"sense_pheromone": False},
+        "stigmergic that reads no pheromone: its rules without the field",
+    ),
+    "no_own_trail": (
+        "stigmergic", {"travel_level": 0},
+        "stigmergic that lays no travel marks while it searches",
+    ),
+    "no_return_trail": (
+        "stigmergic", {"follow_trail": False},
+        "stigmergic that does not follow its strong trail back after a delivery",
+    ),
+    "no_avoidance": (
+        "stigmergic", {"avoid_others": False},
+        "stigmergic that does not avoid ground other robots' pheromone marks as covered",
+    ),
+}  # fmt: skip
+
+
 def register(name: str, target: str) -> None:
     """Make ``name`` a built-in spec for the class at import path ``target``."""
     BUILTINS[name] = target
@@ -42,10 +69,13 @@ def resolve(spec: str | type) -> type:
     """
     if isinstance(spec, type):
         return spec
+    if spec in CONTROLS:
+        return resolve(CONTROLS[spec][0])
     target = BUILTINS.get(spec, spec)
     if ":" not in target:
         raise ValueError(
-            f"unknown policy {spec!r}: use a built-in name ({', '.join(sorted(BUILTINS))}) "
+            f"unknown policy {spec!r}: use a built-in name "
+            f"({', '.join(sorted((*BUILTINS, *CONTROLS)))}) "
             f"or an import spec 'package.module:ClassName'"
         )
     module_name, _, attribute = target.partition(":")
@@ -76,6 +106,9 @@ def make(spec: Any, **params: Any) -> Policy:
         if params:
             raise ValueError("parameters cannot be given with a policy instance")
         return spec  # an instance already
+    if isinstance(spec, str) and spec in CONTROLS:
+        base, preset, _ = CONTROLS[spec]
+        return make(base, **{**preset, **params})
     cls = resolve(spec)
     try:
         return cls(**params)

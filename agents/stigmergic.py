@@ -59,6 +59,12 @@ class StigmergicPolicy(ReactivePolicy):
             does not pay: with slow evaporation (0.001) a robot skips lanes it
             crossed long ago, where resources it missed still lie, and some
             episodes did not finish within 20 000 steps.
+        sense_pheromone: False reads every pheromone window as empty (the robot
+            still deposits): the control that has every rule but no pheromone.
+        follow_trail: False never follows the own trail back after a delivery (the
+            control without the return trail).
+        avoid_others: False ignores the other robots' pheromone while sweeping (the
+            control without avoidance of covered ground).
         **reactive: Parameters of :class:`~agents.reactive.ReactivePolicy`.
     """
 
@@ -73,9 +79,22 @@ class StigmergicPolicy(ReactivePolicy):
         follow_ratio: float = 0.5,
         avoid_threshold: float = 0.05,
         own_avoid_threshold: float | None = None,
+        sense_pheromone: bool = True,
+        follow_trail: bool = True,
+        avoid_others: bool = True,
         **reactive: Any,
     ) -> None:
         super().__init__(**reactive)
+        for name, switch in (
+            ("sense_pheromone", sense_pheromone),
+            ("follow_trail", follow_trail),
+            ("avoid_others", avoid_others),
+        ):
+            if not isinstance(switch, bool):
+                raise ValueError(f"{name}={switch!r}: must be true or false")
+        self.sense_pheromone = sense_pheromone
+        self.follow_trail = follow_trail
+        self.avoid_others = avoid_others
         self.travel_level = _check_int("travel_level", travel_level, 0)
         self.trail_level = (
             None if trail_level is None else _check_int("trail_level", trail_level, 0)
@@ -129,7 +148,7 @@ class StigmergicPolicy(ReactivePolicy):
 
     def _delivered(self) -> None:
         super()._delivered()
-        self._following = True
+        self._following = self.follow_trail
         self._trail_visited = set()
         self._trail_home = (self.row, self.col)
         self._look_turns = 0
@@ -147,7 +166,10 @@ class StigmergicPolicy(ReactivePolicy):
         return self._wander()
 
     def _window(self, key: str) -> list[list[float]]:
-        return self.observation[key].tolist()
+        window = self.observation[key]
+        if not self.sense_pheromone:
+            return [[0.0] * window.shape[1] for _ in range(window.shape[0])]
+        return window.tolist()
 
     def _follow_trail(self) -> tuple[int, str] | None:
         """One step outward along the own trail; None (and a look round) at its end.
@@ -202,7 +224,7 @@ class StigmergicPolicy(ReactivePolicy):
     def _covered_ahead(self) -> bool:
         others = self._window("pheromone_others")
         centre = len(others) // 2
-        if others[centre - 1][centre] >= self.avoid_threshold:
+        if self.avoid_others and others[centre - 1][centre] >= self.avoid_threshold:
             return True
         if self.own_avoid_threshold is not None:
             own = self._window("pheromone_own")

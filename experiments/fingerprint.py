@@ -54,7 +54,7 @@ def policy_fingerprint(spec: Mapping[str, Any]) -> dict[str, str | None]:
     data = None
     if callable(getattr(cls, "fingerprint", None)):
         params = {k: v for k, v in spec.items() if k != "policy"}
-        data = agents.make(cls, **params).fingerprint()
+        data = agents.make(spec["policy"], **params).fingerprint()
         if not isinstance(data, str):
             raise ValueError(
                 f"policy {spec['policy']!r}: fingerprint() returned {data!r}; it must return a str"

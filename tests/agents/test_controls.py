@@ -1,0 +1,69 @@
+"""The controls: built-in names for a policy that lacks one mechanism, and what each lacks."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import agents
+from agents.reactive import ReactivePolicy
+from agents.stigmergic import StigmergicPolicy
+from stigmergy.fixtures import world_from_ascii
+
+from .conftest import run
+from .test_stigmergic import CLUSTER_WORLD
+
+
+def test_every_control_is_its_policy_with_one_switch_off():
+    memory = agents.make("memory_only")
+    assert type(memory) is ReactivePolicy and memory.restart_sweep is False
+    assert agents.make("no_pheromone").sense_pheromone is False
+    assert agents.make("no_own_trail").travel_level == 0
+    assert agents.make("no_return_trail").follow_trail is False
+    assert agents.make("no_avoidance").avoid_others is False
+    for name in ("no_pheromone", "no_own_trail", "no_return_trail", "no_avoidance"):
+        assert type(agents.make(name)) is StigmergicPolicy
+        assert agents.resolve(name) is StigmergicPolicy
+    # Parameters given with a control's name add to its preset.
+    tuned = agents.make({"policy": "no_avoidance", "travel_level": 0})
+    assert (tuned.avoid_others, tuned.travel_level) == (False, 0)
+
+
+def test_switches_are_validated_with_their_names():
+    with pytest.raises(ValueError, match="sense_pheromone=1"):
+        StigmergicPolicy(sense_pheromone=1)
+    with pytest.raises(ValueError, match="unknown policy 'memory'.*memory_only"):
+        agents.make("memory")
+
+
+def _covered(policy: StigmergicPolicy) -> bool:
+    policy.observation = {
+        "pheromone_others": np.array([[0, 0.6, 0], [0, 0, 0], [0, 0, 0]], dtype=np.float32),
+        "pheromone_own": np.zeros((3, 3), dtype=np.float32),
+    }
+    return policy._covered_ahead()
+
+
+def test_without_avoidance_or_pheromone_a_marked_lane_is_not_left():
+    assert _covered(StigmergicPolicy(avoid_threshold=0.5))
+    assert not _covered(StigmergicPolicy(avoid_threshold=0.5, avoid_others=False))
+    assert not _covered(StigmergicPolicy(avoid_threshold=0.5, sense_pheromone=False))
+
+
+def _behaviours(policy: str) -> tuple[set[str], int]:
+    """The behaviour labels one robot showed on the cluster world, and its deliveries."""
+    config, world = world_from_ascii(CLUSTER_WORLD)
+    labels: set[str] = set()
+
+    def watch(episode, _):
+        labels.add(episode.policies["robot_0"].behaviour)
+
+    episode = run(policy, config=config, world=world, max_steps=1500, on_step=watch)
+    return labels, episode.total("deliveries_a")
+
+
+@pytest.mark.parametrize("control", ["no_return_trail", "no_pheromone"])
+def test_without_the_return_trail_the_robot_never_follows_it(control):
+    assert "follow trail" in _behaviours("stigmergic")[0]
+    labels, delivered = _behaviours(control)
+    assert "follow trail" not in labels and delivered >= 1
