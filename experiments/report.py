@@ -14,7 +14,7 @@ from typing import Any
 
 import pandas as pd
 
-from experiments import design, plots, precision, stats, tables
+from experiments import design, plots, precision, scaling, stats, tables
 from experiments.episode import simulate
 from experiments.precision import replication_text
 from experiments.tables import Results
@@ -108,7 +108,9 @@ def comparison_for_display(comparison: pd.DataFrame) -> pd.DataFrame:
     return table
 
 
-def comparison_text(comparison: pd.DataFrame, metric: str) -> str:
+def comparison_text(
+    comparison: pd.DataFrame, metric: str, against: str = "Against the baseline"
+) -> str:
     """Which test was used and why, and the comparison table."""
     paired = comparison["test"] == stats.PAIRED_TEST
     if paired.all():
@@ -129,7 +131,7 @@ def comparison_text(comparison: pd.DataFrame, metric: str) -> str:
             f'baseline\'s seeds, {stats.UNPAIRED_TEST} where it does not (column "test").'
         )
     notes = [
-        f"Against the baseline on {metric}, two-sided. {why} p-values are Holm-adjusted over "
+        f"{against} on {metric}, two-sided. {why} p-values are Holm-adjusted over "
         "the family of comparisons; A12 = P(configuration > baseline) with a bootstrap 95 % CI "
         "(pairs resampled together)."
     ]
@@ -143,6 +145,94 @@ def comparison_text(comparison: pd.DataFrame, metric: str) -> str:
         )
     table = markdown_table(comparison_for_display(comparison), COMPARISON_COLUMNS)
     return "\n\n".join([*notes, table])
+
+
+def policies_text(results: Results, pairwise: pd.DataFrame) -> str:
+    """The policies compared with each other (beyond the baseline), and what each control
+    lacks, so that a difference can be put down to one mechanism."""
+    import agents
+
+    policies = {p.coords["policy"] for p in results.study.points if "policy" in p.coords}
+    lacks = [
+        f"`{name}` = {base} with {', '.join(f'{k}={v}' for k, v in params.items())}: {what}."
+        for name, (base, params, what) in agents.CONTROLS.items()
+        if name in policies
+    ]
+    intro = "Controls in this study: " + " ".join(lacks) if lacks else ""
+    table = comparison_text(pairwise, results.study.metric, "Policy against policy")
+    return "\n\n".join(part for part in (intro, table) if part)
+
+
+def team_size_analyses(results: Results) -> list[scaling.TeamSizeAnalysis]:
+    """One analysis per series of a study that sweeps ``n_robots`` over three or more sizes."""
+    study = results.study
+    if "n_robots" not in study.dims or results.episodes.empty:
+        return []
+    series: dict[str, dict[int, str]] = {}
+    for point in study.points:
+        rest = ", ".join(f"{v}" for k, v in point.coords.items() if k != "n_robots")
+        series.setdefault(rest or "team", {})[int(point.coords["n_robots"])] = point.label
+    analyses = []
+    for name, labels in series.items():
+        if len(labels) >= 3:
+            analysis = scaling.analyse_team_sizes(results.episodes, labels, study.metric, name)
+            if analysis is not None:
+                analyses.append(analysis)
+    return analyses
+
+
+def team_size_text(analyses: Sequence[scaling.TeamSizeAnalysis]) -> str:
+    """The fastest team size of each series with its CI, and where more robots slow it."""
+    rows, steps = [], []
+    for a in analyses:
+        slows = (
+            f"beyond {a.slows_after} (×{_cell(_ratio_after(a))})" if a.slows_after else "not seen"
+        )
+        rows.append(
+            {
+                "series": a.series,
+                "fastest": f"{a.fastest} ({a.fastest_low}–{a.fastest_high})",
+                "share": f"{100 * a.fastest_share:.0f} %",
+                "slows": slows,
+                "seeds": a.seeds,
+            }
+        )
+        for row in a.steps.to_dict("records"):
+            steps.append(
+                {
+                    "series": a.series,
+                    "step": f"{row['size']} → {row['next']}",
+                    "medians": f"{_cell(row['median'])} → {_cell(row['median_next'])}",
+                    "ratio": f"{_cell(row['ratio'])} ({_cell(row['ratio_ci_low'])}–"
+                    f"{_cell(row['ratio_ci_high'])})",
+                    "p": row["p"],
+                    "p_holm": row["p_holm"],
+                }
+            )
+    intro = (
+        "Team size: the fastest size is the one of least median steps; its 95 % CI is that of "
+        "the fastest size over bootstrap resamples of whole seeds (each resample keeps every "
+        "size's episodes of a seed together). Each doubling is compared on seed-matched pairs "
+        "(Wilcoxon signed-rank, Holm over the doublings of a series); adding robots slows the "
+        "team beyond the first size whose successor is significantly slower."
+    )
+    first = markdown_table(
+        pd.DataFrame(rows),
+        (("series", "policy"), ("fastest", "fastest size (95 % CI)"),
+         ("share", "resamples where fastest"), ("slows", "adding robots slows it"),
+         ("seeds", "seeds")),
+    )  # fmt: skip
+    second = markdown_table(
+        pd.DataFrame(steps),
+        (("series", "policy"), ("step", "robots"), ("medians", "median steps"),
+         ("ratio", "per-seed ratio (95 % CI)"), ("p", "p"), ("p_holm", "p (Holm)")),
+    )  # fmt: skip
+    return "\n\n".join([intro, first, second])
+
+
+def _ratio_after(analysis: scaling.TeamSizeAnalysis) -> float:
+    row = analysis.steps[analysis.steps["size"] == analysis.slows_after].iloc[0]
+    return float(row["ratio"])
 
 
 def results_text(results: Results) -> str:
@@ -159,6 +249,12 @@ def results_text(results: Results) -> str:
     comparison = tables.comparison_table(results)
     if not comparison.empty:
         parts.append(comparison_text(comparison, results.study.metric))
+    pairwise = tables.pairwise_table(results, "policy")
+    if not pairwise.empty:
+        parts.append(policies_text(results, pairwise))
+    sizes = team_size_analyses(results)
+    if sizes:
+        parts.append(team_size_text(sizes))
     if results.missing:
         parts.append(f"{results.missing} episodes of this study are not stored yet.")
     return "\n\n".join(parts)

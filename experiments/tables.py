@@ -121,20 +121,49 @@ def comparison_table(results: Results) -> pd.DataFrame:
     with its CI and magnitude, the n a test needs to detect the effect shown, and
     ``underpowered`` where the difference is not significant and n is below that."""
     study, frame = results.study, results.episodes
-    metric = study.metric
-    rows = []
+    pairs = []
     for point in study.points:
         baseline = study.baseline_of(point)
-        if baseline is None or baseline.label == point.label or frame.empty:
-            continue
-        ours = frame[frame["label"] == point.label]
-        theirs = frame[frame["label"] == baseline.label]
+        if baseline is not None and baseline.label != point.label and not frame.empty:
+            pairs.append((point.label, baseline.label))
+    return _comparisons(frame, pairs, study.metric)
+
+
+def pairwise_table(results: Results, dim: str) -> pd.DataFrame:
+    """Each value of ``dim`` against each earlier value, every other coordinate equal,
+    leaving out the pairs :func:`comparison_table` already makes (one Holm family).
+
+    For a scaling study of ``reactive, memory_only, stigmergic`` against ``reactive``,
+    this is ``stigmergic`` against ``memory_only`` at every team size.
+    """
+    study, frame = results.study, results.episodes
+    if frame.empty or dim not in study.dims:
+        return pd.DataFrame()
+    groups: dict[str, list] = {}
+    for point in study.points:
+        rest = {k: v for k, v in point.coords.items() if k != dim}
+        groups.setdefault(repr(sorted(rest.items())), []).append(point)
+    pairs = []
+    for members in groups.values():
+        for index, later in enumerate(members):
+            for earlier in members[:index]:
+                baseline = study.baseline_of(later)
+                if baseline is None or baseline.label != earlier.label:
+                    pairs.append((later.label, earlier.label))
+    return _comparisons(frame, pairs, study.metric)
+
+
+def _comparisons(frame: pd.DataFrame, pairs: list[tuple[str, str]], metric: str) -> pd.DataFrame:
+    rows = []
+    for label, baseline in pairs:
+        ours = frame[frame["label"] == label]
+        theirs = frame[frame["label"] == baseline]
         x, y = ours[metric].to_numpy(dtype=float), theirs[metric].to_numpy(dtype=float)
         result = stats.compare(x, y, ours["seed"].to_numpy(), theirs["seed"].to_numpy())
         rows.append(
             {
-                "label": point.label,
-                "baseline": baseline.label,
+                "label": label,
+                "baseline": baseline,
                 "metric": metric,
                 "test": result.test,
                 "method": result.method,
@@ -207,6 +236,7 @@ def export(results: Results, folder: str | Path) -> list[Path]:
         "deliveries": deliveries_frame(results),
         "summary": summary_table(results),
         "comparison": comparison_table(results),
+        "pairwise_policies": pairwise_table(results, "policy"),
     }
     written = []
     parquet = _has_pyarrow()

@@ -1,7 +1,9 @@
 """``stigmergy scale``: single- versus multi-robot scaling on the paper's world.
 
-Team sizes 1, 2, 4, 8 and 16 by default, each policy on the same replicate seeds; every
-policy is compared with the first (``reactive``) at the same team size.
+Team sizes 1 to 64 by default, each policy on the same replicate seeds: the paper's
+``reactive`` robot, the ``memory_only`` control (reactive that resumes its sweep: memory
+without pheromone) and ``stigmergic``; every policy is compared with the first at the same
+team size, and the others with each other, so the report tells memory from pheromone.
 """
 
 from __future__ import annotations
@@ -18,9 +20,12 @@ from experiments.commands.common import (
 )
 from experiments.spec import Study, build_study
 
-DEFAULT_TEAMS = (1, 2, 4, 8, 16)
-DEFAULT_POLICIES = ("reactive", "stigmergic")
+DEFAULT_TEAMS = (1, 2, 4, 8, 16, 32, 64)
+DEFAULT_POLICIES = ("reactive", "memory_only", "stigmergic")
 DEFAULT_REPLICATES = 20
+#: Upper bound and batch of seeds under --precision.
+PRECISION_MAX = 200
+PRECISION_BATCH = 10
 DEFAULT_RESULTS = "results/scale"
 
 
@@ -36,11 +41,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )  # fmt: skip
     parser.add_argument(
         "--policies", nargs="+", default=list(DEFAULT_POLICIES), metavar="POLICY",
-        help="policies; the first is the baseline (default: reactive stigmergic)",
+        help="policies; the first is the baseline (default: "
+        f"{' '.join(DEFAULT_POLICIES)})",
     )  # fmt: skip
     parser.add_argument(
         "--replicates", type=int, default=DEFAULT_REPLICATES,
-        help=f"seeds per configuration (default: {DEFAULT_REPLICATES})",
+        help=f"seeds per configuration (default: {DEFAULT_REPLICATES}); with --precision, "
+        "the seeds every configuration starts with",
+    )  # fmt: skip
+    parser.add_argument(
+        "--precision", type=float, default=None, metavar="FRACTION",
+        help="add seeds in batches of 10 (up to 200) until the 95 %% CI of every "
+        "configuration's median steps is within ±FRACTION of it, e.g. 0.05",
     )  # fmt: skip
     parser.add_argument(
         "--max-cycles", type=int, default=None,
@@ -59,8 +71,10 @@ def scaling_study(
     replicates: int = DEFAULT_REPLICATES,
     root_seed: int = 2026,
     world: dict[str, Any] | None = None,
+    precision: float | None = None,
 ) -> Study:
-    """The scaling study: ``policies × teams`` on ``world`` (the paper's by default)."""
+    """The scaling study: ``policies × teams`` on ``world`` (the paper's by default);
+    with ``precision``, ``replicates`` seeds to start with and more until that precision."""
     if len(set(policies)) > 1:
         baseline: dict[str, Any] = {"policy": policies[0]}
     else:
@@ -72,7 +86,14 @@ def scaling_study(
             "deliveries per robot-step against team size."
         ),
         "root_seed": root_seed,
-        "replicates": replicates,
+        "replicates": replicates
+        if precision is None
+        else {
+            "precision": precision,
+            "min": replicates,
+            "max": max(replicates, PRECISION_MAX),
+            "batch": PRECISION_BATCH,
+        },
         "metric": "steps",
         "baseline": baseline,
         "world": dict(world or {}),
@@ -87,6 +108,11 @@ def handle(args: argparse.Namespace) -> int:
     if args.max_cycles is not None:
         world["max_cycles"] = args.max_cycles
     study = scaling_study(
-        args.teams, args.policies, replicates=args.replicates, root_seed=args.root_seed, world=world
+        args.teams,
+        args.policies,
+        replicates=args.replicates,
+        root_seed=args.root_seed,
+        world=world,
+        precision=args.precision,
     )
     return execute_and_report(study, args, args.results or Path(DEFAULT_RESULTS))

@@ -89,6 +89,27 @@ def test_scale_end_to_end(tmp_path, capsys):
     assert all(p.label in report for p in study.points)
 
 
+def test_default_scale_separates_memory_from_pheromone(tmp_path, capsys):
+    from experiments.commands import scale
+
+    assert scale.DEFAULT_POLICIES == ("reactive", "memory_only", "stigmergic")
+    assert scale.DEFAULT_TEAMS == (1, 2, 4, 8, 16, 32, 64)
+    results = tmp_path / "scale"
+    world = [f"--set={k}={v}" for k, v in (TINY_WORLD | {"width": 8, "height": 8}).items()]
+    argv = ["scale", "--teams", "1", "2", "3", "--replicates", "3", "--max-cycles", "600",
+            *world, "--results", str(results), "--workers", "1", "--no-snapshot"]  # fmt: skip
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "27 episodes (9 configurations × 3 seeds)" in out
+    assert "Controls in this study: `memory_only` = reactive with restart_sweep=False" in out
+    # stigmergic against memory_only at each size, beside both against reactive.
+    pairwise = pd.read_csv(results / "tables" / "pairwise_policies.csv")
+    assert list(pairwise["label"]) == [f"policy=stigmergic, n_robots={n}" for n in (1, 2, 3)]
+    assert list(pairwise["baseline"]) == [f"policy=memory_only, n_robots={n}" for n in (1, 2, 3)]
+    assert set(pairwise["test"]) == {"Wilcoxon signed-rank"}
+    assert "fastest size (95 % CI)" in out and out.count("1 → 2") == 3
+
+
 def test_sweep_then_report_without_rerunning(tmp_path, capsys):
     spec = tmp_path / "tiny.toml"
     spec.write_text(SWEEP_SPEC, encoding="utf-8")
