@@ -374,23 +374,12 @@ def test_dead_reckoning_survives_manual_control():
     env = stigmergy.parallel_env()
     observations, infos = env.reset(seed=3)
     policy = ReactivePolicy()
-    policy.reset(
-        "robot_0",
-        env.observation_space("robot_0"),
-        env.action_space("robot_0"),
-        np.random.default_rng(0),
-        infos["robot_0"],
-    )
+    policy.reset("robot_0", env.observation_space("robot_0"), env.action_space("robot_0"),
+                 np.random.default_rng(0), infos["robot_0"])
     start = env.world.state.robot_pos[0].copy()
     observations, *_ = env.step({"robot_0": policy.act(observations["robot_0"])})
-    manual = [
-        Motion.TURN_LEFT,
-        Motion.TURN_LEFT,
-        Motion.FORWARD,
-        Motion.FORWARD,
-        Motion.TURN_RIGHT,
-        Motion.FORWARD,
-    ]
+    manual = [Motion.TURN_LEFT, Motion.TURN_LEFT, Motion.FORWARD, Motion.FORWARD,
+              Motion.TURN_RIGHT, Motion.FORWARD]
     for motion in manual:
         action = encode_action(motion)
         policy.overridden(observations["robot_0"], action)
