@@ -34,7 +34,20 @@ COUNTER_SPECS: tuple[CounterSpec, ...] = (
     CounterSpec("drops", "resources put down, delivered or not"),
     CounterSpec("deliveries_a", "type-A resources delivered to their goal"),
     CounterSpec("deliveries_b", "type-B resources delivered to their goal"),
+    # Interference: how robots get in each other's way (see stigmergy.dynamics).
+    CounterSpec("blocked_by_robot", "forward moves refused because a robot held or won the cell"),
+    CounterSpec("blocked_by_wall", "forward moves refused by a wall or an obstacle"),
+    CounterSpec("waits", "steps the robot chose to stay where it was"),
+    CounterSpec(
+        "laser_on_robot",
+        "steps ending with the laser cut short by a robot: a robot within laser range ahead, "
+        "nearer than any wall (a robot seen as an obstacle)",
+    ),
+    CounterSpec("near_goal", "steps ending within GOAL_CROWD_RADIUS cells of a goal cell"),
 )
+
+#: Cells (Chebyshev distance) within which a robot counts as crowding a goal.
+GOAL_CROWD_RADIUS = 2
 
 #: Counter names in column order.
 COUNTERS: tuple[str, ...] = tuple(spec.name for spec in COUNTER_SPECS)

@@ -25,6 +25,8 @@ import numpy as np
 
 from stigmergy.config import ForagingConfig
 from stigmergy.constants import HEADINGS, N_HEADINGS, Item, Motion
+from stigmergy.counters import GOAL_CROWD_RADIUS, Counter
+from stigmergy.sensors import laser_on_robot
 from stigmergy.types import (
     BLOCKED,
     CARRIED,
@@ -183,3 +185,41 @@ def _drop(state: WorldState, config: ForagingConfig, drop: np.ndarray) -> tuple[
     np.add.at(state.counters, (droppers[deliver], DELIVERIES_A + kind[deliver] - 1), 1)
     rewards[droppers[deliver]] = 1.0
     return rewards, bool(leave.any())
+
+
+def near_goal_mask(goal: np.ndarray, radius: int = GOAL_CROWD_RADIUS) -> np.ndarray:
+    """(H, W) bool — cells within ``radius`` (Chebyshev distance) of a goal cell."""
+    padded = np.pad(goal != 0, radius)
+    height, width = goal.shape
+    near = np.zeros(goal.shape, dtype=bool)
+    for d_row in range(2 * radius + 1):
+        for d_col in range(2 * radius + 1):
+            near |= padded[d_row : d_row + height, d_col : d_col + width]
+    return near
+
+
+def count_interference(
+    state: WorldState, config: ForagingConfig, motion: np.ndarray, near_goal: np.ndarray
+) -> None:
+    """Add this step's interference counts, in place, after the motions of the step.
+
+    A refused forward move is blocked by a wall when the cell ahead is solid, by a robot
+    otherwise (one stood there, or won it); a robot waits when its motion is STAY; its
+    laser is on a robot when the first thing within range ahead is a robot; it crowds
+    the goal when it ends the step on a cell of ``near_goal``.
+
+    Args:
+        state: The world after the step's motions.
+        config: Its parameters (the laser's range).
+        motion: (n,) int64 — the step's motions.
+        near_goal: (H, W) bool — :func:`near_goal_mask` of the layout's goal.
+    """
+    rows, cols = state.robot_pos[:, 0], state.robot_pos[:, 1]
+    ahead = state.robot_pos + HEADINGS[state.robot_heading]
+    wall = state.solid[ahead[:, 0], ahead[:, 1]]
+    counters = state.counters
+    counters[:, Counter.BLOCKED_BY_WALL] += state.blocked & wall
+    counters[:, Counter.BLOCKED_BY_ROBOT] += state.blocked & ~wall
+    counters[:, Counter.WAITS] += motion == Motion.STAY
+    counters[:, Counter.LASER_ON_ROBOT] += laser_on_robot(state, config.laser_range)
+    counters[:, Counter.NEAR_GOAL] += near_goal[rows, cols]

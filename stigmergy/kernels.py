@@ -14,6 +14,7 @@ import numpy as np
 from numba import njit
 
 from stigmergy.constants import HEADINGS, N_HEADINGS, Motion
+from stigmergy.counters import Counter
 
 _FORWARD = HEADINGS
 _STAY, _MOVE, _LEFT, _RIGHT, _GRAB, _DROP = (int(m) for m in Motion)
@@ -299,3 +300,42 @@ def read_sensors(
                         others += fields[f, r, c]
             own_out[i, cell] = own
             others_out[i, cell] = others
+
+
+_BLOCKED_BY_ROBOT, _BLOCKED_BY_WALL = int(Counter.BLOCKED_BY_ROBOT), int(Counter.BLOCKED_BY_WALL)
+_WAITS, _LASER_ON_ROBOT = int(Counter.WAITS), int(Counter.LASER_ON_ROBOT)
+_NEAR_GOAL = int(Counter.NEAR_GOAL)
+
+
+@njit(cache=True, nogil=True)
+def count_interference(
+    solid, occupancy, robot_pos, robot_heading, blocked, motion, near_goal, laser_offsets,
+    counters,
+):  # fmt: skip
+    """This step's interference counts; see :func:`stigmergy.dynamics.count_interference`.
+
+    Args:
+        near_goal: (H, W) bool — cells within the crowding radius of a goal cell.
+        laser_offsets: (8, laser_range, 2) int64 — :func:`stigmergy.sensors.laser_offsets`.
+        counters: (n, N_COUNTERS) int64, incremented in place.
+    """
+    height, width = solid.shape
+    for i in range(robot_pos.shape[0]):
+        r, c, h = robot_pos[i, 0], robot_pos[i, 1], robot_heading[i]
+        if blocked[i]:
+            if solid[r + _FORWARD[h, 0], c + _FORWARD[h, 1]]:
+                counters[i, _BLOCKED_BY_WALL] += 1
+            else:
+                counters[i, _BLOCKED_BY_ROBOT] += 1
+        if motion[i] == _STAY:
+            counters[i, _WAITS] += 1
+        for k in range(laser_offsets.shape[1]):
+            rr = min(max(r + laser_offsets[h, k, 0], 0), height - 1)
+            cc = min(max(c + laser_offsets[h, k, 1], 0), width - 1)
+            if solid[rr, cc]:
+                break
+            if occupancy[rr, cc] >= 0:
+                counters[i, _LASER_ON_ROBOT] += 1
+                break
+        if near_goal[r, c]:
+            counters[i, _NEAR_GOAL] += 1

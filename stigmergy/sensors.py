@@ -171,3 +171,15 @@ def pheromone_window(state: WorldState, radius: int) -> tuple[np.ndarray, np.nda
     every[np.arange(n), np.arange(n)] = 0.0  # a fresh gather: leave each robot's own out
     others = every.sum(axis=0, dtype=np.float64).astype(np.float32)
     return own.reshape(n, side, side), others.reshape(n, side, side)
+
+
+def laser_on_robot(state: WorldState, laser_range: int) -> np.ndarray:
+    """(n,) bool — whether the laser's first hit within range is a robot (not a wall or
+    an obstacle): what the robot sees as an obstacle is another robot."""
+    rows, cols = _gather_cells(state, laser_offsets(laser_range))
+    solid = state.solid[rows, cols]
+    robot = state.occupancy[rows, cols] >= 0
+    hit = solid | robot
+    first = hit.argmax(axis=1)
+    index = np.arange(len(first))
+    return hit.any(axis=1) & robot[index, first] & ~solid[index, first]

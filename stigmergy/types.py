@@ -13,9 +13,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: Counter columns of :attr:`WorldState.counters`, in order.
-COUNTERS = ("moves", "turns", "blocked_moves", "grabs", "drops", "deliveries_a", "deliveries_b")
-MOVES, TURNS, BLOCKED, GRABS, DROPS, DELIVERIES_A, DELIVERIES_B = range(len(COUNTERS))
+from stigmergy.counters import COUNTERS as COUNTERS  # re-exported: env and dynamics read it here
+from stigmergy.counters import Counter
+
+MOVES, TURNS, BLOCKED, GRABS = Counter.MOVES, Counter.TURNS, Counter.BLOCKED_MOVES, Counter.GRABS
+DROPS, DELIVERIES_A, DELIVERIES_B = Counter.DROPS, Counter.DELIVERIES_A, Counter.DELIVERIES_B
 
 #: Values of :attr:`WorldState.resource_status`.
 ON_FLOOR, CARRIED, DELIVERED = 0, 1, 2

@@ -25,7 +25,9 @@ from stigmergy.constants import COLOUR_FULL_SCALE, COLOUR_SIGNATURES
 from stigmergy.dynamics import (
     StepEvents,
     apply_motions,
+    count_interference,
     initial_state,
+    near_goal_mask,
     targets_left,
     type_b_is_target,
 )
@@ -97,6 +99,8 @@ class World:
             config.pheromone_floor,
         )
         self._refresh_heat()
+        #: Cells where a robot counts as crowding a goal (the layout's goal is static).
+        self.near_goal = near_goal_mask(self.layout.goal)
         #: Targets not yet delivered; the episode ends when it reaches 0.
         self.targets_left = targets_left(self.state, config)
         if engine == "fast":
@@ -139,6 +143,7 @@ class World:
         if self.engine == "fast":
             return self._step_fast(motion, deposit_level)
         events = apply_motions(self.state, self.config, motion, self.streams.tie_break)
+        count_interference(self.state, self.config, motion, self.near_goal)
         self.targets_left = targets_left(self.state, self.config)
         if events.floor_changed:
             self._refresh_heat()
@@ -162,6 +167,10 @@ class World:
             # Drawn exactly when the reference draws it, so both engines agree.
             priority = self.streams.tie_break.permutation(state.n_robots)
             changed = kernels.step_robots(*arrays, priority, type_b, rewards, self._claim, events)
+        kernels.count_interference(
+            state.solid, state.occupancy, state.robot_pos, state.robot_heading, state.blocked,
+            motion, self.near_goal, self._offsets[0], state.counters,
+        )  # fmt: skip
         state.step += 1
         floor_changed, deliveries = changed & 1, changed >> 1
         if floor_changed:

@@ -1,10 +1,10 @@
 """Motion, conflicts, grabbing, dropping and delivering on hand-built worlds."""
 
-import numpy as np
 import pytest
 
 import stigmergy
 from stigmergy.constants import Motion, encode_action
+from stigmergy.counters import COUNTERS
 from stigmergy.fixtures import world_from_ascii
 
 F, L, R, G, D, S = (
@@ -223,4 +223,6 @@ def test_truncation_at_max_cycles():
     assert truncations["robot_0"] and env.agents == []
     with pytest.raises(RuntimeError, match="reset"):
         act(env, robot_0=S)
-    np.testing.assert_array_equal(env.world.state.counters[0], 0)
+    # Three stays, all within two cells of the goal: nothing else was counted.
+    counts = dict(zip(COUNTERS, env.world.state.counters[0].tolist(), strict=True))
+    assert counts == dict.fromkeys(COUNTERS, 0) | {"waits": 3, "near_goal": 3}
