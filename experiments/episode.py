@@ -14,16 +14,18 @@ from dataclasses import dataclass, field
 from importlib import metadata
 from typing import Any
 
+from experiments import interference
 from experiments.canonical import stable_hash
 from experiments.fingerprint import team_fingerprints
 from experiments.seeds import policy_rng
 from experiments.team import PolicySpec, canonical_team
+from stigmergy.counters import COUNTERS as _WORLD_COUNTERS
 
 #: Bumped whenever a record's fields or their meaning change; part of every key.
-RECORD_SCHEMA = 1
+RECORD_SCHEMA = 2
 
 #: Per-robot counters the environment reports in ``infos``.
-COUNTERS = ("moves", "turns", "blocked_moves", "grabs", "drops", "deliveries_a", "deliveries_b")
+COUNTERS = _WORLD_COUNTERS
 
 
 def code_version() -> str:
@@ -83,6 +85,11 @@ class RobotRecord:
     deliveries_a: int
     deliveries_b: int
     behaviours: dict[str, int]
+    blocked_by_robot: int = 0
+    blocked_by_wall: int = 0
+    waits: int = 0
+    laser_on_robot: int = 0
+    near_goal: int = 0
 
     @property
     def deliveries(self) -> int:
@@ -148,9 +155,10 @@ class EpisodeRecord:
             "deliveries_a": float(self.total("deliveries_a")),
             "deliveries_b": float(self.total("deliveries_b")),
         }
-        for counter in ("moves", "turns", "blocked_moves", "grabs", "drops"):
-            figures[counter] = float(self.total(counter))
-        return figures
+        for counter in COUNTERS:
+            if counter not in ("deliveries_a", "deliveries_b"):
+                figures[counter] = float(self.total(counter))
+        return figures | interference.figures(self)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-JSON form; :meth:`from_dict` inverts it exactly."""

@@ -261,3 +261,49 @@ def interaction_plot(
         ax.legend(fontsize=8)
     ax.set_title(f"{results.study.name}: {x} × {trace}")
     return _save(figure, path)
+
+
+def interference_plot(results: Results, path: Path, x: str = "n_robots") -> Path:
+    """Interference against team size, one line per other coordinate (the policy): the
+    shares of robot-steps spent seeing a robot as an obstacle, waiting, blocked by a robot,
+    blocked by a wall and finding the goal; the robots crowding the goal per step; and the
+    steps of the first, median and last delivery. Means with bootstrap 95 % CIs."""
+    from experiments import interference
+
+    panels = [(name, f"share of robot-steps {what}") for name, (_, what) in
+              interference.SHARES.items()]  # fmt: skip
+    panels.append((interference.CROWDING, "robots within 2 cells of a goal, per step"))
+    panels += [(name, f"step of the {name.split('_')[0]} delivery")
+               for name in interference.DELIVERY_TIMES]  # fmt: skip
+    lines: dict[str, list[tuple[float, str]]] = {}
+    for point in results.study.points:
+        if x in point.coords:
+            lines.setdefault(_series_name(point.coords, x) or "all", []).append(
+                (point.coords[x], point.label)
+            )
+    figure = Figure(figsize=(16, 7.5), layout="constrained")
+    axes = figure.subplots(2, 5).ravel()
+    for ax, (metric, title) in zip(axes, panels, strict=False):
+        for index, (name, members) in enumerate(lines.items()):
+            sizes, means, errors = [], [], ([], [])
+            for size, label in sorted(members):
+                values = _values(results, label, metric) if metric in results.episodes else []
+                summary = stats.summarise(np.asarray(values, dtype=float)[~np.isnan(values)])
+                if summary.n:
+                    sizes.append(size)
+                    means.append(summary.mean)
+                    errors[0].append(summary.mean - summary.ci_low)
+                    errors[1].append(summary.ci_high - summary.mean)
+            ax.errorbar(sizes, means, yerr=errors, marker="o", ms=3, capsize=2,
+                        color=f"C{index % 10}", label=name)  # fmt: skip
+        ax.set_xscale("log", base=2)
+        ax.get_xaxis().set_major_formatter("{x:.0f}")
+        ax.set_title(title, fontsize=9)
+        ax.set_xlabel("robots in the team", fontsize=8)
+        ax.grid(alpha=0.3)
+    for ax in axes[len(panels) :]:
+        ax.set_visible(False)
+    if axes[0].containers:
+        axes[0].legend(fontsize=7)
+    figure.suptitle(f"{results.study.name}: interference and timing against team size")
+    return _save(figure, path)

@@ -18,6 +18,7 @@ from experiments import design, plots, precision, scaling, stats, tables
 from experiments.episode import simulate
 from experiments.precision import replication_text
 from experiments.tables import Results
+from stigmergy.counters import GOAL_CROWD_RADIUS
 
 SUMMARY_COLUMNS = (
     ("label", "configuration"),
@@ -102,10 +103,16 @@ def comparison_for_display(comparison: pd.DataFrame) -> pd.DataFrame:
         for test, method, n in zip(table.test, table.method, table.n, strict=True)
     ]
     table["power_text"] = [
-        ("∞" if math.isinf(needed) else f"{math.ceil(needed)}") + (" ⚠" if low else "")
+        _needed(needed) + (" ⚠" if low else "")
         for needed, low in zip(table.n_needed, table.underpowered, strict=True)
     ]
     return table
+
+
+def _needed(n: float) -> str:
+    if math.isnan(n):
+        return "–"
+    return "∞" if math.isinf(n) else f"{math.ceil(n)}"
 
 
 def comparison_text(
@@ -260,6 +267,31 @@ def results_text(results: Results) -> str:
     return "\n\n".join(parts)
 
 
+def interference_text(results: Results) -> str:
+    """How robots got in each other's way, per configuration (means over its episodes)."""
+    from experiments import interference
+
+    table = tables.interference_table(results)
+    for name in interference.SHARES:
+        table[name] = [_percent(v) for v in table[name]]
+    intro = (
+        "Shares of the team's robot-steps: seeing a robot as an obstacle (the laser cut "
+        "short by a robot ahead), waiting, moves refused by a robot and by a wall, finding "
+        "the goal (the policy's goal search); goal crowding is the robots within "
+        f"{GOAL_CROWD_RADIUS} cells of a goal cell per step; delivery times are steps. "
+        "Means over each configuration's episodes."
+    )
+    columns = [("label", "configuration")]
+    columns += [(name, what) for name, (_, what) in interference.SHARES.items()]
+    columns += [(interference.CROWDING, "robots near the goal")]
+    columns += [(name, name.replace("_", " ")) for name in interference.DELIVERY_TIMES]
+    return intro + "\n\n" + markdown_table(table, columns)
+
+
+def _percent(value: float) -> str:
+    return "–" if math.isnan(value) else f"{100 * value:.1f} %"
+
+
 def precision_text(results: Results) -> str:
     """Where each point of a precision study stopped, and why."""
     rule = results.study.precision
@@ -320,6 +352,7 @@ def write_figures(results: Results, folder: Path) -> list[Path]:
     written.append(plots.collection_curves(results, figures / "collection_curves.png"))
     if "n_robots" in study.dims:
         written.append(plots.scaling_plot(results, figures / "scaling.png"))
+        written.append(plots.interference_plot(results, figures / "interference.png"))
     swept = list(design.swept_factors(study.dims, [p.coords for p in study.points]))
     levels = {d: len({repr(p.coords[d]) for p in study.points}) for d in swept}
     for pair in itertools.islice(itertools.combinations(swept, 2), 3):
@@ -422,6 +455,7 @@ def write_report(
         results_text(results),
         "",
     ]
+    lines += ["## Interference", "", interference_text(results), ""]
     if study.precision is not None:
         lines += ["## Replication by precision", "", precision_text(results), ""]
     analysis = design_analysis(results)

@@ -191,6 +191,23 @@ def _comparisons(frame: pd.DataFrame, pairs: list[tuple[str, str]], metric: str)
     return table
 
 
+def interference_table(results: Results) -> pd.DataFrame:
+    """Per configuration, the mean over its episodes of every figure of
+    :mod:`experiments.interference` (shares of robot-steps, goal crowding, delivery times)."""
+    from experiments import interference
+
+    frame = results.episodes
+    rows = []
+    for point in results.study.points:
+        episodes = frame[frame["label"] == point.label] if not frame.empty else frame
+        row: dict[str, Any] = {"label": point.label, "episodes": len(episodes)}
+        for name in interference.FIGURES:
+            present = len(episodes) and name in episodes
+            row[name] = float(episodes[name].mean()) if present else float("nan")
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
 def long_frame(results: Results) -> pd.DataFrame:
     """Tidy long form: one row per (episode, robot, figure); ``robot`` is ``"team"`` for
     the team's totals and ``robot_i`` for one robot's counters."""
@@ -237,6 +254,7 @@ def export(results: Results, folder: str | Path) -> list[Path]:
         "summary": summary_table(results),
         "comparison": comparison_table(results),
         "pairwise_policies": pairwise_table(results, "policy"),
+        "interference": interference_table(results),
     }
     written = []
     parquet = _has_pyarrow()
