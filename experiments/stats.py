@@ -14,7 +14,7 @@ on different seeds fall back to the unpaired Mann–Whitney U test and the ratio
 from __future__ import annotations
 
 import inspect
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -164,35 +164,21 @@ def wilcoxon_signed_rank(x: Sequence[float], y: Sequence[float]) -> tuple[float,
     return float(result.statistic), float(result.pvalue), method
 
 
-def _bootstrap_ci(
-    samples: tuple[np.ndarray, ...],
-    statistic: Callable[..., float],
-    *,
-    paired: bool,
-    confidence: float = 0.95,
-    n_resamples: int = 2000,
-    seed: int = BOOTSTRAP_SEED,
-) -> tuple[float, float]:
-    """Seeded percentile bootstrap interval of ``statistic``; the point itself when the
-    data cannot vary (one value, or every resample equal)."""
-    if min(s.size for s in samples) < 2:
-        value = statistic(*samples)
-        return value, value
-    with np.errstate(all="ignore"):  # a ratio over a zero is inf; its interval then is too
-        result = stats.bootstrap(
-            samples,
-            statistic,
-            paired=paired,
-            vectorized=False,
-            confidence_level=confidence,
-            n_resamples=n_resamples,
-            method="percentile",
-            **{_BOOTSTRAP_RNG: np.random.default_rng(seed)},
-        )
-    low, high = result.confidence_interval
-    if np.isnan(low) or np.isnan(high):
-        value = statistic(*samples)
-        return value, value
+def _resamples(
+    a: np.ndarray, b: np.ndarray, *, paired: bool, n_resamples: int, seed: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Seeded bootstrap resamples of two samples, ``(n_resamples, size)`` each: the same
+    indices for both when paired (pairs stay together), independent ones otherwise."""
+    rng = np.random.default_rng(seed)
+    rows = rng.integers(0, a.size, size=(n_resamples, a.size))
+    other = rows if paired else rng.integers(0, b.size, size=(n_resamples, b.size))
+    return a[rows], b[other]
+
+
+def _percentile_ci(values: np.ndarray, confidence: float = 0.95) -> tuple[float, float]:
+    tail = 50 * (1 - confidence)
+    with np.errstate(invalid="ignore"):
+        low, high = np.nanpercentile(values, [tail, 100 - tail])
     return float(low), float(high)
 
 
@@ -206,12 +192,53 @@ def median_ratio(x: Sequence[float], y: Sequence[float], *, paired: bool) -> flo
         return float(np.median(a / b)) if paired else float(np.median(a) / np.median(b))
 
 
-def a12_interval(x: Sequence[float], y: Sequence[float], *, paired: bool) -> tuple[float, float]:
-    """Bootstrap 95 % interval of :func:`a12`, resampling pairs when ``paired``."""
+def a12_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """:func:`a12` of each row pair of two ``(k, n)`` and ``(k, m)`` arrays, from the rank
+    sum of the first sample among both (ties share their mean rank)."""
+    n, m = a.shape[1], b.shape[1]
+    ranks = stats.rankdata(np.concatenate([a, b], axis=1), axis=1)
+    return (ranks[:, :n].sum(axis=1) - n * (n + 1) / 2) / (n * m)
+
+
+def ratio_interval(
+    x: Sequence[float],
+    y: Sequence[float],
+    *,
+    paired: bool,
+    n_resamples: int = 2000,
+    seed: int = BOOTSTRAP_SEED,
+) -> tuple[float, float]:
+    """Percentile bootstrap 95 % interval of :func:`median_ratio`, resampling pairs when
+    ``paired``; the point itself for fewer than two values."""
     a, b = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     if a.size == 0 or b.size == 0:
         return float("nan"), float("nan")
-    return _bootstrap_ci((a, b), a12, paired=paired)
+    if min(a.size, b.size) < 2:
+        value = median_ratio(a, b, paired=paired)
+        return value, value
+    ra, rb = _resamples(a, b, paired=paired, n_resamples=n_resamples, seed=seed)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratios = np.median(ra / rb, axis=1) if paired else np.median(ra, 1) / np.median(rb, 1)
+    return _percentile_ci(ratios)
+
+
+def a12_interval(
+    x: Sequence[float],
+    y: Sequence[float],
+    *,
+    paired: bool,
+    n_resamples: int = 2000,
+    seed: int = BOOTSTRAP_SEED,
+) -> tuple[float, float]:
+    """Percentile bootstrap 95 % interval of :func:`a12`, resampling pairs when ``paired``."""
+    a, b = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if a.size == 0 or b.size == 0:
+        return float("nan"), float("nan")
+    if min(a.size, b.size) < 2:
+        value = a12(a, b)
+        return value, value
+    ra, rb = _resamples(a, b, paired=paired, n_resamples=n_resamples, seed=seed)
+    return _percentile_ci(a12_rows(ra, rb))
 
 
 def pairs_needed(x: Sequence[float], y: Sequence[float], *, paired: bool) -> float:
@@ -310,7 +337,7 @@ def compare(
 def _paired(a: np.ndarray, b: np.ndarray) -> Comparison:
     statistic, p, method = wilcoxon_signed_rank(a, b)
     ratio = median_ratio(a, b, paired=True)
-    low, high = _bootstrap_ci((a, b), lambda u, v: median_ratio(u, v, paired=True), paired=True)
+    low, high = ratio_interval(a, b, paired=True)
     a_low, a_high = a12_interval(a, b, paired=True)
     needed = pairs_needed(a, b, paired=True)
     return Comparison(
@@ -322,12 +349,7 @@ def _paired(a: np.ndarray, b: np.ndarray) -> Comparison:
 def _unpaired(a: np.ndarray, b: np.ndarray) -> Comparison:
     statistic, p = mann_whitney(a, b)
     ratio = median_ratio(a, b, paired=False)
-    if a.size and b.size:
-        low, high = _bootstrap_ci(
-            (a, b), lambda u, v: median_ratio(u, v, paired=False), paired=False
-        )
-    else:
-        low = high = float("nan")
+    low, high = ratio_interval(a, b, paired=False)
     a_low, a_high = a12_interval(a, b, paired=False)
     needed = pairs_needed(a, b, paired=False)
     # scipy's own choice: exact when a sample has fewer than 8 values and nothing ties.

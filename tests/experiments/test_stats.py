@@ -126,3 +126,28 @@ def test_pairs_needed_follows_noethers_formula():
     few = stats.compare([2, 3, 4], [1, 1, 1], range(3), range(3))
     many = stats.compare(list(range(2, 13)), [1] * 11, range(11), range(11))
     assert few.underpowered and not many.underpowered
+
+
+def test_a12_of_rows_matches_the_pairwise_count():
+    rng = np.random.default_rng(1)
+    a, b = rng.integers(0, 5, (6, 7)).astype(float), rng.integers(0, 5, (6, 4)).astype(float)
+    assert stats.a12_rows(a, b) == pytest.approx(
+        [stats.a12(x, y) for x, y in zip(a, b, strict=True)]
+    )
+
+
+def test_intervals_are_seeded_and_hold_their_estimate():
+    x = np.random.default_rng(2).normal(100, 10, 30)
+    y = x * np.random.default_rng(3).normal(1.1, 0.05, 30)
+    for paired in (True, False):
+        first = stats.ratio_interval(x, y, paired=paired)
+        assert first == stats.ratio_interval(x, y, paired=paired)
+        assert first[0] < stats.median_ratio(x, y, paired=paired) < first[1]
+        low, high = stats.a12_interval(x, y, paired=paired)
+        assert low < stats.a12(x, y) < high
+    # Pairs hold the ratio tightly; unpaired, the spread between worlds widens it.
+    paired, unpaired = (
+        stats.ratio_interval(x, y, paired=True),
+        stats.ratio_interval(x, y, paired=False),
+    )
+    assert paired[1] - paired[0] < 0.5 * (unpaired[1] - unpaired[0])
