@@ -41,7 +41,7 @@ def _covered(policy: StigmergicPolicy) -> bool:
         "pheromone_others": np.array([[0, 0.6, 0], [0, 0, 0], [0, 0, 0]], dtype=np.float32),
         "pheromone_own": np.zeros((3, 3), dtype=np.float32),
     }
-    return policy._covered_ahead()
+    return policy.covered_ahead()
 
 
 def test_without_avoidance_or_pheromone_a_marked_lane_is_not_left():

@@ -7,14 +7,12 @@ from experiment_helpers import SMALL_WORLD
 
 from experiments import interference
 from experiments.episode import EpisodeRecord, RobotRecord, run_episode
+from stigmergy.counters import COUNTERS
 
 
-def robot(index, **counts):
-    fields = dict.fromkeys(("moves", "turns", "blocked_moves", "grabs", "drops",
-                            "deliveries_a", "deliveries_b"), 0)  # fmt: skip
-    behaviours = counts.pop("behaviours", {})
-    return RobotRecord(f"robot_{index}", {"policy": "reactive"}, **(fields | counts),
-                       behaviours=behaviours)  # fmt: skip
+def robot(index, behaviours=None, **counts):
+    counters = dict.fromkeys(COUNTERS, 0) | counts
+    return RobotRecord(f"robot_{index}", {"policy": "reactive"}, counters, behaviours or {})
 
 
 def test_figures_by_hand():
