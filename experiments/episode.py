@@ -25,12 +25,12 @@ from stigmergy.knowledge import Knowledge
 #: Bumped whenever a record's fields or their meaning change; part of every key.
 RECORD_SCHEMA = 2
 
-#: The scalar figures of an episode (:meth:`EpisodeRecord.metrics`): its own, the
-#: team's total of every per-robot counter of :mod:`stigmergy.counters`, then the
-#: interference and timing figures derived from them (:mod:`experiments.interference`).
+#: The scalar figures of an episode (:meth:`EpisodeRecord.metrics`): its own, with the
+#: interference and timing figures (:mod:`experiments.interference`), then the team's
+#: total of every per-robot counter of :mod:`stigmergy.counters`.
 METRICS: tuple[str, ...] = (
-    "steps", "completed", "delivered", "delivered_share", "efficiency", *COUNTERS,
-    *interference.FIGURES,
+    "steps", "completed", "delivered", "delivered_share", "efficiency",
+    *interference.FIGURES, *COUNTERS,
 )  # fmt: skip
 
 #: The counter that counts deliveries of each item type (1: A, 2: B).
@@ -180,8 +180,8 @@ class EpisodeRecord:
             "delivered_share": self.delivered / self.n_targets,
             "efficiency": self.efficiency,
         }
-        figures |= {counter: float(self.total(counter)) for counter in COUNTERS}
-        return figures | interference.figures(self)
+        figures |= interference.figures(self)
+        return figures | {counter: float(self.total(counter)) for counter in COUNTERS}
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-JSON form; :meth:`from_dict` inverts it exactly."""
