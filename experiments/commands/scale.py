@@ -22,7 +22,10 @@ from experiments.spec import Study, build_study
 
 DEFAULT_TEAMS = (1, 2, 4, 8, 16, 32, 64)
 DEFAULT_POLICIES = ("reactive", "memory_only", "stigmergic")
-DEFAULT_REPLICATES = 20
+#: Seeds per configuration: the fewest with which a paired test can still be significant
+#: after Holm's correction over the 14 comparisons with reactive (two-sided exact p ≥ 2/2¹⁰,
+#: × 14 = 0.027), and about 100 s of episodes on two cores.
+DEFAULT_REPLICATES = 10
 #: Upper bound and batch of seeds under --precision.
 PRECISION_MAX = 200
 PRECISION_BATCH = 10

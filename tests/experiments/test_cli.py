@@ -110,6 +110,23 @@ def test_default_scale_separates_memory_from_pheromone(tmp_path, capsys):
     assert "fastest size (95 % CI)" in out and out.count("1 → 2") == 3
 
 
+def test_scale_with_precision_adds_seeds_until_the_median_is_known(tmp_path, capsys):
+    results = tmp_path / "precise"
+    argv = ["scale", "--teams", "1", "2", "--policies", SITTER, WANDER, "--replicates", "3",
+            "--precision", "0.3", "--max-cycles", "300", *TINY_SETS[:-1], "--results",
+            str(results), "--workers", "1", "--no-snapshot"]  # fmt: skip
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "3–200 (until ±30% precision) seeds" in out
+    report = (results / "report.md").read_text()
+    assert "## Replication by precision" in report
+    # Sitters never move: 300 steps on every seed, known exactly after the first three.
+    assert re.search(r"\| policy=experiment_helpers:Sitter, n_robots=1 \| 3 \| 300 \|", report)
+    episodes = pd.read_csv(results / "tables" / "episodes.csv")
+    sizes = episodes.groupby("label").size()
+    assert (sizes[sizes.index.str.contains("Sitter")] == 3).all()
+
+
 def test_sweep_then_report_without_rerunning(tmp_path, capsys):
     spec = tmp_path / "tiny.toml"
     spec.write_text(SWEEP_SPEC, encoding="utf-8")
