@@ -14,7 +14,7 @@ on different seeds fall back to the unpaired Mann–Whitney U test and the ratio
 from __future__ import annotations
 
 import inspect
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -200,45 +200,41 @@ def a12_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return (ranks[:, :n].sum(axis=1) - n * (n + 1) / 2) / (n * m)
 
 
-def ratio_interval(
-    x: Sequence[float],
-    y: Sequence[float],
-    *,
-    paired: bool,
-    n_resamples: int = 2000,
-    seed: int = BOOTSTRAP_SEED,
-) -> tuple[float, float]:
+def ratio_interval(x: Sequence[float], y: Sequence[float], *, paired: bool) -> tuple[float, float]:
     """Percentile bootstrap 95 % interval of :func:`median_ratio`, resampling pairs when
     ``paired``; the point itself for fewer than two values."""
-    a, b = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
-    if a.size == 0 or b.size == 0:
-        return float("nan"), float("nan")
-    if min(a.size, b.size) < 2:
-        value = median_ratio(a, b, paired=paired)
-        return value, value
-    ra, rb = _resamples(a, b, paired=paired, n_resamples=n_resamples, seed=seed)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratios = np.median(ra / rb, axis=1) if paired else np.median(ra, 1) / np.median(rb, 1)
-    return _percentile_ci(ratios)
+
+    def rows(ra: np.ndarray, rb: np.ndarray) -> np.ndarray:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.median(ra / rb, 1) if paired else np.median(ra, 1) / np.median(rb, 1)
+
+    return _interval(x, y, lambda a, b: median_ratio(a, b, paired=paired), rows, paired)
 
 
-def a12_interval(
+def a12_interval(x: Sequence[float], y: Sequence[float], *, paired: bool) -> tuple[float, float]:
+    """Percentile bootstrap 95 % interval of :func:`a12`, resampling pairs when ``paired``."""
+    return _interval(x, y, a12, a12_rows, paired)
+
+
+def _interval(
     x: Sequence[float],
     y: Sequence[float],
-    *,
+    point: Callable[[np.ndarray, np.ndarray], float],
+    rows: Callable[[np.ndarray, np.ndarray], np.ndarray],
     paired: bool,
     n_resamples: int = 2000,
     seed: int = BOOTSTRAP_SEED,
 ) -> tuple[float, float]:
-    """Percentile bootstrap 95 % interval of :func:`a12`, resampling pairs when ``paired``."""
+    """The bootstrap interval of a two-sample statistic: ``point`` of the samples, ``rows``
+    of every resample at once; the point itself for fewer than two values."""
     a, b = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     if a.size == 0 or b.size == 0:
         return float("nan"), float("nan")
     if min(a.size, b.size) < 2:
-        value = a12(a, b)
+        value = point(a, b)
         return value, value
     ra, rb = _resamples(a, b, paired=paired, n_resamples=n_resamples, seed=seed)
-    return _percentile_ci(a12_rows(ra, rb))
+    return _percentile_ci(rows(ra, rb))
 
 
 def pairs_needed(x: Sequence[float], y: Sequence[float], *, paired: bool) -> float:
