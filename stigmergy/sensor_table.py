@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from gymnasium import spaces
@@ -156,6 +157,7 @@ SENSORS: tuple[Sensor, ...] = (
         "stage", "(1,)", "1 once type B has become a target",
         space=lambda config: integer_box(1),
         reference=_stage,
+        fused=True,
     ),
     Sensor(
         "pheromone_own", "(k, k)", "own field around the robot, row 0 ahead",
@@ -173,6 +175,19 @@ SENSORS: tuple[Sensor, ...] = (
 
 #: The observation's keys, in order.
 OBSERVATION_KEYS: tuple[str, ...] = tuple(sensor.name for sensor in SENSORS)
+
+
+@lru_cache(maxsize=64)
+def reading_layouts(
+    table: tuple[Sensor, ...], config: ForagingConfig
+) -> tuple[tuple[str, tuple[int, ...], np.dtype], ...]:
+    """``(name, shape, dtype)`` of one robot's reading of every sensor, from its space.
+
+    Cached per table and config: building the spaces costs more than a reset's other
+    work, and every world of a config has the same layouts.
+    """
+    spaces = [(s.name, s.space(config)) for s in table]
+    return tuple((name, space.shape, space.dtype) for name, space in spaces)
 
 
 def draw_noise(
