@@ -14,19 +14,23 @@ from dataclasses import dataclass, field
 from importlib import metadata
 from typing import Any
 
+from experiments import interference
 from experiments.canonical import stable_hash
+from experiments.fingerprint import team_fingerprints
 from experiments.seeds import policy_rng
 from experiments.team import PolicySpec, canonical_team
 from stigmergy.counters import COUNTERS, Counter
 from stigmergy.knowledge import Knowledge
 
 #: Bumped whenever a record's fields or their meaning change; part of every key.
-RECORD_SCHEMA = 1
+RECORD_SCHEMA = 2
 
-#: The scalar figures of an episode (:meth:`EpisodeRecord.metrics`): its own, then the
-#: team's total of every per-robot counter of :mod:`stigmergy.counters`.
+#: The scalar figures of an episode (:meth:`EpisodeRecord.metrics`): its own, with the
+#: interference and timing figures (:mod:`experiments.interference`), then the team's
+#: total of every per-robot counter of :mod:`stigmergy.counters`.
 METRICS: tuple[str, ...] = (
-    "steps", "completed", "delivered", "delivered_share", "efficiency", *COUNTERS,
+    "steps", "completed", "delivered", "delivered_share", "efficiency",
+    *interference.FIGURES, *COUNTERS,
 )  # fmt: skip
 
 #: The counter that counts deliveries of each item type (1: A, 2: B).
@@ -41,8 +45,21 @@ def code_version() -> str:
         return "0+unknown"
 
 
-def episode_key(config: Mapping[str, Any], team: Sequence[PolicySpec], seed: int) -> str:
-    """Stable key of an episode: a hash of everything that determines its record."""
+def episode_key(
+    config: Mapping[str, Any],
+    team: Sequence[PolicySpec],
+    seed: int,
+    code: Mapping[str, Any] | None = None,
+) -> str:
+    """Stable key of an episode: a hash of everything that determines its record.
+
+    Args:
+        config: Every world parameter.
+        team: Canonical policy spec of each robot.
+        seed: Episode seed.
+        code: The team's :func:`~experiments.fingerprint.team_fingerprints`; computed
+            here when not given (a study computes them once for all its episodes).
+    """
     return stable_hash(
         {
             "schema": RECORD_SCHEMA,
@@ -50,6 +67,7 @@ def episode_key(config: Mapping[str, Any], team: Sequence[PolicySpec], seed: int
             "config": dict(config),
             "team": list(team),
             "seed": seed,
+            "code": dict(team_fingerprints(team) if code is None else code),
         }
     )
 
@@ -162,6 +180,7 @@ class EpisodeRecord:
             "delivered_share": self.delivered / self.n_targets,
             "efficiency": self.efficiency,
         }
+        figures |= interference.figures(self)
         return figures | {counter: float(self.total(counter)) for counter in COUNTERS}
 
     def to_dict(self) -> dict[str, Any]:

@@ -217,3 +217,89 @@ def _draw_field(ax: Any, field: np.ndarray, solid, goals, resources, marks: bool
     ax.set_xticks([])
     ax.set_yticks([])
     return image
+
+
+def interaction_plot(
+    results: Results, path: Path, x: str, trace: str, metric: str | None = None
+) -> Path:
+    """Geometric mean of ``metric`` (the scale the design analysis fits) against the levels
+    of ``x``, one line per level of ``trace``, with bootstrap 95 % CIs; any other swept
+    dimension is averaged over. Parallel lines: no interaction; lines that diverge or
+    cross: the effect of ``x`` depends on ``trace``."""
+    metric = metric or results.study.metric
+    frame = results.episodes
+    points = results.study.points
+    xs = list(dict.fromkeys(p.coords[x] for p in points))
+    traces = list(dict.fromkeys(p.coords[trace] for p in points))
+    figure = Figure(figsize=(max(5.5, 0.9 * len(xs) + 3), 4.5))
+    ax = figure.subplots()
+    for index, level in enumerate(traces):
+        centres, lows, highs, positions = [], [], [], []
+        for position, value in enumerate(xs):
+            labels = [p.label for p in points if p.coords[x] == value and p.coords[trace] == level]
+            values = frame.loc[frame["label"].isin(labels), metric].to_numpy(dtype=float)
+            if not values.size or np.any(values <= 0):
+                continue
+            summary = stats.summarise(np.log(values))
+            centre = np.exp(summary.mean)
+            positions.append(position + 0.04 * (index - (len(traces) - 1) / 2))
+            centres.append(centre)
+            lows.append(centre - np.exp(summary.ci_low))
+            highs.append(np.exp(summary.ci_high) - centre)
+        ax.errorbar(
+            positions, centres, yerr=[lows, highs], marker="o", capsize=3, label=f"{trace}={level}"
+        )
+    ax.set_xticks(range(len(xs)), [str(v) for v in xs])
+    ax.set_xlabel(x)
+    ax.set_ylabel(f"{METRIC_TITLES.get(metric, metric)} (geometric mean, 95 % CI)")
+    ax.grid(alpha=0.3)
+    if ax.containers:
+        ax.legend(fontsize=8)
+    ax.set_title(f"{results.study.name}: {x} × {trace}")
+    return _save(figure, path)
+
+
+def interference_plot(results: Results, path: Path, x: str = "n_robots") -> Path:
+    """Interference against team size, one line per other coordinate (the policy): the
+    shares of robot-steps spent seeing a robot as an obstacle, waiting, blocked by a robot,
+    blocked by a wall and finding the goal; the robots crowding the goal per step; and the
+    steps of the first, median and last delivery. Means with bootstrap 95 % CIs."""
+    from experiments import interference
+
+    panels = [(name, f"share of robot-steps {what}") for name, (_, what) in
+              interference.SHARES.items()]  # fmt: skip
+    panels.append((interference.CROWDING, "robots within 2 cells of a goal, per step"))
+    panels += [(name, f"step of the {name.split('_')[0]} delivery")
+               for name in interference.DELIVERY_TIMES]  # fmt: skip
+    lines: dict[str, list[tuple[float, str]]] = {}
+    for point in results.study.points:
+        if x in point.coords:
+            lines.setdefault(_series_name(point.coords, x) or "all", []).append(
+                (point.coords[x], point.label)
+            )
+    figure = Figure(figsize=(16, 7.5), layout="constrained")
+    axes = figure.subplots(2, 5).ravel()
+    for ax, (metric, title) in zip(axes, panels, strict=False):
+        for index, (name, members) in enumerate(lines.items()):
+            sizes, means, errors = [], [], ([], [])
+            for size, label in sorted(members):
+                values = _values(results, label, metric) if metric in results.episodes else []
+                summary = stats.summarise(np.asarray(values, dtype=float)[~np.isnan(values)])
+                if summary.n:
+                    sizes.append(size)
+                    means.append(summary.mean)
+                    errors[0].append(summary.mean - summary.ci_low)
+                    errors[1].append(summary.ci_high - summary.mean)
+            ax.errorbar(sizes, means, yerr=errors, marker="o", ms=3, capsize=2,
+                        color=f"C{index % 10}", label=name)  # fmt: skip
+        ax.set_xscale("log", base=2)
+        ax.get_xaxis().set_major_formatter("{x:.0f}")
+        ax.set_title(title, fontsize=9)
+        ax.set_xlabel("robots in the team", fontsize=8)
+        ax.grid(alpha=0.3)
+    for ax in axes[len(panels) :]:
+        ax.set_visible(False)
+    if axes[0].containers:
+        axes[0].legend(fontsize=7)
+    figure.suptitle(f"{results.study.name}: interference and timing against team size")
+    return _save(figure, path)

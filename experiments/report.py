@@ -14,9 +14,11 @@ from typing import Any
 
 import pandas as pd
 
-from experiments import plots, tables
+from experiments import design, plots, precision, scaling, stats, tables
 from experiments.episode import simulate
+from experiments.precision import replication_text
 from experiments.tables import Results
+from stigmergy.counters import GOAL_CROWD_RADIUS
 
 SUMMARY_COLUMNS = (
     ("label", "configuration"),
@@ -34,10 +36,13 @@ COMPARISON_COLUMNS = (
     ("baseline", "baseline"),
     ("median", "median"),
     ("median_baseline", "baseline median"),
-    ("a12", "A12"),
+    ("ratio_text", "ratio (95 % CI)"),
+    ("a12_text", "A12 (95 % CI)"),
     ("effect", "effect"),
+    ("test_text", "test, n"),
     ("p", "p"),
     ("p_holm", "p (Holm)"),
+    ("power_text", "n for 80 % power"),
 )
 
 
@@ -74,19 +79,268 @@ def summary_for_display(results: Results) -> pd.DataFrame:
     return table
 
 
+def every_episode_completed(results: Results) -> bool:
+    """Whether every stored episode delivered every target: then efficiency is
+    ``1000 · targets / (steps · robots)``, the steps again, and is not shown apart."""
+    frame = results.episodes
+    return not frame.empty and bool(frame["completed"].all())
+
+
+def comparison_for_display(comparison: pd.DataFrame) -> pd.DataFrame:
+    """The comparison table with its intervals, tests and power as short texts."""
+    table = comparison.copy()
+    table["ratio_text"] = [
+        f"{_cell(r)} ({_cell(lo)}–{_cell(hi)})"
+        for r, lo, hi in zip(table.ratio, table.ratio_ci_low, table.ratio_ci_high, strict=True)
+    ]
+    table["a12_text"] = [
+        f"{a:.2f} ({lo:.2f}–{hi:.2f})"
+        for a, lo, hi in zip(table.a12, table.a12_ci_low, table.a12_ci_high, strict=True)
+    ]
+    table["test_text"] = [
+        ("signed-rank" if test == stats.PAIRED_TEST else "U") + f" ({method}), {n}"
+        for test, method, n in zip(table.test, table.method, table.n, strict=True)
+    ]
+    table["power_text"] = [
+        _needed(needed) + (" ⚠" if low else "")
+        for needed, low in zip(table.n_needed, table.underpowered, strict=True)
+    ]
+    return table
+
+
+def _needed(n: float) -> str:
+    if math.isnan(n):
+        return "–"
+    return "∞" if math.isinf(n) else f"{math.ceil(n)}"
+
+
+def comparison_text(
+    comparison: pd.DataFrame, metric: str, against: str = "Against the baseline"
+) -> str:
+    """Which test was used and why, and the comparison table."""
+    paired = comparison["test"] == stats.PAIRED_TEST
+    if paired.all():
+        why = (
+            f"{stats.PAIRED_TEST} test on seed-matched pairs: every configuration runs on the "
+            "same replicate seeds, so each one meets its baseline on the same worlds and the "
+            "per-seed differences remove the variation between worlds. The ratio is the "
+            "median of the per-seed ratios configuration / baseline."
+        )
+    elif not paired.any():
+        why = (
+            f"{stats.UNPAIRED_TEST} test (unpaired): the configurations ran on different "
+            "seeds, so no episode has a partner. The ratio is that of the medians."
+        )
+    else:
+        why = (
+            f"{stats.PAIRED_TEST} test on seed-matched pairs where a configuration shares its "
+            f'baseline\'s seeds, {stats.UNPAIRED_TEST} where it does not (column "test").'
+        )
+    notes = [
+        f"{against} on {metric}, two-sided. {why} p-values are Holm-adjusted over "
+        "the family of comparisons; A12 = P(configuration > baseline) with a bootstrap 95 % CI "
+        "(pairs resampled together)."
+    ]
+    flagged = int(comparison["underpowered"].sum())
+    if flagged:
+        notes.append(
+            f"⚠ {flagged} of {len(comparison)} comparisons are not significant and have fewer "
+            f"pairs than a test needs to detect the effect they show with {stats.POWER:.0%} "
+            f"power at α = {stats.ALPHA} (Noether's approximation): inconclusive, not evidence "
+            "of no effect. More replicates (or `replicates = { precision = … }`) would tell."
+        )
+    table = markdown_table(comparison_for_display(comparison), COMPARISON_COLUMNS)
+    return "\n\n".join([*notes, table])
+
+
+def policies_text(results: Results, pairwise: pd.DataFrame) -> str:
+    """The policies compared with each other (beyond the baseline), and what each control
+    lacks, so that a difference can be put down to one mechanism."""
+    import agents
+
+    policies = {p.coords["policy"] for p in results.study.points if "policy" in p.coords}
+    lacks = [
+        f"`{name}` = {base} with {', '.join(f'{k}={v}' for k, v in params.items())}: {what}."
+        for name, (base, params, what) in agents.CONTROLS.items()
+        if name in policies
+    ]
+    intro = "Controls in this study: " + " ".join(lacks) if lacks else ""
+    table = comparison_text(pairwise, results.study.metric, "Policy against policy")
+    return "\n\n".join(part for part in (intro, table) if part)
+
+
+def team_size_analyses(results: Results) -> list[scaling.TeamSizeAnalysis]:
+    """One analysis per series of a study that sweeps ``n_robots`` over three or more sizes."""
+    study = results.study
+    if "n_robots" not in study.dims or results.episodes.empty:
+        return []
+    series: dict[str, dict[int, str]] = {}
+    for point in study.points:
+        rest = ", ".join(f"{v}" for k, v in point.coords.items() if k != "n_robots")
+        series.setdefault(rest or "team", {})[int(point.coords["n_robots"])] = point.label
+    analyses = []
+    for name, labels in series.items():
+        if len(labels) >= 3:
+            analysis = scaling.analyse_team_sizes(results.episodes, labels, study.metric, name)
+            if analysis is not None:
+                analyses.append(analysis)
+    return analyses
+
+
+def team_size_text(analyses: Sequence[scaling.TeamSizeAnalysis]) -> str:
+    """The fastest team size of each series with its CI, and where more robots slow it."""
+    rows, steps = [], []
+    for a in analyses:
+        slows = (
+            f"beyond {a.slows_after} (×{_cell(_ratio_after(a))})" if a.slows_after else "not seen"
+        )
+        rows.append(
+            {
+                "series": a.series,
+                "fastest": f"{a.fastest} ({a.fastest_low}–{a.fastest_high})",
+                "share": f"{100 * a.fastest_share:.0f} %",
+                "slows": slows,
+                "seeds": a.seeds,
+            }
+        )
+        for row in a.steps.to_dict("records"):
+            steps.append(
+                {
+                    "series": a.series,
+                    "step": f"{row['size']} → {row['next']}",
+                    "medians": f"{_cell(row['median'])} → {_cell(row['median_next'])}",
+                    "ratio": f"{_cell(row['ratio'])} ({_cell(row['ratio_ci_low'])}–"
+                    f"{_cell(row['ratio_ci_high'])})",
+                    "p": row["p"],
+                    "p_holm": row["p_holm"],
+                }
+            )
+    intro = (
+        "Team size: the fastest size is the one of least median steps; its 95 % CI is that of "
+        "the fastest size over bootstrap resamples of whole seeds (each resample keeps every "
+        "size's episodes of a seed together). Each doubling is compared on seed-matched pairs "
+        "(Wilcoxon signed-rank, Holm over the doublings of a series); adding robots slows the "
+        "team beyond the first size whose successor is significantly slower."
+    )
+    first = markdown_table(
+        pd.DataFrame(rows),
+        (("series", "policy"), ("fastest", "fastest size (95 % CI)"),
+         ("share", "resamples where fastest"), ("slows", "adding robots slows it"),
+         ("seeds", "seeds")),
+    )  # fmt: skip
+    second = markdown_table(
+        pd.DataFrame(steps),
+        (("series", "policy"), ("step", "robots"), ("medians", "median steps"),
+         ("ratio", "per-seed ratio (95 % CI)"), ("p", "p"), ("p_holm", "p (Holm)")),
+    )  # fmt: skip
+    return "\n\n".join([intro, first, second])
+
+
+def _ratio_after(analysis: scaling.TeamSizeAnalysis) -> float:
+    row = analysis.steps[analysis.steps["size"] == analysis.slows_after].iloc[0]
+    return float(row["ratio"])
+
+
 def results_text(results: Results) -> str:
     """The summary and comparison tables, as printed by the CLI."""
-    parts = [markdown_table(summary_for_display(results), SUMMARY_COLUMNS)]
+    summary_columns = SUMMARY_COLUMNS
+    parts = []
+    if every_episode_completed(results):
+        summary_columns = tuple(c for c in SUMMARY_COLUMNS if c[0] != "efficiency_median")
+        parts.append(
+            "Every episode completed, so deliveries per robot-step are 1000 · targets / "
+            "(steps · robots), the steps again: that column is left out."
+        )
+    parts.append(markdown_table(summary_for_display(results), summary_columns))
     comparison = tables.comparison_table(results)
     if not comparison.empty:
-        parts.append(
-            f"Against the baseline on {results.study.metric} (Mann–Whitney U two-sided, "
-            "Holm-adjusted; A12 = P(configuration > baseline)):"
-        )
-        parts.append(markdown_table(comparison, COMPARISON_COLUMNS))
+        parts.append(comparison_text(comparison, results.study.metric))
+    pairwise = tables.pairwise_table(results, "policy")
+    if not pairwise.empty:
+        parts.append(policies_text(results, pairwise))
+    sizes = team_size_analyses(results)
+    if sizes:
+        parts.append(team_size_text(sizes))
     if results.missing:
         parts.append(f"{results.missing} episodes of this study are not stored yet.")
     return "\n\n".join(parts)
+
+
+def interference_text(results: Results) -> str:
+    """How robots got in each other's way, per configuration (means over its episodes)."""
+    from experiments import interference
+
+    table = tables.interference_table(results)
+    for name in interference.SHARES:
+        table[name] = [_percent(v) for v in table[name]]
+    intro = (
+        "Shares of the team's robot-steps: seeing a robot as an obstacle (the laser cut "
+        "short by a robot ahead), waiting, moves refused by a robot and by a wall, finding "
+        "the goal (the policy's goal search); goal crowding is the robots within "
+        f"{GOAL_CROWD_RADIUS} cells of a goal cell per step; delivery times are steps. "
+        "Means over each configuration's episodes."
+    )
+    columns = [("label", "configuration")]
+    columns += [(name, what) for name, (_, what) in interference.SHARES.items()]
+    columns += [(interference.CROWDING, "robots near the goal")]
+    columns += [(name, name.replace("_", " ")) for name in interference.DELIVERY_TIMES]
+    return intro + "\n\n" + markdown_table(table, columns)
+
+
+def _percent(value: float) -> str:
+    return "–" if math.isnan(value) else f"{100 * value:.1f} %"
+
+
+def precision_text(results: Results) -> str:
+    """Where each point of a precision study stopped, and why."""
+    rule = results.study.precision
+    rows = [
+        {
+            "label": status.label,
+            "seeds": status.seeds,
+            "median": status.median,
+            "ci": f"{_cell(status.ci_low)}–{_cell(status.ci_high)}",
+            "half_width": f"±{100 * status.half_width:.1f} %" if status.seeds else "–",
+            "stopped": "precision reached"
+            if status.reached
+            else ("max reached" if status.seeds >= rule.max else "not finished"),
+        }
+        for status in precision.precision_status(results.study, results.episodes)
+    ]
+    intro = (
+        f"Seeds were added {rule.batch} at a time from {rule.min} until the bootstrap 95 % CI "
+        f"of a point's median {results.study.metric} lay within ±{rule.precision:.0%} of it, "
+        f"or {rule.max} seeds."
+    )
+    columns = (
+        ("label", "configuration"), ("seeds", "seeds"), ("median", "median"),
+        ("ci", "95 % CI of the median"), ("half_width", "CI half-width"), ("stopped", "stopped"),
+    )  # fmt: skip
+    return intro + "\n\n" + markdown_table(pd.DataFrame(rows), columns)
+
+
+def design_analysis(results: Results) -> design.DesignAnalysis | None:
+    """The factorial analysis of a study of two or more swept dimensions, else None."""
+    study = results.study
+    factors = design.swept_factors(study.dims, [p.coords for p in study.points])
+    return design.analyse(results.episodes, factors, study.metric)
+
+
+def design_text(analysis: design.DesignAnalysis) -> str:
+    """The model fitted, and its ANOVA table."""
+    block = " and the replicate seed as a block (every point met the same worlds)"
+    terms = (
+        f"OLS on {analysis.response} of {analysis.n} episodes, with "
+        f"{', '.join(analysis.factors)} as categorical factors, their two-way interactions"
+        f"{block if analysis.blocked else ''}; type II ANOVA. A small p for an interaction "
+        "says one factor's effect depends on the other's level (see the interaction plots)."
+    )
+    table = markdown_table(
+        analysis.table,
+        (("term", "term"), ("df", "df"), ("sum_sq", "sum of squares"), ("share", "share"),
+         ("F", "F"), ("p", "p")),
+    )  # fmt: skip
+    return terms + "\n\n" + table
 
 
 def write_figures(results: Results, folder: Path) -> list[Path]:
@@ -97,7 +351,15 @@ def write_figures(results: Results, folder: Path) -> list[Path]:
     written.append(plots.collection_curves(results, figures / "collection_curves.png"))
     if "n_robots" in study.dims:
         written.append(plots.scaling_plot(results, figures / "scaling.png"))
-    swept = [d for d in study.dims if len({str(p.coords[d]) for p in study.points}) > 1]
+        written.append(plots.interference_plot(results, figures / "interference.png"))
+    swept = list(design.swept_factors(study.dims, [p.coords for p in study.points]))
+    levels = {d: len({repr(p.coords[d]) for p in study.points}) for d in swept}
+    for pair in itertools.islice(itertools.combinations(swept, 2), 3):
+        # The factor of more levels along the axis, the other as lines.
+        x, trace = sorted(pair, key=lambda d: -levels[d])
+        written.append(
+            plots.interaction_plot(results, figures / f"interaction_{x}_{trace}.png", x, trace)
+        )
     numeric = [d for d in swept if all(_is_number(p.coords[d]) for p in study.points)]
     if len(numeric) >= 2:
         x, y = numeric[:2]
@@ -216,7 +478,7 @@ def write_report(
     if study.description:
         lines += [study.description, ""]
     lines += [
-        f"{len(study.points)} configurations × {study.replicates} replicate seeds "
+        f"{len(study.points)} configurations × {replication_text(study)} replicate seeds "
         f"(root seed {study.root_seed}); {len(results.episodes)} episodes stored. "
         "Truncated episodes count as not completed and enter the step statistics at "
         "max_cycles. CIs are bootstrap 95 % intervals of the mean.",
@@ -226,14 +488,46 @@ def write_report(
         results_text(results),
         "",
     ]
+    lines += ["## Interference", "", interference_text(results), ""]
+    if study.precision is not None:
+        lines += ["## Replication by precision", "", precision_text(results), ""]
+    analysis = design_analysis(results)
+    if analysis is not None:
+        lines += ["## The grid as a design: main effects and interactions", ""]
+        lines += [design_text(analysis), ""]
     if study.reference:
         lines += ["## Against the published figures", "", _reference_text(results), ""]
+    if study.code:
+        lines += ["## Code", "", _code_text(results), ""]
     lines += ["## Figures", ""]
     lines += [f"![{p.stem}](figures/{p.name})" for p in figures]
     lines += ["", "Tables (CSV, Parquet): `tables/`. Study id: `" + study.study_id + "`.", ""]
     path = folder / "report.md"
     path.write_text("\n".join(lines), encoding="utf-8")
     return path
+
+
+def _code_text(results: Results) -> str:
+    """The fingerprints the study's episodes are keyed by, one row per distinct policy."""
+    from experiments.canonical import stable_hash
+    from experiments.team import team_label
+
+    specs = {stable_hash(spec): spec for p in results.study.points for spec in p.team}
+    rows = [
+        {
+            "policy": team_label([specs[key]]) if key in specs else key,
+            "source": print_of.get("source") or "the installed version",
+            "data": print_of.get("data") or "–",
+        }
+        for key, print_of in results.study.code.items()
+    ]
+    intro = (
+        "Episodes are keyed by these fingerprints (policy module source, or the project's "
+        "source tree when it runs from one; data a policy's fingerprint() reports): a change "
+        "re-runs them."
+    )
+    columns = (("policy", "policy"), ("source", "source"), ("data", "data"))
+    return intro + "\n\n" + markdown_table(pd.DataFrame(rows), columns)
 
 
 def _reference_text(results: Results) -> str:

@@ -2,14 +2,19 @@
 
 Truncated episodes stay in: their ``steps`` is ``max_cycles``, a lower bound of their
 true time that is still at least every completed episode's, so ranks — the median,
-quartiles, Mann–Whitney U and A12 — stay exact whenever fewer than half of a sample is
-truncated, and ``completion_rate`` says how many were.
+quartiles, the signed-rank and rank-sum tests and A12 — stay exact whenever fewer than
+half of a sample is truncated, and ``completion_rate`` says how many were.
+
+Two configurations run on the same replicate seeds face the same worlds, so they are
+compared seed by seed (:func:`compare` pairs them): the Wilcoxon signed-rank test on the
+per-seed differences, and the median of the per-seed ratios as the effect. Only samples
+on different seeds fall back to the unpaired Mann–Whitney U test and the ratio of medians.
 """
 
 from __future__ import annotations
 
 import inspect
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -125,3 +130,228 @@ def completion_rate(completed: Sequence[bool]) -> float:
     """Share of episodes that delivered every target; truncated ones count as failures."""
     flags = np.asarray(completed, dtype=bool)
     return float(flags.mean()) if flags.size else float("nan")
+
+
+#: Pairs up to which the signed-rank test is exact (scipy enumerates every sign pattern).
+EXACT_PAIRS = 50
+#: Significance level and power of the "is n enough to detect this effect" check.
+ALPHA = 0.05
+POWER = 0.8
+
+
+def wilcoxon_signed_rank(x: Sequence[float], y: Sequence[float]) -> tuple[float, float, str]:
+    """Two-sided Wilcoxon signed-rank test of the pairs ``(x[i], y[i])``.
+
+    Zero differences are dropped (Wilcoxon's convention); up to :data:`EXACT_PAIRS` pairs
+    left the p-value is exact (ties included), beyond it the normal approximation.
+
+    Returns:
+        ``(W, p, method)``: the smaller of the two signed-rank sums, the p-value and
+        ``"exact"`` or ``"normal"``. Pairs that never differ give ``(0, 1, "identical")``:
+        no test can tell them apart. Fewer than one pair gives NaNs.
+    """
+    a, b = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if a.shape != b.shape:
+        raise ValueError(f"paired samples of {a.size} and {b.size} values")
+    if a.size == 0:
+        return float("nan"), float("nan"), "none"
+    differences = a - b
+    nonzero = int(np.count_nonzero(differences))
+    if nonzero == 0:
+        return 0.0, 1.0, "identical"
+    method = "exact" if nonzero <= EXACT_PAIRS else "normal"
+    result = stats.wilcoxon(differences, method="exact" if method == "exact" else "approx")
+    return float(result.statistic), float(result.pvalue), method
+
+
+def _resamples(
+    a: np.ndarray, b: np.ndarray, *, paired: bool, n_resamples: int, seed: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Seeded bootstrap resamples of two samples, ``(n_resamples, size)`` each: the same
+    indices for both when paired (pairs stay together), independent ones otherwise."""
+    rng = np.random.default_rng(seed)
+    rows = rng.integers(0, a.size, size=(n_resamples, a.size))
+    other = rows if paired else rng.integers(0, b.size, size=(n_resamples, b.size))
+    return a[rows], b[other]
+
+
+def _percentile_ci(values: np.ndarray, confidence: float = 0.95) -> tuple[float, float]:
+    tail = 50 * (1 - confidence)
+    with np.errstate(invalid="ignore"):
+        low, high = np.nanpercentile(values, [tail, 100 - tail])
+    return float(low), float(high)
+
+
+def median_ratio(x: Sequence[float], y: Sequence[float], *, paired: bool) -> float:
+    """The effect of ``x`` against ``y`` as a ratio: the median of the per-pair ratios
+    ``x[i] / y[i]`` when paired, else the ratio of the medians."""
+    a, b = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if a.size == 0 or b.size == 0:
+        return float("nan")
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return float(np.median(a / b)) if paired else float(np.median(a) / np.median(b))
+
+
+def a12_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """:func:`a12` of each row pair of two ``(k, n)`` and ``(k, m)`` arrays, from the rank
+    sum of the first sample among both (ties share their mean rank)."""
+    n, m = a.shape[1], b.shape[1]
+    ranks = stats.rankdata(np.concatenate([a, b], axis=1), axis=1)
+    return (ranks[:, :n].sum(axis=1) - n * (n + 1) / 2) / (n * m)
+
+
+def ratio_interval(x: Sequence[float], y: Sequence[float], *, paired: bool) -> tuple[float, float]:
+    """Percentile bootstrap 95 % interval of :func:`median_ratio`, resampling pairs when
+    ``paired``; the point itself for fewer than two values."""
+
+    def rows(ra: np.ndarray, rb: np.ndarray) -> np.ndarray:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.median(ra / rb, 1) if paired else np.median(ra, 1) / np.median(rb, 1)
+
+    return _interval(x, y, lambda a, b: median_ratio(a, b, paired=paired), rows, paired)
+
+
+def a12_interval(x: Sequence[float], y: Sequence[float], *, paired: bool) -> tuple[float, float]:
+    """Percentile bootstrap 95 % interval of :func:`a12`, resampling pairs when ``paired``."""
+    return _interval(x, y, a12, a12_rows, paired)
+
+
+def _interval(
+    x: Sequence[float],
+    y: Sequence[float],
+    point: Callable[[np.ndarray, np.ndarray], float],
+    rows: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    paired: bool,
+    n_resamples: int = 2000,
+    seed: int = BOOTSTRAP_SEED,
+) -> tuple[float, float]:
+    """The bootstrap interval of a two-sample statistic: ``point`` of the samples, ``rows``
+    of every resample at once; the point itself for fewer than two values."""
+    a, b = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if a.size == 0 or b.size == 0:
+        return float("nan"), float("nan")
+    if min(a.size, b.size) < 2:
+        value = point(a, b)
+        return value, value
+    ra, rb = _resamples(a, b, paired=paired, n_resamples=n_resamples, seed=seed)
+    return _percentile_ci(rows(ra, rb))
+
+
+def pairs_needed(x: Sequence[float], y: Sequence[float], *, paired: bool) -> float:
+    """Pairs (or episodes per sample, unpaired) a two-sided test at :data:`ALPHA` needs to
+    detect the effect the samples show with :data:`POWER`, by Noether's formulas.
+
+    Paired: ``n = (z_α/2 + z_β)² / (3 (p' − ½)²)`` with ``p' = P(D_i + D_j > 0)``, estimated
+    from the Walsh averages of the differences (the signed-rank test's own effect).
+    Unpaired: ``n = (z_α/2 + z_β)² / (6 (A12 − ½)²)`` per sample. Infinite for no effect.
+    """
+    a, b = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if a.size == 0 or b.size == 0:
+        return float("nan")
+    z = stats.norm.ppf(1 - ALPHA / 2) + stats.norm.ppf(POWER)
+    if paired:
+        d = a - b
+        walsh = (d[:, None] + d[None, :])[np.triu_indices(d.size)]
+        effect = float(np.mean(walsh > 0) + 0.5 * np.mean(walsh == 0)) - 0.5
+        scale = 3.0
+    else:
+        effect = a12(a, b) - 0.5
+        scale = 6.0
+    return float("inf") if effect == 0 else float(z**2 / (scale * effect**2))
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """One configuration against its baseline on one figure.
+
+    Attributes:
+        test: ``"Wilcoxon signed-rank"`` (seed-matched pairs) or ``"Mann–Whitney U"``.
+        method: How the p-value was computed (``exact``, ``normal``, ``identical``, …).
+        n: Pairs compared (paired), or the smaller sample's size (unpaired).
+        statistic: W (paired) or U of ``x`` (unpaired).
+        p: Two-sided p-value.
+        ratio: Median per-seed ratio x/y (paired) or ratio of the medians (unpaired).
+        ratio_low, ratio_high: Bootstrap 95 % CI of ``ratio``.
+        a12, a12_low, a12_high: Vargha–Delaney A12 of x over y with its bootstrap 95 % CI.
+        n_needed: Pairs (or episodes per sample) needed to detect the effect shown with
+            80 % power at α = 0.05 (:func:`pairs_needed`).
+    """
+
+    test: str
+    method: str
+    n: int
+    statistic: float
+    p: float
+    ratio: float
+    ratio_low: float
+    ratio_high: float
+    a12: float
+    a12_low: float
+    a12_high: float
+    n_needed: float
+
+    @property
+    def paired(self) -> bool:
+        return self.test == PAIRED_TEST
+
+    @property
+    def underpowered(self) -> bool:
+        """Too few pairs (or episodes) to detect an effect as large as the one shown (an
+        effect of exactly nothing needs no test)."""
+        return bool(np.isfinite(self.n_needed) and self.n < self.n_needed)
+
+
+PAIRED_TEST = "Wilcoxon signed-rank"
+UNPAIRED_TEST = "Mann–Whitney U"
+
+
+def compare(
+    x: Sequence[float],
+    y: Sequence[float],
+    seeds_x: Sequence[int] | None = None,
+    seeds_y: Sequence[int] | None = None,
+) -> Comparison:
+    """``x`` against ``y``, paired on seeds wherever the design allows.
+
+    When the seeds of one sample are all among the other's (every point of a study, and
+    points that stopped after different numbers of replicates, since replicate ``i`` has
+    the same seed everywhere), the values are matched seed by seed on the common seeds
+    and compared with :func:`wilcoxon_signed_rank`; otherwise with :func:`mann_whitney`.
+    """
+    a, b = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if seeds_x is not None and seeds_y is not None:
+        by_seed_x = dict(zip(map(int, seeds_x), a, strict=True))
+        by_seed_y = dict(zip(map(int, seeds_y), b, strict=True))
+        common = [s for s in by_seed_x if s in by_seed_y]
+        if common and len(common) == min(len(by_seed_x), len(by_seed_y)):
+            pa = np.array([by_seed_x[s] for s in common])
+            pb = np.array([by_seed_y[s] for s in common])
+            return _paired(pa, pb)
+    return _unpaired(a, b)
+
+
+def _paired(a: np.ndarray, b: np.ndarray) -> Comparison:
+    statistic, p, method = wilcoxon_signed_rank(a, b)
+    ratio = median_ratio(a, b, paired=True)
+    low, high = ratio_interval(a, b, paired=True)
+    a_low, a_high = a12_interval(a, b, paired=True)
+    needed = pairs_needed(a, b, paired=True)
+    return Comparison(
+        PAIRED_TEST, method, int(a.size), statistic, p, ratio, low, high,
+        a12(a, b), a_low, a_high, needed,
+    )  # fmt: skip
+
+
+def _unpaired(a: np.ndarray, b: np.ndarray) -> Comparison:
+    statistic, p = mann_whitney(a, b)
+    ratio = median_ratio(a, b, paired=False)
+    low, high = ratio_interval(a, b, paired=False)
+    a_low, a_high = a12_interval(a, b, paired=False)
+    needed = pairs_needed(a, b, paired=False)
+    # scipy's own choice: exact when a sample has fewer than 8 values and nothing ties.
+    tied = np.unique(np.concatenate([a, b])).size < a.size + b.size
+    method = "exact" if min(a.size, b.size) < 8 and not tied else "normal"
+    return Comparison(
+        UNPAIRED_TEST, method, int(min(a.size, b.size)), statistic, p, ratio, low, high,
+        a12(a, b), a_low, a_high, needed,
+    )  # fmt: skip

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from experiments import stats
@@ -125,38 +126,97 @@ def summary_table(results: Results, metrics: tuple[str, ...] | None = None) -> p
 
 
 def comparison_table(results: Results) -> pd.DataFrame:
-    """Every non-baseline configuration against its baseline on the study's metric:
-    Mann–Whitney U, two-sided p, Holm-adjusted p over the family, A12 and its magnitude."""
+    """Every non-baseline configuration against its baseline on the study's metric, paired
+    on seeds where they share them (:func:`experiments.stats.compare`): the test, its
+    p-value and the Holm-adjusted one over the family, the ratio effect with its CI, A12
+    with its CI and magnitude, the n a test needs to detect the effect shown, and
+    ``underpowered`` where the difference is not significant and n is below that."""
     study, frame = results.study, results.episodes
-    metric = study.metric
-    rows = []
+    pairs = []
     for point in study.points:
         baseline = study.baseline_of(point)
-        if baseline is None or baseline.label == point.label or frame.empty:
-            continue
-        x = frame.loc[frame["label"] == point.label, metric].to_numpy()
-        y = frame.loc[frame["label"] == baseline.label, metric].to_numpy()
-        u, p = stats.mann_whitney(x, y)
-        effect = stats.a12(x, y)
+        if baseline is not None and baseline.label != point.label and not frame.empty:
+            pairs.append((point.label, baseline.label))
+    return _comparisons(frame, pairs, study.metric)
+
+
+def pairwise_table(results: Results, dim: str) -> pd.DataFrame:
+    """Each value of ``dim`` against each earlier value, every other coordinate equal,
+    leaving out the pairs :func:`comparison_table` already makes (one Holm family).
+
+    For a scaling study of ``reactive, memory_only, stigmergic`` against ``reactive``,
+    this is ``stigmergic`` against ``memory_only`` at every team size.
+    """
+    study, frame = results.study, results.episodes
+    if frame.empty or dim not in study.dims:
+        return pd.DataFrame()
+    groups: dict[str, list] = {}
+    for point in study.points:
+        rest = {k: v for k, v in point.coords.items() if k != dim}
+        groups.setdefault(repr(sorted(rest.items())), []).append(point)
+    pairs = []
+    for members in groups.values():
+        for index, later in enumerate(members):
+            for earlier in members[:index]:
+                baseline = study.baseline_of(later)
+                if baseline is None or baseline.label != earlier.label:
+                    pairs.append((later.label, earlier.label))
+    return _comparisons(frame, pairs, study.metric)
+
+
+def _comparisons(frame: pd.DataFrame, pairs: list[tuple[str, str]], metric: str) -> pd.DataFrame:
+    rows = []
+    for label, baseline in pairs:
+        ours = frame[frame["label"] == label]
+        theirs = frame[frame["label"] == baseline]
+        x, y = ours[metric].to_numpy(dtype=float), theirs[metric].to_numpy(dtype=float)
+        result = stats.compare(x, y, ours["seed"].to_numpy(), theirs["seed"].to_numpy())
         rows.append(
             {
-                "label": point.label,
-                "baseline": baseline.label,
+                "label": label,
+                "baseline": baseline,
                 "metric": metric,
-                "n": len(x),
-                "n_baseline": len(y),
-                "median": float(pd.Series(x).median()) if len(x) else float("nan"),
-                "median_baseline": float(pd.Series(y).median()) if len(y) else float("nan"),
-                "U": u,
-                "p": p,
-                "a12": effect,
-                "effect": stats.effect_magnitude(effect),
+                "test": result.test,
+                "method": result.method,
+                "n": result.n,
+                "median": float(np.median(x)) if len(x) else float("nan"),
+                "median_baseline": float(np.median(y)) if len(y) else float("nan"),
+                "statistic": result.statistic,
+                "p": result.p,
+                "ratio": result.ratio,
+                "ratio_ci_low": result.ratio_low,
+                "ratio_ci_high": result.ratio_high,
+                "a12": result.a12,
+                "a12_ci_low": result.a12_low,
+                "a12_ci_high": result.a12_high,
+                "effect": stats.effect_magnitude(result.a12),
+                "n_needed": result.n_needed,
+                "underpowered": result.underpowered,
             }
         )
     table = pd.DataFrame(rows)
     if not table.empty:
         table.insert(table.columns.get_loc("p") + 1, "p_holm", stats.holm(table["p"].tolist()))
+        # A significant difference was detected, whatever the power estimate says.
+        table["underpowered"] &= ~(table["p_holm"] < stats.ALPHA)
     return table
+
+
+def interference_table(results: Results) -> pd.DataFrame:
+    """Per configuration, the mean over its episodes of every figure of
+    :mod:`experiments.interference` (shares of robot-steps, goal crowding, delivery times)."""
+    from experiments import interference
+
+    frame = results.episodes
+    rows = []
+    for point in results.study.points:
+        episodes = frame[frame["label"] == point.label] if not frame.empty else frame
+        row: dict[str, Any] = {"label": point.label, "episodes": len(episodes)}
+        for name in interference.FIGURES:
+            present = len(episodes) and name in episodes
+            row[name] = float(episodes[name].mean()) if present else float("nan")
+        rows.append(row)
+    return pd.DataFrame(rows)
 
 
 def long_frame(results: Results) -> pd.DataFrame:
@@ -204,6 +264,8 @@ def export(results: Results, folder: str | Path) -> list[Path]:
         "deliveries": deliveries_frame(results),
         "summary": summary_table(results),
         "comparison": comparison_table(results),
+        "pairwise_policies": pairwise_table(results, "policy"),
+        "interference": interference_table(results),
     }
     written = []
     parquet = _has_pyarrow()

@@ -89,6 +89,44 @@ def test_scale_end_to_end(tmp_path, capsys):
     assert all(p.label in report for p in study.points)
 
 
+def test_default_scale_separates_memory_from_pheromone(tmp_path, capsys):
+    from experiments.commands import scale
+
+    assert scale.DEFAULT_POLICIES == ("reactive", "memory_only", "stigmergic")
+    assert scale.DEFAULT_TEAMS == (1, 2, 4, 8, 16, 32, 64)
+    results = tmp_path / "scale"
+    world = [f"--set={k}={v}" for k, v in (TINY_WORLD | {"width": 8, "height": 8}).items()]
+    argv = ["scale", "--teams", "1", "2", "3", "--replicates", "3", "--max-cycles", "600",
+            *world, "--results", str(results), "--workers", "1", "--no-snapshot"]  # fmt: skip
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "27 episodes (9 configurations × 3 seeds)" in out
+    assert "Controls in this study: `memory_only` = reactive with restart_sweep=False" in out
+    # stigmergic against memory_only at each size, beside both against reactive.
+    pairwise = pd.read_csv(results / "tables" / "pairwise_policies.csv")
+    assert list(pairwise["label"]) == [f"policy=stigmergic, n_robots={n}" for n in (1, 2, 3)]
+    assert list(pairwise["baseline"]) == [f"policy=memory_only, n_robots={n}" for n in (1, 2, 3)]
+    assert set(pairwise["test"]) == {"Wilcoxon signed-rank"}
+    assert "fastest size (95 % CI)" in out and out.count("1 → 2") == 3
+
+
+def test_scale_with_precision_adds_seeds_until_the_median_is_known(tmp_path, capsys):
+    results = tmp_path / "precise"
+    argv = ["scale", "--teams", "1", "2", "--policies", SITTER, WANDER, "--replicates", "3",
+            "--precision", "0.3", "--max-cycles", "300", *TINY_SETS[:-1], "--results",
+            str(results), "--workers", "1", "--no-snapshot"]  # fmt: skip
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "3–200 (until ±30% precision) seeds" in out
+    report = (results / "report.md").read_text()
+    assert "## Replication by precision" in report
+    # Sitters never move: 300 steps on every seed, known exactly after the first three.
+    assert re.search(r"\| policy=experiment_helpers:Sitter, n_robots=1 \| 3 \| 300 \|", report)
+    episodes = pd.read_csv(results / "tables" / "episodes.csv")
+    sizes = episodes.groupby("label").size()
+    assert (sizes[sizes.index.str.contains("Sitter")] == 3).all()
+
+
 def test_sweep_then_report_without_rerunning(tmp_path, capsys):
     spec = tmp_path / "tiny.toml"
     spec.write_text(SWEEP_SPEC, encoding="utf-8")
@@ -107,6 +145,11 @@ def test_sweep_then_report_without_rerunning(tmp_path, capsys):
     assert all(steps[key] == record.steps for key, record in records.items())
     comparison = pd.read_csv(results / "tables" / "comparison.csv")
     assert len(comparison) == 3 and (comparison["p_holm"] >= comparison["p"]).all()
+    assert set(comparison["test"]) == {"Wilcoxon signed-rank"}  # every point on the same seeds
+    report = (results / "report.md").read_text()
+    assert "Wilcoxon signed-rank test on seed-matched pairs" in report
+    assert "main effects and interactions" in report and "| evaporation_rate × n_robots |" in report
+    assert_png(results / "figures" / "interaction_evaporation_rate_n_robots.png")
     capsys.readouterr()
 
     for figure in (results / "figures").iterdir():
