@@ -33,7 +33,7 @@ from typing import Any
 
 from agents.odometry import FORWARD, GRAB, STEP, TURN_LEFT, TURN_RIGHT
 from agents.reactive import ReactivePolicy
-from agents.validation import check_float, check_int, check_optional
+from agents.validation import check_bool, check_float, check_int, check_optional
 
 #: Egocentric window offsets (row, col) from the centre — ahead, left, right, behind —
 #: and the 45° turns that face each.
@@ -56,6 +56,12 @@ class StigmergicPolicy(ReactivePolicy):
             does not pay: with slow evaporation (0.001) a robot skips lanes it
             crossed long ago, where resources it missed still lie, and some
             episodes did not finish within 20 000 steps.
+        sense_pheromone: False reads every pheromone window as empty (the robot
+            still deposits): the control that has every rule but no pheromone.
+        follow_trail: False never follows the own trail back after a delivery (the
+            control without the return trail).
+        avoid_others: False ignores the other robots' pheromone while sweeping (the
+            control without avoidance of covered ground).
         **reactive: Parameters of :class:`~agents.reactive.ReactivePolicy`.
     """
 
@@ -70,9 +76,15 @@ class StigmergicPolicy(ReactivePolicy):
         follow_ratio: float = 0.5,
         avoid_threshold: float = 0.05,
         own_avoid_threshold: float | None = None,
+        sense_pheromone: bool = True,
+        follow_trail: bool = True,
+        avoid_others: bool = True,
         **reactive: Any,
     ) -> None:
         super().__init__(**reactive)
+        self.sense_pheromone = check_bool("sense_pheromone", sense_pheromone)
+        self.follow_trail = check_bool("follow_trail", follow_trail)
+        self.avoid_others = check_bool("avoid_others", avoid_others)
         self.travel_level = check_int("travel_level", travel_level, 0)
         self.trail_level = check_optional("trail_level", trail_level, check_int, 0)
         self.follow_threshold = check_float("follow_threshold", follow_threshold, 0.0)
@@ -115,7 +127,7 @@ class StigmergicPolicy(ReactivePolicy):
 
     def on_delivery(self) -> None:
         super().on_delivery()
-        self._following = True
+        self._following = self.follow_trail
         self._trail_visited = set()
         self._trail_home = (self.row, self.col)
         self._look_turns = 0
@@ -133,7 +145,10 @@ class StigmergicPolicy(ReactivePolicy):
         return self.wander()
 
     def _window(self, key: str) -> list[list[float]]:
-        return self.observation[key].tolist()
+        window = self.observation[key]
+        if not self.sense_pheromone:
+            return [[0.0] * window.shape[1] for _ in range(window.shape[0])]
+        return window.tolist()
 
     def _follow_trail(self) -> tuple[int, str] | None:
         """One step outward along the own trail; None (and a look round) at its end.
@@ -187,7 +202,7 @@ class StigmergicPolicy(ReactivePolicy):
     def covered_ahead(self) -> bool:
         others = self._window("pheromone_others")
         centre = len(others) // 2
-        if others[centre - 1][centre] >= self.avoid_threshold:
+        if self.avoid_others and others[centre - 1][centre] >= self.avoid_threshold:
             return True
         if self.own_avoid_threshold is not None:
             own = self._window("pheromone_own")

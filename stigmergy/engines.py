@@ -16,7 +16,13 @@ import numpy as np
 
 from stigmergy import kernels, sensors
 from stigmergy.constants import COLOUR_SIGNATURES
-from stigmergy.dynamics import StepEvents, apply_motions, targets_left, type_b_is_target
+from stigmergy.dynamics import (
+    StepEvents,
+    apply_motions,
+    count_interference,
+    targets_left,
+    type_b_is_target,
+)
 from stigmergy.pheromone import deposit
 from stigmergy.sensor_table import SENSORS, Sensor, draw_noise, reading_layouts
 
@@ -58,6 +64,7 @@ class ReferenceEngine:
     def step(self, world: World, motion: np.ndarray, deposit_level: np.ndarray) -> StepEvents:
         state, config = world.state, world.config
         events = apply_motions(state, config, motion, world.streams.tie_break)
+        count_interference(state, config, motion, world.near_goal)
         world.targets_left = targets_left(state, config)
         if events.floor_changed:
             world.refresh_heat()
@@ -140,6 +147,10 @@ class FastEngine:
             _, floor_changed, deliveries = kernels.step_robots(
                 motion, priority, type_b, rewards, *self._step_arrays
             )
+        kernels.count_interference(
+            state.solid, state.occupancy, state.robot_pos, state.robot_heading, state.blocked,
+            motion, world.near_goal, self.tables.laser, state.counters,
+        )  # fmt: skip
         state.step += 1
         if floor_changed:
             # Exact updates of the stamps that changed (see stigmergy.heat).

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from stigmergy.config import ForagingConfig
-from stigmergy.dynamics import StepEvents, initial_state, targets_left
+from stigmergy.dynamics import StepEvents, initial_state, near_goal_mask, targets_left
 from stigmergy.engines import DOUBLE_BUFFER_BYTES, ENGINES, Engine, check_engine
 from stigmergy.generator import generate_layout
 from stigmergy.heat import HeatModel
@@ -71,6 +71,8 @@ class World:
             config.pheromone_floor,
         )
         self.refresh_heat()
+        #: Cells where a robot counts as crowding a goal (the layout's goal is static).
+        self.near_goal = near_goal_mask(self.layout.goal)
         #: Targets not yet delivered; the episode ends when it reaches 0.
         self.targets_left = targets_left(self.state, config)
         self.engine: Engine = ENGINES[engine](self)

@@ -89,6 +89,44 @@ def test_scale_end_to_end(tmp_path, capsys):
     assert all(p.label in report for p in study.points)
 
 
+def test_default_scale_separates_memory_from_pheromone(tmp_path, capsys):
+    from experiments.commands import scale
+
+    assert scale.DEFAULT_POLICIES == ("reactive", "memory_only", "stigmergic")
+    assert scale.DEFAULT_TEAMS == (1, 2, 4, 8, 16, 32, 64)
+    results = tmp_path / "scale"
+    world = [f"--set={k}={v}" for k, v in (TINY_WORLD | {"width": 8, "height": 8}).items()]
+    argv = ["scale", "--teams", "1", "2", "3", "--replicates", "3", "--max-cycles", "600",
+            *world, "--results", str(results), "--workers", "1", "--no-snapshot"]  # fmt: skip
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "27 episodes (9 configurations × 3 seeds)" in out
+    assert "Controls in this study: `memory_only` = reactive with restart_sweep=False" in out
+    # stigmergic against memory_only at each size, beside both against reactive.
+    pairwise = pd.read_csv(results / "tables" / "pairwise_policies.csv")
+    assert list(pairwise["label"]) == [f"policy=stigmergic, n_robots={n}" for n in (1, 2, 3)]
+    assert list(pairwise["baseline"]) == [f"policy=memory_only, n_robots={n}" for n in (1, 2, 3)]
+    assert set(pairwise["test"]) == {"Wilcoxon signed-rank"}
+    assert "fastest size (95 % CI)" in out and out.count("1 → 2") == 3
+
+
+def test_scale_with_precision_adds_seeds_until_the_median_is_known(tmp_path, capsys):
+    results = tmp_path / "precise"
+    argv = ["scale", "--teams", "1", "2", "--policies", SITTER, WANDER, "--replicates", "3",
+            "--precision", "0.3", "--max-cycles", "300", *TINY_SETS[:-1], "--results",
+            str(results), "--workers", "1", "--no-snapshot"]  # fmt: skip
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "3–200 (until ±30% precision) seeds" in out
+    report = (results / "report.md").read_text()
+    assert "## Replication by precision" in report
+    # Sitters never move: 300 steps on every seed, known exactly after the first three.
+    assert re.search(r"\| policy=experiment_helpers:Sitter, n_robots=1 \| 3 \| 300 \|", report)
+    episodes = pd.read_csv(results / "tables" / "episodes.csv")
+    sizes = episodes.groupby("label").size()
+    assert (sizes[sizes.index.str.contains("Sitter")] == 3).all()
+
+
 def test_sweep_then_report_without_rerunning(tmp_path, capsys):
     spec = tmp_path / "tiny.toml"
     spec.write_text(SWEEP_SPEC, encoding="utf-8")
@@ -107,6 +145,11 @@ def test_sweep_then_report_without_rerunning(tmp_path, capsys):
     assert all(steps[key] == record.steps for key, record in records.items())
     comparison = pd.read_csv(results / "tables" / "comparison.csv")
     assert len(comparison) == 3 and (comparison["p_holm"] >= comparison["p"]).all()
+    assert set(comparison["test"]) == {"Wilcoxon signed-rank"}  # every point on the same seeds
+    report = (results / "report.md").read_text()
+    assert "Wilcoxon signed-rank test on seed-matched pairs" in report
+    assert "main effects and interactions" in report and "| evaporation_rate × n_robots |" in report
+    assert_png(results / "figures" / "interaction_evaporation_rate_n_robots.png")
     capsys.readouterr()
 
     for figure in (results / "figures").iterdir():
@@ -165,26 +208,28 @@ def test_report_of_a_missing_folder_fails_clearly(tmp_path, capsys):
 def test_failed_episodes_are_one_line_each_with_tracebacks_in_a_log(tmp_path, capsys, policy,
                                                                      error):  # fmt: skip
     spec = tmp_path / "failing.toml"
+    world = "\n".join(f"{k} = {v}" for k, v in (TINY_WORLD | {"n_robots": 2}).items())
     spec.write_text(
-        SWEEP_SPEC.replace("[grid]", f'[[variants]]\nname = "good"\n[[variants]]\nname = "bad"\n'
-                           f'team = "experiment_helpers:{policy}"\n[grid]')
-        .replace("baseline = {", 'baseline = { variant = "good", '),
+        f'name = "failing"\nreplicates = 3\nteam = "{WANDER}"\nbaseline = "good"\n'
+        f"[world]\n{world}\n"
+        f'[[variants]]\nname = "good"\n[[variants]]\nname = "bad"\n'
+        f'team = "experiment_helpers:{policy}"\n',
         encoding="utf-8",
-    )  # fmt: skip
+    )
     results = tmp_path / "out"
     assert main(["sweep", str(spec), "--results", str(results), "--workers", "1"]) == 1
     err = capsys.readouterr().err
     lines = err.strip().splitlines()
     name = {"Crasher": "crasher", "OutOfRange": "out_of_range"}[policy]
-    assert len(lines) == 12 + 1 and "Traceback" not in err  # 4 bad points × 3 seeds
+    assert len(lines) == 3 + 1 and "Traceback" not in err, err  # the bad variant × 3 seeds
     for line in lines[:-1]:
-        assert re.fullmatch(r"episode 'bad, .*' seed \d+ failed: PolicyError: .*", line), line
+        assert re.fullmatch(r"episode 'bad' seed \d+ failed: PolicyError: .*", line), line
         assert f"policy '{name}' of robot_0 at step 1: {error}" in line
     log = results / "failures.log"
     assert lines[-1] == f"tracebacks of the failed episodes: {log}"
     text = log.read_text()
-    assert text.count("=== ") == 12  # one entry per failed episode, with the chained causes
-    assert text.count("Traceback (most recent call last)") == 24
+    assert text.count("=== ") == 3  # one entry per failed episode, with the chained causes
+    assert text.count("Traceback (most recent call last)") == 6
     assert error.split(" (")[0] in text
     with ResultStore(results) as store:
-        assert len(store) == 12  # the good variant's episodes are stored
+        assert len(store) == 3  # the good variant's episodes are stored
