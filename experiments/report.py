@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -158,7 +158,9 @@ def policies_text(results: Results, pairwise: pd.DataFrame) -> str:
     lacks, so that a difference can be put down to one mechanism."""
     import agents
 
-    policies = {p.coords["policy"] for p in results.study.points if "policy" in p.coords}
+    # A swept policy is a name or a table {policy = name, **params}.
+    swept = [p.coords["policy"] for p in results.study.points if "policy" in p.coords]
+    policies = {spec["policy"] if isinstance(spec, Mapping) else spec for spec in swept}
     lacks = [
         f"`{name}` = {base} with {', '.join(f'{k}={v}' for k, v in params.items())}: {what}."
         for name, (base, params, what) in agents.CONTROLS.items()

@@ -246,3 +246,25 @@ def test_a_sweep_spec_compares_learned_with_reactive(trained, tmp_path, monkeypa
     assert teams == ["learned", "learned", "reactive", "reactive"]
     assert main(command) == 0  # the same model: the stored episodes are reused
     assert "0 run, 4 already stored" in capsys.readouterr().out
+
+
+def test_a_changed_model_file_reruns_the_sweeps_learned_episodes(
+    trained, retrained, tmp_path, monkeypatch, capsys
+):
+    shutil.copy(trained, tmp_path / "ppo.zip")
+    monkeypatch.chdir(tmp_path)
+    world = "\n".join(f"{key} = {value}" for key, value in WORLD.items())
+    (tmp_path / "spec.toml").write_text(
+        'name = "learned-model-change"\nreplicates = 2\nmetric = "delivered"\n'
+        f"[world]\n{world}\n"
+        '[grid]\npolicy = ["reactive", { policy = "learned", model = "ppo.zip" }]\n'
+    )
+    command = ["sweep", "spec.toml", "--workers", "1", "--results", "out", "--no-snapshot"]
+    assert main(command) == 0
+    capsys.readouterr()
+    shutil.copy(retrained, tmp_path / "ppo.zip")  # same path, other weights
+    assert main(command) == 0
+    out = capsys.readouterr().out
+    # The reactive points are unchanged and reused; the learned ones are keyed by the
+    # new file's hash and run again.
+    assert "2 run, 2 already stored" in out, out
