@@ -236,7 +236,7 @@ FLAG_CASES = [
     (
         "scale-huge",
         lambda t, r: ["scale", "--replicates", "100000", "--results", str(r)],
-        "1,000,000 episodes, above the limit",
+        "2,100,000 episodes, above the limit of 100,000",
     ),
     ("scale-policy", lambda t, r: ["scale", "--policies", "nope", "--results", str(r)], "'nope'"),
     (
