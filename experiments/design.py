@@ -69,14 +69,17 @@ def analyse(
         metric: The response.
 
     Returns:
-        The analysis, or None when there are fewer than two factors or too few episodes
-        to leave a residual degree of freedom.
+        The analysis, or None when there are fewer than two factors, a factor whose
+        episodes all have one level (the others failed), or too few episodes to leave a
+        residual degree of freedom.
     """
     import statsmodels.formula.api as smf
     from statsmodels.stats.anova import anova_lm
 
     if len(factors) < 2 or episodes.empty:
         return None
+    if any(episodes[f"coord.{factor}"].map(repr).nunique() < 2 for factor in factors):
+        return None  # a factor seen at one level only (its other points failed): no contrast
     values = episodes[metric].to_numpy(dtype=float)
     logged = metric in LOG_METRICS and bool(np.all(values > 0))
     data = pd.DataFrame({"y": np.log(values) if logged else values})

@@ -64,3 +64,10 @@ def test_points_on_different_seeds_are_not_blocked():
 def test_one_factor_is_not_a_design():
     assert design.analyse(balanced(lambda a, b: a), ["a"]) is None
     assert design.swept_factors(("a", "b"), [{"a": 1, "b": 2}, {"a": 1, "b": 3}]) == ("b",)
+
+
+def test_a_factor_left_with_one_level_is_not_analysed():
+    # Every episode of a = 1 failed and was left out: a has no contrast left.
+    frame = balanced(lambda a, b: a + b)
+    assert design.analyse(frame[frame["coord.a"] == 0], ["a", "b"]) is None
+    assert design.analyse(frame, ["a", "b"]) is not None
