@@ -138,19 +138,16 @@ class FastEngine:
         state, config, buffers = world.state, world.config, self.buffers
         rewards = np.empty(state.n_robots, dtype=np.float32)
         type_b = config.collect_type_b and type_b_is_target(state, config)
+        tables = (world.near_goal, self.tables.laser)
         needs_priority, floor_changed, deliveries = kernels.step_robots(
-            motion, _NO_PRIORITY, type_b, rewards, *self._step_arrays
+            motion, _NO_PRIORITY, type_b, rewards, *tables, *self._step_arrays
         )
         if needs_priority:
             # Drawn exactly when the reference draws it, so both engines agree.
             priority = world.streams.tie_break.permutation(state.n_robots)
             _, floor_changed, deliveries = kernels.step_robots(
-                motion, priority, type_b, rewards, *self._step_arrays
+                motion, priority, type_b, rewards, *tables, *self._step_arrays
             )
-        kernels.count_interference(
-            state.solid, state.occupancy, state.robot_pos, state.robot_heading, state.blocked,
-            motion, world.near_goal, self.tables.laser, state.counters,
-        )  # fmt: skip
         state.step += 1
         if floor_changed:
             # Exact updates of the stamps that changed (see stigmergy.heat).

@@ -96,7 +96,7 @@ _TABLES_END = _N_WORLD + len(SensorTables._fields)
 
 
 @njit(cache=True, nogil=True)
-def step_robots(motion, priority, type_b_target, rewards, *arrays):
+def step_robots(motion, priority, type_b_target, rewards, near_goal, laser_offsets, *arrays):
     """Turn, move, grab and drop for every robot; see :mod:`stigmergy.dynamics`.
 
     Args:
@@ -106,6 +106,8 @@ def step_robots(motion, priority, type_b_target, rewards, *arrays):
             kernel changes nothing and asks for one.
         type_b_target: Whether type B counts as a target.
         rewards: (n,) float32 output, +1 per delivery.
+        near_goal, laser_offsets: The tables of :func:`count_interference`, whose
+            counts are added once the robots have moved.
         *arrays: The fields of a :class:`WorldArrays` (changed in place), then those
             of the :class:`StepBuffers`.
 
@@ -124,6 +126,10 @@ def step_robots(motion, priority, type_b_target, rewards, *arrays):
     _release_claims(buffers)
     _move(world, motion, buffers)
     floor_changed, deliveries = _grab_and_drop(world, motion, type_b_target, rewards, buffers)
+    count_interference(
+        world.solid, world.occupancy, world.robot_pos, world.robot_heading, world.blocked,
+        motion, near_goal, laser_offsets, world.counters,
+    )  # fmt: skip
     return False, floor_changed, deliveries
 
 
