@@ -8,8 +8,9 @@ percent over minutes; alternating rounds spreads that drift over both)::
     python benchmarks/ab_step.py OLD/.venv/bin/python NEW/.venv/bin/python
 
 Each measurement is the CPU time per call of ``World.step`` (all robots stay
-put, so no resource moves and the heat is not updated) and of ``World.observe``,
-best of several repetitions, on the paper's world with 1, 8 and 64 robots.
+put, so no resource moves and the heat is not updated), of ``World.observe`` and of
+the PettingZoo ``env.step`` with random motions, best of several repetitions, on the
+paper's world with 1, 8 and 64 robots.
 """
 
 from __future__ import annotations
@@ -43,6 +44,17 @@ for n, calls in ((1, 3000), (8, 2000), (64, 300)):
         "observe": best_of(world.observe, calls),
         "step": best_of(lambda: world.step(stay, stay), calls),
     }
+    # The whole PettingZoo step with random motions, from the same reset each time.
+    rng = np.random.default_rng(0)
+    plan = [dict(zip(env.possible_agents, row.tolist())) for row in rng.integers(0, 6, (calls, n))]
+    best = float("inf")
+    for _ in range(5):
+        env.reset(seed=1)
+        started = time.process_time()
+        for actions in plan:
+            env.step(actions)
+        best = min(best, (time.process_time() - started) / calls)
+    figures[n]["env.step"] = best * 1e6
 print(json.dumps(figures))
 """
 
