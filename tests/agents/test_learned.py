@@ -229,16 +229,22 @@ def test_the_command_line_runs_a_learned_team(trained, tmp_path, monkeypatch, ca
     assert "\n" not in error
 
 
-def test_a_sweep_spec_compares_learned_with_reactive(trained, tmp_path, monkeypatch, capsys):
-    shutil.copy(trained, tmp_path / "ppo.zip")
-    monkeypatch.chdir(tmp_path)
+def learned_sweep(model, folder, name):
+    """The sweep command of a spec comparing reactive with ``model`` (copied into
+    ``folder`` as ppo.zip), for the working directory ``folder``."""
+    shutil.copy(model, folder / "ppo.zip")
     world = "\n".join(f"{key} = {value}" for key, value in WORLD.items())
-    (tmp_path / "spec.toml").write_text(
-        'name = "learned-vs-reactive"\nreplicates = 2\nmetric = "delivered"\n'
+    (folder / "spec.toml").write_text(
+        f'name = "{name}"\nreplicates = 2\nmetric = "delivered"\n'
         f"[world]\n{world}\n"
         '[grid]\npolicy = ["reactive", { policy = "learned", model = "ppo.zip" }]\n'
     )
-    command = ["sweep", "spec.toml", "--workers", "1", "--results", "out", "--no-snapshot"]
+    return ["sweep", "spec.toml", "--workers", "1", "--results", "out", "--no-snapshot"]
+
+
+def test_a_sweep_spec_compares_learned_with_reactive(trained, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    command = learned_sweep(trained, tmp_path, "learned-vs-reactive")
     assert main(command) == 0
     assert "4 episodes (2 configurations × 2 seeds): 4 run" in capsys.readouterr().out
     with ResultStore(tmp_path / "out") as store:
@@ -251,15 +257,8 @@ def test_a_sweep_spec_compares_learned_with_reactive(trained, tmp_path, monkeypa
 def test_a_changed_model_file_reruns_the_sweeps_learned_episodes(
     trained, retrained, tmp_path, monkeypatch, capsys
 ):
-    shutil.copy(trained, tmp_path / "ppo.zip")
     monkeypatch.chdir(tmp_path)
-    world = "\n".join(f"{key} = {value}" for key, value in WORLD.items())
-    (tmp_path / "spec.toml").write_text(
-        'name = "learned-model-change"\nreplicates = 2\nmetric = "delivered"\n'
-        f"[world]\n{world}\n"
-        '[grid]\npolicy = ["reactive", { policy = "learned", model = "ppo.zip" }]\n'
-    )
-    command = ["sweep", "spec.toml", "--workers", "1", "--results", "out", "--no-snapshot"]
+    command = learned_sweep(trained, tmp_path, "learned-model-change")
     assert main(command) == 0
     capsys.readouterr()
     shutil.copy(retrained, tmp_path / "ppo.zip")  # same path, other weights
