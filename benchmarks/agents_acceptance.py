@@ -11,8 +11,11 @@
    complete.
 3. Clustered layout: ``stigmergic`` against ``reactive`` on total moves, 1 and 4
    robots, 50 seeds (common seeds: the same worlds for both); the stigmergic mean
-   must be lower. Mann–Whitney U p-values (one-sided, "stigmergic fewer"). The
-   uniform layout is reported the same way, without a pass/fail line.
+   must be lower. Both policies run on the same seeds, so they are compared on
+   seed-matched pairs (``experiments.stats.compare``: Wilcoxon signed-rank, two-sided,
+   the median per-seed ratio with its bootstrap CI), and so is the control that lacks
+   the pheromone (the reactive robot resuming its sweep). The uniform layout is
+   reported the same way, without a pass/fail line.
 4. Decision time: µs per ``act`` call, per policy, measured inside the episode loop.
 
 ``--quick`` runs a tenth of the seeds (a smoke run, not the acceptance).
@@ -28,7 +31,8 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import mannwhitneyu
+
+from experiments import stats
 
 PAPER_MOVES, PAPER_TURNS = 3041, 1232
 
@@ -150,6 +154,14 @@ def run_all(jobs: list[tuple], workers: int) -> list[Result]:
         return list(pool.map(episode, *zip(*jobs, strict=True), chunksize=4))
 
 
+def paired_text(comparison: stats.Comparison) -> str:
+    """The test, the per-seed ratio with its CI and the two-sided p of a comparison."""
+    return (
+        f"{comparison.test}, ratio {comparison.ratio:.3g} "
+        f"({comparison.ratio_low:.3g}–{comparison.ratio_high:.3g}), p {comparison.p:.2g}"
+    )
+
+
 def describe(values: list[int]) -> str:
     return f"mean {statistics.fmean(values):7.1f}  median {statistics.median(values):7.1f}"
 
@@ -178,11 +190,12 @@ def pheromone_sweep(n_seeds: int, workers: int) -> None:
                 workers,
             )
             moves = [r.moves for r in rows]
-            p = mannwhitneyu(moves, reactive, alternative="less").pvalue
+            seeds = list(range(n_seeds))
             label = ", ".join(f"{k}={v}" for k, v in world)
             print(
                 f"   n={n}: {label}: {describe(moves)}, complete "
-                f"{sum(r.completed for r in rows)}/{len(rows)}, p(less than reactive) {p:.2g}"
+                f"{sum(r.completed for r in rows)}/{len(rows)}; against reactive: "
+                f"{paired_text(stats.compare(moves, reactive, seeds, seeds))}"
             )
 
 
@@ -273,19 +286,19 @@ def main(argv: list[str] | None = None) -> int:
             reactive, stigmergic = moves["reactive"], moves["stigmergic"]
             diff = statistics.fmean(stigmergic) - statistics.fmean(reactive)
             share = diff / statistics.fmean(reactive)
-            p_less = mannwhitneyu(stigmergic, reactive, alternative="less").pvalue
-            p_two = mannwhitneyu(stigmergic, reactive, alternative="two-sided").pvalue
+            seeds = list(range(n_cmp))  # every policy ran on the same seeds, in order
+            against = stats.compare(stigmergic, reactive, seeds, seeds)
             print(
                 f"   {layout:9s} n={n}: reactive {describe(reactive)} | stigmergic "
-                f"{describe(stigmergic)} | diff {diff:+7.1f} ({share:+.1%}), Mann-Whitney "
-                f"p(one-sided) {p_less:.2g}, p(two-sided) {p_two:.2g}"
+                f"{describe(stigmergic)} | diff {diff:+7.1f} ({share:+.1%}), "
+                f"{paired_text(against)}"
             )
-            # Ablation: how much of the gain a plain memory of the sweep would give.
+            # The control that lacks the pheromone: a plain memory of the sweep.
             resuming = moves["reactive, resuming"]
-            p_resume = mannwhitneyu(stigmergic, resuming, alternative="two-sided").pvalue
+            control = stats.compare(stigmergic, resuming, seeds, seeds)
             print(
                 f"   {'':9s}      reactive resuming its sweep (restart_sweep=False) "
-                f"{describe(resuming)}; stigmergic vs it p(two-sided) {p_resume:.2g}"
+                f"{describe(resuming)}; stigmergic against it: {paired_text(control)}"
             )
             if layout == "clustered":
                 check(diff < 0, f"clustered n={n}: stigmergic needs fewer moves")
