@@ -326,6 +326,12 @@ class DaskBackend:
         self._quiet.close()
 
 
+def check_scheduler(address: str) -> None:
+    """Raise :class:`BackendLost` in one line unless a Dask scheduler answers at
+    ``address`` within :data:`CONNECT_TIMEOUT_S`; called before anything is created."""
+    DaskBackend(address, runner=None).close()  # type: ignore[arg-type]
+
+
 @contextlib.contextmanager
 def _quiet_dask() -> Iterator[None]:
     """Silence Dask's logging of connection failures: the run reports them in one line."""

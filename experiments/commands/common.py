@@ -170,6 +170,10 @@ def execute_and_report(study: Study, args: argparse.Namespace, results: Path) ->
     from experiments.store import ResultStore
     from experiments.tables import load
 
+    if args.scheduler:
+        from experiments.backends import check_scheduler
+
+        check_scheduler(args.scheduler)  # a dead address leaves no results folder behind
     started = time.perf_counter()
     with ResultStore(results) as store:
         _, summary = run_replicated(

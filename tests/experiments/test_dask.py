@@ -173,6 +173,7 @@ def test_a_dead_scheduler_address_is_one_line_quickly(tmp_path, capsys):
         f"stigmergy sweep: error: cannot reach the Dask scheduler at {address}"
     )
     assert elapsed < backends.CONNECT_TIMEOUT_S + 20
+    assert not (tmp_path / "r").exists()  # refused before the results folder is made
 
 
 @pytest.fixture
