@@ -16,11 +16,19 @@ A spec names a base world and team, then sweeps any world field or policy parame
     evaporation_rate = [0.0, 0.01, 0.1]
     policy = ["reactive", "stigmergic"]     # the team's policy
     "team.deposit_level" = [1, 3]           # a policy parameter
+    [per_robot]                             # world counts that grow with the team
+    n_type_a = 1.0                          # at least one type-A resource per robot
     [[variants]]                            # optional named variants, × the grid
     name = "no-obstacles"
     world = { n_obstacles = 0 }
+    per_robot = { n_type_b = 0.5 }          # a variant's own, over the spec's
     [reference]                             # published figures shown beside the study's
     moves = 3041
+
+A ``per_robot`` field is derived from each point's team size: ``n_type_a = 1.0`` makes
+``n_type_a = max(w, ceil(1.0 × n_robots))`` with ``w`` the point's own value (from
+``[world]``, the variant or the grid), so the world's value is the least it takes. Only
+the world's counts scale (:data:`PER_ROBOT_FIELDS`).
 
 With ``replicates`` a table, seeds are added to each point in batches until the 95 % CI
 of its median (of ``metric``) lies within ± ``precision`` of the median, or ``max`` seeds
@@ -51,9 +59,11 @@ from experiments.team import PolicySpec, canonical_policy, canonical_team, team_
 
 TOP_LEVEL_KEYS = (
     "name", "description", "root_seed", "replicates", "metric", "baseline",
-    "world", "team", "grid", "variants", "reference",
+    "world", "team", "grid", "variants", "reference", "per_robot",
 )  # fmt: skip
-VARIANT_KEYS = ("name", "world", "team")
+VARIANT_KEYS = ("name", "world", "team", "per_robot")
+#: World fields a spec may derive from the team size (``per_robot``): counts of things.
+PER_ROBOT_FIELDS = ("n_type_a", "n_type_b", "n_clusters", "n_obstacles")
 #: Most episodes a study may hold unless the caller raises the limit (``--max-episodes``).
 MAX_EPISODES = 100_000
 #: Keys of which a spec must give one: a spec with none of them says nothing to run.
@@ -340,13 +350,15 @@ def build_study(
     grid = _typed(table, "grid", dict, source, {})
     _check_grid(grid, source)
     variants = _variants(table.get("variants", []), source)
+    per_robot = per_robot_rates(table.get("per_robot", {}), f"{source}: per_robot")
     dims = (("variant",) if variants else ()) + tuple(grid)
     points = []
     for variant in variants or [{}]:
+        rates = per_robot | variant.get("per_robot", {})
         for values in itertools.product(*grid.values()):
             swept = dict(zip(grid, values, strict=True))
             coords = ({"variant": variant["name"]} if variant else {}) | swept
-            points.append(_point(world, team, variant, coords, source))
+            points.append(_point(world, team, variant, coords, source, rates))
     _check_policies(points, source)
     baseline = _baseline(table.get("baseline"), dims, points, source)
     reference = _reference(_typed(table, "reference", dict, source, {}), source)
@@ -438,7 +450,55 @@ def _variants(variants: Any, source: str) -> list[dict[str, Any]]:
         if not isinstance(variant.get("name"), str) or variant["name"] in names:
             raise ValueError(f"{where}: needs a unique string 'name'")
         names.add(variant["name"])
-    return variants
+    return [
+        dict(variant)
+        | {"per_robot": per_robot_rates(variant.get("per_robot", {}), f"{where}.per_robot")}
+        for where, variant in ((f"{source}: variants[{i}]", v) for i, v in enumerate(variants))
+    ]
+
+
+def per_robot_rates(table: Any, where: str) -> dict[str, float]:
+    """The ``per_robot`` table checked: fields of :data:`PER_ROBOT_FIELDS`, each with a
+    positive finite number of that thing per robot.
+
+    Raises:
+        ValueError: naming ``where`` and the field or value at fault.
+    """
+    from stigmergy.config import check_keys
+
+    if not isinstance(table, Mapping):
+        raise ValueError(f"{where}: must be a table of field = count per robot")
+    check_keys(table, PER_ROBOT_FIELDS, what="per_robot field", source=where)
+    rates = {}
+    for name, rate in table.items():
+        number = isinstance(rate, int | float) and not isinstance(rate, bool)
+        if not number or not math.isfinite(rate) or rate <= 0:
+            raise ValueError(f"{where}: {name}={rate!r}: must be a positive number per robot")
+        rates[name] = float(rate)
+    return rates
+
+
+def scaled_to_team(params: Mapping[str, Any], rates: Mapping[str, float]) -> dict[str, Any]:
+    """``params`` with every field of ``rates`` raised to ``ceil(rate × n_robots)`` where
+    that is more than its value (the config's default when ``params`` does not set it)."""
+    from stigmergy import ForagingConfig
+
+    if not rates:
+        return dict(params)
+    defaults = ForagingConfig()
+    robots = params.get("n_robots", defaults.n_robots)
+    scaled = dict(params)
+    for name, rate in rates.items():
+        least = params.get(name, getattr(defaults, name))
+        # A value of the wrong type is left for the config to name.
+        if _is_count(robots) and _is_count(least):
+            # 1e-9 keeps a rate exact in decimal (0.1 × 30) from rounding up past 3.
+            scaled[name] = max(least, math.ceil(rate * robots - 1e-9))
+    return scaled
+
+
+def _is_count(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
 
 
 def _point(
@@ -447,6 +507,7 @@ def _point(
     variant: Mapping[str, Any],
     coords: Mapping[str, Any],
     source: str,
+    rates: Mapping[str, float] | None = None,
 ) -> Point:
     from stigmergy import ForagingConfig
 
@@ -464,7 +525,7 @@ def _point(
     )
     where = f"{source}: point {label or 'base'!r}"
     try:
-        config = ForagingConfig.from_mapping(params, source=where)
+        config = ForagingConfig.from_mapping(scaled_to_team(params, rates or {}), source=where)
         specs = canonical_team(team, config.n_robots)
     except (TypeError, ValueError) as error:
         message = str(error)
