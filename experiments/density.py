@@ -274,11 +274,11 @@ def interference_steps(
                     if pairs.empty:
                         continue
                     x, y = pairs["x"].to_numpy(), pairs["y"].to_numpy()
-                    result = stats.compare(x, y, pairs.index, pairs.index)
+                    _, p, _ = stats.wilcoxon_signed_rank(x, y)
                     rows.append(
                         {"series": one.name, "policy": policy, "share": share, "size": size,
                          "next": following, "mean": float(y.mean()), "mean_next": float(x.mean()),
-                         "difference": float(np.median(x - y)), "p": result.p}
+                         "difference": float(np.median(x - y)), "p": p}
                     )  # fmt: skip
     table = pd.DataFrame(rows)
     if table.empty:

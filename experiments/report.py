@@ -6,6 +6,7 @@ episode (deterministically) to draw the pheromone fields at its end.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from collections.abc import Mapping, Sequence
@@ -14,7 +15,7 @@ from typing import Any
 
 import pandas as pd
 
-from experiments import design, plots, precision, scaling, stats, tables
+from experiments import density_report, design, plots, precision, scaling, stats, tables
 from experiments.episode import simulate
 from experiments.precision import replication_text
 from experiments.tables import Results
@@ -181,11 +182,16 @@ def team_size_analyses(results: Results) -> list[scaling.TeamSizeAnalysis]:
         rest = ", ".join(f"{v}" for k, v in point.coords.items() if k != "n_robots")
         series.setdefault(rest or "team", {})[int(point.coords["n_robots"])] = point.label
     analyses = []
-    for name, labels in series.items():
+    episodes = results.episodes
+    truncated = set(episodes.loc[episodes["truncated"].astype(bool), "label"])
+    for name, every in series.items():
+        # A truncated episode's steps are the horizon, not a time: its size is left out.
+        labels = {size: label for size, label in every.items() if label not in truncated}
         if len(labels) >= 3:
-            analysis = scaling.analyse_team_sizes(results.episodes, labels, study.metric, name)
+            analysis = scaling.analyse_team_sizes(episodes, labels, study.metric, name)
             if analysis is not None:
-                analyses.append(analysis)
+                left_out = tuple(sorted(set(every) - set(labels)))
+                analyses.append(dataclasses.replace(analysis, truncated_sizes=left_out))
     return analyses
 
 
@@ -203,6 +209,7 @@ def team_size_text(analyses: Sequence[scaling.TeamSizeAnalysis]) -> str:
                 "share": f"{100 * a.fastest_share:.0f} %",
                 "slows": slows,
                 "seeds": a.seeds,
+                "truncated": ", ".join(map(str, a.truncated_sizes)) or "–",
             }
         )
         for row in a.steps.to_dict("records"):
@@ -228,7 +235,7 @@ def team_size_text(analyses: Sequence[scaling.TeamSizeAnalysis]) -> str:
         pd.DataFrame(rows),
         (("series", "policy"), ("fastest", "fastest size (95 % CI)"),
          ("share", "resamples where fastest"), ("slows", "adding robots slows it"),
-         ("seeds", "seeds")),
+         ("seeds", "seeds"), ("truncated", "left out: sizes with truncated episodes")),
     )  # fmt: skip
     second = markdown_table(
         pd.DataFrame(steps),
@@ -354,6 +361,8 @@ def write_figures(results: Results, folder: Path) -> list[Path]:
     if "n_robots" in study.dims:
         written.append(plots.scaling_plot(results, figures / "scaling.png"))
         written.append(plots.interference_plot(results, figures / "interference.png"))
+    if "n_robots" in study.dims and "policy" in study.dims and not results.episodes.empty:
+        written.append(density_report.density_plot(results, figures / "density.png"))
     swept = list(design.swept_factors(study.dims, [p.coords for p in study.points]))
     levels = {d: len({repr(p.coords[d]) for p in study.points}) for d in swept}
     for pair in itertools.islice(itertools.combinations(swept, 2), 3):
@@ -491,6 +500,9 @@ def write_report(
         "",
     ]
     lines += ["## Interference", "", interference_text(results), ""]
+    crowded = density_report.density_text(results)
+    if crowded:
+        lines += ["## Density", "", crowded, ""]
     if study.precision is not None:
         lines += ["## Replication by precision", "", precision_text(results), ""]
     analysis = design_analysis(results)

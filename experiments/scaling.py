@@ -34,6 +34,8 @@ class TeamSizeAnalysis:
             ``p_holm``.
         slows_after: The first size whose successor is significantly slower (Holm
             p < 0.05, ratio > 1), or None.
+        truncated_sizes: Sizes left out because an episode of theirs was truncated (its
+            steps are the horizon, not a time).
     """
 
     series: str
@@ -44,6 +46,7 @@ class TeamSizeAnalysis:
     seeds: int
     steps: pd.DataFrame
     slows_after: int | None
+    truncated_sizes: tuple[int, ...] = ()
 
 
 def seed_table(episodes: pd.DataFrame, labels: dict[int, str], metric: str) -> pd.DataFrame:

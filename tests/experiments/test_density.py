@@ -1,14 +1,17 @@
 """The density analysis on synthetic studies whose answers are computed by hand."""
 
 import math
+import re
 
+import matplotlib.image
 import numpy as np
 import pandas as pd
 import pytest
-from experiment_helpers import SMALL_WORLD
+from experiment_helpers import SMALL_WORLD, TINY_WORLD
 
-from experiments import density
+from experiments import density, density_report
 from experiments.spec import build_study
+from experiments.tables import Results
 from stigmergy import ForagingConfig
 
 SIZES = (1, 4, 10)
@@ -168,3 +171,62 @@ def test_interference_that_grows_with_density_then_stops():
     )
     assert list(rows["verdict"]) == ["more", "no difference"]
     assert not math.isnan(rows.loc[4, "p"]) and rows.loc[4, "p"] > 0.05
+
+
+def synthetic_results(s, steps, truncated=()):
+    frame = episodes(s, steps, truncated=truncated)
+    frame["efficiency"] = 1000 * 3 / (frame["steps"] * frame["label"].map(
+        {p.label: p.coords["n_robots"] for p in s.points}))  # fmt: skip
+    return Results(s, frame, {}, 0)
+
+
+def test_the_report_section_gives_the_answer_and_its_tests():
+    s = study()
+    text = density_report.density_text(synthetic_results(s, faster_then_slower(s)))
+    assert "robots per free cell" in text and "Wilcoxon signed-rank" in text
+    assert (
+        "- layout=uniform: faster at 1 robots; slower from 10 robots (0.026 per free cell)." in text
+    )
+    assert "| layout=uniform | 10 | 0.026 | 1.5e+03 | 1.2e+03 |" not in text  # medians as steps
+    assert re.search(
+        r"\| layout=uniform \| 10 \| 0\.026 \| 1\d{3}\.\d \| 1\d{3}\.\d \| 1\.5 ", text
+    )
+    assert "share of robot-steps" in text and "1 → 4" in text
+
+
+def test_the_density_figure_has_a_panel_column_per_world(tmp_path):
+    widths = []
+    for layouts in (("uniform",), ("uniform", "clustered")):
+        s = study(layouts)
+        truncated = {("stigmergic", 10, i) for i in range(10)}  # left out of the steps panel
+        path = density_report.density_plot(
+            synthetic_results(s, faster_then_slower(s), truncated), tmp_path / "density.png"
+        )
+        assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        widths.append(matplotlib.image.imread(path).shape[1])
+    assert widths[1] > 1.7 * widths[0]
+
+
+def test_a_sweep_report_has_the_density_section_and_figure(tmp_path):
+    from experiments.cli import main
+
+    spec = tmp_path / "density.toml"
+    world = TINY_WORLD | {"width": 8, "height": 8, "max_cycles": 600}
+    spec.write_text(
+        'name = "tiny-density"\nreplicates = 2\nteam = "memory_only"\n'
+        'baseline = { policy = "memory_only" }\n[world]\n'
+        + "".join(f"{k} = {v}\n" for k, v in world.items())
+        + '[grid]\npolicy = ["memory_only", "stigmergic"]\nn_robots = [1, 2]\n',
+        encoding="utf-8",
+    )
+    results = tmp_path / "results"
+    assert main(["sweep", str(spec), "--results", str(results), "--workers", "1",
+                 "--no-snapshot"]) == 0  # fmt: skip
+    report = (results / "report.md").read_text()
+    assert "## Density" in report and "![density](figures/density.png)" in report
+    # Two pairs cannot reach p < 0.05: no size can be significantly slower.
+    assert (
+        "| stigmergic is |" in report
+        and ": never significantly faster; no reversal up to 2 robots" in report
+    )
+    assert (results / "figures" / "density.png").stat().st_size > 2000
