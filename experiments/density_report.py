@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
+from matplotlib.ticker import LogLocator, NullFormatter
 
 from experiments import density, interference
 from experiments.precision import median_interval
@@ -128,7 +129,8 @@ def density_plot(results: Results, path: Path) -> Path:
     """Steps and deliveries per 1000 robot-steps against team size, log–log, one panel per
     world, one line per policy (median, 95 % bootstrap CI of the median), robots per free
     cell on the top axis; the size from which stigmergic is significantly slower than
-    memory_only marked. Sizes with a truncated episode are left out of the steps panels."""
+    memory_only marked with a dashed line, those where it is faster with stars. Sizes with
+    a truncated episode are left out of the steps panels."""
     from experiments.plots import _save
 
     series = density.density_series(results.study)
@@ -169,6 +171,11 @@ def _draw_policy(ax, frame, labels, metric, policy, colour) -> None:
 def _axes(ax, one: density.Series, metric: str, top: bool) -> None:
     ax.set_xscale("log", base=2)
     ax.set_yscale("log")
+    # Ticks at 1, 2 and 5 of each decade, as plain numbers: a span of one decade or less
+    # would otherwise show a single tick.
+    ax.get_yaxis().set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+    ax.get_yaxis().set_major_formatter("{x:g}")
+    ax.get_yaxis().set_minor_formatter(NullFormatter())
     ax.set_xticks(one.sizes)
     ax.get_xaxis().set_major_formatter("{x:.0f}")
     ax.grid(alpha=0.3, which="both")
@@ -183,17 +190,26 @@ def _axes(ax, one: density.Series, metric: str, top: bool) -> None:
         if len(free) == 1:  # one arena for every size: density is a rescaled axis
             cells = free.pop()
             upper = ax.secondary_xaxis("top", functions=(lambda n: n / cells, lambda d: d * cells))
+            upper.set_xticks([one.density[size] for size in one.sizes])
+            upper.get_xaxis().set_major_formatter("{x:.2g}")
+            upper.get_xaxis().set_minor_formatter(NullFormatter())
             upper.set_xlabel("robots per free cell", fontsize=8)
             upper.tick_params(labelsize=7)
 
 
 def _mark_reversal(ax, answer: density.Reversal, top: bool) -> None:
+    """The size from which the treatment is slower (a dashed line), and the sizes at which
+    it is faster (a star along the bottom of the steps panel)."""
+    if top and answer.faster_at:
+        where = ax.get_xaxis_transform()
+        ax.plot(answer.faster_at, [0.06] * len(answer.faster_at), "*", color="0.2", ms=9,
+                transform=where, label=f"{density.TREATMENT} faster")  # fmt: skip
     if answer.reverses_at is not None:
         ax.axvline(answer.reverses_at, color="0.3", linestyle="--", linewidth=1)
         if top:
-            words = f" {density.TREATMENT} slower\n than {density.CONTROL}"
+            words = f"{density.TREATMENT} slower \nthan {density.CONTROL} "
             ax.text(answer.reverses_at, 0.97, words, transform=ax.get_xaxis_transform(),
-                    fontsize=7, va="top")  # fmt: skip
+                    fontsize=7, va="top", ha="right")  # fmt: skip
     elif top:
         ax.text(0.02, 0.03, f"no reversal up to {answer.largest} robots",
                 transform=ax.transAxes, fontsize=7)  # fmt: skip
