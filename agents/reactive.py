@@ -138,6 +138,8 @@ class ReactivePolicy(Policy):
     * :meth:`column_rule_allowed` — whether faint heat (no cell hot enough to hold a
       resource) may steer the robot now; by default True.
     * :meth:`deposit_level` — the deposit level to send with a motion; by default 0.
+    * :meth:`shared_lanes` — whether sweeps lay their lanes from the low wall whichever
+      corner they start from (:class:`~agents.sweep.Sweep`); by default False.
     * :meth:`on_grab`, :meth:`on_delivery` — told when the robot grabs a target or
       delivers one; call ``super()``, which forgets the aims the event fulfils.
 
@@ -396,6 +398,11 @@ class ReactivePolicy(Policy):
         """Hook: whether faint heat may steer the robot now (the paper's column rule);
         always by default."""
         return True
+
+    def shared_lanes(self) -> bool:
+        """Hook: whether a new sweep lays its lanes from the low wall whichever corner it
+        starts from (the same lanes for every sweep of one orientation); no by default."""
+        return False
 
     def queue_motions(self, motions: Sequence[int], label: str) -> None:
         """Commit the robot to ``motions`` on the next steps, in order, under ``label``.
@@ -734,6 +741,7 @@ class ReactivePolicy(Policy):
             spacing=self.spacing,
             half_width=self.half_width,
             step=self.waypoint_step,
+            shared=self.shared_lanes(),
         )
         self._waypoint = None
 

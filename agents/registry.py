@@ -44,16 +44,20 @@ CONTROLS: dict[str, tuple[str, dict[str, Any], str]] = {
         "stigmergic that reads no pheromone: its rules without the field",
     ),
     "no_own_trail": (
-        "stigmergic", {"travel_level": 0},
-        "stigmergic that lays no travel marks while it searches",
+        "stigmergic", {"avoid_own": False},
+        "stigmergic that does not read its own marks back (it still lays them for others)",
+    ),
+    "no_avoidance": (
+        "stigmergic", {"avoid_others": False},
+        "stigmergic that does not read other robots' marks as covered ground",
     ),
     "no_return_trail": (
         "stigmergic", {"follow_trail": False},
         "stigmergic that does not follow its strong trail back after a delivery",
     ),
-    "no_avoidance": (
-        "stigmergic", {"avoid_others": False},
-        "stigmergic that does not avoid ground other robots' pheromone marks as covered",
+    "no_recruitment": (
+        "stigmergic", {"recruit": False},
+        "stigmergic that does not follow other robots' strong trails to their clusters",
     ),
 }  # fmt: skip
 

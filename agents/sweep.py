@@ -8,6 +8,12 @@ parallel to one pair of walls, ``spacing`` cells apart, the first and last
 cells apart, traversed in alternating directions. The policy navigates from
 waypoint to waypoint; obstacles in a lane are skirted by obstacle avoidance, and a
 waypoint known to be solid is skipped.
+
+Lanes are laid from the starting wall, so sweeps from opposite corners use different
+lanes unless the extent fits the spacing. ``shared=True`` lays them from the low wall
+(north, west) whichever corner the sweep starts from: every sweep of one orientation
+then runs along the same lanes, so a lane swept once can be recognised by the marks
+along it.
 """
 
 from __future__ import annotations
@@ -53,6 +59,8 @@ class Sweep:
         spacing: Cells between lanes.
         half_width: Cells from a wall to the nearest lane.
         step: Cells between waypoints along a lane.
+        shared: Lanes laid from the low wall whichever corner the sweep starts
+            from (the same lanes for every sweep of one orientation).
     """
 
     def __init__(
@@ -64,6 +72,7 @@ class Sweep:
         spacing: int,
         half_width: int,
         step: int,
+        shared: bool = False,
     ) -> None:
         self.rows = rows
         self.step = step
@@ -77,7 +86,11 @@ class Sweep:
             along_start = corner[0]
         low, high, start = across
         sign = 1 if start == low else -1
-        self.lanes = [start + sign * o for o in lane_offsets(high - low, spacing, half_width)]
+        offsets = lane_offsets(high - low, spacing, half_width)
+        if shared and sign < 0:
+            self.lanes = [low + o for o in reversed(offsets)]
+        else:
+            self.lanes = [start + sign * o for o in offsets]
         self.lane = -1
         self.done = False
         self._waypoints: list[int] = []

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 import agents
@@ -11,43 +10,70 @@ from agents.stigmergic import StigmergicPolicy
 from stigmergy.fixtures import world_from_ascii
 
 from .conftest import run
-from .test_stigmergic import CLUSTER_WORLD
+from .test_stigmergic import AHEAD, CLUSTER_WORLD, sense
 
 
 def test_every_control_is_its_policy_with_one_switch_off():
     memory = agents.make("memory_only")
     assert type(memory) is ReactivePolicy and memory.restart_sweep is False
     assert agents.make("no_pheromone").sense_pheromone is False
-    assert agents.make("no_own_trail").travel_level == 0
+    assert agents.make("no_own_trail").avoid_own is False
     assert agents.make("no_return_trail").follow_trail is False
     assert agents.make("no_avoidance").avoid_others is False
-    for name in ("no_pheromone", "no_own_trail", "no_return_trail", "no_avoidance"):
+    assert agents.make("no_recruitment").recruit is False
+    for name in (
+        "no_pheromone",
+        "no_own_trail",
+        "no_return_trail",
+        "no_avoidance",
+        "no_recruitment",
+    ):
         assert type(agents.make(name)) is StigmergicPolicy
         assert agents.resolve(name) is StigmergicPolicy
     # Parameters given with a control's name add to its preset.
     tuned = agents.make({"policy": "no_avoidance", "travel_level": 0})
     assert (tuned.avoid_others, tuned.travel_level) == (False, 0)
+    # Each control differs from stigmergic in its one switch alone.
+    full = vars(agents.make("stigmergic"))
+    for name, (base, _, _) in agents.CONTROLS.items():
+        if base == "stigmergic":
+            control = vars(agents.make(name))
+            changed = {k for k in full if control[k] != full[k]}
+            assert len(changed) == 1, (name, changed)
 
 
 def test_switches_are_validated_with_their_names():
     with pytest.raises(ValueError, match="sense_pheromone=1"):
         StigmergicPolicy(sense_pheromone=1)
+    for name in ("avoid_own", "avoid_others", "shared_lanes", "follow_trail", "recruit"):
+        with pytest.raises(ValueError, match=f"^{name}='yes': must be true or false$"):
+            StigmergicPolicy(**{name: "yes"})
+    for name, bad in (
+        ("covered_run", 0),
+        ("recruit_cooldown", -1),
+        ("recruit_distance", 1.5),
+        ("recruit_threshold", -0.1),
+        ("avoid_threshold", "high"),
+    ):
+        with pytest.raises(ValueError, match=f"^{name}=") as error:
+            StigmergicPolicy(**{name: bad})
+        assert "\n" not in str(error.value)
     with pytest.raises(ValueError, match="unknown policy 'memory'.*memory_only"):
         agents.make("memory")
 
 
 def _covered(policy: StigmergicPolicy) -> bool:
-    policy.observation = {
-        "pheromone_others": np.array([[0, 0.6, 0], [0, 0, 0], [0, 0, 0]], dtype=np.float32),
-        "pheromone_own": np.zeros((3, 3), dtype=np.float32),
-    }
+    sense(policy, others=AHEAD, own=AHEAD)
     return policy.covered_ahead()
 
 
 def test_without_avoidance_or_pheromone_a_marked_lane_is_not_left():
-    assert _covered(StigmergicPolicy(avoid_threshold=0.5))
-    assert not _covered(StigmergicPolicy(avoid_threshold=0.5, avoid_others=False))
-    assert not _covered(StigmergicPolicy(avoid_threshold=0.5, sense_pheromone=False))
+    assert _covered(StigmergicPolicy(avoid_threshold=0.5, covered_run=1))
+    assert _covered(StigmergicPolicy(avoid_threshold=0.5, covered_run=1, avoid_others=False))
+    assert _covered(StigmergicPolicy(avoid_threshold=0.5, covered_run=1, avoid_own=False))
+    neither = dict(avoid_threshold=0.5, covered_run=1, avoid_own=False, avoid_others=False)
+    assert not _covered(StigmergicPolicy(**neither))
+    assert not _covered(StigmergicPolicy(avoid_threshold=0.5, covered_run=1, sense_pheromone=False))
 
 
 def _behaviours(policy: str) -> tuple[set[str], int]:

@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 
 import agents
+from agents.base import Policy
 from agents.odometry import FORWARD
+from agents.reactive import FORAGE
 from agents.stigmergic import StigmergicPolicy
 from stigmergy.constants import decode_action
 from stigmergy.fixtures import world_from_ascii
@@ -34,7 +36,7 @@ CLUSTER_WORLD = """
 
 def test_deposits_travel_marks_searching_and_a_strong_trail_carrying():
     config, world = world_from_ascii(CLUSTER_WORLD)
-    levels = {"carrying": set(), "searching": set(), "turning": set()}
+    levels = {"carrying": set(), "searching": set(), "turning": set(), "lap": set()}
     policy = StigmergicPolicy()
     original = policy.act
 
@@ -47,8 +49,10 @@ def test_deposits_travel_marks_searching_and_a_strong_trail_carrying():
             pass  # following its trail back, the robot lays nothing
         elif observation["carrying"][0]:
             levels["carrying"].add(level)
-        else:
+        elif policy.phase == FORAGE:
             levels["searching"].add(level)
+        else:
+            levels["lap"].add(level)
         return action
 
     policy.act = spy
@@ -57,6 +61,7 @@ def test_deposits_travel_marks_searching_and_a_strong_trail_carrying():
     assert levels["carrying"] == {top}
     assert levels["searching"] == {1}
     assert levels["turning"] == {0}
+    assert levels["lap"] == {0}  # no marks along the walls before foraging
 
 
 def test_follows_its_own_trail_back_to_the_cluster_after_a_delivery():
@@ -107,15 +112,177 @@ def test_a_far_cluster_costs_fewer_moves_than_for_the_reactive_robot():
     assert stigmergic.total("moves") < 0.8 * reactive.total("moves")
 
 
-def test_a_lane_marked_by_another_robot_is_left():
-    policy = StigmergicPolicy(avoid_threshold=0.5)
+def sense(policy: StigmergicPolicy, *, others=None, own=None, cell=(0, 0), heading=0) -> None:
+    """Give ``policy`` pheromone windows (3×3, row 0 ahead) and a pose, as a step would."""
     policy.observation = {
-        "pheromone_others": np.array([[0, 0.6, 0], [0, 0, 0], [0, 0, 0]], dtype=np.float32),
-        "pheromone_own": np.zeros((3, 3), dtype=np.float32),
+        "pheromone_others": np.array(
+            others if others is not None else np.zeros((3, 3)), dtype=np.float32
+        ),
+        "pheromone_own": np.array(own if own is not None else np.zeros((3, 3)), dtype=np.float32),
     }
+    policy.row, policy.col = cell
+    policy.heading = heading
+    policy.steps, policy.ignored = 100, {}
+    policy.goal_cells = {1: {(cell[0] + 20, cell[1])}, 2: set()}  # 20 cells south
+
+
+AHEAD = [[0, 0.6, 0], [0, 0, 0], [0, 0, 0]]
+
+
+def test_a_lane_marked_by_another_robot_is_left():
+    policy = StigmergicPolicy(avoid_threshold=0.5, covered_run=1)
+    sense(policy, others=AHEAD)
     assert policy.covered_ahead()
-    policy.observation["pheromone_others"][0, 1] = 0.4
+    sense(policy, others=[[0, 0.4, 0], [0, 0, 0], [0, 0, 0]])
     assert not policy.covered_ahead()
+
+
+def test_a_lane_ends_after_a_run_of_marked_cells_not_at_one_crossing():
+    policy = StigmergicPolicy(avoid_threshold=0.5, covered_run=3)
+    # Heading north (row − 1 per step): three marked cells in a row end the lane.
+    answers = []
+    for row in (10, 9, 8):
+        sense(policy, others=AHEAD, cell=(row, 4))
+        answers.append(policy.covered_ahead())
+    assert answers == [False, False, True]
+    # A marked cell, a clean one, a marked one: a path crossed the lane twice.
+    answers = []
+    for row, marks in ((10, AHEAD), (9, None), (8, AHEAD), (7, AHEAD)):
+        sense(policy, others=marks, cell=(row, 4))
+        answers.append(policy.covered_ahead())
+    assert answers == [False, False, False, False]
+    # Marked cells that are not consecutive along the heading do not add up.
+    for cell in ((10, 4), (10, 6), (10, 8)):
+        sense(policy, others=AHEAD, cell=cell)
+        assert not policy.covered_ahead()
+
+
+def test_own_marks_end_a_lane_only_with_avoid_own():
+    for avoid_own, expected in ((True, True), (False, False)):
+        policy = StigmergicPolicy(avoid_threshold=0.5, covered_run=1, avoid_own=avoid_own)
+        sense(policy, own=AHEAD)
+        assert policy.covered_ahead() is expected
+
+
+def test_without_sensing_every_window_reads_empty():
+    policy = StigmergicPolicy(sense_pheromone=False, covered_run=1)
+    full = np.full((3, 3), 5.0)
+    sense(policy, others=full, own=full)
+    assert policy.window("pheromone_own") == [[0.0] * 3] * 3
+    assert policy.window("pheromone_others") == [[0.0] * 3] * 3
+    assert not policy.covered_ahead()
+    assert not policy._trail_nearby()
+    sensing = StigmergicPolicy(covered_run=1)
+    sense(sensing, others=full, own=full)
+    assert sensing.covered_ahead() and sensing._trail_nearby()
+
+
+def test_shared_lanes_are_the_same_from_either_corner():
+    from agents.sweep import Bounds, Sweep
+
+    bounds = Bounds(0, 49, 0, 49)
+    kwargs = dict(rows=True, spacing=9, half_width=4, step=4)
+    north = Sweep(bounds, (0, 0), shared=True, **kwargs).lanes
+    south = Sweep(bounds, (49, 0), shared=True, **kwargs).lanes
+    assert sorted(north) == sorted(south) and south == sorted(south, reverse=True)
+    # Laid from the starting wall (the reactive robot's sweep), they differ.
+    assert sorted(Sweep(bounds, (49, 0), **kwargs).lanes) != sorted(north)
+
+
+class Still(Policy):
+    """Stands where it is: a robot whose pheromone field the test lays by hand."""
+
+    name = "still"
+
+    def act(self, observation):
+        self.behaviour = "still"
+        return 0
+
+
+def _open_world(resource: tuple[int, int], still: tuple[int, int] | None = None) -> str:
+    """A 20×22 arena with the goal along the south wall, robot 0 in the south-west, one
+    resource and, with ``still``, robot 1 (grid cells, walls included)."""
+    grid = [["."] * 20 for _ in range(22)]
+    grid[21][:6] = ["A"] * 6
+    grid[19][2] = "0"
+    grid[resource[0] - 1][resource[1] - 1] = "a"
+    if still is not None:
+        grid[still[0] - 1][still[1] - 1] = "1"
+    lines = ["#" * 22] + ["#" + "".join(row) + "#" for row in grid] + ["#" * 22]
+    return "\n".join(lines)
+
+
+def _lay(robot: int, cells, value: float):
+    """An on_step hook laying ``value`` of robot ``robot``'s pheromone on ``cells`` once."""
+
+    def hook(episode, _):
+        if episode.steps == 1:
+            field = episode.env.world.state.pheromone[robot]
+            for cell in cells:
+                field[cell] = value
+
+    return hook
+
+
+def test_own_marks_along_lanes_make_the_robot_skip_them():
+    # Lanes run along rows (the goal's wall is the south one); from the south corner they
+    # are rows 18, 14 and 5 of the grid. Rows 18 and 14 carry the robot's own marks, as if
+    # it had swept them before its last delivery; the only resource lies by row 5.
+    config, world = world_from_ascii(
+        _open_world(resource=(3, 10)), evaporation_rate=0.0, diffusion_rate=0.0
+    )
+    marked = {(row, col) for row in (14, 18) for col in range(2, 20)}
+    first_grab, on_marked_lanes = {}, {}
+    for avoid_own in (True, False):
+        visits = [0]
+
+        def watch(episode, observations, visits=visits):
+            _lay(0, marked, 1.0)(episode, observations)
+            if episode.policies["robot_0"].phase == FORAGE and not episode.total("grabs"):
+                cell = tuple(int(v) for v in episode.env.world.state.robot_pos[0])
+                visits[0] += cell in marked
+
+        policy = StigmergicPolicy(avoid_own=avoid_own, recruit=False)
+        episode = run([policy], config=config, world=world, max_steps=1500, on_step=watch)
+        first_grab[avoid_own] = episode.infos["robot_0"]["grabs"]
+        on_marked_lanes[avoid_own] = visits[0]
+    assert first_grab == {True: 1, False: 1}  # both find the resource in the end
+    assert on_marked_lanes[True] < on_marked_lanes[False] / 3, on_marked_lanes
+
+
+def test_a_recruit_follows_another_robots_trail_to_its_end():
+    # Robot 1 stands still; its field holds a return trail as it would have laid it from a
+    # resource by (3, 16): west to column 4, then south to the goal, stronger (newer)
+    # toward the goal. Robot 0 meets it sweeping and follows it out to (3, 16).
+    trail = [(3, col) for col in range(16, 3, -1)] + [(row, 4) for row in range(4, 22)]
+    strengths = np.linspace(2.0, 3.0, len(trail))
+    config, world = world_from_ascii(
+        _open_world(resource=(3, 17), still=(11, 15)), evaporation_rate=0.0, diffusion_rate=0.0
+    )
+    for recruit in (True, False):
+        seen = {"recruited": [], "end": None}
+
+        def watch(episode, observations, seen=seen):
+            if episode.steps == 1:
+                field = episode.env.world.state.pheromone[1]
+                for cell, value in zip(trail, strengths, strict=True):
+                    field[cell] = value
+            policy = episode.policies["robot_0"]
+            cell = tuple(int(v) for v in episode.env.world.state.robot_pos[0])
+            if policy.behaviour == "recruited: follow trail":
+                seen["recruited"].append(cell)
+            elif seen["recruited"] and seen["end"] is None:
+                seen["end"] = cell
+
+        policies = [StigmergicPolicy(recruit=recruit, avoid_others=False), Still()]
+        run(policies, config=config, world=world, max_steps=900, on_step=watch)
+        if recruit:
+            assert len(seen["recruited"]) >= 8
+            assert set(seen["recruited"]) <= set(trail)  # on the trail all the way
+            end = seen["end"]
+            assert abs(end[0] - 3) + abs(end[1] - 16) <= 1, end  # at its far end
+        else:
+            assert seen["recruited"] == []
 
 
 def test_parameters_are_validated_with_their_names():

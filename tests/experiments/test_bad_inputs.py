@@ -92,6 +92,16 @@ SPEC_CASES = [
     ("variants-table", spec(tail="[variants]\nname = 1"), "variants must be an array"),
     ("variant-unnamed", spec(tail="[[variants]]\nworld = {}"), "needs a unique string 'name'"),
     ("unknown-policy", spec().replace(WANDER, "no_such_policy"), "'no_such_policy'"),
+    (
+        "bad-policy-switch",
+        spec().replace(f'"{WANDER}"', '{ policy = "stigmergic", recruit = 1 }'),
+        "recruit=1: must be true or false",
+    ),
+    (
+        "bad-policy-threshold",
+        spec().replace(f'"{WANDER}"', '{ policy = "no_recruitment", covered_run = 0 }'),
+        "covered_run=0: must be >= 1",
+    ),
     ("too-many-robots", spec(world="n_robots = 100"), "n_robots=100: more robots"),
     ("bad-layout", spec(world='layout = "spiral"'), "layout='spiral': must be one of"),
 ]
