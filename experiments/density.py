@@ -9,9 +9,10 @@ question is answered on seed-matched pairs:
 * **density** is the team size over the cells a robot may stand on (:func:`free_cells`),
   so that arenas of different sizes compare;
 * **the reversal**: at each team size, ``stigmergic`` against its control ``memory_only``
-  (the same robot that remembers its sweep and lays no pheromone), by the Wilcoxon
-  signed-rank test with Holm over the sizes of a series; the advantage reverses at
-  the first size where the pheromone team is significantly slower;
+  (the reactive robot that resumes its sweep: memory, no pheromone), by the Wilcoxon
+  signed-rank test with Holm over the sizes of a series; an advantage reverses at the
+  first size, beyond one where the pheromone team is significantly faster, where it is
+  significantly slower;
 * **interference against density**: the interference shares of
   :mod:`experiments.interference` (per robot-step) at each size, each size compared with
   the next smaller one on the same seeds.
@@ -176,31 +177,41 @@ class Reversal:
     Attributes:
         series: The series.
         faster_at: Team sizes at which the treatment is significantly faster.
-        reverses_at: The first size at which it is significantly slower, or None.
+        slower_at: Team sizes at which it is significantly slower.
+        reverses_at: The first size at which it is slower, larger than a size at which it
+            was faster (an advantage that turns into a loss), or None.
         largest: The largest size compared.
         density_at: Robots per free cell at ``reverses_at`` (or at ``largest``).
     """
 
     series: str
     faster_at: tuple[int, ...]
+    slower_at: tuple[int, ...]
     reverses_at: int | None
     largest: int
     density_at: float
 
     @property
     def text(self) -> str:
-        faster = (
-            f"faster at {', '.join(map(str, self.faster_at))} robots"
-            if self.faster_at
-            else "never significantly faster"
-        )
-        if self.reverses_at is None:
-            ending = (
-                f"no reversal up to {self.largest} robots ({self.density_at:.3g} per free cell)"
-            )
+        parts = [
+            f"faster at {_robots(self.faster_at)}" if self.faster_at else "never faster",
+            f"slower at {_robots(self.slower_at)}" if self.slower_at else "never slower",
+        ]
+        density = f"{self.density_at:.3g} per free cell"
+        if self.reverses_at is not None:
+            parts.append(f"the advantage reverses at {_robots((self.reverses_at,))} ({density})")
+        elif self.faster_at:
+            parts.append(f"no reversal up to {_robots((self.largest,))} ({density})")
         else:
-            ending = f"slower from {self.reverses_at} robots ({self.density_at:.3g} per free cell)"
-        return f"{faster}; {ending}"
+            parts.append(f"no advantage to reverse up to {_robots((self.largest,))}")
+        return "; ".join(parts)
+
+
+def _robots(sizes: Sequence[int]) -> str:
+    """``"1 robot"``, ``"4 and 16 robots"``, ``"1, 4 and 16 robots"``."""
+    words = [str(size) for size in sizes]
+    listed = words[0] if len(words) == 1 else f"{', '.join(words[:-1])} and {words[-1]}"
+    return f"{listed} robot" + ("" if list(sizes) == [1] else "s")
 
 
 def reversals(table: pd.DataFrame) -> list[Reversal]:
@@ -210,17 +221,14 @@ def reversals(table: pd.DataFrame) -> list[Reversal]:
         return answers
     for name, rows in table.groupby("series", sort=False):
         rows = rows.sort_values("n_robots")
-        faster = tuple(int(n) for n in rows.loc[rows["verdict"] == "faster", "n_robots"])
-        slower = rows[rows["verdict"] == "slower"]
-        at = slower.iloc[0] if len(slower) else rows.iloc[-1]
+        sizes = rows["n_robots"].astype(int)
+        faster = tuple(int(n) for n in sizes[rows["verdict"] == "faster"])
+        slower = tuple(int(n) for n in sizes[rows["verdict"] == "slower"])
+        after = [n for n in slower if faster and n > min(faster)]
+        reverses = after[0] if after else None
+        at = rows[sizes == (reverses if reverses is not None else int(sizes.max()))].iloc[0]
         answers.append(
-            Reversal(
-                str(name),
-                faster,
-                int(at["n_robots"]) if len(slower) else None,
-                int(rows["n_robots"].max()),
-                float(at["density"]),
-            )
+            Reversal(str(name), faster, slower, reverses, int(sizes.max()), float(at["density"]))
         )
     return answers
 

@@ -129,8 +129,9 @@ def density_plot(results: Results, path: Path) -> Path:
     """Steps and deliveries per 1000 robot-steps against team size, log–log, one panel per
     world, one line per policy (median, 95 % bootstrap CI of the median), robots per free
     cell on the top axis; the size from which stigmergic is significantly slower than
-    memory_only marked with a dashed line, those where it is faster with stars. Sizes with
-    a truncated episode are left out of the steps panels."""
+    memory_only after an advantage marked with a dashed line, the sizes where it is
+    significantly faster with stars and slower with triangles. Sizes with a truncated
+    episode are left out of the steps panels."""
     from experiments.plots import _save
 
     series = density.density_series(results.study)
@@ -198,18 +199,22 @@ def _axes(ax, one: density.Series, metric: str, top: bool) -> None:
 
 
 def _mark_reversal(ax, answer: density.Reversal, top: bool) -> None:
-    """The size from which the treatment is slower (a dashed line), and the sizes at which
-    it is faster (a star along the bottom of the steps panel)."""
+    """The size at which the treatment's advantage reverses (a dashed line), and the sizes
+    at which it is faster (stars) or slower (triangles), along the steps panel's foot."""
+    where = ax.get_xaxis_transform()
     if top and answer.faster_at:
-        where = ax.get_xaxis_transform()
         ax.plot(answer.faster_at, [0.06] * len(answer.faster_at), "*", color="0.2", ms=9,
                 transform=where, label=f"{density.TREATMENT} faster")  # fmt: skip
+    if top and answer.slower_at:
+        ax.plot(answer.slower_at, [0.06] * len(answer.slower_at), "v", color="0.2", ms=6,
+                transform=where, label=f"{density.TREATMENT} slower")  # fmt: skip
     if answer.reverses_at is not None:
         ax.axvline(answer.reverses_at, color="0.3", linestyle="--", linewidth=1)
         if top:
-            words = f"{density.TREATMENT} slower \nthan {density.CONTROL} "
+            words = "advantage \nreverses "
             ax.text(answer.reverses_at, 0.97, words, transform=ax.get_xaxis_transform(),
                     fontsize=7, va="top", ha="right")  # fmt: skip
     elif top:
-        ax.text(0.02, 0.03, f"no reversal up to {answer.largest} robots",
+        words = "no reversal" if answer.faster_at else "no advantage"
+        ax.text(0.02, 0.12, f"{words} up to {answer.largest} robots",
                 transform=ax.transAxes, fontsize=7)  # fmt: skip

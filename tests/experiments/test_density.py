@@ -105,9 +105,13 @@ def test_the_advantage_that_reverses():
     assert list(rows["verdict"]) == ["faster", "no difference", "slower"]
     assert rows.loc[10, "median"] == 1.5 * rows.loc[10, "median_control"]
     (answer,) = density.reversals(table)
-    assert answer.faster_at == (1,) and answer.reverses_at == 10 and answer.largest == 10
+    assert answer.faster_at == (1,) and answer.slower_at == (10,)
+    assert answer.reverses_at == 10 and answer.largest == 10
     assert answer.density_at == pytest.approx(10 / 384)
-    assert answer.text == "faster at 1 robots; slower from 10 robots (0.026 per free cell)"
+    assert answer.text == (
+        "faster at 1 robot; slower at 10 robots; the advantage reverses at 10 robots "
+        "(0.026 per free cell)"
+    )
 
 
 def test_no_reversal_up_to_the_largest_team():
@@ -117,7 +121,22 @@ def test_no_reversal_up_to_the_largest_team():
         density.reversal_table(episodes(s, steps), density.density_series(s))
     )
     assert answer.reverses_at is None and answer.largest == 10
-    assert answer.text == "faster at 1 robots; no reversal up to 10 robots (0.026 per free cell)"
+    assert answer.text == (
+        "faster at 1 robot; never slower; no reversal up to 10 robots (0.026 per free cell)"
+    )
+
+
+def test_slower_without_an_advantage_first_is_no_reversal():
+    s = study()
+    steps = faster_then_slower(s) | {("stigmergic", 1): lambda i: 2 * world_noise(i)}
+    (answer,) = density.reversals(
+        density.reversal_table(episodes(s, steps), density.density_series(s))
+    )
+    assert answer.faster_at == () and answer.slower_at == (1, 10)
+    assert answer.reverses_at is None
+    assert answer.text == (
+        "never faster; slower at 1 and 10 robots; no advantage to reverse up to 10 robots"
+    )
 
 
 def test_each_series_is_its_own_holm_family():
@@ -185,9 +204,8 @@ def test_the_report_section_gives_the_answer_and_its_tests():
     text = density_report.density_text(synthetic_results(s, faster_then_slower(s)))
     assert "robots per free cell" in text and "Wilcoxon signed-rank" in text
     assert (
-        "- layout=uniform: faster at 1 robots; slower from 10 robots (0.026 per free cell)." in text
+        "- layout=uniform: faster at 1 robot; slower at 10 robots; the advantage reverses" in text
     )
-    assert "| layout=uniform | 10 | 0.026 | 1.5e+03 | 1.2e+03 |" not in text  # medians as steps
     assert re.search(
         r"\| layout=uniform \| 10 \| 0\.026 \| 1\d{3}\.\d \| 1\d{3}\.\d \| 1\.5 ", text
     )
@@ -225,8 +243,6 @@ def test_a_sweep_report_has_the_density_section_and_figure(tmp_path):
     report = (results / "report.md").read_text()
     assert "## Density" in report and "![density](figures/density.png)" in report
     # Two pairs cannot reach p < 0.05: no size can be significantly slower.
-    assert (
-        "| stigmergic is |" in report
-        and ": never significantly faster; no reversal up to 2 robots" in report
-    )
+    assert "| stigmergic is |" in report
+    assert ": never faster; never slower; no advantage to reverse up to 2 robots." in report
     assert (results / "figures" / "density.png").stat().st_size > 2000
