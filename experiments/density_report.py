@@ -143,9 +143,11 @@ def density_plot(results: Results, path: Path) -> Path:
     for column, one in enumerate(series):
         for row, metric in enumerate(("steps", "efficiency")):
             ax = axes[row, column]
-            for index, (policy, labels) in enumerate(one.labels.items()):
+            drawn = [
                 _draw_policy(ax, frame, labels, metric, policy, f"C{index % 10}")
-            _axes(ax, one, metric, row == 0)
+                for index, (policy, labels) in enumerate(one.labels.items())
+            ]
+            _axes(ax, one, metric, row == 0, logarithmic=any(drawn))
             answer = answers.get(one.name)
             if answer is not None:
                 _mark_reversal(ax, answer, row == 0)
@@ -154,29 +156,35 @@ def density_plot(results: Results, path: Path) -> Path:
     return _save(figure, path)
 
 
-def _draw_policy(ax, frame, labels, metric, policy, colour) -> None:
+def _draw_policy(ax, frame, labels, metric, policy, colour) -> bool:
+    """One policy's line; whether it has a point (a median of zero, a team that delivered
+    nothing, has no place on a log axis)."""
     sizes, medians, lows, highs = [], [], [], []
     for size in sorted(labels):
         rows = frame[frame["label"] == labels[size]]
         if rows.empty or (metric == "steps" and rows["truncated"].astype(bool).any()):
             continue
         median, low, high = median_interval(rows[metric].to_numpy(dtype=float))
+        if not median > 0:
+            continue
         sizes.append(size)
         medians.append(median)
         lows.append(median - low)
         highs.append(high - median)
     ax.errorbar(sizes, medians, yerr=[lows, highs], marker="o", ms=4, capsize=3, color=colour,
                 label=policy)  # fmt: skip
+    return bool(sizes)
 
 
-def _axes(ax, one: density.Series, metric: str, top: bool) -> None:
+def _axes(ax, one: density.Series, metric: str, top: bool, logarithmic: bool) -> None:
     ax.set_xscale("log", base=2)
-    ax.set_yscale("log")
-    # Ticks at 1, 2 and 5 of each decade, as plain numbers: a span of one decade or less
-    # would otherwise show a single tick.
-    ax.get_yaxis().set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
-    ax.get_yaxis().set_major_formatter("{x:g}")
-    ax.get_yaxis().set_minor_formatter(NullFormatter())
+    if logarithmic:  # an empty panel (nothing completed, nothing delivered) stays linear
+        ax.set_yscale("log")
+        # Ticks at 1, 2 and 5 of each decade, as plain numbers: a span of one decade or
+        # less would otherwise show a single tick.
+        ax.get_yaxis().set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+        ax.get_yaxis().set_major_formatter("{x:g}")
+        ax.get_yaxis().set_minor_formatter(NullFormatter())
     ax.set_xticks(one.sizes)
     ax.get_xaxis().set_major_formatter("{x:.0f}")
     ax.grid(alpha=0.3, which="both")

@@ -225,6 +225,16 @@ def test_the_density_figure_has_a_panel_column_per_world(tmp_path):
     assert widths[1] > 1.7 * widths[0]
 
 
+def test_a_team_that_delivers_nothing_leaves_its_panels_empty(tmp_path):
+    s = study()
+    every = {(policy, size, i) for policy in ("memory_only", "stigmergic")
+             for size in SIZES for i in range(10)}  # fmt: skip
+    results = synthetic_results(s, {key: (lambda i: 400) for key in faster_then_slower(s)}, every)
+    results.episodes["efficiency"] = 0.0
+    path = density_report.density_plot(results, tmp_path / "density.png")
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
 def test_a_sweep_report_has_the_density_section_and_figure(tmp_path):
     from experiments.cli import main
 
