@@ -2,9 +2,9 @@
 successor, baselines, and the interface for your own."""
 
 from agents.base import Policy, PrivilegedPolicy
-from agents.registry import BUILTINS, CONTROLS, make, make_team, register, resolve
+from agents.registry import BUILTINS, CONTROLS, VARIANTS, make, make_team, register, resolve
 
 __all__ = [
-    "BUILTINS", "CONTROLS", "Policy", "PrivilegedPolicy",
+    "BUILTINS", "CONTROLS", "VARIANTS", "Policy", "PrivilegedPolicy",
     "make", "make_team", "register", "resolve",
 ]  # fmt: skip

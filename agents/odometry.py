@@ -95,6 +95,29 @@ class Navigator:
         return best
 
 
+def diagonal_direction(row: int, col: int, target_row: int, target_col: int) -> tuple[int, int]:
+    """The paper's move_to_goal on 8 headings: the step that brings the robot one cell
+    closer "horizontally and vertically, if possible".
+
+    Returns:
+        ``(wanted_heading, distance)``: the heading of ``(sign d_row, sign d_col)`` and the
+        cells along it before one offset is used up; distance 0 means arrived (the
+        heading is then 0).
+    """
+    d_row, d_col = target_row - row, target_col - col
+    sign_row = (d_row > 0) - (d_row < 0)
+    sign_col = (d_col > 0) - (d_col < 0)
+    if not (sign_row or sign_col):
+        return 0, 0
+    wanted = _HEADING_OF_SIGNS[(sign_row, sign_col)]
+    if sign_row and sign_col:
+        return wanted, min(abs(d_row), abs(d_col))
+    return wanted, abs(d_row) + abs(d_col)
+
+
+_HEADING_OF_SIGNS = {step: heading for heading, step in enumerate(STEP)}
+
+
 def action_table(n_levels: int) -> list[list[int]]:
     """``actions[motion][level]`` — the Discrete action id of each motion and deposit
     level, as plain ints (``act`` looks its answer up instead of encoding it)."""

@@ -29,6 +29,10 @@ blocked, turn 90° left, repeat until the colour sensors see goal A; the cell wh
 that happens is the goal's (0, 0).
 
 ## Choices where the paper is silent or ambiguous
+Each departure from the paper is listed, with the passage it reads, in docs/fidelity.md;
+four of them have a switch back to the paper's reading (``diagonal``, ``lap``,
+``approach_origin``, ``hot_cell_target``; all four together are the registry's
+``paper_faithful`` variant). The defaults are the project's robot:
 * **A lap of the walls.** After finding the goal the robot keeps following the
   walls until it is back at (0, 0). The lap teaches it the arena's extent (the
   bounding box of the cells visited) and the whole goal, which the sweep's
@@ -92,6 +96,7 @@ from agents.odometry import (
     TYPE_B,
     Navigator,
     action_table,
+    diagonal_direction,
     surface,
     turn_towards,
 )
@@ -104,6 +109,14 @@ _GOAL_SURFACE = (FLOOR, GOAL_A, GOAL_B)  # by carried type
 _MOVING = (FORWARD, TURN_LEFT, TURN_RIGHT)
 
 FIND_GOAL, LAP, FORAGE = "find goal", "follow walls", "forage"
+CORNER = "locate corner"
+
+
+def _ahead_distance_diagonal(heading: int, d_row: int, d_col: int) -> int:
+    """Cells still to go along ``heading`` (any of the 8) toward an offset while it is the
+    paper's "closer horizontally and vertically, if possible" step; 0 when it is not."""
+    wanted, distance = diagonal_direction(0, 0, d_row, d_col)
+    return distance if wanted == heading else 0
 
 
 def _ahead_distance(heading: int, d_row: int, d_col: int) -> int:
@@ -164,6 +177,20 @@ class ReactivePolicy(Policy):
             (the paper); False resumes the interrupted sweep where it was left, a
             memory the paper's robot did not have (an ablation for the
             stigmergic comparison).
+        diagonal: Let the robot face and move along the 8 headings, as the paper's
+            robot did (its turns are 45° units, §6): heat is read on diagonal headings
+            too (the thermal window is then the world's diamond), the column rule turns
+            45° (90° for a sharp turn), and move_to_goal steps diagonally while both
+            offsets remain. False keeps the robot on cardinal headings.
+        lap: After finding the goal, follow the walls back to it to learn the arena
+            (the project's choice); False is the paper's order: the robot goes on
+            along the goal's wall to the corner ahead, and the arena's size, which it
+            knows a priori, gives it the rest of the arena from that corner.
+        approach_origin: Carrying, head for the goal's (0, 0), the cell where the goal
+            was found (the paper); False heads for the nearest known goal cell.
+        hot_cell_target: Take a thermal cell reading at least ``resource_heat`` for a
+            resource and make it a target (the project's choice); False leaves all the
+            steering to the paper's column rule.
     """
 
     name = "reactive"
@@ -181,6 +208,10 @@ class ReactivePolicy(Policy):
         heat_patience: int = 12,
         wall_wait: int = 1,
         restart_sweep: bool = True,
+        diagonal: bool = False,
+        lap: bool = True,
+        approach_origin: bool = False,
+        hot_cell_target: bool = True,
     ) -> None:
         super().__init__()
         self.use_watchdog = check_bool("watchdog", watchdog)
@@ -193,6 +224,12 @@ class ReactivePolicy(Policy):
         self.min_heat = check_float("min_heat", min_heat, 0.0)
         self.heat_patience = check_int("heat_patience", heat_patience, 0)
         self.wall_wait = check_int("wall_wait", wall_wait, 0)
+        self.diagonal = check_bool("diagonal", diagonal)
+        self.lap = check_bool("lap", lap)
+        self.approach_origin = check_bool("approach_origin", approach_origin)
+        self.hot_cell_target = check_bool("hot_cell_target", hot_cell_target)
+        # 45° actions of the column rule's ordinary turn: 90° on cardinal headings.
+        self._heat_turn = 1 if diagonal else 2
 
     # -- episode start -----------------------------------------------------------------
 
@@ -225,6 +262,7 @@ class ReactivePolicy(Policy):
         self.spacing = self.lane_spacing or 2 * heat_radius + 1
         self.collect_type_b = knowledge.collect_type_b
         self.laser_range = knowledge.laser_range
+        self.arena_size = (knowledge.arena_height, knowledge.arena_width)  # (rows, cols)
 
     def _reset_odometry(self) -> None:
         """Dead reckoning, from the start cell."""
@@ -244,6 +282,10 @@ class ReactivePolicy(Policy):
         self.known_solid: set[tuple[int, int]] = set()
         self.ignored: dict[tuple[int, int], int] = {}
         self.bounds: Bounds | None = None
+        # Walls met while locating a corner without the lap: cardinal heading → the
+        # row or column of the arena's last cells that way.
+        self.walls: dict[int, int] = {}
+        self._side_check: int | None = None
 
     def _reset_behaviours(self) -> None:
         """The behaviours' own state: no manoeuvre, target, sweep or loop yet."""
@@ -320,7 +362,7 @@ class ReactivePolicy(Policy):
                 self.known_b.add(here)
         elif self.known_b and (self.row, self.col) in self.known_b:
             self.known_b.discard((self.row, self.col))  # taken away by someone
-        if laser <= 2 and not heading & 1:
+        if laser <= 2 and (not heading & 1 or self.diagonal):
             d_row, d_col = STEP[heading]
             reach = laser + 1
             self.known_solid.add((self.row + reach * d_row, self.col + reach * d_col))
@@ -344,7 +386,7 @@ class ReactivePolicy(Policy):
             box[3], grew = self.col, True
         if grew:
             self._bbox_grew = self.steps
-            if self.bounds is not None:
+            if self.bounds is not None and self.lap:
                 self.bounds = Bounds(*box)
 
     def deposit_level(self, motion: int) -> int:
@@ -448,6 +490,8 @@ class ReactivePolicy(Policy):
             self.goal_origin = here
             self.phase = LAP
             self._lap_start = self.steps
+            if not self.lap:
+                self._start_corner_search()
         if self.carrying == 1 and self.surface == GOAL_A:
             self.watchdog.progress()
             return DROP, "detect goal: drop"
@@ -455,6 +499,9 @@ class ReactivePolicy(Policy):
             self.watchdog.progress()
             return GRAB, "detect reward: grab"
         if self.phase == LAP and self._lap_complete(here):
+            self._start_foraging()
+            return self.decide()
+        if self.phase == CORNER and self._corner_located():
             self._start_foraging()
             return self.decide()
         queued = self._queued()
@@ -467,6 +514,8 @@ class ReactivePolicy(Policy):
                 self._waited += 1
                 return STAY, self.phase
             self._waited = 0
+            if self.phase == CORNER:
+                self._wall_ahead()
             self._queue, self._queue_label = [TURN_LEFT], self.phase
             return TURN_LEFT, self.phase
         self._waited = 0
@@ -481,10 +530,65 @@ class ReactivePolicy(Policy):
         perimeter = 2 * (box[1] - box[0] + box[3] - box[2]) + 40
         return self.steps - max(self._bbox_grew, self._lap_start) > perimeter
 
+    # -- without the lap: the corner ahead and the arena's size ---------------------------
+
+    def _start_corner_search(self) -> None:
+        """On the goal, without the lap: go on along the goal's wall to the corner ahead.
+
+        Goal cells lie on the arena's border row and obstacles keep a free cell to the
+        walls, so a laser reading of 0 along that row can only be the corner's wall. A
+        robot that finds the goal facing a wall knows the goal's wall already.
+        """
+        self.phase = CORNER
+        self.walls = {}
+        self._side_check = None
+        if self.laser == 0 and not self.heading & 1:
+            self._record_wall(self.heading)
+
+    def _wall_ahead(self) -> None:
+        """A wall ahead while locating the corner: the first one seen from along the
+        goal's wall leaves the goal's side open, which the left turn then shows."""
+        if self.heading & 1:
+            return
+        if not self.walls:
+            self._side_check = self.heading
+        self._record_wall(self.heading)
+
+    def _record_wall(self, heading: int) -> None:
+        self.walls[heading] = self.row if heading in (0, 4) else self.col
+
+    def _corner_located(self) -> bool:
+        """Whether two perpendicular walls are known (or the search has run too long)."""
+        check = self._side_check
+        if check is not None and not self._queue and self.heading == (check - 2) % 8:
+            # After the left turn at the corner: a wall straight ahead now was on the
+            # left; an open view means the goal's wall was on the right.
+            self._record_wall((check - 2) % 8 if self.laser == 0 else (check + 2) % 8)
+            self._side_check = None
+        if len({heading % 4 for heading in self.walls}) == 2:
+            return True
+        return self.steps - self._lap_start > 2 * sum(self.arena_size) + 40
+
+    def _arena_bounds(self) -> Bounds:
+        """The arena in the odometry frame from the walls met and its a-priori size; the
+        visited cells' bounding box along an axis no wall has fixed."""
+        row_min, row_max, col_min, col_max = self._bbox
+        rows, cols = self.arena_size
+        walls = self.walls
+        if 0 in walls:
+            row_min, row_max = walls[0], walls[0] + rows - 1
+        elif 4 in walls:
+            row_min, row_max = walls[4] - rows + 1, walls[4]
+        if 6 in walls:
+            col_min, col_max = walls[6], walls[6] + cols - 1
+        elif 2 in walls:
+            col_min, col_max = walls[2] - cols + 1, walls[2]
+        return Bounds(row_min, row_max, col_min, col_max)
+
     def _start_foraging(self) -> None:
         self.phase = FORAGE
         self._queue.clear()
-        self.bounds = Bounds(*self._bbox)
+        self.bounds = Bounds(*self._bbox) if self.lap else self._arena_bounds()
         origin = self.goal_origin or (self.row, self.col)
         # The first sweep runs parallel to the goal's wall.
         self._sweep_rows = origin[0] in (self.bounds.row_min, self.bounds.row_max)
@@ -494,12 +598,28 @@ class ReactivePolicy(Policy):
 
     def _go_to(self, target: tuple[int, int], label: str) -> tuple[int, str] | None:
         """One step toward ``target`` with obstacle avoidance; None once there."""
+        if self.diagonal:
+            return self._go_to_diagonal(target, label)
         heading = self.heading
         distance = _ahead_distance(heading, target[0] - self.row, target[1] - self.col)
         if not distance:
             wanted, distance = Navigator.direction(
                 self.row, self.col, heading, target[0], target[1]
             )
+            if distance == 0:
+                return None
+            return turn_towards(heading, wanted), label
+        if self.laser < distance and self.laser <= 2:
+            return self._avoid(target)
+        return FORWARD, label
+
+    def _go_to_diagonal(self, target: tuple[int, int], label: str) -> tuple[int, str] | None:
+        """:meth:`_go_to` on 8 headings: the paper's step closer "horizontally and
+        vertically, if possible"."""
+        heading = self.heading
+        distance = _ahead_distance_diagonal(heading, target[0] - self.row, target[1] - self.col)
+        if not distance:
+            wanted, distance = diagonal_direction(self.row, self.col, target[0], target[1])
             if distance == 0:
                 return None
             return turn_towards(heading, wanted), label
@@ -532,7 +652,7 @@ class ReactivePolicy(Policy):
     def _return_to_goal(self) -> tuple[int, str]:
         target = self._goal_target
         if target is None or self.ignored.get(target, -1) > self.steps:
-            target = self._goal_target = self._nearest(self.goal_cells[self.carrying])
+            target = self._goal_target = self._goal_cell()
         if target is None:
             return self._wall_follow("find goal")
         step = self._go_to(target, "move to goal")
@@ -540,6 +660,19 @@ class ReactivePolicy(Policy):
             self.ignored[target] = self.steps + 500
             return STAY, "move to goal"
         return step
+
+    def _goal_cell(self) -> tuple[int, int] | None:
+        """The goal cell to head for: the goal's (0, 0) with ``approach_origin`` (while it
+        is not ignored), otherwise the nearest known cell of the load's goal."""
+        origin = self.goal_origin
+        if (
+            self.approach_origin
+            and self.carrying == 1
+            and origin is not None
+            and self.ignored.get(origin, -1) <= self.steps
+        ):
+            return origin
+        return self._nearest(self.goal_cells[self.carrying])
 
     def _nearest(self, cells: set[tuple[int, int]]) -> tuple[int, int] | None:
         best, best_distance = None, 1 << 30
@@ -571,7 +704,7 @@ class ReactivePolicy(Policy):
             remembered = self._nearest(self.known_b)
             if remembered is not None:
                 return self._set_heat_target(remembered, "collect type B")
-        if self.steps < self._heat_ignore_until or self.heading & 1:
+        if self.steps < self._heat_ignore_until or (self.heading & 1 and not self.diagonal):
             return None
         heat = self._sensed_heat(b_target)
         if heat is None:
@@ -579,7 +712,7 @@ class ReactivePolicy(Policy):
             return None
         # A cell hot enough to hold a resource: go there.
         flat = heat[0] + heat[1] + heat[2]
-        if max(flat) >= self.resource_heat:
+        if self.hot_cell_target and max(flat) >= self.resource_heat:
             best = self._hottest_new_cell(flat)
             if best is not None:
                 return self._set_heat_target(best, label)
@@ -643,9 +776,9 @@ class ReactivePolicy(Policy):
             self.queue_motions([side], "detect object: sharp turn")
             return side, self._queue_label
         if self.laser == 0:
-            self.queue_motions([side], "detect object: turn")
+            self.queue_motions([side] * (self._heat_turn - 1), "detect object: turn")
             return side, self._queue_label
-        self.queue_motions([side, side], "detect object: forward, then turn")
+        self.queue_motions([side] * self._heat_turn, "detect object: forward, then turn")
         return FORWARD, self._queue_label
 
     def _set_heat_target(self, cell: tuple[int, int], label: str) -> tuple[int, str] | None:

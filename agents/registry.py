@@ -4,7 +4,7 @@ A spec is one of:
 
 * a built-in name: ``"random"``, ``"reactive"``, ``"stigmergic"``,
   ``"privileged_planner"``, ``"learned"`` (a trained model, :mod:`agents.learned`),
-  or one of the :data:`CONTROLS`;
+  or one of the :data:`CONTROLS` or :data:`VARIANTS`;
 * an import spec ``"package.module:ClassName"`` naming a :class:`~agents.base.Policy`
   subclass (or any class with ``reset`` and ``act``);
 * a mapping ``{"policy": <name or import spec>, **params}`` (a TOML table);
@@ -58,6 +58,25 @@ CONTROLS: dict[str, tuple[str, dict[str, Any], str]] = {
 }  # fmt: skip
 
 
+#: Variants: built-in names for a policy with the parameters of a named reading of it.
+#: name → (policy, parameters, what it is). See docs/fidelity.md for the paper's robot.
+VARIANTS: dict[str, tuple[str, dict[str, Any], str]] = {
+    "paper_faithful": (
+        "reactive",
+        {"diagonal": True, "lap": False, "approach_origin": True, "hot_cell_target": False},
+        "reactive as the paper describes it: 45° headings, no lap of the walls, the goal's "
+        "(0, 0) approached, the column rule alone steering toward heat",
+    ),
+}
+
+
+def _preset(spec: Any) -> tuple[str, dict[str, Any], str] | None:
+    """The (policy, parameters, description) a control or variant name stands for."""
+    if not isinstance(spec, str):
+        return None
+    return CONTROLS.get(spec) or VARIANTS.get(spec)
+
+
 def register(name: str, target: str) -> None:
     """Make ``name`` a built-in spec for the class at import path ``target``."""
     BUILTINS[name] = target
@@ -71,13 +90,14 @@ def resolve(spec: str | type) -> type:
     """
     if isinstance(spec, type):
         return spec
-    if spec in CONTROLS:
-        return resolve(CONTROLS[spec][0])
+    preset = _preset(spec)
+    if preset is not None:
+        return resolve(preset[0])
     target = BUILTINS.get(spec, spec)
     if ":" not in target:
         raise ValueError(
             f"unknown policy {spec!r}: use a built-in name "
-            f"({', '.join(sorted((*BUILTINS, *CONTROLS)))}) "
+            f"({', '.join(sorted((*BUILTINS, *CONTROLS, *VARIANTS)))}) "
             f"or an import spec 'package.module:ClassName'"
         )
     module_name, _, attribute = target.partition(":")
@@ -108,8 +128,9 @@ def make(spec: Any, **params: Any) -> Policy:
         if params:
             raise ValueError("parameters cannot be given with a policy instance")
         return spec  # an instance already
-    if isinstance(spec, str) and spec in CONTROLS:
-        base, preset, _ = CONTROLS[spec]
+    named = _preset(spec)
+    if named is not None:
+        base, preset, _ = named
         return make(base, **{**preset, **params})
     cls = resolve(spec)
     try:

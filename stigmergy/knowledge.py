@@ -2,9 +2,10 @@
 
 The paper's robot knows that the goal lies along a wall and how many resources it
 must collect; a policy also knows the ranges of its own sensors and how many
-deposit levels its actuator has. The environment hands this out at ``reset``: as a
-:class:`Knowledge` to policies, and as plain keys of the reset ``infos``, which
-:meth:`Knowledge.from_mapping` reads back.
+deposit levels its actuator has, and the arena's size, a constant of the paper's
+simulation (§2) that a robot may use or learn for itself. The environment hands
+this out at ``reset``: as a :class:`Knowledge` to policies, and as plain keys of the
+reset ``infos``, which :meth:`Knowledge.from_mapping` reads back.
 """
 
 from __future__ import annotations
@@ -28,6 +29,8 @@ class Knowledge:
         heat_radius: Cells over which a resource's heat falls to zero.
         n_deposit_levels: Deposit levels of the action, 0 … n − 1.
         pheromone_radius: Radius of the pheromone window, in cells.
+        arena_width: Arena width in cells, walls excluded (columns).
+        arena_height: Arena height in cells, walls excluded (rows).
     """
 
     n_targets: int
@@ -37,6 +40,8 @@ class Knowledge:
     heat_radius: int
     n_deposit_levels: int
     pheromone_radius: int
+    arena_width: int
+    arena_height: int
 
     @classmethod
     def from_config(cls, config: ForagingConfig) -> Knowledge:
@@ -49,6 +54,8 @@ class Knowledge:
             heat_radius=config.heat_radius,
             n_deposit_levels=config.n_deposit_levels,
             pheromone_radius=config.pheromone_radius,
+            arena_width=config.width,
+            arena_height=config.height,
         )
 
     @classmethod
