@@ -533,21 +533,37 @@ def _code_text(results: Results) -> str:
 
 
 def _reference_text(results: Results) -> str:
+    """Each configuration's mean of every published figure, with its bootstrap 95 % CI and
+    the relative difference from the published value."""
     frame = results.episodes
     rows = []
     for point in results.study.points:
         episodes = frame[frame["label"] == point.label] if not frame.empty else frame
         for metric, value in results.study.reference.items():
-            ours = (
-                float(episodes[metric].mean()) if len(episodes) and metric in episodes else math.nan
+            values = episodes[metric] if len(episodes) and metric in episodes else []
+            summary = stats.summarise(values)
+            rows.append(
+                {
+                    "label": point.label,
+                    "metric": metric,
+                    "n": summary.n,
+                    "ours": summary.mean,
+                    "ci": f"{_cell(summary.ci_low)}–{_cell(summary.ci_high)}" if summary.n else "–",
+                    "published": value,
+                    "difference": (
+                        f"{summary.mean / value - 1:+.1%}" if summary.n and value else "–"
+                    ),
+                }
             )
-            rows.append({"label": point.label, "metric": metric, "ours": ours, "published": value})
     return markdown_table(
         pd.DataFrame(rows),
         (
             ("label", "configuration"),
             ("metric", "figure"),
+            ("n", "episodes"),
             ("ours", "mean here"),
+            ("ci", "95 % CI of the mean"),
             ("published", "published"),
+            ("difference", "difference"),
         ),  # fmt: skip
     )
