@@ -597,29 +597,21 @@ class ReactivePolicy(Policy):
     # -- movement ---------------------------------------------------------------------
 
     def _go_to(self, target: tuple[int, int], label: str) -> tuple[int, str] | None:
-        """One step toward ``target`` with obstacle avoidance; None once there."""
+        """One step toward ``target`` with obstacle avoidance; None once there. With
+        ``diagonal``, the paper's step closer "horizontally and vertically, if possible"."""
+        heading = self.heading
+        d_row, d_col = target[0] - self.row, target[1] - self.col
         if self.diagonal:
-            return self._go_to_diagonal(target, label)
-        heading = self.heading
-        distance = _ahead_distance(heading, target[0] - self.row, target[1] - self.col)
+            distance = _ahead_distance_diagonal(heading, d_row, d_col)
+        else:
+            distance = _ahead_distance(heading, d_row, d_col)
         if not distance:
-            wanted, distance = Navigator.direction(
-                self.row, self.col, heading, target[0], target[1]
-            )
-            if distance == 0:
-                return None
-            return turn_towards(heading, wanted), label
-        if self.laser < distance and self.laser <= 2:
-            return self._avoid(target)
-        return FORWARD, label
-
-    def _go_to_diagonal(self, target: tuple[int, int], label: str) -> tuple[int, str] | None:
-        """:meth:`_go_to` on 8 headings: the paper's step closer "horizontally and
-        vertically, if possible"."""
-        heading = self.heading
-        distance = _ahead_distance_diagonal(heading, target[0] - self.row, target[1] - self.col)
-        if not distance:
-            wanted, distance = diagonal_direction(self.row, self.col, target[0], target[1])
+            if self.diagonal:
+                wanted, distance = diagonal_direction(self.row, self.col, target[0], target[1])
+            else:
+                wanted, distance = Navigator.direction(
+                    self.row, self.col, heading, target[0], target[1]
+                )
             if distance == 0:
                 return None
             return turn_towards(heading, wanted), label

@@ -1,12 +1,14 @@
 """Fit the settings the paper leaves unstated, for the reproduction of its robot.
 
-    python benchmarks/fit_reproduction.py [--seeds 8] [--workers 2] [--results DIR]
+    python benchmarks/fit_reproduction.py [--seeds 8] [--fine-seeds 20] [--workers 2]
+                                          [--results DIR]
 
 A small grid search over what the paper does not say — the heat radius, whether its 50×50
 includes the walls (a 48×48 arena inside them), the lane spacing of the sweep — for the
 paper-faithful robot (``paper_faithful``, docs/fidelity.md), one robot on the paper's
-world: a coarse grid, then a finer one around its best point. Each point runs
-``--seeds`` episodes on seeds of their own (root seed
+world: a coarse grid (``--seeds`` episodes a point), then a finer one around its best
+point (``--fine-seeds`` episodes a point, whose figures replace the coarse ones), on seeds
+of their own (root seed
 :data:`FIT_ROOT_SEED`), disjoint from the seeds the reproduction reports
 (experiments/specs/reproduction.toml; checked here). A point's score is its worse
 relative miss of the paper's two means, ``max(|moves / 3041 − 1|, |turns / 1232 − 1|)``;
@@ -76,7 +78,8 @@ def run_grid(table: dict, results: str, workers: int) -> list[tuple]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=8, help="episodes per point")
+    parser.add_argument("--seeds", type=int, default=8, help="episodes per coarse point")
+    parser.add_argument("--fine-seeds", type=int, default=20, help="episodes per fine point")
     parser.add_argument("--workers", type=int, default=2, help="local worker processes")
     parser.add_argument("--results", default="results/fit-reproduction", help="results folder")
     args = parser.parse_args(argv)
@@ -93,24 +96,26 @@ def main(argv: list[str] | None = None) -> int:
     spacing = min(rows, key=lambda row: row[0])[1]["team.lane_spacing"]
     fine = fit_table(
         "fit-fine",
-        args.seeds,
+        args.fine_seeds,
         tuple(r for r in (radius - 1, radius, radius + 1) if r >= 1),
         tuple(s for s in (spacing - 2, spacing, spacing + 2) if s >= 1),
     )
-    seen = {json.dumps(row[1], sort_keys=True) for row in rows}
-    rows += [
-        row
-        for row in run_grid(fine, args.results, args.workers)
-        if json.dumps(row[1], sort_keys=True) not in seen
-    ]
+    fine_rows = run_grid(fine, args.results, args.workers)
+    refined = {json.dumps(row[1], sort_keys=True) for row in fine_rows}
+    rows = fine_rows + [row for row in rows if json.dumps(row[1], sort_keys=True) not in refined]
     rows.sort(key=lambda row: row[0])
-    print(f"{len(rows)} points × {args.seeds} seeds (root seed {FIT_ROOT_SEED})")
-    print(f"{'arena':>6} {'heat_r':>6} {'lanes':>5} {'moves':>7} {'turns':>7} "
+    print(
+        f"{len(rows)} points, {len(fine_rows)} of them on {args.fine_seeds} seeds and the rest "
+        f"on {args.seeds} (root seed {FIT_ROOT_SEED})"
+    )
+    print(f"{'arena':>6} {'heat_r':>6} {'lanes':>5} {'seeds':>5} {'moves':>7} {'turns':>7} "
           f"{'d_moves':>8} {'d_turns':>8} {'done':>5}")  # fmt: skip
-    for _, coords, moves, turns, done in rows:
+    for row in rows:
+        _, coords, moves, turns, done = row
+        seeds = args.fine_seeds if row in fine_rows else args.seeds
         print(
             f"{coords['variant']:>6} {coords['heat_radius']:>6} "
-            f"{coords['team.lane_spacing']:>5} {moves:7.0f} {turns:7.0f} "
+            f"{coords['team.lane_spacing']:>5} {seeds:>5} {moves:7.0f} {turns:7.0f} "
             f"{moves / PAPER['moves'] - 1:+8.1%} {turns / PAPER['turns'] - 1:+8.1%} "
             f"{done:5.0%}"
         )
