@@ -2,47 +2,58 @@
 
 The robot has the internal memory of :class:`~agents.reactive.ReactivePolicy` and no
 more: after every delivery it restarts its sweep from the nearest corner, keeps no map
-of what it covered and does not resume an interrupted sweep. Whatever it gains over the
-reactive robot it gains by reading the pheromone that it and the others lay:
+of what it covered and does not resume an interrupted sweep. What it gains over the
+reactive robot it gains by reading the pheromone that it and the others lay, the
+paper's plan: coverage marks against redundant sweeping (§6) and a strong trail that
+leads back to a cluster (§3). Each component is a switch:
 
 * **Coverage marks** (``avoid_own``, ``avoid_others``). While it searches (after its
-  lap of the walls), the robot lays its own pheromone at ``travel_level`` on every
-  cell it enters. Sweeping along a
-  lane, it counts the cells ahead that carry at least ``avoid_threshold`` of its own
-  marks (``avoid_own``) or of the others' (``avoid_others``); after ``covered_run`` such
-  cells in a row the lane is finished there, as if a wall stood in the way: the ground
-  ahead was swept already, by itself before its last delivery or by another robot. A
-  run of marked cells, not one, because a path that crossed the lane marks one cell
-  of it and says nothing of the rest.
+  lap of the walls, whose marks would say nothing of the lanes), the robot lays its
+  own pheromone at ``travel_level`` on every cell it enters. Sweeping along a lane, it
+  counts the cells ahead that carry at least ``avoid_threshold`` of its own marks
+  (``avoid_own``) or of the others' (``avoid_others``); after ``covered_run`` such cells
+  in a row the lane is finished there, as if a wall stood in the way: the ground ahead
+  was swept already, by itself before its last delivery or by another robot. A run of
+  marked cells, not one, because a path that crossed the lane marks one cell of it and
+  says nothing of the rest. The memory lasts as long as the marks: with evaporation
+  ``e`` per step a mark of one unit reads below ``avoid_threshold`` after
+  ``ln(1 / avoid_threshold) / e`` steps (230 for the defaults), sooner where marks
+  diffuse.
 * **Shared lanes** (``shared_lanes``). Its sweeps lay their lanes from the north or
   west wall whichever corner they start from, so that a lane swept from one end is
   the same lane as one swept from the other, and its marks lie along it.
 * **Return trail** (``follow_trail``). From a grab to the delivery it lays
   ``trail_level`` instead, stronger than any travel mark laid as recently. After the
-  delivery it follows that trail outward, cell by cell, to where it grabbed, which is
-  in the cluster; there it looks round (three quarter turns, the thermal rule
-  watching) before it wanders again.
-* **Recruitment** (``recruit``). Searching, a robot that senses at least
-  ``recruit_threshold`` of the others' pheromone next to it has met another robot's
-  return trail (travel marks are weaker) and follows it outward, away from the goal, to
-  the cluster it leads from. After a recruitment it is not recruited again for
-  ``recruit_cooldown`` steps, so that a trail to an emptied cluster is not followed
-  twice in a row.
+  delivery it follows that trail outward, cell by cell, to where it grabbed, which on
+  a clustered layout is a cluster with more resources: repeated grabs from one cluster
+  without a sweep between them. At the trail's end it looks round (three quarter
+  turns, the thermal rule watching) before it wanders again.
+* **Recruitment** (``recruit``). Searching at least ``recruit_distance`` cells from
+  the goal, a robot that senses at least ``recruit_threshold`` of the others'
+  pheromone next to it has met another robot's return trail (travel marks are
+  weaker) and follows it outward, away from the goal, to the cluster it leads from.
+  It is not recruited again for ``recruit_cooldown`` steps, so that a trail to an
+  emptied cluster is not followed twice in a row.
 * **Reading nothing** (``sense_pheromone``). False reads every pheromone window as
-  empty; the robot still lays its marks, so the others' view of it is unchanged.
+  empty: the same rules, no pheromone. The robot still lays its marks, so the others'
+  view of it is unchanged.
 
 Following a trail, of the cells ahead, left, right and behind the robot takes the one
 with the most of the trail's pheromone, provided it holds at least ``follow_threshold``
 and ``follow_ratio`` times the pheromone of the current cell, does not lead back in
 (the trail was laid toward the goal, so outward it leads away: for its own trail, no
 nearer the cell of the delivery; for another's, no nearer the goal's wall) and was not
-passed on this run. It lays nothing while it follows, so that following a trail
-does not strengthen it. A cell hot enough to hold a resource still takes priority over
-the trail; faint heat does not (the column rule would pull the robot off a trail that
-leads to surer heat).
+passed on this run (the only state a run keeps, forgotten at its end). It lays nothing
+while it follows, so that following a trail does not strengthen it. A cell hot enough
+to hold a resource still takes priority over the trail; faint heat does not (the
+column rule would pull the robot off a trail that leads to surer heat).
 
 World pheromone physics (evaporation, diffusion, deposit unit) belong to the
-environment; the levels and thresholds here are in deposit units as sensed.
+environment; the levels and thresholds here are in deposit units as sensed. Diffusion
+blurs the line of marks that a swept lane leaves into a band, and evaporation limits
+how long a lane reads as swept, so the ablation study
+(``experiments/specs/ablation.toml``) runs without diffusion and with half the paper's
+evaporation.
 """
 
 from __future__ import annotations

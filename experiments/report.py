@@ -260,6 +260,13 @@ def results_text(results: Results) -> str:
     pairwise = tables.pairwise_table(results, "policy")
     if not pairwise.empty:
         parts.append(policies_text(results, pairwise))
+    controls = tables.control_table(results)
+    if not controls.empty:
+        parts.append(
+            comparison_text(
+                controls, results.study.metric, "Each control against the policy it ablates"
+            )
+        )
     sizes = team_size_analyses(results)
     if sizes:
         parts.append(team_size_text(sizes))

@@ -164,6 +164,31 @@ def pairwise_table(results: Results, dim: str) -> pd.DataFrame:
     return _comparisons(frame, pairs, study.metric)
 
 
+def control_table(results: Results) -> pd.DataFrame:
+    """Each control of :data:`agents.CONTROLS` against the policy it removes one mechanism
+    from, every other coordinate equal (one Holm family): an ablation study's answer to
+    "what does each component add". For ``no_recruitment`` and ``stigmergic`` at the same
+    team size and layout, ``no_recruitment`` against ``stigmergic``."""
+    import agents
+
+    study, frame = results.study, results.episodes
+    if frame.empty or "policy" not in study.dims:
+        return pd.DataFrame()
+
+    def where(coords: dict[str, Any]) -> str:
+        return repr(sorted(coords.items()))
+
+    labels = {where(point.coords): point.label for point in study.points}
+    pairs = []
+    for point in study.points:
+        policy = point.coords["policy"]
+        if isinstance(policy, str) and policy in agents.CONTROLS:
+            base = labels.get(where({**point.coords, "policy": agents.CONTROLS[policy][0]}))
+            if base is not None:
+                pairs.append((point.label, base))
+    return _comparisons(frame, pairs, study.metric)
+
+
 def _comparisons(frame: pd.DataFrame, pairs: list[tuple[str, str]], metric: str) -> pd.DataFrame:
     rows = []
     for label, baseline in pairs:
@@ -265,6 +290,7 @@ def export(results: Results, folder: str | Path) -> list[Path]:
         "summary": summary_table(results),
         "comparison": comparison_table(results),
         "pairwise_policies": pairwise_table(results, "policy"),
+        "controls": control_table(results),
         "interference": interference_table(results),
     }
     written = []

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from experiment_helpers import TINY_WORLD, tiny_study_table
+from experiment_helpers import TINY_WORLD, WANDER, tiny_study_table
 
 from experiments import stats
 from experiments.execute import run_study
@@ -87,3 +87,29 @@ def test_deliveries_and_exports(results, tmp_path):
     written = {path.name for path in export(results, tmp_path)}
     assert {"episodes.csv", "records_long.csv", "summary.csv", "comparison.csv"} <= written
     assert "episodes.parquet" in written  # pyarrow is a test dependency
+
+
+def test_each_control_is_compared_with_the_policy_it_ablates(tmp_path):
+    from experiments.tables import control_table
+
+    table = tiny_study_table(
+        world=TINY_WORLD | {"width": 8, "height": 8, "max_cycles": 600},
+        baseline={"policy": "memory_only"},
+        grid={
+            "policy": ["memory_only", "reactive", "stigmergic", "no_recruitment", WANDER],
+            "n_robots": [2],
+        },
+    )
+    with ResultStore(tmp_path) as store:
+        run_study(build_study(table), store, workers=1, progress=False)
+    results = load(tmp_path)
+    controls = control_table(results)
+    pairs = list(zip(controls["label"], controls["baseline"], strict=True))
+    # A policy that is no control (the wanderer) and the policies ablated are left out.
+    assert pairs == [
+        ("policy=memory_only, n_robots=2", "policy=reactive, n_robots=2"),
+        ("policy=no_recruitment, n_robots=2", "policy=stigmergic, n_robots=2"),
+    ]
+    assert set(controls["test"]) == {stats.PAIRED_TEST}
+    assert list(controls["p_holm"]) == stats.holm(list(controls["p"]))
+    assert "controls.csv" in {p.name for p in export(results, tmp_path / "tables")}
