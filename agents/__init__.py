@@ -2,9 +2,10 @@
 successor, baselines, and the interface for your own."""
 
 from agents.base import Policy, PrivilegedPolicy
-from agents.registry import BUILTINS, CONTROLS, make, make_team, register, resolve
+from agents.batch import BatchPolicy, OneRobot, PerRobot, as_batch
+from agents.registry import BUILTINS, CONTROLS, batched, make, make_team, register, resolve
 
 __all__ = [
-    "BUILTINS", "CONTROLS", "Policy", "PrivilegedPolicy",
-    "make", "make_team", "register", "resolve",
+    "BUILTINS", "CONTROLS", "BatchPolicy", "OneRobot", "PerRobot", "Policy", "PrivilegedPolicy",
+    "as_batch", "batched", "make", "make_team", "register", "resolve",
 ]  # fmt: skip

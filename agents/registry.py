@@ -6,7 +6,8 @@ A spec is one of:
   ``"privileged_planner"``, ``"learned"`` (a trained model, :mod:`agents.learned`),
   or one of the :data:`CONTROLS`;
 * an import spec ``"package.module:ClassName"`` naming a :class:`~agents.base.Policy`
-  subclass (or any class with ``reset`` and ``act``);
+  subclass (or any class with ``reset`` and ``act``) or a
+  :class:`~agents.batch.BatchPolicy` subclass;
 * a mapping ``{"policy": <name or import spec>, **params}`` (a TOML table);
 * a Policy class or instance.
 
@@ -20,6 +21,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from agents.base import Policy
+from agents.batch import BatchPolicy, OneRobot
 
 #: Built-in policies: name → "module:Class", imported on first use.
 BUILTINS: dict[str, str] = {
@@ -91,13 +93,18 @@ def resolve(spec: str | type) -> type:
         cls = getattr(module, attribute)
     except AttributeError:
         raise ValueError(f"policy {spec!r}: module {module_name!r} has no {attribute!r}") from None
-    if not (isinstance(cls, type) and callable(getattr(cls, "act", None))):
+    if not (isinstance(cls, type) and _acts(cls)):
         raise ValueError(f"policy {spec!r}: {target} is not a policy class (no act method)")
     return cls
 
 
+def _acts(cls: type) -> bool:
+    return callable(getattr(cls, "act", None)) or issubclass(cls, BatchPolicy)
+
+
 def make(spec: Any, **params: Any) -> Policy:
-    """A new policy instance from a spec (see the module docstring)."""
+    """A new policy instance from a spec (see the module docstring); a batch policy
+    comes wrapped in :class:`~agents.batch.OneRobot`, to drive one robot."""
     if isinstance(spec, Mapping):
         spec = dict(spec)
         if "policy" not in spec:
@@ -111,11 +118,44 @@ def make(spec: Any, **params: Any) -> Policy:
     if isinstance(spec, str) and spec in CONTROLS:
         base, preset, _ = CONTROLS[spec]
         return make(base, **{**preset, **params})
-    cls = resolve(spec)
+    policy = _build(spec, resolve(spec), params)
+    return OneRobot(policy) if isinstance(policy, BatchPolicy) else policy
+
+
+def _build(spec: Any, cls: type, params: dict[str, Any]) -> Any:
     try:
         return cls(**params)
     except TypeError as error:
         raise ValueError(f"policy {spec!r}: bad parameters {sorted(params)}: {error}") from None
+
+
+def batched(spec: Any, **params: Any) -> BatchPolicy | None:
+    """A new batch policy that computes what ``make(spec, **params)`` would for each of
+    its robots, or None when the policy has no batched form for these parameters.
+
+    The batched form is a :class:`~agents.batch.BatchPolicy` spec itself, or the import
+    spec in the ``batched`` attribute of the policy's own class (not inherited: a
+    subclass that changes the rules has no batched form until it names one), when its
+    ``supports(params)`` is true.
+    """
+    if isinstance(spec, Mapping):
+        spec = dict(spec)
+        name = spec.pop("policy")
+        return batched(name, **{**spec, **params})
+    if isinstance(spec, str) and spec in CONTROLS:
+        base, preset, _ = CONTROLS[spec]
+        return batched(base, **{**preset, **params})
+    if not isinstance(spec, (str, type)):
+        return spec if isinstance(spec, BatchPolicy) else None
+    cls = resolve(spec)
+    if not issubclass(cls, BatchPolicy):
+        target = vars(cls).get("batched")
+        if not target:
+            return None
+        cls = resolve(target)
+        if not cls.supports(params):
+            return None
+    return _build(spec, cls, params)
 
 
 def make_team(team: Any, agent_ids: Sequence[str]) -> dict[str, Policy]:

@@ -1,0 +1,135 @@
+"""Batch policies: the base class, the adapters both ways, and ``random``'s batched form
+drawing exactly what the per-robot policy draws."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import agents
+import stigmergy
+from agents.batch import OneRobot, PerRobot, as_batch
+from agents.random_policy import RandomBatch, RandomPolicy
+from experiments.seeds import policy_rng
+
+
+def _reset_both(n: int, seed: int, **world):
+    env = stigmergy.parallel_env(n_robots=n, **world)
+    observations, infos = env.reset(seed=seed)
+    ids = env.possible_agents
+    singles = [RandomPolicy() for _ in ids]
+    for i, (robot, policy) in enumerate(zip(ids, singles, strict=True)):
+        policy.reset(robot, env.observation_space(robot), env.action_space(robot),
+                     policy_rng(seed, i), infos[robot])  # fmt: skip
+    batch = RandomBatch()
+    batch.reset(ids, env.observation_space(ids[0]), env.action_space(ids[0]),
+                [policy_rng(seed, i) for i in range(n)], [infos[r] for r in ids])  # fmt: skip
+    return env, observations, singles, batch
+
+
+@pytest.mark.parametrize("levels", [1, 2, 4, 7])
+def test_random_batch_draws_every_robots_own_actions(levels):
+    env, observations, singles, batch = _reset_both(5, seed=11, n_deposit_levels=levels)
+    rows = {key: np.stack([observations[r][key] for r in env.possible_agents])
+            for key in observations["robot_0"]}  # fmt: skip
+    # Past several refills of the batch's read-ahead words.
+    for _ in range(3000):
+        expected = [p.act(observations["robot_0"]) for p in singles]
+        assert batch.act_batch(rows).tolist() == expected
+    assert batch.labels() == ["random"] * 5
+
+
+def test_random_batch_follows_the_action_mask_as_the_policy_does():
+    env, observations, singles, batch = _reset_both(3, seed=5, action_masks=True)
+    for _ in range(200):
+        rows = {key: np.stack([observations[r][key] for r in env.possible_agents])
+                for key in observations["robot_0"]}  # fmt: skip
+        ids = env.possible_agents
+        expected = [p.act(observations[r]) for p, r in zip(singles, ids, strict=True)]
+        assert batch.act_batch(rows).tolist() == expected
+        observations, *_ = env.step(dict(zip(env.possible_agents, expected, strict=True)))
+
+
+def test_random_batch_with_another_generator_draws_in_python_the_same_values():
+    env = stigmergy.parallel_env(n_robots=2)
+    observations, infos = env.reset(seed=3)
+    ids = env.possible_agents
+    batch = RandomBatch()
+    generators = [np.random.Generator(np.random.MT19937(i)) for i in range(2)]
+    twins = [np.random.Generator(np.random.MT19937(i)) for i in range(2)]
+    batch.reset(ids, env.observation_space(ids[0]), env.action_space(ids[0]), generators,
+                [infos[r] for r in ids])  # fmt: skip
+    rows = {k: np.stack([observations[r][k] for r in ids]) for k in observations["robot_0"]}
+    for _ in range(50):
+        expected = [int(g.integers(6)) + 6 * int(g.integers(4)) for g in twins]
+        assert batch.act_batch(rows).tolist() == expected
+
+
+def test_per_robot_drives_its_policies_on_their_own_rows_and_names_their_labels():
+    env = stigmergy.parallel_env(n_robots=3, max_cycles=50)
+    observations, infos = env.reset(seed=0)
+    ids = env.possible_agents
+    inner = [agents.make("reactive"), agents.make("random"), agents.make("reactive")]
+    twins = [agents.make("reactive"), agents.make("random"), agents.make("reactive")]
+    batch = as_batch(inner)
+    assert isinstance(batch, PerRobot) and as_batch(batch) is batch
+    batch.reset(ids, env.observation_space(ids[0]), env.action_space(ids[0]),
+                [policy_rng(0, i) for i in range(3)], [infos[r] for r in ids])  # fmt: skip
+    for i, (robot, twin) in enumerate(zip(ids, twins, strict=True)):
+        twin.reset(robot, env.observation_space(robot), env.action_space(robot),
+                   policy_rng(0, i), infos[robot])  # fmt: skip
+    for _ in range(40):
+        rows = {k: np.stack([observations[r][k] for r in ids]) for k in observations["robot_0"]}
+        expected = [twin.act(observations[r]) for twin, r in zip(twins, ids, strict=True)]
+        assert batch.act_batch(rows).tolist() == expected
+        assert batch.labels() == [twin.behaviour for twin in twins]
+        observations, *_ = env.step(dict(zip(ids, expected, strict=True)))
+    assert "random" in batch.behaviours and len(set(batch.behaviours)) == len(batch.behaviours)
+
+
+def test_per_robot_refuses_an_action_outside_the_space_and_names_the_robot():
+    class Wild(agents.Policy):
+        def act(self, observation):
+            return 99
+
+    env = stigmergy.parallel_env(n_robots=2)
+    observations, infos = env.reset(seed=0)
+    ids = env.possible_agents
+    batch = PerRobot([RandomPolicy(), Wild()])
+    batch.reset(ids, env.observation_space(ids[0]), env.action_space(ids[0]),
+                [policy_rng(0, i) for i in range(2)], [infos[r] for r in ids])  # fmt: skip
+    rows = {k: np.stack([observations[r][k] for r in ids]) for k in observations["robot_0"]}
+    with pytest.raises(ValueError, match="action 99 is outside Discrete"):
+        batch.act_batch(rows)
+    assert batch.current == "robot_1"
+
+
+def test_a_batch_policy_class_is_a_team_spec_driving_one_robot_through_make():
+    policy = agents.make("agents.random_policy:RandomBatch")
+    assert isinstance(policy, OneRobot) and policy.name == "random"
+    twin = RandomPolicy()
+    env = stigmergy.parallel_env(n_robots=1)
+    observations, infos = env.reset(seed=2)
+    for p in (policy, twin):
+        p.reset("robot_0", env.observation_space("robot_0"), env.action_space("robot_0"),
+                policy_rng(2, 0), infos["robot_0"])  # fmt: skip
+    for _ in range(30):
+        assert policy.act(observations["robot_0"]) == twin.act(observations["robot_0"])
+        assert policy.behaviour == "random"
+
+
+def test_batched_forms_come_from_the_class_itself_not_from_a_parent():
+    class MyRandom(RandomPolicy):
+        def act(self, observation):
+            return 0
+
+    assert isinstance(agents.batched("random"), RandomBatch)
+    assert isinstance(agents.batched({"policy": "agents.random_policy:RandomBatch"}), RandomBatch)
+    assert agents.batched(MyRandom) is None  # it changed the rules: no inherited twin
+    assert agents.batched("privileged_planner") is None
+
+
+def test_reset_needs_one_generator_and_one_knowledge_per_robot():
+    batch = RandomBatch()
+    with pytest.raises(ValueError, match="2 robots need 2 generators"):
+        batch.reset(["robot_0", "robot_1"], None, None, [np.random.default_rng()], [{}, {}])
