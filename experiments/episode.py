@@ -385,16 +385,60 @@ class EpisodeTally:
         )
 
 
-def simulate(world: Any, team: Any, seed: int) -> tuple[EpisodeRecord, Any]:
+def simulate(world: Any, team: Any, seed: int, *, path: str = "auto") -> tuple[EpisodeRecord, Any]:
     """Like :func:`run_episode`, but also return the env, left in its final state
-    (for snapshots of the pheromone fields). The caller closes it."""
-    import stigmergy
+    (for snapshots of the pheromone fields). The caller closes it.
 
+    Args:
+        path: ``"auto"`` runs the batched path (:mod:`experiments.batched_episode`) when
+            every robot's policy has a batched form, else the per-robot one;
+            ``"batched"`` and ``"per_robot"`` force one. Both leave the same record.
+    """
+    import stigmergy
+    from experiments import batched_episode
+
+    if path not in batched_episode.PATHS:
+        raise ValueError(f"path={path!r}: must be one of {batched_episode.PATHS}")
     started = time.perf_counter()
     config = resolve_world(world)
     specs = canonical_team(team, config.n_robots)
     env = stigmergy.parallel_env(config=config)
     observations, infos = env.reset(seed=seed)
+    groups, every_robot_batched = (
+        batched_episode.team_groups(specs) if path != "per_robot" else ([], False)
+    )
+    if path == "batched" or (path == "auto" and every_robot_batched):
+        batched_episode.reset_groups(groups, env, seed, infos)
+        run = batched_episode.run_batched(env, groups, observations)
+        tally = EpisodeTally(env.possible_agents)
+        tally.steps, tally.deliveries = run.steps, run.deliveries
+        tally.counters, tally.behaviours = run.counters, run.behaviours
+        completed, truncated, labels = run.completed, run.truncated, run.labels
+    else:
+        tally, completed, truncated, labels = _run_per_robot(env, specs, seed, observations, infos)
+    # The last behaviours, for the status panel of a picture of the final state.
+    env.annotate(labels)
+    config_dict = config.to_dict()
+    record = EpisodeRecord(
+        key=episode_key(config_dict, specs, seed),
+        config=config_dict,
+        team=specs,
+        seed=int(seed),
+        completed=completed,
+        truncated=truncated,
+        steps=tally.steps,
+        n_targets=config.n_targets,
+        deliveries=tuple(tally.deliveries),
+        robots=tally.robot_records(specs),
+        wall_time_s=time.perf_counter() - started,
+    )
+    return record, env
+
+
+def _run_per_robot(
+    env: Any, specs: Sequence[PolicySpec], seed: int, observations: Mapping, infos: Mapping
+) -> tuple[EpisodeTally, bool, bool, dict[str, str]]:
+    """The episode through the PettingZoo API, one policy call per robot per step."""
     policies = make_policies(env, specs, seed, infos)
     tally = EpisodeTally(env.possible_agents)
     completed = truncated = False
@@ -412,20 +456,5 @@ def simulate(world: Any, team: Any, seed: int) -> tuple[EpisodeRecord, Any]:
         tally.count_step(infos)
         completed = any(terminations.values())
         truncated = not completed and any(truncations.values())
-    # The last behaviours, for the status panel of a picture of the final state.
-    env.annotate({rid: str(getattr(policy, "behaviour", "")) for rid, policy in policies.items()})
-    config_dict = config.to_dict()
-    record = EpisodeRecord(
-        key=episode_key(config_dict, specs, seed),
-        config=config_dict,
-        team=specs,
-        seed=int(seed),
-        completed=completed,
-        truncated=truncated,
-        steps=tally.steps,
-        n_targets=config.n_targets,
-        deliveries=tuple(tally.deliveries),
-        robots=tally.robot_records(specs),
-        wall_time_s=time.perf_counter() - started,
-    )
-    return record, env
+    labels = {rid: str(getattr(policy, "behaviour", "")) for rid, policy in policies.items()}
+    return tally, completed, truncated, labels

@@ -1,0 +1,231 @@
+"""Episodes on the batched path: each group of robots decides in one call per step.
+
+The robots of a team are grouped by identical policy spec; a group whose policy has
+a batched form (:func:`agents.batched`) is driven by one
+:class:`~agents.batch.BatchPolicy`, and every other robot by one
+:class:`~agents.batch.PerRobot` around its own per-robot policy. Each step the
+groups read their rows of the world's observation batch and write their rows of
+one ``(n,)`` action array, which the world steps whole: no per-robot Python
+remains between the policies and the world.
+
+Policies get the same generators (``policy_rng(seed, index)``), the same knowledge
+and the same observations as on the per-robot path, and the world the same actions,
+so the two paths leave equal records (a test holds them equal over whole episodes).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from experiments.canonical import stable_hash
+from experiments.seeds import policy_rng
+from stigmergy.constants import N_MOTIONS
+from stigmergy.counters import COUNTERS, Counter
+from stigmergy.knowledge import Knowledge
+
+#: How :func:`experiments.episode.simulate` runs an episode: ``"auto"`` takes the
+#: batched path when every robot's policy has a batched form.
+PATHS = ("auto", "batched", "per_robot")
+_DELIVERY_COLUMNS = np.array([int(Counter.DELIVERIES_A), int(Counter.DELIVERIES_B)])
+
+
+@dataclass
+class Group:
+    """Robots driven by one batch policy, and the steps they spent under each label.
+
+    Attributes:
+        indices: (k,) int64 robot indices, ascending.
+        policy: Their batch policy.
+        counts: (k, len(policy.behaviours)) int64 steps under each behaviour code.
+    """
+
+    indices: np.ndarray
+    policy: Any
+    counts: np.ndarray
+
+    def count_behaviours(self) -> None:
+        """One more step under each robot's current behaviour code."""
+        width = len(self.policy.behaviours)
+        if width > self.counts.shape[1]:  # the label table grew (PerRobot)
+            grown = np.zeros((len(self.indices), width), dtype=np.int64)
+            grown[:, : self.counts.shape[1]] = self.counts
+            self.counts = grown
+        self.counts[np.arange(len(self.indices)), self.policy.behaviour_codes] += 1
+
+    def histograms(self) -> list[dict[str, int]]:
+        """Each robot's steps per behaviour label, labels sorted."""
+        table = self.policy.behaviours
+        out = []
+        for row in self.counts.tolist():
+            histogram: dict[str, int] = {}
+            for label, count in zip(table, row, strict=False):
+                if count:
+                    histogram[label] = histogram.get(label, 0) + count
+            out.append(dict(sorted(histogram.items())))
+        return out
+
+
+def team_groups(specs: Sequence[Mapping[str, Any]]) -> tuple[list[Group], bool]:
+    """The team's groups, and whether every robot has a batched form.
+
+    Robots with the same spec share one batch policy when it has a batched form;
+    all the others share one :class:`~agents.batch.PerRobot` of their own policies.
+    """
+    import agents
+
+    by_spec: dict[str, list[int]] = {}
+    for index, spec in enumerate(specs):
+        by_spec.setdefault(stable_hash(spec), []).append(index)
+    groups, rest = [], []
+    for indices in by_spec.values():
+        batch = agents.batched(specs[indices[0]])
+        if batch is None:
+            rest.extend(indices)
+        else:
+            groups.append(_group(indices, batch))
+    if rest:
+        rest.sort()
+        groups.append(_group(rest, agents.PerRobot([agents.make(specs[i]) for i in rest])))
+    return groups, not rest
+
+
+def _group(indices: list[int], policy: Any) -> Group:
+    return Group(np.asarray(indices, dtype=np.int64), policy, np.zeros((len(indices), 0), np.int64))
+
+
+def reset_groups(groups: Sequence[Group], env: Any, seed: int, infos: Mapping) -> None:
+    """Reset every group's policy for its robots, as the per-robot path resets each."""
+    robots = env.possible_agents
+    for group in groups:
+        ids = [robots[i] for i in group.indices.tolist()]
+        group.policy.reset(
+            ids,
+            env.observation_space(ids[0]),
+            env.action_space(ids[0]),
+            [policy_rng(seed, i) for i in group.indices.tolist()],
+            [Knowledge.from_mapping(infos[robot]) for robot in ids],
+        )
+        group.counts = np.zeros((len(ids), len(group.policy.behaviours)), dtype=np.int64)
+
+
+@dataclass
+class BatchedRun:
+    """What :func:`run_batched` leaves: the tally's fields and the last labels."""
+
+    steps: int
+    completed: bool
+    truncated: bool
+    deliveries: list[tuple[int, int, int]]
+    counters: dict[str, dict[str, int]]
+    behaviours: dict[str, dict[str, int]]
+    labels: dict[str, str]
+
+
+def run_batched(env: Any, groups: Sequence[Group], observations: Mapping) -> BatchedRun:
+    """Run the episode of ``env`` (just reset, with its first ``observations``) to its end.
+
+    Raises:
+        PolicyError: a policy raised, or returned actions outside the action space.
+    """
+    world, config = env.world, env.config
+    robots = env.possible_agents
+    batch = {
+        key: np.stack([observations[r][key] for r in robots]) for key in observations[robots[0]]
+    }
+    n_actions = N_MOTIONS * config.n_deposit_levels
+    actions = np.empty(len(robots), dtype=np.int64)
+    privileged = any(group.policy.privileged for group in groups)
+    delivered = np.zeros((len(robots), 2), dtype=np.int64)
+    deliveries: list[tuple[int, int, int]] = []
+    steps, completed, truncated = 0, False, False
+    while not (completed or truncated):
+        steps += 1
+        state = env.state() if privileged else None
+        for group in groups:
+            _decide(group, batch, state, actions, n_actions, robots, steps)
+        level, motion = np.divmod(actions, N_MOTIONS)
+        world.step(motion, level)
+        batch = world.observe()
+        now = world.state.counters[:, _DELIVERY_COLUMNS]
+        if (now != delivered).any():
+            for robot, column in np.argwhere(now != delivered).tolist():
+                count = int(now[robot, column] - delivered[robot, column])
+                deliveries.extend((steps, robot, column + 1) for _ in range(count))
+            delivered = now
+        completed = world.targets_left == 0
+        truncated = not completed and world.state.step >= config.max_cycles
+    env.agents = []  # as the per-robot path leaves it: the episode is over
+    return _summary(env, groups, steps, completed, truncated, deliveries)
+
+
+def _decide(
+    group: Group, batch: Mapping, state: Any, actions: np.ndarray, n_actions: int,
+    robots: Sequence[str], step: int,
+) -> None:  # fmt: skip
+    """Write ``group``'s actions into ``actions``, naming the robot of any failure."""
+    from experiments.episode import PolicyError
+
+    policy, indices = group.policy, group.indices
+    rows = batch if len(indices) == len(robots) else {k: v[indices] for k, v in batch.items()}
+    try:
+        chosen = policy.act_batch(rows, state) if policy.privileged else policy.act_batch(rows)
+        chosen = np.asarray(chosen)
+        if chosen.shape != indices.shape or chosen.dtype.kind not in "iu":
+            raise ValueError(
+                f"act_batch returned {chosen.dtype} {chosen.shape}; needs ({len(indices)},) ints"
+            )
+        bad = (chosen < 0) | (chosen >= n_actions)
+        if bad.any():
+            first = int(np.argmax(bad))
+            raise _BadAction(first, f"action {chosen[first]} is outside Discrete({n_actions})")
+    except Exception as error:
+        robot = _failing_robot(group, error, robots)
+        raise PolicyError(_named(policy, robot), robot, step, error) from error
+    actions[indices] = chosen
+    group.count_behaviours()
+
+
+class _BadAction(ValueError):
+    def __init__(self, row: int, message: str) -> None:
+        super().__init__(message)
+        self.row = row
+
+
+def _failing_robot(group: Group, error: BaseException, robots: Sequence[str]) -> str:
+    if isinstance(error, _BadAction):
+        return robots[int(group.indices[error.row])]
+    current = getattr(group.policy, "current", "")
+    return current or robots[int(group.indices[0])]
+
+
+def _named(policy: Any, robot: str) -> Any:
+    """The policy to name in an error: a PerRobot's own policy of ``robot``."""
+    inner = getattr(policy, "policies", None)
+    if inner is None:
+        return policy
+    return inner[policy.robot_ids.index(robot)]
+
+
+def _summary(
+    env: Any, groups: Sequence[Group], steps: int, completed: bool, truncated: bool,
+    deliveries: list[tuple[int, int, int]],
+) -> BatchedRun:  # fmt: skip
+    robots = env.possible_agents
+    counters = {
+        robot: dict(zip(COUNTERS, row, strict=True))
+        for robot, row in zip(robots, env.world.state.counters.tolist(), strict=True)
+    }
+    behaviours: dict[str, dict[str, int]] = {}
+    labels: dict[str, str] = {}
+    for group in groups:
+        ids = [robots[i] for i in group.indices.tolist()]
+        behaviours.update(zip(ids, group.histograms(), strict=True))
+        labels.update(zip(ids, group.policy.labels(), strict=True))
+    return BatchedRun(
+        steps, bool(completed), bool(truncated), deliveries, counters,
+        {robot: behaviours[robot] for robot in robots}, {robot: labels[robot] for robot in robots},
+    )  # fmt: skip
