@@ -542,13 +542,15 @@ class ReactivePolicy(Policy):
         return step
 
     def _nearest(self, cells: set[tuple[int, int]]) -> tuple[int, int] | None:
+        """The nearest cell not ignored (Manhattan); among equals the least ``(row, col)``,
+        so that the answer does not depend on the order a set iterates in."""
         best, best_distance = None, 1 << 30
         row, col, now = self.row, self.col, self.steps
         for cell in cells:
             if self.ignored.get(cell, -1) > now:
                 continue
             distance = abs(cell[0] - row) + abs(cell[1] - col)
-            if distance < best_distance:
+            if distance < best_distance or (distance == best_distance and cell < best):
                 best, best_distance = cell, distance
         return best
 
@@ -672,7 +674,10 @@ class ReactivePolicy(Policy):
         """The reading minus the heat that the known type-B cells would emit."""
         reach = self.heat_radius + 4
         row, col = self.row, self.col
-        near = [b for b in self.known_b if abs(b[0] - row) <= reach and abs(b[1] - col) <= reach]
+        # Sorted: the heat is subtracted in one fixed order, whatever order the set iterates in.
+        near = sorted(
+            b for b in self.known_b if abs(b[0] - row) <= reach and abs(b[1] - col) <= reach
+        )
         if not near:
             return heat
         table, radius = self._b_heat, self.heat_radius
