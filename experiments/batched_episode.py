@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from experiments import compiled_episode
 from experiments.canonical import stable_hash
 from experiments.seeds import policy_rng
 from stigmergy.constants import N_MOTIONS
@@ -28,8 +29,9 @@ from stigmergy.counters import COUNTERS, Counter
 from stigmergy.knowledge import Knowledge
 
 #: How :func:`experiments.episode.simulate` runs an episode: ``"auto"`` takes the
-#: batched path when every robot's policy has a batched form.
-PATHS = ("auto", "batched", "per_robot")
+#: compiled loop (:mod:`experiments.compiled_episode`) when the team offers one, else
+#: the batched path when every robot's policy has a batched form, else the per-robot one.
+PATHS = ("auto", "compiled", "batched", "per_robot")
 _DELIVERY_COLUMNS = np.array([int(Counter.DELIVERIES_A), int(Counter.DELIVERIES_B)])
 
 
@@ -125,12 +127,30 @@ class BatchedRun:
     labels: dict[str, str]
 
 
-def run_batched(env: Any, groups: Sequence[Group], observations: Mapping) -> BatchedRun:
+def run_batched(
+    env: Any, groups: Sequence[Group], observations: Mapping, compiled: bool = False
+) -> BatchedRun:
     """Run the episode of ``env`` (just reset, with its first ``observations``) to its end.
+
+    Args:
+        compiled: Run the whole loop compiled; the team must offer it
+            (:func:`~experiments.compiled_episode.kernel_of`).
 
     Raises:
         PolicyError: a policy raised, or returned actions outside the action space.
+        ValueError: ``compiled`` for a team that has no compiled step.
     """
+    if compiled:
+        offer = compiled_episode.kernel_of(groups, env)
+        if offer is None:
+            raise ValueError(
+                "path='compiled': the team has no compiled step (one batch policy for every "
+                "robot, with kernel(), on the fast engine)"
+            )
+        run = compiled_episode.run_compiled(env, groups[0], *offer, observations)
+        env.agents = []
+        return _summary(env, groups, run["steps"], run["completed"], run["truncated"],
+                        run["deliveries"])  # fmt: skip
     world, config = env.world, env.config
     robots = env.possible_agents
     batch = {

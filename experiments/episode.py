@@ -390,12 +390,14 @@ def simulate(world: Any, team: Any, seed: int, *, path: str = "auto") -> tuple[E
     (for snapshots of the pheromone fields). The caller closes it.
 
     Args:
-        path: ``"auto"`` runs the batched path (:mod:`experiments.batched_episode`) when
-            every robot's policy has a batched form, else the per-robot one;
-            ``"batched"`` and ``"per_robot"`` force one. Both leave the same record.
+        path: ``"auto"`` runs the whole loop compiled when the team offers it
+            (:mod:`experiments.compiled_episode`), else the batched path
+            (:mod:`experiments.batched_episode`) when every robot's policy has a batched
+            form, else the per-robot one; ``"compiled"``, ``"batched"`` and
+            ``"per_robot"`` force one. All leave the same record.
     """
     import stigmergy
-    from experiments import batched_episode
+    from experiments import batched_episode, compiled_episode
 
     if path not in batched_episode.PATHS:
         raise ValueError(f"path={path!r}: must be one of {batched_episode.PATHS}")
@@ -407,9 +409,12 @@ def simulate(world: Any, team: Any, seed: int, *, path: str = "auto") -> tuple[E
     groups, every_robot_batched = (
         batched_episode.team_groups(specs) if path != "per_robot" else ([], False)
     )
-    if path == "batched" or (path == "auto" and every_robot_batched):
+    if path in ("batched", "compiled") or (path == "auto" and every_robot_batched):
         batched_episode.reset_groups(groups, env, seed, infos)
-        run = batched_episode.run_batched(env, groups, observations)
+        compiled = path == "compiled" or (
+            path == "auto" and compiled_episode.kernel_of(groups, env) is not None
+        )
+        run = batched_episode.run_batched(env, groups, observations, compiled)
         tally = EpisodeTally(env.possible_agents)
         tally.steps, tally.deliveries = run.steps, run.deliveries
         tally.counters, tally.behaviours = run.counters, run.behaviours

@@ -68,6 +68,36 @@ def test_the_batched_path_leaves_the_per_robot_record(name, seed):
         assert any(len(r.behaviours) > 1 for r in batched.robots)
 
 
+#: Worlds that exercise each branch of the compiled loop: tie-breaks in a crowd, staged
+#: collection of type B, no thermal noise, a world past the double-buffering size.
+COMPILED_WORLDS = {
+    "crowd": dict(n_robots=12),
+    "staged": dict(n_robots=4, collect_type_b=True, n_type_a=1, n_type_b=1, max_cycles=1500),
+    "no thermal noise": dict(n_robots=3, thermal_noise=0.0),
+    "one robot": dict(n_robots=1),
+}
+
+
+@pytest.mark.parametrize("world", list(COMPILED_WORLDS))
+def test_the_compiled_loop_leaves_the_per_robot_record(world):
+    config = dict(SMALL, **COMPILED_WORLDS[world])
+    per_robot, env_a = simulate(config, "random", 3, path="per_robot")
+    compiled, env_b = simulate(config, "random", 3, path="compiled")
+    assert per_robot == compiled
+    np.testing.assert_array_equal(env_a.pheromone_fields(), env_b.pheromone_fields())
+    np.testing.assert_array_equal(env_a.world.state.heat, env_b.world.state.heat)
+    np.testing.assert_array_equal(env_a.state(), env_b.state())
+    assert compiled.total("grabs") > 0  # resources moved: the heat updates ran
+    if world == "crowd":  # robots met and the tie-break stream was drawn from
+        fresh = simulate(dict(config, max_cycles=1), "random", 3, path="per_robot")[1]
+        assert fresh.world.streams.tie_break.random() != env_a.world.streams.tie_break.random()
+
+
+def test_a_team_without_a_compiled_step_is_refused_the_compiled_path():
+    with pytest.raises(ValueError, match="path='compiled': the team has no compiled step"):
+        simulate(dict(SMALL, n_robots=2), ["random", f"{__name__}:Wander"], 0, path="compiled")
+
+
 def test_equal_records_include_deliveries_and_completion():
     per_robot, batched, *_ = _both("reactive", 2, 1, n_type_b=0, max_cycles=3000)
     assert batched.completed and batched.deliveries == per_robot.deliveries
