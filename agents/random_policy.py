@@ -19,6 +19,7 @@ from agents.batch import BatchPolicy
 from agents.compiled import pcg64
 from stigmergy.constants import N_MOTIONS, encode_action
 
+
 class RandomPolicy(Policy):
     """Uniform random motion and deposit level each step; with an ``action_mask`` in the
     observation (``action_masks=True``), uniform over the actions it allows."""
