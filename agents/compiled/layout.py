@@ -1,0 +1,87 @@
+"""Where a compiled reactive robot keeps its state: labels, parameter and state columns.
+
+The compiled rules (:mod:`agents.compiled.reactive_rules` and the modules it uses) take
+their whole state as one tuple ``s`` of arrays, indexed by the ``S_`` constants:
+
+==================  ===================  ==================================================
+index               shape, dtype         what
+==================  ===================  ==================================================
+``S_PARAMS``        (N_PARAMS,) int64    integer parameters (``P_`` columns)
+``S_THRESHOLDS``    (2,) float64         ``resource_heat``, ``min_heat`` (``T_`` columns)
+``S_B_HEAT``        (2r+1, 2r+1) f64     heat a known type B gives each offset (r: heat
+                                         radius), as ``ReactivePolicy._b_heat``
+``S_INTS``          (n, N_INTS) int64    each robot's scalar state (columns below)
+``S_QUEUE``         (n, 32) int64        each robot's manoeuvre, a stack (next motion last;
+                                         its length is ``ints[i, QUEUE_LEN]``)
+``S_GRIDS`` …       see memory           :mod:`agents.compiled.memory`: ``grids``,
+``S_COUNTS``                             ``origin``, ``cells``, ``counts``
+``S_WD_KEYS`` …     see memory           the loop watchdogs: ``keys``, ``visits``, ``slots``,
+``S_WD_META``                            ``meta``
+``S_RNG``           (n, 6) uint64        each robot's PCG64 state (:mod:`~agents.compiled.
+                                         pcg64`)
+``S_WORK``          (9,) float64         scratch: this robot's thermal reading, flat
+==================  ===================  ==================================================
+
+A column holding a cell that may be absent (Python ``None``) comes as ``H_X`` (1 if
+held), ``X_R``, ``X_C``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from agents.odometry import STAY, TURN_LEFT
+from stigmergy.constants import HEADINGS
+
+#: Behaviour labels, as ``ReactivePolicy.behaviour`` spells them; codes index this.
+LABELS = (
+    "idle", "detect goal: drop", "detect reward: grab", "find goal", "follow walls", "align",
+    "avoid obstacle", "watchdog: perturb", "move to goal", "detect object: approach heat",
+    "collect type B", "detect object: sharp turn", "detect object: turn",
+    "detect object: forward, then turn", "detect avoid: leave type B", "wander",
+)  # fmt: skip
+(IDLE, L_DROP, L_GRAB, L_FIND_GOAL, L_FOLLOW_WALLS, L_ALIGN, L_AVOID, L_PERTURB,
+ L_TO_GOAL, L_APPROACH, L_COLLECT_B, L_SHARP, L_TURN, L_FORWARD_TURN, L_LEAVE_B,
+ L_WANDER) = range(len(LABELS))  # fmt: skip
+
+#: (8, 2) int64 — (d_row, d_col) of each heading.
+STEP = HEADINGS.copy()
+
+#: The motion of a rule that does not apply (the Python rule returns None).
+NONE = -1
+FIND_GOAL, LAP, FORAGE = 0, 1, 2
+QUEUE_CAPACITY = 32  # the longest manoeuvre: 3 + 2·5 moves and 2·3 turns
+
+(S_PARAMS, S_THRESHOLDS, S_B_HEAT, S_INTS, S_QUEUE, S_GRIDS, S_ORIGIN, S_CELLS, S_COUNTS,
+ S_WD_KEYS, S_WD_VISITS, S_WD_SLOTS, S_WD_META, S_RNG, S_WORK, N_STATE) = range(16)  # fmt: skip
+
+(P_WATCHDOG, P_REPEATS, P_WINDOW, P_SPACING, P_HALF_WIDTH, P_WAYPOINT_STEP,
+ P_HEAT_PATIENCE, P_WALL_WAIT, P_RESTART_SWEEP, P_COLLECT_B, P_HEAT_RADIUS,
+ N_PARAMS) = range(12)  # fmt: skip
+T_RESOURCE_HEAT, T_MIN_HEAT = 0, 1
+
+(ROW, COL, HEADING, LAST_MOTION, STEPS, BOX_ROW_MIN, BOX_ROW_MAX, BOX_COL_MIN,
+ BOX_COL_MAX, BOX_GREW, PHASE, ORIGIN_R, ORIGIN_C, LASER, SURFACE, CARRYING, STAGE,
+ QUEUE_LEN, QUEUE_LABEL, PERTURBING, WAITED, LAP_START,
+ H_HEAT_TARGET, HEAT_TARGET_R, HEAT_TARGET_C, H_GOAL_TARGET, GOAL_TARGET_R, GOAL_TARGET_C,
+ HEAT_DEADLINE, HEAT_STEPS, HEAT_IGNORE_UNTIL, AVOID_SIDE, AVOID_UNTIL, AVOID_STREAK,
+ SIDE_FORCED_UNTIL, SWEEP_ROWS, H_WAYPOINT, WAYPOINT_R, WAYPOINT_C, WAYPOINT_DEADLINE,
+ ESCALATION,
+ # the sweep (agents.sweep.Sweep): its lanes and waypoints are arithmetic progressions
+ H_SWEEP, SW_ROWS, SW_DONE, SW_LANE_START, SW_LANE_SIGN, SW_LANE_FIRST, SW_LANE_LAST,
+ SW_N_LANES, SW_LANE, SW_ALONG_LOW, SW_ALONG_HIGH, SW_WP_START, SW_WP_END, SW_WP_SIGN,
+ SW_N_WAYPOINTS, SW_INDEX, SW_NEXT_START, SW_CURRENT_R, SW_CURRENT_C,
+ N_INTS) = range(61)  # fmt: skip
+
+
+def initial_ints(n: int) -> np.ndarray:
+    """(n, N_INTS) int64 — the scalar state of a ``ReactivePolicy`` after ``reset``."""
+    ints = np.zeros((n, N_INTS), dtype=np.int64)
+    ints[:, LAST_MOTION] = STAY
+    ints[:, PHASE] = FIND_GOAL
+    ints[:, QUEUE_LABEL] = L_AVOID
+    ints[:, AVOID_SIDE] = TURN_LEFT
+    ints[:, AVOID_UNTIL] = -1
+    ints[:, SIDE_FORCED_UNTIL] = -1
+    ints[:, SWEEP_ROWS] = 1
+    return ints

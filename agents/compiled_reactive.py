@@ -1,0 +1,212 @@
+"""``reactive`` compiled over all its robots: :class:`ReactiveBatch`.
+
+:class:`ReactiveBatch` is the batched twin of :class:`agents.reactive.ReactivePolicy`
+(and so of ``memory_only``, which is ``reactive`` with ``restart_sweep=False``): the
+same parameters, checked the same way, and for every robot the same actions and
+behaviour labels as a ``ReactivePolicy`` reset with that robot's generator and
+knowledge, step for step over whole episodes (``tests/agents/test_compiled_reactive.py``
+drives both on the same observations). The rules are compiled with numba
+(:mod:`agents.compiled.reactive_rules`); the Python policy stays the readable
+reference.
+
+Each robot's random draws come from a copy of its own generator's PCG64 state
+(:mod:`agents.compiled.pcg64`), so they are the numbers the Python policy draws;
+:meth:`ReactiveBatch.sync_generators` writes the advanced states back.
+
+## The compiled entry point
+:meth:`ReactiveBatch.kernel` returns ``(act_all, state)`` for loops that are compiled
+themselves. ``act_all`` is an ``@njit`` function, callable from Python or from another
+``@njit`` function, as::
+
+    act_all(*state, laser, colour, thermal, heading, carrying, blocked, stage,
+            actions_out, codes_out)
+
+* ``state``: the tuple of the policy's arrays (:mod:`agents.compiled.layout` lists
+  them), updated in place; pass the same tuple every step.
+* ``laser, heading, carrying, blocked, stage``: (n, 1) int64; ``colour``: (n, 2)
+  float32; ``thermal``: (n, 3, 3) float32 — the observation batch's arrays, rows in
+  the order of the robots given to ``reset``.
+* ``actions_out``: (n,) int64, receives the Discrete action ids (deposit level 0);
+  ``codes_out``: (n,) int64, receives indices into :attr:`ReactiveBatch.behaviours`.
+
+It returns nothing.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any, ClassVar
+
+import numpy as np
+from gymnasium import spaces
+from numba import njit
+
+from agents.compiled import layout, memory, pcg64, reactive_rules
+from agents.reactive import ReactivePolicy
+from stigmergy.knowledge import Knowledge
+
+try:
+    from agents.batch import BatchPolicy
+except ImportError:  # pragma: no cover - the batched interface arrives with agents.batch
+
+    class BatchPolicy:  # type: ignore[no-redef]
+        """The part of ``agents.batch.BatchPolicy`` this module relies on."""
+
+        name: ClassVar[str] = "batch"
+        privileged: ClassVar[bool] = False
+        behaviours: tuple[str, ...] = ("idle",)
+
+        def __init__(self) -> None:
+            self.behaviour_codes = np.zeros(0, dtype=np.int64)
+
+        @classmethod
+        def supports(cls, params: Mapping[str, Any]) -> bool:
+            return True
+
+        def reset(
+            self,
+            robot_ids: Sequence[str],
+            observation_space: spaces.Space,
+            action_space: spaces.Space,
+            rngs: Sequence[np.random.Generator],
+            knowledge: Sequence[Knowledge | Mapping[str, Any]],
+        ) -> None:
+            n = len(robot_ids)
+            if len(rngs) != n or len(knowledge) != n:
+                raise ValueError(
+                    f"{type(self).__name__}.reset: {n} robots need {n} generators and {n} "
+                    f"knowledge entries; got {len(rngs)} and {len(knowledge)}"
+                )
+            self.robot_ids = tuple(robot_ids)
+            self.observation_space = observation_space
+            self.action_space = action_space
+            self.rngs = list(rngs)
+            self.knowledge = [Knowledge.from_mapping(k) for k in knowledge]
+            self.behaviour_codes = np.zeros(n, dtype=np.int64)
+            self.on_reset()
+
+        @property
+        def n_robots(self) -> int:
+            return len(self.robot_ids)
+
+        def on_reset(self) -> None:
+            pass
+
+        def labels(self) -> list[str]:
+            return [self.behaviours[code] for code in self.behaviour_codes.tolist()]
+
+
+#: Parameters of ReactivePolicy that the compiled rules implement.
+_COMPILED_PARAMS = frozenset(
+    {
+        "watchdog", "watchdog_repeats", "watchdog_window", "lane_spacing", "waypoint_step",
+        "resource_heat", "min_heat", "heat_patience", "wall_wait", "restart_sweep",
+    }
+)  # fmt: skip
+_OBSERVATION_KEYS = ("laser", "colour", "thermal", "heading", "carrying", "blocked", "stage")
+
+
+class ReactiveBatch(BatchPolicy):
+    """``reactive`` for many robots at once, compiled; see the module docstring.
+
+    Args:
+        **params: The parameters of :class:`~agents.reactive.ReactivePolicy`, with its
+            defaults and its checks (a bad value raises the same ``ValueError``).
+
+    Raises:
+        ValueError: for a parameter the compiled rules do not implement (see
+            :meth:`supports`).
+    """
+
+    name = "reactive"
+    behaviours = layout.LABELS
+
+    def __init__(self, **params: Any) -> None:
+        super().__init__()
+        unknown = sorted(set(params) - _COMPILED_PARAMS)
+        if unknown:
+            raise ValueError(
+                f"ReactiveBatch does not implement {', '.join(unknown)}: "
+                "run ReactivePolicy per robot"
+            )
+        # The reference policy checks the parameters and derives what the rules use.
+        self.reference = ReactivePolicy(**params)
+        self.params = dict(params)
+
+    @classmethod
+    def supports(cls, params: Mapping[str, Any]) -> bool:
+        """Whether the compiled rules compute ``ReactivePolicy(**params)`` exactly: every
+        parameter is one they implement."""
+        return set(params) <= _COMPILED_PARAMS
+
+    def on_reset(self) -> None:
+        knowledge = self.knowledge[0]
+        if any(k != knowledge for k in self.knowledge):
+            raise ValueError("ReactiveBatch: its robots must share one world's knowledge")
+        reference, n = self.reference, self.n_robots
+        reference.knowledge = knowledge
+        reference._learn_knowledge()
+        params = np.zeros(layout.N_PARAMS, dtype=np.int64)
+        params[layout.P_WATCHDOG] = reference.use_watchdog
+        params[layout.P_REPEATS] = reference.watchdog_repeats
+        params[layout.P_WINDOW] = reference.watchdog_window
+        params[layout.P_SPACING] = reference.spacing
+        params[layout.P_HALF_WIDTH] = reference.half_width
+        params[layout.P_WAYPOINT_STEP] = reference.waypoint_step
+        params[layout.P_HEAT_PATIENCE] = reference.heat_patience
+        params[layout.P_WALL_WAIT] = reference.wall_wait
+        params[layout.P_RESTART_SWEEP] = reference.restart_sweep
+        params[layout.P_COLLECT_B] = reference.collect_type_b
+        params[layout.P_HEAT_RADIUS] = reference.heat_radius
+        thresholds = np.array([reference.resource_heat, reference.min_heat], dtype=np.float64)
+        b_heat = np.array(reference._b_heat, dtype=np.float64)
+        grids, origin, cells, counts = memory.new_memory(n)
+        self.rng_states = pcg64.pack(self.rngs)
+        self.state = (
+            params, thresholds, b_heat, layout.initial_ints(n),
+            np.zeros((n, layout.QUEUE_CAPACITY), dtype=np.int64), grids, origin, cells, counts,
+            *memory.new_watchdog(n, reference.watchdog_window), self.rng_states,
+            np.zeros(9, dtype=np.float64),
+        )  # fmt: skip
+        self.actions = np.zeros(n, dtype=np.int64)
+
+    def kernel(self) -> tuple[Any, tuple]:
+        """``(act_all, state)``: the compiled step and its state (module docstring)."""
+        return act_all, self.state
+
+    def act_batch(self, observations: Mapping[str, np.ndarray]) -> np.ndarray:
+        """(n,) int64 action ids, one per robot; sets :attr:`behaviour_codes`."""
+        act_all(
+            *self.state, *(observations[key] for key in _OBSERVATION_KEYS),
+            self.actions, self.behaviour_codes,
+        )  # fmt: skip
+        return self.actions.copy()
+
+    def sync_generators(self) -> None:
+        """Advance the robots' generators to where the compiled draws have taken their
+        copies (as the per-robot policies would have advanced them)."""
+        pcg64.unpack(self.rng_states, self.rngs)
+
+    @property
+    def watchdog_detections(self) -> np.ndarray:
+        """(n,) int64 — loops each robot's watchdog has detected this episode."""
+        return self.state[12][:, memory.WD_DETECTIONS].copy()
+
+
+@njit(cache=True, nogil=True)
+def act_all(
+    params, thresholds, b_heat, ints, queue, grids, origin, cells, counts,
+    wd_keys, wd_visits, wd_slots, wd_meta, rng, work,
+    laser, colour, thermal, heading, carrying, blocked, stage, actions_out, codes_out,
+) -> None:  # fmt: skip
+    """Every robot's decision this step (see the module docstring for the arguments)."""
+    s = (
+        params, thresholds, b_heat, ints, queue, grids, origin, cells, counts,
+        wd_keys, wd_visits, wd_slots, wd_meta, rng, work,
+    )  # fmt: skip
+    for i in range(ints.shape[0]):
+        reactive_rules.read_observation(s, i, laser, colour, heading, carrying, blocked, stage)
+        motion, label = reactive_rules.decide(s, i, thermal)
+        ints[i, layout.LAST_MOTION] = motion
+        actions_out[i] = motion  # encode_action(motion, 0): reactive lays no pheromone
+        codes_out[i] = label
