@@ -66,12 +66,14 @@ class RandomBatch(BatchPolicy):
         return actions
 
     def kernel(self) -> tuple[object, tuple] | None:
-        """The compiled step ``act(readings, state, actions, codes)`` and its state."""
+        """``(act, state)``: the compiled step, called as ``act(*state, laser, colour,
+        thermal, heading, carrying, blocked, stage, actions_out, codes_out)`` (the
+        convention of :mod:`agents.compiled_reactive`), and its state."""
         if self._states is None:
             return None
         return _random_kernel, (self._states, np.int64(self._levels))
 
-    def sync(self) -> None:
+    def sync_generators(self) -> None:
         """Bring the robots' generators up to the compiled draws (after :meth:`kernel` use)."""
         if self._states is not None:
             pcg64.unpack(self._states, self.rngs)
@@ -104,5 +106,7 @@ def _draw_actions(states, n_levels, masks, actions):
 
 
 @njit(cache=True, nogil=True)
-def _random_kernel(readings, state, actions, codes):
-    _draw_actions(state[0], state[1], _NO_MASK, actions)
+def _random_kernel(
+    states, n_levels, laser, colour, thermal, heading, carrying, blocked, stage, actions, codes
+):  # fmt: skip
+    _draw_actions(states, n_levels, _NO_MASK, actions)

@@ -322,6 +322,90 @@ def bench_others(result: BenchResult, steps: int) -> None:
         result.rows.append(Row("MAgent2 battle", f"{map_size}×{map_size}", n, us))
 
 
+def _fastest_path_episode(world: dict[str, Any], team: Any, seed: int, repeats: int) -> tuple:
+    """The best of ``repeats`` runs of an episode on the compiled loop (the batched path
+    when the team has no compiled step), the record, and the path's name."""
+    from experiments.episode import simulate
+
+    for path in ("compiled", "batched"):
+        try:
+            simulate(dict(world, max_cycles=5), team, seed, path=path)  # compile, warm caches
+        except ValueError:
+            continue
+        runs = [simulate(world, team, seed, path=path)[0] for _ in range(repeats)]
+        return min(r.wall_time_s for r in runs), runs[0], path
+    raise ValueError(f"team {team!r} has no batched form")
+
+
+def bench_whole_episodes(
+    result: BenchResult, robots: list[int], repeats: int = 3, **world_params: Any
+) -> None:
+    """Whole episodes of ``reactive`` on the paper's world (or with ``world_params``): the
+    per-robot PettingZoo path with the Python policy against the compiled loop, same seed,
+    records compared."""
+    from experiments.episode import simulate
+
+    for n in robots:
+        world = {**world_params, "n_robots": n}
+        reference, env = simulate(world, "reactive", 0, path="per_robot")
+        env.close()
+        seconds, record, path = _fastest_path_episode(world, "reactive", 0, repeats)
+        steps, speedup = record.steps, reference.wall_time_s / seconds
+        same = "records equal" if record == reference else "RECORDS DIFFER"
+        group = "whole episode, reactive"
+        result.rows.append(
+            Row(
+                f"{group}, per-robot PettingZoo path",
+                "paper's world",
+                n,
+                reference.wall_time_s / steps * 1e6,
+                note=f"{steps} steps",
+            )
+        )
+        result.rows.append(Row(f"{group}, {path} path", "paper's world", n, seconds / steps * 1e6,
+                               note=f"{speedup:.1f}× faster than per-robot; {same}"))  # fmt: skip
+        result.facts[f"whole_episode_speedup_{n}"] = speedup
+
+
+def bench_swarm_step(result: BenchResult, n: int = 64, side: int = 50, steps: int = 600) -> None:
+    """Env and ``reactive`` together per agent-step at ``n`` robots, on the compiled loop,
+    beside their floors: the compiled loop with ``random`` actions, and the world's own
+    step and observation (``World.step`` + ``World.observe``, no policy, no API)."""
+    world = dict(world_params(n, side), max_cycles=steps)
+    label = f"{side}×{side}"
+    floor = _world_floor_us(n, side, steps)
+    result.rows.append(Row("batched floor: World.step + observe, random actions", label, n, floor,
+                           note=f"{floor / n:.2f} µs per agent-step"))  # fmt: skip
+    for team in ("random", "reactive"):
+        seconds, record, path = _fastest_path_episode(world, team, 0, 2)
+        us = seconds / record.steps * 1e6
+        note = f"{us / n:.2f} µs per agent-step; {us / floor:.2f}× the world floor"
+        magent = result.find("MAgent2 battle", "30×30")
+        if team == "reactive" and magent is not None:
+            ratio = (us / n) / (magent.us_per_step / magent.agents)
+            note += f"; {ratio:.2f}× MAgent2 battle's env-only µs per agent-step"
+            result.facts["swarm_vs_magent2"] = ratio
+        result.rows.append(Row(f"env + {team} policy, {path} path", label, n, us, note=note))
+
+
+def _world_floor_us(n: int, side: int, steps: int) -> float:
+    """µs per ``World.step`` + ``World.observe`` with pre-drawn random actions."""
+    env = stigmergy.parallel_env(**world_params(n, side))
+    env.reset(seed=0)
+    world = env.world
+    table = np.random.default_rng(0).integers(6 * env.config.n_deposit_levels, size=(512, n))
+    motions, levels = table % 6, table // 6
+    counter = [0]
+
+    def step() -> None:
+        k = counter[0] % 512
+        counter[0] += 1
+        world.step(motions[k], levels[k])
+        world.observe()
+
+    return _time_steps(step, steps, 3)
+
+
 def measure_peak_memory(robots: int, side: int, steps: int = 50) -> dict[str, float]:
     """Peak resident size of a fresh process stepping a large world, in MB."""
     code = (
@@ -362,6 +446,8 @@ def run_bench(quick: bool = False, others: bool = True) -> BenchResult:
     bench_pheromone(result, [(8, 50)] if quick else [(8, 50), (64, 200), (256, 200)], steps)
     if others and not quick:
         bench_others(result, steps)
+    bench_swarm_step(result, 8 if quick else 64, 50, steps)
+    bench_whole_episodes(result, [1] if quick else [1, 16, 128], 1 if quick else 3)
     # The floor once more at the end, keeping the faster of the two: a burst of load on
     # a shared machine then cannot make the floor look slow and the ratios look good.
     again = BenchResult()

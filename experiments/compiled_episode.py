@@ -1,8 +1,10 @@
 """Whole episodes in one compiled call: world, sensors and policy inside one numba loop.
 
 When a team is one batch policy that offers a compiled step (``kernel()`` returning
-``(act, state)``, with ``act(readings, state, actions, codes)`` writing each robot's
-action and behaviour code), the episode loop itself runs compiled: the policy's step,
+``(act, state)``, called as ``act(*state, laser, colour, thermal, heading, carrying,
+blocked, stage, actions_out, codes_out)``, writing each robot's action and behaviour
+code, as :mod:`agents.compiled_reactive` documents it; then ``sync_generators()``, if
+the policy has it, once the episode is over), the episode loop itself runs compiled: the policy's step,
 the motions (:func:`stigmergy.kernels.step_robots`), the deposits and the physics
 (:func:`~stigmergy.kernels.deposit_and_diffuse`) and the sensors
 (:func:`~stigmergy.kernels.read_sensors`), with the sensor noise and the tie-breaks
@@ -100,7 +102,7 @@ def run_compiled(env: Any, group: Any, act: Any, policy_state: tuple, observatio
         elif status[_OUTCOME] != _REFILL:
             break
     group.counts = counts
-    sync = getattr(group.policy, "sync", None)
+    sync = getattr(group.policy, "sync_generators", None)
     if callable(sync):
         sync()
     return {
@@ -261,7 +263,9 @@ def episode_loop(act, policy_state, codes, statics, draws, fields, spare, tally)
             if status[_NOISE_AT] == normal.shape[0] or status[_PRIORITY_AT] == priorities.shape[0]:
                 status[_OUTCOME] = _REFILL
                 return fields, spare
-            act(readings, policy_state, actions, codes)
+            laser, colour_in, thermal_in, heading, carrying, blocked, stage_in = readings[:7]
+            act(*policy_state, laser, colour_in, thermal_in, heading, carrying, blocked, stage_in,
+                actions, codes)  # fmt: skip
             for i in range(n):
                 counts[i, codes[i]] += 1
                 level[i], motion[i] = divmod(actions[i], N_MOTIONS)

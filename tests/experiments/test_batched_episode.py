@@ -36,6 +36,16 @@ class Turner(agents.BatchPolicy):
         return np.where(coins == 1, 1, 2).astype(np.int64)
 
 
+@pytest.fixture(autouse=True)
+def reactive_is_compiled(monkeypatch):
+    """reactive's batched form (as agents.reactive declares it)."""
+    from agents.reactive import ReactivePolicy
+
+    monkeypatch.setattr(
+        ReactivePolicy, "batched", "agents.compiled_reactive:ReactiveBatch", raising=False
+    )
+
+
 def _both(team, n_robots, seed, **world):
     config = dict(SMALL, n_robots=n_robots, **world)
     per_robot, env_a = simulate(config, team, seed, path="per_robot")
@@ -78,17 +88,20 @@ COMPILED_WORLDS = {
 }
 
 
+@pytest.mark.parametrize("team", ["random", "reactive", "memory_only"])
 @pytest.mark.parametrize("world", list(COMPILED_WORLDS))
-def test_the_compiled_loop_leaves_the_per_robot_record(world):
+def test_the_compiled_loop_leaves_the_per_robot_record(world, team):
     config = dict(SMALL, **COMPILED_WORLDS[world])
-    per_robot, env_a = simulate(config, "random", 3, path="per_robot")
-    compiled, env_b = simulate(config, "random", 3, path="compiled")
+    per_robot, env_a = simulate(config, team, 3, path="per_robot")
+    compiled, env_b = simulate(config, team, 3, path="compiled")
     assert per_robot == compiled
     np.testing.assert_array_equal(env_a.pheromone_fields(), env_b.pheromone_fields())
     np.testing.assert_array_equal(env_a.world.state.heat, env_b.world.state.heat)
     np.testing.assert_array_equal(env_a.state(), env_b.state())
     assert compiled.total("grabs") > 0  # resources moved: the heat updates ran
-    if world == "crowd":  # robots met and the tie-break stream was drawn from
+    if team != "random":
+        assert compiled.delivered > 0 and any(len(r.behaviours) > 2 for r in compiled.robots)
+    if world == "crowd" and team == "random":  # robots met and the tie-break stream was drawn from
         fresh = simulate(dict(config, max_cycles=1), "random", 3, path="per_robot")[1]
         assert fresh.world.streams.tie_break.random() != env_a.world.streams.tie_break.random()
 
