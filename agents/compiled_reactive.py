@@ -96,6 +96,11 @@ except ImportError:  # pragma: no cover - the batched interface arrives with age
             return [self.behaviours[code] for code in self.behaviour_codes.tolist()]
 
 
+#: ``agents.compiled.rules_digest()`` of the rules this entry point was compiled from: an
+#: edit of a rule must change this file too, or numba would load the stale compiled entry
+#: point from its cache (a test holds the two equal).
+RULES_DIGEST = "40c3aef0514fbb83"
+
 #: Parameters of ReactivePolicy that the compiled rules implement.
 _COMPILED_PARAMS = frozenset(
     {

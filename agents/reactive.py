@@ -167,6 +167,8 @@ class ReactivePolicy(Policy):
     """
 
     name = "reactive"
+    #: The batched twin, compiled over all robots (the experiments use it for whole teams).
+    batched = "agents.compiled_reactive:ReactiveBatch"
 
     def __init__(
         self,

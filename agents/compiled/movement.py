@@ -60,30 +60,30 @@ from agents.odometry import (
 )
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(nogil=True, inline="always")
 def set_ignored(s, i: int, row: int, col: int, until: int) -> None:
     grids, origin = s[S_GRIDS], s[S_ORIGIN]
     mem.write(grids, origin, i, 1, row, col, until)
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(nogil=True, inline="always")
 def is_ignored(s, i: int, row: int, col: int, now: int) -> bool:
     """``self.ignored.get(cell, -1) > now``."""
     return mem.ignored_until(s[S_GRIDS], s[S_ORIGIN], i, row, col) > now
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(nogil=True, inline="always")
 def progress(s, i: int) -> None:
     mem.watchdog_progress(s[S_WD_KEYS], s[S_WD_VISITS], s[S_WD_SLOTS], s[S_WD_META], i)
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(nogil=True, inline="always")
 def coin_side(s, i: int) -> int:
     """``TURN_LEFT if self.rng.random() < 0.5 else TURN_RIGHT``."""
     return TURN_LEFT if pcg64.uniform(s[S_RNG], i) < 0.5 else TURN_RIGHT
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def set_queue(s, i: int, forwards: int, turn: int, turns: int) -> None:
     """``self._queue = [FORWARD] * forwards + [turn] * turns`` (popped from the end)."""
     ints, queue = s[S_INTS], s[S_QUEUE]
@@ -94,7 +94,7 @@ def set_queue(s, i: int, forwards: int, turn: int, turns: int) -> None:
     ints[i, QUEUE_LEN] = forwards + turns
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def nearest(s, i: int, kind: int):
     """``_nearest(cells of kind)``: ``(found, row, col)``."""
     ints, cells, counts = s[S_INTS], s[S_CELLS], s[S_COUNTS]
@@ -114,7 +114,7 @@ def nearest(s, i: int, kind: int):
     return found, best_row, best_col
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def queued(s, i: int):
     ints, queue = s[S_INTS], s[S_QUEUE]
     length = ints[i, QUEUE_LEN]
@@ -134,7 +134,7 @@ def queued(s, i: int):
     return queue[i, length - 1], label
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def avoid(s, i: int, target_row: int, target_col: int):
     """``_avoid``: turn 90° and move two cells (more if it keeps happening)."""
     ints = s[S_INTS]
@@ -161,7 +161,7 @@ def avoid(s, i: int, target_row: int, target_col: int):
     return side, L_AVOID
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def go_to(s, i: int, target_row: int, target_col: int, label: int):
     """``_go_to``: one step toward the target with obstacle avoidance; NONE once there."""
     ints = s[S_INTS]
@@ -178,7 +178,7 @@ def go_to(s, i: int, target_row: int, target_col: int, label: int):
     return FORWARD, label
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def wall_follow(s, i: int, label: int):
     ints = s[S_INTS]
     if ints[i, LASER] == 0:
@@ -188,7 +188,7 @@ def wall_follow(s, i: int, label: int):
     return FORWARD, label
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def return_to_goal(s, i: int):
     ints = s[S_INTS]
     steps = ints[i, STEPS]

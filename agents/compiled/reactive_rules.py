@@ -120,7 +120,7 @@ from agents.odometry import (
 )
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def on_grab(s, i: int) -> None:
     ints = s[S_INTS]
     ints[i, H_GOAL_TARGET] = 0
@@ -140,7 +140,7 @@ def on_grab(s, i: int) -> None:
     ints[i, ESCALATION] = 0
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def on_delivery(s, i: int) -> None:
     params, ints = s[S_PARAMS], s[S_INTS]
     ints[i, H_GOAL_TARGET] = 0
@@ -151,7 +151,7 @@ def on_delivery(s, i: int) -> None:
         ints[i, H_SWEEP] = 0
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def grow_bbox(s, i: int) -> None:
     ints = s[S_INTS]
     row, col = ints[i, ROW], ints[i, COL]
@@ -168,7 +168,7 @@ def grow_bbox(s, i: int) -> None:
         ints[i, BOX_GREW] = ints[i, STEPS]
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def read_observation(s, i: int, laser, colour, heading, carrying, blocked, stage) -> None:
     """``_read``: take in this step's readings, once, before any rule runs."""
     params, ints, grids, origin, cells, counts = (
@@ -224,7 +224,7 @@ def read_observation(s, i: int, laser, colour, heading, carrying, blocked, stage
         perturb(s, i)
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def new_sweep(s, i: int) -> None:
     params, ints = s[S_PARAMS], s[S_INTS]
     if ints[i, H_SWEEP] and ints[i, SW_DONE]:
@@ -238,7 +238,7 @@ def new_sweep(s, i: int) -> None:
     ints[i, H_WAYPOINT] = 0
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def wander(s, i: int):
     """``wander``: the S-shaped sweep from the nearest corner."""
     params, ints = s[S_PARAMS], s[S_INTS]
@@ -267,7 +267,7 @@ def wander(s, i: int):
     return wall_follow(s, i, L_WANDER)
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def perturb(s, i: int) -> None:
     """``_perturb``: give up the current aim and make a random move out of the loop."""
     params, ints = s[S_PARAMS], s[S_INTS]
@@ -289,7 +289,7 @@ def perturb(s, i: int) -> None:
     ints[i, PERTURBING] = 1
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def start_foraging(s, i: int) -> None:
     ints = s[S_INTS]
     ints[i, PHASE] = FORAGE
@@ -300,7 +300,7 @@ def start_foraging(s, i: int) -> None:
     progress(s, i)
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def lap_complete(ints, i: int) -> bool:
     steps = ints[i, STEPS]
     if steps - ints[i, LAP_START] < 8:
@@ -320,7 +320,7 @@ def lap_complete(ints, i: int) -> bool:
     return steps - max(ints[i, BOX_GREW], ints[i, LAP_START]) > perimeter
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def find_goal(s, i: int, thermal):
     params, ints = s[S_PARAMS], s[S_INTS]
     kind, carrying = ints[i, SURFACE], ints[i, CARRYING]
@@ -355,7 +355,7 @@ def find_goal(s, i: int, thermal):
     return FORWARD, phase_label
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def forage(s, i: int, thermal):
     """``decide`` once foraging: the behaviours in priority order."""
     params, ints = s[S_PARAMS], s[S_INTS]
@@ -382,7 +382,7 @@ def forage(s, i: int, thermal):
     return motion, label
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def decide(s, i: int, thermal):
     if s[S_INTS][i, PHASE] != FORAGE:
         return find_goal(s, i, thermal)

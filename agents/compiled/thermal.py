@@ -66,7 +66,7 @@ from agents.odometry import (
 _COMPENSATED_SUM = sys.version_info >= (3, 12)
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def python_sum(values: np.ndarray) -> float:
     """``sum(values)`` as the running Python computes it for a list of floats."""
     total = values[S_PARAMS]
@@ -87,7 +87,7 @@ def python_sum(values: np.ndarray) -> float:
     return total
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(nogil=True, inline="always")
 def window_cell(ints, i: int, k: int):
     """World cell of thermal window cell ``k`` (row-major; row 0 three cells ahead)."""
     facing = ints[i, HEADING]
@@ -99,7 +99,7 @@ def window_cell(ints, i: int, k: int):
     )
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def discount_known_b(s, i: int, heat) -> None:
     """``_discount_known_b`` on the flat (9,) reading ``heat``, in place."""
     params, b_heat, ints, cells, counts = (
@@ -140,7 +140,7 @@ def discount_known_b(s, i: int, heat) -> None:
         heat[k] = value if value > 0.0 else 0.0
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def sensed_heat(s, i: int, b_target: bool, thermal, heat) -> bool:
     """``_sensed_heat`` into the flat (9,) ``heat``; False for the Python None."""
     thresholds, counts = s[S_THRESHOLDS], s[S_COUNTS]
@@ -155,7 +155,7 @@ def sensed_heat(s, i: int, b_target: bool, thermal, heat) -> bool:
     return True
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def hottest_new_cell(s, i: int, heat):
     """``_hottest_new_cell``: ``(found, row, col)``."""
     thresholds, ints = s[S_THRESHOLDS], s[S_INTS]
@@ -171,7 +171,7 @@ def hottest_new_cell(s, i: int, heat):
     return found, best_row, best_col
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def set_heat_target(s, i: int, row: int, col: int, label: int):
     ints = s[S_INTS]
     ints[i, H_HEAT_TARGET], ints[i, HEAT_TARGET_R], ints[i, HEAT_TARGET_C] = 1, row, col
@@ -184,7 +184,7 @@ def set_heat_target(s, i: int, row: int, col: int, label: int):
     return motion, label
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def approach_heat_target(s, i: int, label: int):
     ints = s[S_INTS]
     row, col = ints[i, HEAT_TARGET_R], ints[i, HEAT_TARGET_C]
@@ -199,7 +199,7 @@ def approach_heat_target(s, i: int, label: int):
     return motion, label
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def column_rule(s, i: int, heat, label: int):
     """The paper's column rule on the flat (9,) reading."""
     ints = s[S_INTS]
@@ -225,7 +225,7 @@ def column_rule(s, i: int, heat, label: int):
     return FORWARD, L_FORWARD_TURN
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def detect_object(s, i: int, b_target: bool, thermal):
     """``_detect_object``: a step toward heat, or NONE when there is none to follow."""
     params, thresholds, ints, counts, heat = (

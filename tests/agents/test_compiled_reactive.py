@@ -1,0 +1,213 @@
+"""The compiled reactive robot (:class:`agents.compiled_reactive.ReactiveBatch`) makes the
+Python reactive robot's decisions: whole seeded episodes are driven by the Python
+policies while the compiled one decides on the same observations, and every step's
+action and behaviour label of every robot must agree, as must the random draws."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pytest
+from numba import njit
+
+import stigmergy
+from agents import compiled_reactive
+from agents.compiled import pcg64, rules_digest
+from agents.compiled_reactive import ReactiveBatch, act_all
+from agents.reactive import ReactivePolicy
+from experiments.seeds import policy_rng
+from stigmergy.config import ForagingConfig
+from stigmergy.knowledge import Knowledge
+
+KEYS = ("laser", "colour", "thermal", "heading", "carrying", "blocked", "stage")
+WORLDS = {
+    "plain": dict(width=20, height=20, n_type_a=3, n_type_b=2, n_obstacles=1, goal_length=4,
+                  max_cycles=600),
+    "staged": dict(width=20, height=20, n_type_a=2, n_type_b=2, n_obstacles=2, goal_length=4,
+                   max_cycles=1500, collect_type_b=True),
+    "clustered": dict(width=30, height=30, layout="clustered", n_type_a=12, n_type_b=4,
+                      goal_length=6, max_cycles=1500),
+    "paper": dict(max_cycles=2500),  # the paper's 50 × 50 world, cut short
+}  # fmt: skip
+MEMORY_ONLY = {"restart_sweep": False}
+CASES = [
+    ("plain", 1, 3, {}),
+    ("plain", 4, 11, {}),
+    ("plain", 16, 5, {}),
+    ("staged", 1, 5, {}),
+    ("staged", 4, 5, MEMORY_ONLY),
+    ("clustered", 4, 7, {}),
+    ("clustered", 16, 2, {"lane_spacing": 3, "heat_patience": 4}),
+    ("paper", 1, 3, {}),
+    ("paper", 4, 9, MEMORY_ONLY),
+    ("paper", 16, 1, {"lane_spacing": 5, "heat_patience": 20, "wall_wait": 0}),
+    ("paper", 16, 4, {"watchdog_repeats": 3, "waypoint_step": 3, "resource_heat": 0.8}),
+]
+
+
+@dataclass
+class Comparison:
+    steps: int = 0
+    labels: set[str] = field(default_factory=set)
+    batch: ReactiveBatch | None = None
+
+
+def _state(policy: ReactivePolicy) -> str:
+    return (
+        f"(row, col) = ({policy.row}, {policy.col}), heading {policy.heading}, phase "
+        f"{policy.phase!r}, queue {policy._queue}, heat target {policy.heat_target}, "
+        f"carrying {policy.carrying}, laser {policy.laser}"
+    )
+
+
+def compare(world: str, n_robots: int, seed: int, params: dict) -> Comparison:
+    """Drive one episode with the Python policies, the compiled one deciding alongside;
+    fail at the first step where any robot's action or label differs."""
+    config = ForagingConfig.from_mapping({**WORLDS[world], "n_robots": n_robots})
+    env = stigmergy.parallel_env(config=config)
+    observations, infos = env.reset(seed=seed)
+    ids = env.possible_agents
+    knowledge = [Knowledge.from_mapping(infos[rid]) for rid in ids]
+    space, actions_space = env.observation_space(ids[0]), env.action_space(ids[0])
+    policies = []
+    for index, robot_id in enumerate(ids):
+        policy = ReactivePolicy(**params)
+        policy.reset(robot_id, space, actions_space, policy_rng(seed, index), knowledge[index])
+        policies.append(policy)
+    batch = ReactiveBatch(**params)
+    batch.reset(ids, space, actions_space, [policy_rng(seed, i) for i in range(n_robots)],
+                knowledge)  # fmt: skip
+    result = Comparison(batch=batch)
+    while env.agents:
+        result.steps += 1
+        stacked = {key: np.stack([observations[rid][key] for rid in ids]) for key in KEYS}
+        compiled = batch.act_batch(stacked).tolist()
+        for index, (policy, robot_id) in enumerate(zip(policies, ids, strict=True)):
+            action = policy.act(observations[robot_id])
+            label = batch.behaviours[batch.behaviour_codes[index]]
+            if (action, policy.behaviour) != (compiled[index], label):
+                pytest.fail(
+                    f"{world} world, seed {seed}, {n_robots} robots, {params}: step "
+                    f"{result.steps}, {robot_id}: Python {action} {policy.behaviour!r}, "
+                    f"compiled {compiled[index]} {label!r}; Python state {_state(policy)}"
+                )
+            result.labels.add(label)
+        actions = {rid: policy.last_motion for rid, policy in zip(ids, policies, strict=True)}
+        observations, _, terminations, truncations, _ = env.step(actions)
+        if any(terminations.values()) or any(truncations.values()):
+            break
+    batch.sync_generators()
+    for index, policy in enumerate(policies):
+        assert batch.rngs[index].bit_generator.state == policy.rng.bit_generator.state, (
+            f"robot_{index}: the compiled policy drew a different number of random values"
+        )
+    env.close()
+    return result
+
+
+@pytest.mark.parametrize(("world", "n_robots", "seed", "params"), CASES)
+def test_every_step_of_a_seeded_episode_decides_as_the_python_policy(world, n_robots, seed, params):
+    result = compare(world, n_robots, seed, params)
+    assert result.steps > 100
+    # Every robot left the wall-following start and foraged.
+    assert {"wander", "move to goal", "detect goal: drop"} <= result.labels
+
+
+def test_the_compared_episodes_reach_the_rare_rules_and_the_random_draws():
+    """One long crowded episode meets the watchdog, obstacle avoidance, the thermal
+    rule's turns and type B: a compared episode that did not would prove little."""
+    result = compare("paper", 16, 1, {"lane_spacing": 5, "heat_patience": 20, "wall_wait": 0})
+    assert {
+        "watchdog: perturb", "avoid obstacle", "detect object: approach heat",
+        "detect object: sharp turn", "detect object: forward, then turn",
+        "detect avoid: leave type B", "follow walls", "find goal",
+    } <= result.labels  # fmt: skip
+    fresh = pcg64.pack([policy_rng(1, i) for i in range(16)])
+    drew = (result.batch.rng_states != fresh).any(axis=1)
+    assert drew.sum() >= 8, "most robots should have drawn random numbers"
+    assert (result.batch.watchdog_detections > 0).any()
+    grid_sides = [grid.shape[1] for grid in result.batch.state[5]]
+    assert max(grid_sides) > 50, "a robot's memory grid grows to the arena it covers"
+
+
+def test_staged_episodes_collect_type_b_as_the_python_policy():
+    result = compare("staged", 1, 2, {})
+    assert "collect type B" in result.labels
+
+
+def test_pcg64_draws_what_numpy_draws():
+    numpy_rng, order = np.random.default_rng(42), np.random.default_rng(7)
+    rows = pcg64.pack([np.random.default_rng(42)])
+    for choice in order.integers(0, 3, size=2000).tolist():
+        if choice == 0:
+            assert pcg64.uniform(rows, 0) == numpy_rng.random()
+        elif choice == 1:
+            assert pcg64.integer_below(rows, 0, 1, 4) == numpy_rng.integers(1, 4)
+        else:
+            assert pcg64.integer_below(rows, 0, -3, 1000) == numpy_rng.integers(-3, 1000)
+    copy = np.random.default_rng(0)
+    pcg64.unpack(rows, [copy])
+    assert copy.random() == numpy_rng.random()
+
+
+def test_a_generator_other_than_pcg64_is_refused():
+    with pytest.raises(ValueError, match="MT19937"):
+        pcg64.pack([np.random.Generator(np.random.MT19937(0))])
+
+
+def test_parameters_are_checked_as_the_python_policy_checks_them():
+    for bad in ({"lane_spacing": 0}, {"watchdog": 1}, {"resource_heat": "hot"}):
+        with pytest.raises(ValueError) as python_error:
+            ReactivePolicy(**bad)
+        with pytest.raises(ValueError) as compiled_error:
+            ReactiveBatch(**bad)
+        assert str(compiled_error.value) == str(python_error.value)
+
+
+def test_parameters_it_does_not_compile_make_it_refuse():
+    assert ReactiveBatch.supports({}) and ReactiveBatch.supports(MEMORY_ONLY)
+    assert not ReactiveBatch.supports({"headings": 8})
+    with pytest.raises(ValueError, match="does not implement headings"):
+        ReactiveBatch(headings=8)
+
+
+def test_the_reactive_policies_name_their_batched_form():
+    assert ReactivePolicy.batched == "agents.compiled_reactive:ReactiveBatch"
+
+
+@njit
+def _steps_in_compiled_code(state, observations, actions, codes):
+    act_all(*state, *observations, actions, codes)
+
+
+def test_the_kernel_runs_inside_another_compiled_function():
+    config = ForagingConfig.from_mapping({**WORLDS["plain"], "n_robots": 4})
+    env = stigmergy.parallel_env(config=config)
+    observations, infos = env.reset(seed=3)
+    ids = env.possible_agents
+    knowledge = [Knowledge.from_mapping(infos[rid]) for rid in ids]
+    space, action_space = env.observation_space(ids[0]), env.action_space(ids[0])
+    by_python, by_kernel = ReactiveBatch(), ReactiveBatch()
+    for batch in (by_python, by_kernel):
+        batch.reset(ids, space, action_space, [policy_rng(3, i) for i in range(4)], knowledge)
+    function, state = by_kernel.kernel()
+    assert function is act_all
+    actions, codes = np.zeros(4, dtype=np.int64), np.zeros(4, dtype=np.int64)
+    for _ in range(60):
+        stacked = {key: np.stack([observations[rid][key] for rid in ids]) for key in KEYS}
+        expected = by_python.act_batch(stacked)
+        _steps_in_compiled_code(state, tuple(stacked[key] for key in KEYS), actions, codes)
+        assert actions.tolist() == expected.tolist()
+        assert codes.tolist() == by_python.behaviour_codes.tolist()
+        observations, *_ = env.step(dict(zip(ids, expected.tolist(), strict=True)))
+    env.close()
+
+
+def test_the_entry_point_names_the_digest_of_the_rules_it_compiles():
+    """numba caches act_all by its own file only: a rule edited elsewhere must change it."""
+    digest = rules_digest()
+    assert compiled_reactive.RULES_DIGEST == digest, (
+        f"the compiled rules changed: set RULES_DIGEST = {digest!r} in "
+        "agents/compiled_reactive.py, so that numba recompiles act_all"
+    )
