@@ -4,7 +4,8 @@ When a team is one batch policy that offers a compiled step (``kernel()`` return
 ``(act, state)``, called as ``act(*state, laser, colour, thermal, heading, carrying,
 blocked, stage, actions_out, codes_out)``, writing each robot's action and behaviour
 code, as :mod:`agents.compiled_reactive` documents it; then ``sync_generators()``, if
-the policy has it, once the episode is over), the episode loop itself runs compiled: the policy's step,
+the policy has it, once the episode is over), the episode loop itself runs compiled:
+the policy's step,
 the motions (:func:`stigmergy.kernels.step_robots`), the deposits and the physics
 (:func:`~stigmergy.kernels.deposit_and_diffuse`) and the sensors
 (:func:`~stigmergy.kernels.read_sensors`), with the sensor noise and the tie-breaks

@@ -36,16 +36,6 @@ class Turner(agents.BatchPolicy):
         return np.where(coins == 1, 1, 2).astype(np.int64)
 
 
-@pytest.fixture(autouse=True)
-def reactive_is_compiled(monkeypatch):
-    """reactive's batched form (as agents.reactive declares it)."""
-    from agents.reactive import ReactivePolicy
-
-    monkeypatch.setattr(
-        ReactivePolicy, "batched", "agents.compiled_reactive:ReactiveBatch", raising=False
-    )
-
-
 def _both(team, n_robots, seed, **world):
     config = dict(SMALL, n_robots=n_robots, **world)
     per_robot, env_a = simulate(config, team, seed, path="per_robot")
