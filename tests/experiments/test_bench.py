@@ -45,3 +45,25 @@ def test_write_block_replaces_only_the_marked_table(tmp_path):
     text = path.read_text()
     assert "new table" in text and "old" not in text
     assert text.startswith("# Benchmarks\n\nintro") and text.rstrip().endswith("outro")
+
+
+def test_the_batched_path_is_measured_beside_its_floor_and_the_per_robot_path():
+    from experiments.bench import BenchResult, bench_swarm_step, bench_whole_episodes
+
+    result = BenchResult()
+    bench_swarm_step(result, 4, 20, 30)
+    small = dict(width=16, height=16, n_type_a=3, n_type_b=1, n_obstacles=1, goal_length=4,
+                 max_cycles=400)  # fmt: skip
+    bench_whole_episodes(result, [2], 1, **small)
+    groups = [row.group for row in result.rows]
+    assert groups == [
+        "batched floor: World.step + observe, random actions",
+        "env + random policy, compiled path",
+        "env + reactive policy, compiled path",
+        "whole episode, reactive, per-robot PettingZoo path",
+        "whole episode, reactive, compiled path",
+    ]
+    assert all(row.us_per_step > 0 for row in result.rows)
+    assert "× the world floor" in result.rows[2].note
+    assert result.rows[-1].note.endswith("records equal")
+    assert result.facts["whole_episode_speedup_2"] > 0
