@@ -3,6 +3,8 @@
 Entry points:
     parallel_env(**kwargs): the PettingZoo parallel environment.
     env(**kwargs): the same world in PettingZoo's AEC form.
+    batched_env(**kwargs): the same world with one array per quantity for the whole
+        team (:mod:`stigmergy.batched`), the fast API.
     ForagingConfig: the frozen, validated parameters behind both.
     gymnasium.make("stigmergy/Foraging-v0"): one robot as a Gymnasium env, with
         ``spec.max_episode_steps`` the world's ``max_cycles`` (20,000).
@@ -19,6 +21,7 @@ from typing import Any
 import gymnasium
 from pettingzoo.utils.conversions import parallel_to_aec
 
+from stigmergy.batched import BatchedForagingEnv
 from stigmergy.config import ForagingConfig
 from stigmergy.env import ForagingParallelEnv
 
@@ -27,7 +30,15 @@ try:
 except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0.0.0"
 
-__all__ = ["ForagingConfig", "ForagingParallelEnv", "env", "parallel_env", "__version__"]
+__all__ = [
+    "BatchedForagingEnv",
+    "ForagingConfig",
+    "ForagingParallelEnv",
+    "batched_env",
+    "env",
+    "parallel_env",
+    "__version__",
+]
 
 
 ENV_ID = "stigmergy/Foraging-v0"
@@ -53,6 +64,12 @@ else:
 def parallel_env(**kwargs: Any) -> ForagingParallelEnv:
     """The foraging world as a :class:`pettingzoo.ParallelEnv`; see :mod:`stigmergy.env`."""
     return ForagingParallelEnv(**kwargs)
+
+
+def batched_env(**kwargs: Any) -> BatchedForagingEnv:
+    """The foraging world stepped for all robots at once, in arrays; the keywords of
+    :func:`parallel_env`. See :mod:`stigmergy.batched`."""
+    return BatchedForagingEnv(**kwargs)
 
 
 def env(**kwargs: Any):

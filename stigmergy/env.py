@@ -6,6 +6,10 @@ extended to a swarm): type-A resources must be carried to the goal of type A, ty
 are to be avoided (or, with ``collect_type_b``, collected after all of A). Every
 robot lays its own pheromone, which diffuses and evaporates each step.
 
+This class is a per-robot view: the world is held and stepped by the batched env
+(:mod:`stigmergy.batched`), whose arrays it splits into one entry per robot id. Both
+give the same trajectories for the same seed; the batched env is the faster one.
+
 ## Action Space
 ``Discrete(6 · n_deposit_levels)``: action ``motion + 6 · deposit_level`` with motion
 0 stay, 1 forward, 2 turn left 45°, 3 turn right 45°, 4 grab, 5 drop; deposit
@@ -54,19 +58,16 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from stigmergy import masks
-from stigmergy import render as rendering
+from stigmergy.batched import METADATA, BatchedForagingEnv, robot_observation_space
 from stigmergy.config import ForagingConfig
-from stigmergy.constants import N_MOTIONS, N_STATE_CHANNELS
+from stigmergy.constants import N_MOTIONS
 from stigmergy.counters import COUNTERS
-from stigmergy.forms import OBSERVATION_FORMS, encode, vector_space
-from stigmergy.knowledge import Knowledge
-from stigmergy.spaces import action_space, observation_space
+from stigmergy.spaces import action_space
 from stigmergy.types import WorldLayout
-from stigmergy.world import Streams, World, check_engine
 
 if TYPE_CHECKING:
     from stigmergy.ui.viewer import Viewer
+    from stigmergy.world import World
 
 
 def decode_actions(values: list[Any], n_levels: int) -> tuple[np.ndarray, np.ndarray, bool]:
@@ -126,14 +127,10 @@ def _as_pair(value: Any) -> tuple[Any, Any] | Any:
 
 
 class ForagingParallelEnv(ParallelEnv):
-    """PettingZoo parallel adapter over :class:`~stigmergy.world.World`."""
+    """PettingZoo parallel adapter: a per-robot view of
+    :class:`~stigmergy.batched.BatchedForagingEnv`, which holds the world."""
 
-    metadata = {
-        "name": "stigmergy_foraging_v0",
-        "render_modes": ["human", "rgb_array", "ansi"],
-        "render_fps": 10,
-        "is_parallelizable": True,
-    }
+    metadata = METADATA
 
     def __init__(
         self,
@@ -146,58 +143,44 @@ class ForagingParallelEnv(ParallelEnv):
         engine: str = "fast",
         **world_params: Any,
     ) -> None:
-        if config is not None and not isinstance(config, ForagingConfig):
-            raise TypeError(
-                f"config={config!r}: must be a ForagingConfig (or pass its fields by name)"
-            )
-        if world is not None and not isinstance(world, WorldLayout):
-            raise TypeError(
-                f"world={world!r}: must be a WorldLayout (see stigmergy.fixtures.world_from_ascii)"
-            )
-        base = config if config is not None else ForagingConfig()
-        self.config = base.replace(**world_params) if world_params else base
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode={render_mode!r}: must be one of {self.metadata['render_modes']}"
-            )
-        if observation_form not in OBSERVATION_FORMS:
-            raise ValueError(
-                f"observation_form={observation_form!r}: must be one of {OBSERVATION_FORMS}"
-            )
-        if world is not None and len(world.robot_pos) != self.config.n_robots:
-            raise ValueError(
-                f"the fixed world has {len(world.robot_pos)} robots; "
-                f"n_robots={self.config.n_robots}"
-            )
-        check_engine(engine)  # here, not at the first reset
+        #: The batched env behind this view: one array per quantity for the whole team.
+        self.batched = BatchedForagingEnv(
+            config,
+            render_mode=render_mode,
+            observation_form=observation_form,
+            action_masks=action_masks,
+            world=world,
+            engine=engine,
+            **world_params,
+        )
+        self.config = self.batched.config
         self.engine = engine
         self.render_mode = render_mode
         self.observation_form = observation_form
-        self.action_masks = bool(action_masks)
+        self.action_masks = self.batched.action_masks
         self.fixed_layout = world
-        self.possible_agents = [f"robot_{i}" for i in range(self.config.n_robots)]
+        self.possible_agents = list(self.batched.robot_ids)
         self.agents: list[str] = []
         self._index = {agent: i for i, agent in enumerate(self.possible_agents)}
         self._info_keys = (*COUNTERS, "step")
-        self._readings = observation_space(self.config)
         # Built on first request, then kept: one object per robot, so that seeding one
         # robot's space draws nothing from another's.
         self._observation_spaces: dict[str, spaces.Space] = {}
         self._action_spaces: dict[str, spaces.Discrete] = {}
-        h, w = self.config.height + 2, self.config.width + 2
-        self.state_space = spaces.Box(
-            0, max(self.config.n_robots, 7), (N_STATE_CHANNELS, h, w), dtype=np.int16
-        )
-        self.world: World | None = None
-        self._seeder: np.random.Generator | None = None
-        self._viewer: Viewer | None = None
-        self._behaviours: tuple[World | None, dict[str, str]] = (None, {})
+        self.state_space = self.batched.state_space
+
+    @property
+    def world(self) -> World | None:
+        """The episode's :class:`~stigmergy.world.World` (None before the first reset)."""
+        return self.batched.world
 
     def observation_space(self, agent: str) -> spaces.Space:
         space = self._observation_spaces.get(agent)
         if space is None:
             self._check_known(agent)
-            space = self._observation_spaces[agent] = self._new_observation_space()
+            space = self._observation_spaces[agent] = robot_observation_space(
+                self.config, self.observation_form, self.action_masks
+            )
         return space
 
     def action_space(self, agent: str) -> spaces.Discrete:
@@ -211,7 +194,7 @@ class ForagingParallelEnv(ParallelEnv):
         """(6 · n_deposit_levels,) int8 — which of ``agent``'s actions can change the
         world now (:mod:`stigmergy.masks`), whether or not ``action_masks`` is on."""
         self._check_known(agent)
-        return self._masks()[self._index[agent]]
+        return self.batched.action_mask()[self._index[agent]]
 
     def reset(
         self, seed: int | None = None, options: dict | None = None
@@ -221,57 +204,37 @@ class ForagingParallelEnv(ParallelEnv):
         Without a seed the episode's seed is drawn from the stream of the last
         seeded reset (or from fresh entropy if there was none).
         """
-        if seed is not None:
-            episode_seed = np.random.SeedSequence(seed)
-        elif self._seeder is not None:
-            episode_seed = np.random.SeedSequence(int(self._seeder.integers(2**63)))
-        else:
-            episode_seed = np.random.SeedSequence()
-        world_seed, next_seed = episode_seed.spawn(2)
-        self._seeder = np.random.default_rng(next_seed)
-        self.world = World(
-            self.config, Streams.from_seed_sequence(world_seed), self.fixed_layout, self.engine
-        )
+        observations, info = self.batched.reset(seed=seed, options=options)
         self.agents = list(self.possible_agents)
-        infos = self._infos()
-        knowledge = Knowledge.from_config(self.config).to_dict()
-        for info in infos.values():
-            info.update(knowledge)
-        return self._observations(), infos
+        infos = self._infos(info)
+        knowledge = self.batched.knowledge.to_dict()
+        for robot_info in infos.values():
+            robot_info.update(knowledge)
+        return self._per_robot(observations), infos
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
         """Apply one action per live robot; a robot missing from ``actions`` stays put."""
-        world = self._require_world()
+        if self.world is None:
+            raise RuntimeError("call reset() before step(), render() or state()")
         motion, level = self._parse_actions(actions)
-        events = world.step(motion, level)
+        observations, rewards, terminated, truncated, info = self.batched.advance(motion, level)
         acting = self.agents  # every robot acts until all finish together
-        finished = world.targets_left == 0
-        truncated = not finished and world.state.step >= self.config.max_cycles
-        observations = self._observations()
-        rewards = dict(zip(acting, events.rewards.tolist(), strict=True))
-        terminations = dict.fromkeys(acting, finished)
-        truncations = dict.fromkeys(acting, truncated)
-        infos = self._infos()
-        if finished or truncated:
+        finished, cut_short = bool(terminated[0]), bool(truncated[0])
+        per_robot = (
+            self._per_robot(observations),
+            dict(zip(acting, rewards.tolist(), strict=True)),
+            dict.fromkeys(acting, finished),
+            dict.fromkeys(acting, cut_short),
+            self._infos(info),
+        )
+        if finished or cut_short:
             self.agents = []
-        if self.render_mode == "human":
-            self.render()  # a window follows the episode without render() calls
-        return observations, rewards, terminations, truncations, infos
+        return per_robot
 
     def render(self) -> str | np.ndarray | None:
         """The world in ``render_mode``: a window (``"human"``, returns None), an
         (height, width, 3) uint8 array of the same picture, or text (``"ansi"``)."""
-        if self.render_mode is None:
-            return None
-        world = self._require_world()
-        if self.render_mode == "ansi":
-            return rendering.ansi(world.state)
-        labels_world, labels = self._behaviours
-        behaviours = labels if labels_world is world else {}
-        if self.render_mode == "human":
-            self.viewer.show(world.state, behaviours)
-            return None
-        return self.viewer.frame(world.state, behaviours)
+        return self.batched.render()
 
     def annotate(self, behaviours: dict[str, str]) -> None:
         """Label what each robot's policy is doing, for the status panel.
@@ -281,40 +244,27 @@ class ForagingParallelEnv(ParallelEnv):
                 policy's ``behaviour`` after its ``act``. The labels hold until the next
                 call or the next ``reset``.
         """
-        self._behaviours = (self.world, {str(k): str(v) for k, v in behaviours.items()})
+        self.batched.annotate(behaviours)
 
     @property
     def viewer(self) -> Viewer:
         """The :class:`~stigmergy.ui.viewer.Viewer` behind ``"human"`` and ``"rgb_array"``;
         built on first use (needs pygame). Its ``selected`` and ``overlay`` pick the
         robot and the pheromone shown."""
-        if self._viewer is None:
-            from stigmergy.ui.viewer import Viewer
-
-            self._viewer = Viewer(
-                self.config, window=self.render_mode == "human", fps=self.metadata["render_fps"]
-            )
-        return self._viewer
+        return self.batched.viewer
 
     def close(self) -> None:
-        if self._viewer is not None:
-            self._viewer.close()
-            self._viewer = None
+        self.batched.close()
 
     def state(self) -> np.ndarray:
         """(6, H, W) int16 global state; see :func:`stigmergy.render.state_channels`."""
-        return rendering.state_channels(self._require_world().state)
+        return self.batched.state()
 
     def pheromone_fields(self) -> np.ndarray:
         """(n_robots, height, width) float32 copy of every robot's field, arena only."""
-        return self._require_world().state.pheromone[:, 1:-1, 1:-1].copy()
+        return self.batched.pheromone_fields()
 
     # -- helpers ---------------------------------------------------------------------
-
-    def _require_world(self) -> World:
-        if self.world is None:
-            raise RuntimeError("call reset() before step(), render() or state()")
-        return self.world
 
     def _check_known(self, agent: str) -> None:
         if agent not in self._index:
@@ -357,23 +307,11 @@ class ForagingParallelEnv(ParallelEnv):
         every_motion[index], every_level[index] = motion, level
         return every_motion, every_level
 
-    def _new_observation_space(self) -> spaces.Space:
-        if self.observation_form != "dict":
-            return vector_space(self.observation_form, self._readings)
-        if not self.action_masks:
-            return observation_space(self.config)
-        n_actions = N_MOTIONS * self.config.n_deposit_levels
-        mask = spaces.Box(0, 1, shape=(n_actions,), dtype=np.int8)
-        return spaces.Dict({**observation_space(self.config).spaces, "action_mask": mask})
-
-    def _observations(self) -> dict[str, Any]:
-        batch = self._require_world().observe()
+    def _per_robot(self, batch: dict[str, np.ndarray] | np.ndarray) -> dict[str, Any]:
+        """Each robot's row of the batched observations, keyed by robot id."""
         agents = self.possible_agents
         if self.observation_form != "dict":
-            vectors = encode(self.observation_form, batch, self._readings)
-            return dict(zip(agents, vectors, strict=True))
-        if self.action_masks:
-            batch["action_mask"] = self._masks()
+            return dict(zip(agents, batch, strict=True))
         if len(agents) < 16:
             return {agent: {k: v[i] for k, v in batch.items()} for i, agent in enumerate(agents)}
         # For teams, splitting each batch into rows in C beats indexing per robot.
@@ -384,17 +322,13 @@ class ForagingParallelEnv(ParallelEnv):
             for agent, row in zip(agents, rows, strict=True)
         }
 
-    def _infos(self) -> dict[str, dict]:
-        state = self._require_world().state
-        keys, step = self._info_keys, state.step
+    def _infos(self, info: dict[str, Any]) -> dict[str, dict]:
+        keys, step = self._info_keys, int(info["step"][0])
         infos = {
             agent: dict(zip(keys, [*row, step], strict=True))
-            for agent, row in zip(self.possible_agents, state.counters.tolist(), strict=True)
+            for agent, row in zip(self.possible_agents, info["counters"].tolist(), strict=True)
         }
-        if self.action_masks and self.observation_form != "dict":
-            for info, mask in zip(infos.values(), self._masks(), strict=True):
-                info["action_mask"] = mask
+        if "action_mask" in info:
+            for robot_info, mask in zip(infos.values(), info["action_mask"], strict=True):
+                robot_info["action_mask"] = mask
         return infos
-
-    def _masks(self) -> np.ndarray:
-        return masks.action_masks(self._require_world().state, self.config)
