@@ -5,8 +5,9 @@ a batched form (:func:`agents.batched`) is driven by one
 :class:`~agents.batch.BatchPolicy`, and every other robot by one
 :class:`~agents.batch.PerRobot` around its own per-robot policy. Each step the
 groups read their rows of the world's observation batch and write their rows of
-one ``(n,)`` action array, which the world steps whole: no per-robot Python
-remains between the policies and the world.
+one ``(n,)`` action array, which the batched env (:mod:`stigmergy.batched`, the one
+behind the PettingZoo view) steps whole: no per-robot Python remains between the
+policies and the world.
 
 Policies get the same generators (``policy_rng(seed, index)``), the same knowledge
 and the same observations as on the per-robot path, and the world the same actions,
@@ -148,11 +149,10 @@ def run_batched(
                 "robot, with kernel(), on the fast engine)"
             )
         run = compiled_episode.run_compiled(env, groups[0], *offer, observations)
-        env.agents = []
+        env.agents, env.batched.episode_over = [], True
         return _summary(env, groups, run["steps"], run["completed"], run["truncated"],
                         run["deliveries"])  # fmt: skip
-    world, config = env.world, env.config
-    robots = env.possible_agents
+    config, robots = env.config, env.possible_agents
     batch = {
         key: np.stack([observations[r][key] for r in robots]) for key in observations[robots[0]]
     }
@@ -168,16 +168,14 @@ def run_batched(
         for group in groups:
             _decide(group, batch, state, actions, n_actions, robots, steps)
         level, motion = np.divmod(actions, N_MOTIONS)
-        world.step(motion, level)
-        batch = world.observe()
-        now = world.state.counters[:, _DELIVERY_COLUMNS]
+        batch, _, terminated, cut_short, info = env.batched.advance(motion, level)
+        now = info["counters"][:, _DELIVERY_COLUMNS]
         if (now != delivered).any():
             for robot, column in np.argwhere(now != delivered).tolist():
                 count = int(now[robot, column] - delivered[robot, column])
                 deliveries.extend((steps, robot, column + 1) for _ in range(count))
             delivered = now
-        completed = world.targets_left == 0
-        truncated = not completed and world.state.step >= config.max_cycles
+        completed, truncated = bool(terminated[0]), bool(cut_short[0])
     env.agents = []  # as the per-robot path leaves it: the episode is over
     return _summary(env, groups, steps, completed, truncated, deliveries)
 
