@@ -5,12 +5,12 @@ When a team is one batch policy that offers a compiled step (``kernel()`` return
 blocked, stage, actions_out, codes_out)``, writing each robot's action and behaviour
 code, as :mod:`agents.compiled_reactive` documents it; then ``sync_generators()``, if
 the policy has it, once the episode is over), the episode loop itself runs compiled:
-the policy's step,
-the motions (:func:`stigmergy.kernels.step_robots`), the deposits and the physics
-(:func:`~stigmergy.kernels.deposit_and_diffuse`) and the sensors
-(:func:`~stigmergy.kernels.read_sensors`), with the sensor noise and the tie-breaks
-drawn from the world's own generators at the same points as the fast engine draws
-them (numba's ``Generator`` methods give numpy's values from the same state).
+the policy's step, the motions (:func:`stigmergy.kernels.step_robots`), the deposits
+and the physics (:func:`~stigmergy.kernels.deposit_and_diffuse`) and the sensors
+(:func:`~stigmergy.kernels.read_sensors`). The sensor noise and the tie-breaks are
+drawn from copies of the world's own generators (:mod:`experiments.stream_draws`) at
+the points where the fast engine draws them, and written back at the end, so the
+streams end where the engine would leave them.
 
 The loop returns to Python only when a resource leaves or reaches the floor, for the
 exact heat update of :class:`~stigmergy.heat.HeatModel` (a few dozen times an episode),
@@ -28,6 +28,8 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from agents.compiled import pcg64
+from experiments import stream_draws
 from experiments.canonical import stable_hash
 from experiments.fingerprint import file_fingerprint, project_source_fingerprint
 from stigmergy import kernels
@@ -36,10 +38,20 @@ from stigmergy.counters import Counter
 from stigmergy.sensor_table import SENSORS, reading_layouts
 from stigmergy.sensors import COLOUR_FULL_SCALE
 
-_RUNNING, _HEAT, _REFILL, _COMPLETED, _TRUNCATED = range(5)
+_RUNNING, _HEAT, _COMPLETED, _TRUNCATED = range(4)
 #: The loop's state between calls, one int64 each.
-_STATUS = ("step", "targets left", "delivery events", "phase", "outcome", "noise at", "priority at")
-_STEP, _LEFT, _EVENTS, _PHASE, _OUTCOME, _NOISE_AT, _PRIORITY_AT = range(len(_STATUS))
+_STATUS = ("step", "targets left", "delivery events", "phase", "outcome")
+_STEP, _LEFT, _EVENTS, _PHASE, _OUTCOME = range(len(_STATUS))
+#: Rows of the packed world streams the loop draws from.
+_SENSOR_STREAM, _TIE_STREAM = 0, 1
+#: The loop's arguments, flat (numba types a flat argument in C, but a nested tuple in
+#: Python, at a millisecond a call): ``_HEAD`` of :func:`run_compiled`'s own, then the
+#: world's arrays, the step buffers, the sensor tables, the readings, the policy state.
+_HEAD = 26
+_WORLD_END = _HEAD + len(kernels.WorldArrays._fields)
+_BUFFERS_END = _WORLD_END + len(kernels.StepBuffers._fields)
+_TABLES_END = _BUFFERS_END + len(kernels.SensorTables._fields)
+_READINGS_END = _TABLES_END + len(kernels.SensorReadings._fields)
 _NO_PRIORITY = np.empty(0, dtype=np.int64)
 _DELIVERIES_A, _DELIVERIES_B = int(Counter.DELIVERIES_A), int(Counter.DELIVERIES_B)
 _TYPE_A, _DELIVERED = int(Item.TYPE_A), int(ResourceStatus.DELIVERED)
@@ -70,38 +82,36 @@ def run_compiled(env: Any, group: Any, act: Any, policy_state: tuple, observatio
     world, config = env.world, env.config
     engine, state = world.engine, world.state
     n = state.n_robots
-    readings = _first_readings(config, env.possible_agents, observations)
     status = np.zeros(len(_STATUS), dtype=np.int64)
     status[_STEP], status[_LEFT] = state.step, world.targets_left
     # Every resource is delivered at most once: room for every delivery there can be.
     events = np.zeros((max(len(state.resource_type), 1), 3), dtype=np.int64)
-    delivered = state.counters[:, [_DELIVERIES_A, _DELIVERIES_B]].copy()
     counts = np.zeros((n, len(group.policy.behaviours)), dtype=np.int64)
-    scratch = tuple(np.empty(n, np.int64) for _ in range(3))
-    tally = (status, counts, delivered, events, np.empty(n, np.float32), *scratch)
-    physics = world.physics
-    statics = (
-        (*engine.arrays, *engine.buffers), (*engine.arrays, *engine.tables, *readings),
-        readings, world.near_goal, engine.tables.laser, physics.keep, physics.share,
-        physics.flush_below, engine.deposit_unit, engine.total,
-        config.max_cycles, config.collect_type_b, config.n_type_a,
+    streams = pcg64.pack([world.streams.sensors, world.streams.tie_break])
+    noise, physics = config.thermal_noise, world.physics
+    head = (
+        # numpy's uniform(low, high) is low + (high - low) · random(): the same sum here
+        1.0 - noise, (1.0 + noise) - (1.0 - noise), noise > 0,
+        status, counts, state.counters[:, [_DELIVERIES_A, _DELIVERIES_B]].copy(), events,
+        np.empty(n, np.float32), *(np.empty(n, np.int64) for _ in range(4)), streams,
+        group.policy.behaviour_codes, world.near_goal, physics.keep, physics.share,
+        physics.flush_below, engine.deposit_unit, engine.total, config.max_cycles,
+        config.collect_type_b, config.n_type_a, config.colour_noise * COLOUR_FULL_SCALE,
     )  # fmt: skip
-    draws = Draws(world.streams, config, n)
+    readings = _first_readings(config, env.possible_agents, observations)
+    tail = (*engine.arrays, *engine.buffers, *engine.tables, *readings, *policy_state)
     loop = entry_point(act)
     while True:
-        draws.refill(status)
         state.pheromone, engine.spare_pheromone = loop(
-            policy_state, group.policy.behaviour_codes, statics, draws.arrays(),
-            state.pheromone, engine.spare_pheromone, tally,
-        )  # fmt: skip
+            state.pheromone, engine.spare_pheromone, *head, *tail
+        )
         state.step, world.targets_left = int(status[_STEP]), int(status[_LEFT])
-        if status[_OUTCOME] == _HEAT:
-            floor_events = engine.buffers.floor_events
-            for robot in np.flatnonzero(floor_events).tolist():
-                heat_sign = float(floor_events[robot])
-                world.heat_model.add(state.heat, state.robot_pos[robot], heat_sign)
-        elif status[_OUTCOME] != _REFILL:
+        if status[_OUTCOME] != _HEAT:
             break
+        floor_events = engine.buffers.floor_events
+        for robot in np.flatnonzero(floor_events).tolist():
+            world.heat_model.add(state.heat, state.robot_pos[robot], float(floor_events[robot]))
+    pcg64.unpack(streams, [world.streams.sensors, world.streams.tie_break])
     group.counts = counts
     sync = getattr(group.policy, "sync_generators", None)
     if callable(sync):
@@ -112,48 +122,6 @@ def run_compiled(env: Any, group: Any, act: Any, policy_state: tuple, observatio
         "truncated": bool(status[_OUTCOME] == _TRUNCATED),
         "deliveries": [tuple(e) for e in events[: status[_EVENTS]].tolist()],
     }
-
-
-class Draws:
-    """The world's random numbers of the coming steps, drawn ahead in Python.
-
-    The sensor stream serves only the sensors' noise and the tie-break stream only
-    the motions' permutations, so drawing a few steps of each ahead, in the order the
-    engine draws them, gives the loop the very values the engine would draw. (The
-    streams end the episode further on than the engine leaves them; nothing draws
-    from them after the episode.)
-    """
-
-    def __init__(self, streams: Any, config: Any, n: int) -> None:
-        self.sensors, self.tie_break = streams.sensors, streams.tie_break
-        self.max_cycles, self.n = config.max_cycles, n
-        self.colour = (0.0, config.colour_noise * COLOUR_FULL_SCALE)
-        noise = config.thermal_noise
-        # numpy's uniform(low, high) is low + (high - low) · random(): the same sum here.
-        self.thermal = (1.0 - noise, (1.0 + noise) - (1.0 - noise)) if noise else None
-        self.normal = np.zeros((0, n, 2))
-        self.uniform = np.zeros((0, n, 9))
-        self.priorities = np.zeros((0, n), dtype=np.int64)
-
-    def refill(self, status: np.ndarray) -> None:
-        """Draw the next steps' noise, or the next permutations, once they are used up."""
-        if status[_NOISE_AT] == self.normal.shape[0]:
-            steps = max(1, min(max(8, 4096 // self.n), self.max_cycles - int(status[_STEP])))
-            self.normal = np.empty((steps, self.n, 2))
-            self.uniform = np.empty((steps if self.thermal else 0, self.n, 9))
-            if self.thermal is None:
-                self.sensors.standard_normal(out=self.normal)
-            for k in range(steps if self.thermal else 0):
-                self.sensors.standard_normal(out=self.normal[k])
-                self.sensors.random(out=self.uniform[k])
-            status[_NOISE_AT] = 0
-        if status[_PRIORITY_AT] == self.priorities.shape[0]:
-            self.priorities = np.stack([self.tie_break.permutation(self.n) for _ in range(16)])
-            status[_PRIORITY_AT] = 0
-
-    def arrays(self) -> tuple:
-        thermal = self.thermal or (1.0, 0.0)
-        return (self.normal, self.uniform, self.priorities, *self.colour, *thermal)
 
 
 #: A compiled entry point per policy step: a tiny module, generated once per version of
@@ -170,15 +138,15 @@ from {module} import {name} as act
 
 
 @njit(cache=True, nogil=True)
-def run(policy_state, codes, statics, draws, fields, spare, tally):
-    return episode_loop(act, policy_state, codes, statics, draws, fields, spare, tally)
+def run(*args):
+    return episode_loop(act, args)
 '''
 
 
 def entry_point(act: Any) -> Any:
-    """The compiled ``run(policy_state, codes, statics, draws, fields, spare, tally)`` of
-    the loop with the policy step ``act``: cached on disk when ``act`` lives in an
-    importable module and the cache folder is writable, else compiled in this process."""
+    """The compiled ``run(*arguments)`` of the loop with the policy step ``act``: cached
+    on disk when ``act`` lives in an importable module and the cache folder is writable,
+    else compiled in this process."""
     found = _ENTRY_POINTS.get(act)
     if found is None:
         module_name, name = act.py_func.__module__, act.py_func.__name__
@@ -190,8 +158,8 @@ def entry_point(act: Any) -> Any:
             found = None
         if found is None:
 
-            def run(policy_state, codes, statics, draws, fields, spare, tally):
-                return episode_loop(act, policy_state, codes, statics, draws, fields, spare, tally)
+            def run(*args):
+                return episode_loop(act, args)
 
             found = njit(nogil=True)(run)
         _ENTRY_POINTS[act] = found
@@ -246,39 +214,37 @@ def _type_b_is_target(resource_type, resource_status, collect_b, n_type_a):
 
 
 @njit(nogil=True, inline="always")
-def episode_loop(act, policy_state, codes, statics, draws, fields, spare, tally):
-    """Steps until the episode ends, a resource moves or the drawn numbers run out
-    (``status[_OUTCOME]`` says which); returns the pheromone stack and its spare,
-    swapped as the engine swaps them."""
-    step_arrays, sensor_arrays, readings, near_goal, laser_offsets = statics[:5]
-    keep, share, flush_below, deposit_unit, total, max_cycles, collect_b, n_type_a = statics[5:]
-    normal, uniform, priorities, colour_low, colour_scale, thermal_low, thermal_span = draws
-    status, counts, delivered, events, rewards, actions, motion, level = tally
-    resource_type, resource_status = step_arrays[4], step_arrays[5]
-    robot_pos, counters = step_arrays[6], step_arrays[9]
+def episode_loop(act, args):
+    """Steps until the episode ends or a resource moves (``status[_OUTCOME]`` says
+    which); returns the pheromone stack and its spare, swapped as the engine swaps them.
+    ``args``: those :func:`run_compiled` passes, in its order (see ``_HEAD``)."""
+    fields, spare, thermal_low, thermal_span, thermal_on = args[:5]
+    status, counts, delivered, events, rewards, actions, motion, level, priority = args[5:14]
+    streams, codes, near_goal, keep, share, flush_below, deposit_unit, total = args[14:22]
+    max_cycles, collect_b, n_type_a, colour_scale = args[22:_HEAD]
+    world, buffers = args[_HEAD:_WORLD_END], args[_WORLD_END:_BUFFERS_END]
+    tables, readings = args[_BUFFERS_END:_TABLES_END], args[_TABLES_END:_READINGS_END]
+    policy_state = args[_READINGS_END:]
+    step_arrays, sensor_arrays = world + buffers, world + tables + readings
+    laser, colour_in, thermal_in, heading, carrying, blocked, stage_in = readings[:7]
+    resource_type, resource_status, robot_pos, counters = world[4], world[5], world[6], world[9]
     n = actions.shape[0]
-    colour = np.empty((n, 2))
-    thermal = np.empty((n if uniform.shape[0] else 0, 9))
+    colour, thermal = np.empty((n, 2)), np.empty((n if thermal_on else 0, 9))
     while True:
         if status[_PHASE] == 0:
-            if status[_NOISE_AT] == normal.shape[0] or status[_PRIORITY_AT] == priorities.shape[0]:
-                status[_OUTCOME] = _REFILL
-                return fields, spare
-            laser, colour_in, thermal_in, heading, carrying, blocked, stage_in = readings[:7]
-            act(*policy_state, laser, colour_in, thermal_in, heading, carrying, blocked, stage_in,
-                actions, codes)  # fmt: skip
+            act(*policy_state, laser, colour_in, thermal_in, heading, carrying, blocked,
+                stage_in, actions, codes)  # fmt: skip
             for i in range(n):
                 counts[i, codes[i]] += 1
                 level[i], motion[i] = divmod(actions[i], N_MOTIONS)
             type_b = _type_b_is_target(resource_type, resource_status, collect_b, n_type_a)
             needs_priority, floor_changed, deliveries = kernels.step_robots(
-                motion, _NO_PRIORITY, type_b, rewards, near_goal, laser_offsets, *step_arrays
+                motion, _NO_PRIORITY, type_b, rewards, near_goal, tables[0], *step_arrays
             )
             if needs_priority:
-                priority = priorities[status[_PRIORITY_AT]]
-                status[_PRIORITY_AT] += 1
+                stream_draws.permutation(streams, _TIE_STREAM, priority)
                 _, floor_changed, deliveries = kernels.step_robots(
-                    motion, priority, type_b, rewards, near_goal, laser_offsets, *step_arrays
+                    motion, priority, type_b, rewards, near_goal, tables[0], *step_arrays
                 )
             status[_STEP] += 1
             status[_LEFT] -= deliveries
@@ -292,13 +258,7 @@ def episode_loop(act, policy_state, codes, statics, draws, fields, spare, tally)
         )
         if spare.shape[0] > 0:
             fields, spare = spare, fields
-        k = status[_NOISE_AT]
-        status[_NOISE_AT] += 1
-        for i in range(n):
-            for c in range(2):
-                colour[i, c] = colour_low + colour_scale * normal[k, i, c]
-            for c in range(thermal.shape[0] and 9):
-                thermal[i, c] = thermal_low + thermal_span * uniform[k, i, c]
+        _draw_noise(streams, colour_scale, thermal_low, thermal_span, colour, thermal)
         stage = 1 if _type_b_is_target(resource_type, resource_status, collect_b, n_type_a) else 0
         kernels.read_sensors(fields, total, colour, thermal, stage, *sensor_arrays)
         if status[_LEFT] == 0:
@@ -307,6 +267,19 @@ def episode_loop(act, policy_state, codes, statics, draws, fields, spare, tally)
         if status[_STEP] >= max_cycles:
             status[_OUTCOME] = _TRUNCATED
             return fields, spare
+
+
+@njit(cache=True, nogil=True)
+def _draw_noise(streams, colour_scale, thermal_low, thermal_span, colour, thermal):
+    """This step's sensor noise, in the order of ``sensor_table.draw_noise``: every
+    colour value (``normal(0, scale)``), then every thermal factor (``uniform``)."""
+    for i in range(colour.shape[0]):
+        for c in range(2):
+            z = stream_draws.standard_normal(streams, _SENSOR_STREAM)
+            colour[i, c] = 0.0 + colour_scale * z
+    for i in range(thermal.shape[0]):
+        for c in range(9):
+            thermal[i, c] = thermal_low + thermal_span * pcg64.uniform(streams, _SENSOR_STREAM)
 
 
 @njit(cache=True, nogil=True)

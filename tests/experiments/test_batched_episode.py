@@ -88,6 +88,9 @@ def test_the_compiled_loop_leaves_the_per_robot_record(world, team):
     np.testing.assert_array_equal(env_a.pheromone_fields(), env_b.pheromone_fields())
     np.testing.assert_array_equal(env_a.world.state.heat, env_b.world.state.heat)
     np.testing.assert_array_equal(env_a.state(), env_b.state())
+    for stream in ("sensors", "tie_break"):  # drawn as the engine draws: left where it leaves them
+        a, b = (getattr(env.world.streams, stream).bit_generator.state for env in (env_a, env_b))
+        assert a == b
     assert compiled.total("grabs") > 0  # resources moved: the heat updates ran
     if team != "random":
         assert compiled.delivered > 0 and any(len(r.behaviours) > 2 for r in compiled.robots)
