@@ -100,7 +100,7 @@ def run_compiled(env: Any, group: Any, act: Any, policy_state: tuple, observatio
     )  # fmt: skip
     readings = _first_readings(config, env.possible_agents, observations)
     tail = (*engine.arrays, *engine.buffers, *engine.tables, *readings, *policy_state)
-    loop = entry_point(act)
+    loop = entry_point(act, 2 + len(head) + len(tail))
     while True:
         state.pheromone, engine.spare_pheromone = loop(
             state.pheromone, engine.spare_pheromone, *head, *tail
@@ -138,56 +138,58 @@ from {module} import {name} as act
 
 
 @njit(cache=True, nogil=True)
-def run(*args):
-    return episode_loop(act, args)
+def run({arguments}):
+    return episode_loop(act, ({arguments},))
 '''
 
 
-def entry_point(act: Any) -> Any:
-    """The compiled ``run(*arguments)`` of the loop with the policy step ``act``: cached
-    on disk when ``act`` lives in an importable module and the cache folder is writable,
-    else compiled in this process."""
-    found = _ENTRY_POINTS.get(act)
+def entry_point(act: Any, arity: int) -> Any:
+    """The compiled ``run(*arguments)`` of the loop with the policy step ``act``, for
+    ``arity`` arguments: cached on disk when ``act`` lives in an importable module and
+    the cache folder is writable, else compiled in this process.
+
+    Its parameters are named one by one (``*args`` would make numba type the whole tuple
+    in Python, a millisecond a call)."""
+    found = _ENTRY_POINTS.get((act, arity))
     if found is None:
         module_name, name = act.py_func.__module__, act.py_func.__name__
         source = getattr(sys.modules.get(module_name), "__file__", None)
         importable = source and getattr(sys.modules[module_name], name, None) is act
+        text = _ENTRY_POINT.format(
+            module=module_name if importable else "__main__", name=name,
+            arguments=", ".join(f"a{i}" for i in range(arity)),
+        )  # fmt: skip
         try:
-            found = _generated_entry_point(module_name, name, Path(source)) if importable else None
-        except OSError:
+            found = _generated_entry_point(module_name, name, Path(source), text)
+        except (OSError, TypeError):  # no cache folder, or no importable module
             found = None
         if found is None:
-
-            def run(*args):
-                return episode_loop(act, args)
-
-            found = njit(nogil=True)(run)
-        _ENTRY_POINTS[act] = found
+            namespace = {"njit": njit, "episode_loop": episode_loop, "act": act}
+            exec(text.split("\n\n\n", 1)[1].replace("cache=True, ", ""), namespace)
+            found = namespace["run"]
+        _ENTRY_POINTS[(act, arity)] = found
     return found
 
 
-_ENTRY_POINTS: dict[Any, Any] = {}
+_ENTRY_POINTS: dict[tuple[Any, int], Any] = {}
 
 
-def _generated_entry_point(module_name: str, name: str, source: Path) -> Any:
-    """``run`` of the generated module for ``module_name:name`` (written on first use)."""
-    code = [
-        project_source_fingerprint(),
-        file_fingerprint(source),
-        file_fingerprint(Path(__file__)),
-    ]
+def _generated_entry_point(module_name: str, name: str, source: Path, text: str) -> Any:
+    """``run`` of the generated module ``text`` for ``module_name:name``, written on first
+    use into a file named by a hash of every source it compiles."""
+    if module_name == "__main__" or not source.is_file():
+        raise TypeError(f"{module_name}:{name} is not importable")
+    code = [project_source_fingerprint(), file_fingerprint(source),
+            file_fingerprint(Path(__file__)), text]  # fmt: skip
     folder = Path(os.environ.get("STIGMERGY_CACHE") or Path.home() / ".cache" / "stigmergy")
-    path = (
-        folder
-        / "compiled_loops"
-        / f"loop_{module_name.replace('.', '_')}_{name}_{stable_hash(code)[:16]}.py"
-    )
+    stem = f"loop_{module_name.replace('.', '_')}_{name}_{stable_hash(code)[:16]}"
+    path = folder / "compiled_loops" / f"{stem}.py"
     if not path.exists():
         path.parent.mkdir(parents=True, exist_ok=True)
         temporary = path.with_suffix(f".{os.getpid()}.tmp")
-        temporary.write_text(_ENTRY_POINT.format(module=module_name, name=name))
+        temporary.write_text(text)
         temporary.replace(path)  # atomic: parallel workers may write it at once
-    spec = importlib.util.spec_from_file_location(f"_stigmergy_{path.stem}", path)
+    spec = importlib.util.spec_from_file_location(f"_stigmergy_{stem}", path)
     generated = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = generated  # numba's cache finds the module by name
     spec.loader.exec_module(generated)
