@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+import pytest
 
 import agents
 import stigmergy
@@ -114,3 +115,29 @@ class LoopMonitor:
                 self.stuck.append((robot_id, episode.steps))
             self._before[robot_id] = states
             self._states[robot_id] = set()
+
+
+def python_blocks(document: Any) -> list[str]:
+    """The ```python blocks of a Markdown file, in order."""
+    import re
+
+    return re.findall(r"```python\n(.*?)```", document.read_text(), flags=re.S)
+
+
+@pytest.fixture
+def module_from_doc(tmp_path, monkeypatch):
+    """``write(document, marker, name)``: the document's block holding ``marker`` becomes
+    the importable module ``name`` for the test."""
+    import sys
+
+    written: list[str] = []
+
+    def write(document: Any, marker: str, name: str) -> None:
+        source = next(block for block in python_blocks(document) if marker in block)
+        (tmp_path / f"{name}.py").write_text(source)
+        monkeypatch.syspath_prepend(str(tmp_path))
+        written.append(name)
+
+    yield write
+    for name in written:
+        sys.modules.pop(name, None)

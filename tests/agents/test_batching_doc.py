@@ -1,8 +1,6 @@
 """docs/batching.md's batch policy, taken from the document itself, runs as written: on
 the batched path, in a mixed team, and robot by robot where a Policy is expected."""
 
-import re
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -11,22 +9,16 @@ import pytest
 from experiments.episode import simulate
 from experiments.session import Session
 
+from .conftest import python_blocks
+
 DOC = Path(__file__).resolve().parents[2] / "docs" / "batching.md"
 WORLD = dict(width=16, height=16, n_type_a=3, n_type_b=1, n_obstacles=1, goal_length=4,
              max_cycles=300)  # fmt: skip
 
 
-def _blocks() -> list[str]:
-    return re.findall(r"```python\n(.*?)```", DOC.read_text(), flags=re.S)
-
-
 @pytest.fixture
-def marker_module(tmp_path, monkeypatch):
-    source = next(b for b in _blocks() if "class Marker" in b)
-    (tmp_path / "marker.py").write_text(source)
-    monkeypatch.syspath_prepend(str(tmp_path))
-    yield
-    sys.modules.pop("marker", None)
+def marker_module(module_from_doc):
+    module_from_doc(DOC, "class Marker", "marker")
 
 
 def test_the_documented_batch_policy_marks_turns_and_agrees_across_paths(marker_module):
@@ -41,7 +33,7 @@ def test_the_documented_batch_policy_marks_turns_and_agrees_across_paths(marker_
 
 
 def test_the_documented_mixed_team_runs(marker_module, capsys):
-    run = next(b for b in _blocks() if "run_episode(" in b)
+    run = next(b for b in python_blocks(DOC) if "run_episode(" in b)
     exec(compile(run, "docs/batching.md", "exec"), {})
     behaviours = eval(capsys.readouterr().out)  # the dict the block prints
     assert set(behaviours) <= {"forward", "mark", "turn"} and sum(behaviours.values()) == 300
