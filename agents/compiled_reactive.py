@@ -21,8 +21,8 @@ themselves. ``act_all`` is an ``@njit`` function, callable from Python or from a
     act_all(*state, laser, colour, thermal, heading, carrying, blocked, stage,
             actions_out, codes_out)
 
-* ``state``: the tuple of the policy's arrays (:mod:`agents.compiled.layout` lists
-  them), updated in place; pass the same tuple every step.
+* ``state``: the tuple of the policy's arrays (``agents.compiled.layout.STATE_NAMES``
+  names them), updated in place; pass the same tuple every step.
 * ``laser, heading, carrying, blocked, stage``: (n, 1) int64; ``colour``: (n, 2)
   float32; ``thermal``: (n, 3, 3) float32 — the observation batch's arrays, rows in
   the order of the robots given to ``reset``.
@@ -42,6 +42,7 @@ from gymnasium import spaces
 from numba import njit
 
 from agents.compiled import layout, memory, pcg64, reactive_rules
+from agents.compiled.layout import BOX_COL_MAX, BOX_ROW_MIN, COL, LAST_MOTION, ROW
 from agents.reactive import ReactivePolicy
 from stigmergy.knowledge import Knowledge
 
@@ -99,7 +100,7 @@ except ImportError:  # pragma: no cover - the batched interface arrives with age
 #: ``agents.compiled.rules_digest()`` of the rules this entry point was compiled from: an
 #: edit of a rule must change this file too, or numba would load the stale compiled entry
 #: point from its cache (a test holds the two equal).
-RULES_DIGEST = "40c3aef0514fbb83"
+RULES_DIGEST = "e79a46f56fc37b90"
 
 #: Parameters of ReactivePolicy that the compiled rules implement.
 _COMPILED_PARAMS = frozenset(
@@ -165,13 +166,15 @@ class ReactiveBatch(BatchPolicy):
         params[layout.P_HEAT_RADIUS] = reference.heat_radius
         thresholds = np.array([reference.resource_heat, reference.min_heat], dtype=np.float64)
         b_heat = np.array(reference._b_heat, dtype=np.float64)
-        grids, origin, cells, counts = memory.new_memory(n)
+        store, origin, counts = memory.new_memory(n)
+        # Cells within heat_radius + 4 of a robot: the most known type B near it.
+        reach_cells = (2 * (reference.heat_radius + 4) + 1) ** 2
         self.rng_states = pcg64.pack(self.rngs)
         self.state = (
             params, thresholds, b_heat, layout.initial_ints(n),
-            np.zeros((n, layout.QUEUE_CAPACITY), dtype=np.int64), grids, origin, cells, counts,
+            np.zeros((n, layout.QUEUE_CAPACITY), dtype=np.int64), store, origin, counts,
             *memory.new_watchdog(n, reference.watchdog_window), self.rng_states,
-            np.zeros(9, dtype=np.float64),
+            np.zeros(9, dtype=np.float64), np.zeros((reach_cells, 2), dtype=np.int64),
         )  # fmt: skip
         self.actions = np.zeros(n, dtype=np.int64)
 
@@ -200,18 +203,36 @@ class ReactiveBatch(BatchPolicy):
 
 @njit(cache=True, nogil=True)
 def act_all(
-    params, thresholds, b_heat, ints, queue, grids, origin, cells, counts,
-    wd_keys, wd_visits, wd_slots, wd_meta, rng, work,
+    params, thresholds, b_heat, ints, queue, store, origin, counts,
+    wd_keys, wd_visits, wd_slots, wd_meta, rng, work, near,
     laser, colour, thermal, heading, carrying, blocked, stage, actions_out, codes_out,
 ) -> None:  # fmt: skip
     """Every robot's decision this step (see the module docstring for the arguments)."""
-    s = (
-        params, thresholds, b_heat, ints, queue, grids, origin, cells, counts,
-        wd_keys, wd_visits, wd_slots, wd_meta, rng, work,
-    )  # fmt: skip
+    grids, cells = store[0], store[1]
     for i in range(ints.shape[0]):
-        reactive_rules.read_observation(s, i, laser, colour, heading, carrying, blocked, stage)
-        motion, label = reactive_rules.decide(s, i, thermal)
-        ints[i, layout.LAST_MOTION] = motion
-        actions_out[i] = motion  # encode_action(motion, 0): reactive lays no pheromone
-        codes_out[i] = label
+        if not memory.has_room(grids, cells, origin, counts, i, ints[i, ROW], ints[i, COL]):
+            memory.make_room(store, origin, counts, i, ints[i, BOX_ROW_MIN : BOX_COL_MAX + 1])
+            grids, cells = store[0], store[1]
+        _act_one(
+            params, thresholds, b_heat, ints, queue, grids, origin, cells, counts,
+            wd_keys, wd_visits, wd_slots, wd_meta, rng, work, near,
+            laser, colour, thermal, heading, carrying, blocked, stage, actions_out, codes_out, i,
+        )  # fmt: skip
+
+
+@njit(nogil=True, _nrt=False)
+def _act_one(
+    params, thresholds, b_heat, ints, queue, grids, origin, cells, counts,
+    wd_keys, wd_visits, wd_slots, wd_meta, rng, work, near,
+    laser, colour, thermal, heading, carrying, blocked, stage, actions_out, codes_out, i,
+) -> None:  # fmt: skip
+    """Robot ``i``'s decision, its memory made room for (no reference counting here)."""
+    s = (
+        params, thresholds, b_heat, ints, queue, grids[i], origin, cells[i, 0], cells[i, 1],
+        cells[i, 2], counts, wd_keys, wd_visits, wd_slots, wd_meta, rng, work, near,
+    )  # fmt: skip
+    reactive_rules.read_observation(s, i, laser, colour, heading, carrying, blocked, stage)
+    motion, label = reactive_rules.decide(s, i, thermal)
+    ints[i, LAST_MOTION] = motion
+    actions_out[i] = motion  # encode_action(motion, 0): reactive lays no pheromone
+    codes_out[i] = label

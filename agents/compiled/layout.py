@@ -1,26 +1,32 @@
 """Where a compiled reactive robot keeps its state: labels, parameter and state columns.
 
-The compiled rules (:mod:`agents.compiled.reactive_rules` and the modules it uses) take
-their whole state as one tuple ``s`` of arrays, indexed by the ``S_`` constants:
+The kernel's state (``ReactiveBatch.kernel()``) is the tuple of :data:`STATE_NAMES`.
+During robot ``i``'s step, the rules (:mod:`agents.compiled.reactive_rules` and the
+modules it uses) take one tuple ``s`` indexed by the ``S_`` constants, in which robot
+``i``'s own grid and cell lists stand for the ``store`` holding every robot's:
 
-==================  ===================  ==================================================
-index               shape, dtype         what
-==================  ===================  ==================================================
-``S_PARAMS``        (N_PARAMS,) int64    integer parameters (``P_`` columns)
-``S_THRESHOLDS``    (2,) float64         ``resource_heat``, ``min_heat`` (``T_`` columns)
-``S_B_HEAT``        (2r+1, 2r+1) f64     heat a known type B gives each offset (r: heat
-                                         radius), as ``ReactivePolicy._b_heat``
-``S_INTS``          (n, N_INTS) int64    each robot's scalar state (columns below)
-``S_QUEUE``         (n, 32) int64        each robot's manoeuvre, a stack (next motion last;
-                                         its length is ``ints[i, QUEUE_LEN]``)
-``S_GRIDS`` …       see memory           :mod:`agents.compiled.memory`: ``grids``,
-``S_COUNTS``                             ``origin``, ``cells``, ``counts``
-``S_WD_KEYS`` …     see memory           the loop watchdogs: ``keys``, ``visits``, ``slots``,
-``S_WD_META``                            ``meta``
-``S_RNG``           (n, 6) uint64        each robot's PCG64 state (:mod:`~agents.compiled.
-                                         pcg64`)
-``S_WORK``          (9,) float64         scratch: this robot's thermal reading, flat
-==================  ===================  ==================================================
+======================  ===================  ==============================================
+index                   shape, dtype         what
+======================  ===================  ==============================================
+``S_PARAMS``            (N_PARAMS,) int64    integer parameters (``P_`` columns)
+``S_THRESHOLDS``        (2,) float64         ``resource_heat``, ``min_heat`` (``T_``)
+``S_B_HEAT``            (2r+1, 2r+1) f64     heat a known type B gives each offset (r:
+                                             heat radius), as ``ReactivePolicy._b_heat``
+``S_INTS``              (n, N_INTS) int64    each robot's scalar state (columns below)
+``S_QUEUE``             (n, 32) int64        each robot's manoeuvre, a stack (next motion
+                                             last; its length ``ints[i, QUEUE_LEN]``)
+``S_GRID``              (2, h, w) int64      robot ``i``'s grid (:mod:`~agents.compiled.
+                                             memory`)
+``S_ORIGIN``            (n, 2) int64         each robot's grid origin
+``S_GOAL_A_CELLS`` …    (capacity, 2) int64  robot ``i``'s lists of goal A, goal B and
+``S_KNOWN_B_CELLS``                          known type-B cells
+``S_COUNTS``            (n, 3) int64         lengths of every robot's cell lists
+``S_WD_KEYS`` …         see memory           the loop watchdogs: ``keys``, ``visits``,
+``S_WD_META``                                ``slots``, ``meta``
+``S_RNG``               (n, 6) uint64        each robot's PCG64 state (``pcg64``)
+``S_WORK``              (9,) float64         scratch: the thermal reading, flat
+``S_NEAR``              (m, 2) int64         scratch: known type B near the robot
+======================  ===================  ==============================================
 
 A column holding a cell that may be absent (Python ``None``) comes as ``H_X`` (1 if
 held), ``X_R``, ``X_C``.
@@ -52,8 +58,14 @@ NONE = -1
 FIND_GOAL, LAP, FORAGE = 0, 1, 2
 QUEUE_CAPACITY = 32  # the longest manoeuvre: 3 + 2·5 moves and 2·3 turns
 
-(S_PARAMS, S_THRESHOLDS, S_B_HEAT, S_INTS, S_QUEUE, S_GRIDS, S_ORIGIN, S_CELLS, S_COUNTS,
- S_WD_KEYS, S_WD_VISITS, S_WD_SLOTS, S_WD_META, S_RNG, S_WORK, N_STATE) = range(16)  # fmt: skip
+#: Names of the kernel's state arrays, in order (``store``: the typed list of memory).
+STATE_NAMES = (
+    "params", "thresholds", "b_heat", "ints", "queue", "store", "origin", "counts",
+    "wd_keys", "wd_visits", "wd_slots", "wd_meta", "rng", "work", "near",
+)  # fmt: skip
+(S_PARAMS, S_THRESHOLDS, S_B_HEAT, S_INTS, S_QUEUE, S_GRID, S_ORIGIN, S_GOAL_A_CELLS,
+ S_GOAL_B_CELLS, S_KNOWN_B_CELLS, S_COUNTS, S_WD_KEYS, S_WD_VISITS, S_WD_SLOTS, S_WD_META,
+ S_RNG, S_WORK, S_NEAR) = range(18)  # fmt: skip
 
 (P_WATCHDOG, P_REPEATS, P_WINDOW, P_SPACING, P_HALF_WIDTH, P_WAYPOINT_STEP,
  P_HEAT_PATIENCE, P_WALL_WAIT, P_RESTART_SWEEP, P_COLLECT_B, P_HEAT_RADIUS,

@@ -32,10 +32,12 @@ from agents.compiled.layout import (
     QUEUE_LABEL,
     QUEUE_LEN,
     ROW,
-    S_CELLS,
     S_COUNTS,
-    S_GRIDS,
+    S_GOAL_A_CELLS,
+    S_GOAL_B_CELLS,
+    S_GRID,
     S_INTS,
+    S_KNOWN_B_CELLS,
     S_ORIGIN,
     S_QUEUE,
     S_RNG,
@@ -60,30 +62,29 @@ from agents.odometry import (
 )
 
 
-@njit(nogil=True, inline="always")
+@njit(nogil=True, inline="always", _nrt=False)
 def set_ignored(s, i: int, row: int, col: int, until: int) -> None:
-    grids, origin = s[S_GRIDS], s[S_ORIGIN]
-    mem.write(grids, origin, i, 1, row, col, until)
+    mem.write(s[S_GRID], s[S_ORIGIN], i, 1, row, col, until)
 
 
-@njit(nogil=True, inline="always")
+@njit(nogil=True, inline="always", _nrt=False)
 def is_ignored(s, i: int, row: int, col: int, now: int) -> bool:
     """``self.ignored.get(cell, -1) > now``."""
-    return mem.ignored_until(s[S_GRIDS], s[S_ORIGIN], i, row, col) > now
+    return mem.ignored_until(s[S_GRID], s[S_ORIGIN], i, row, col) > now
 
 
-@njit(nogil=True, inline="always")
+@njit(nogil=True, inline="always", _nrt=False)
 def progress(s, i: int) -> None:
     mem.watchdog_progress(s[S_WD_KEYS], s[S_WD_VISITS], s[S_WD_SLOTS], s[S_WD_META], i)
 
 
-@njit(nogil=True, inline="always")
+@njit(nogil=True, inline="always", _nrt=False)
 def coin_side(s, i: int) -> int:
     """``TURN_LEFT if self.rng.random() < 0.5 else TURN_RIGHT``."""
     return TURN_LEFT if pcg64.uniform(s[S_RNG], i) < 0.5 else TURN_RIGHT
 
 
-@njit(nogil=True)
+@njit(nogil=True, _nrt=False)
 def set_queue(s, i: int, forwards: int, turn: int, turns: int) -> None:
     """``self._queue = [FORWARD] * forwards + [turn] * turns`` (popped from the end)."""
     ints, queue = s[S_INTS], s[S_QUEUE]
@@ -94,11 +95,21 @@ def set_queue(s, i: int, forwards: int, turn: int, turns: int) -> None:
     ints[i, QUEUE_LEN] = forwards + turns
 
 
-@njit(nogil=True)
+@njit(nogil=True, inline="always", _nrt=False)
+def listed_cells(s, kind: int):
+    """Robot ``i``'s (capacity, 2) list of cells of ``kind`` (memory's cell-list kinds)."""
+    if kind == 0:
+        return s[S_GOAL_A_CELLS]
+    if kind == 1:
+        return s[S_GOAL_B_CELLS]
+    return s[S_KNOWN_B_CELLS]
+
+
+@njit(nogil=True, _nrt=False)
 def nearest(s, i: int, kind: int):
     """``_nearest(cells of kind)``: ``(found, row, col)``."""
-    ints, cells, counts = s[S_INTS], s[S_CELLS], s[S_COUNTS]
-    listed = cells[3 * i + kind]
+    ints, counts = s[S_INTS], s[S_COUNTS]
+    listed = listed_cells(s, kind)
     row, col, now = ints[i, ROW], ints[i, COL], ints[i, STEPS]
     found, best_row, best_col, best_distance = False, 0, 0, 1 << 30
     for k in range(counts[i, kind]):
@@ -114,7 +125,7 @@ def nearest(s, i: int, kind: int):
     return found, best_row, best_col
 
 
-@njit(nogil=True)
+@njit(nogil=True, _nrt=False)
 def queued(s, i: int):
     ints, queue = s[S_INTS], s[S_QUEUE]
     length = ints[i, QUEUE_LEN]
@@ -134,7 +145,7 @@ def queued(s, i: int):
     return queue[i, length - 1], label
 
 
-@njit(nogil=True)
+@njit(nogil=True, _nrt=False)
 def avoid(s, i: int, target_row: int, target_col: int):
     """``_avoid``: turn 90° and move two cells (more if it keeps happening)."""
     ints = s[S_INTS]
@@ -161,7 +172,7 @@ def avoid(s, i: int, target_row: int, target_col: int):
     return side, L_AVOID
 
 
-@njit(nogil=True)
+@njit(nogil=True, _nrt=False)
 def go_to(s, i: int, target_row: int, target_col: int, label: int):
     """``_go_to``: one step toward the target with obstacle avoidance; NONE once there."""
     ints = s[S_INTS]
@@ -178,7 +189,7 @@ def go_to(s, i: int, target_row: int, target_col: int, label: int):
     return FORWARD, label
 
 
-@njit(nogil=True)
+@njit(nogil=True, _nrt=False)
 def wall_follow(s, i: int, label: int):
     ints = s[S_INTS]
     if ints[i, LASER] == 0:
@@ -188,7 +199,7 @@ def wall_follow(s, i: int, label: int):
     return FORWARD, label
 
 
-@njit(nogil=True)
+@njit(nogil=True, _nrt=False)
 def return_to_goal(s, i: int):
     ints = s[S_INTS]
     steps = ints[i, STEPS]

@@ -55,7 +55,7 @@ from stigmergy.constants import COLOUR_FULL_SCALE
 _HALF, _THIRD = COLOUR_FULL_SCALE / 2, COLOUR_FULL_SCALE / 3
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always", _nrt=False)
 def surface(green: float, blue: float) -> int:
     if green > _THIRD and blue > _THIRD:
         return GOAL_A if green >= blue else GOAL_B
@@ -66,7 +66,7 @@ def surface(green: float, blue: float) -> int:
     return FLOOR
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always", _nrt=False)
 def heading_of(d_row: int, d_col: int) -> int:
     if d_row < 0:
         return 0
@@ -77,19 +77,19 @@ def heading_of(d_row: int, d_col: int) -> int:
     return 6
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always", _nrt=False)
 def turn_towards(heading: int, wanted: int) -> int:
     delta = (wanted - heading) % 8
     return TURN_RIGHT if 0 < delta <= 4 else TURN_LEFT
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always", _nrt=False)
 def turns_needed(heading: int, wanted: int) -> int:
     delta = (wanted - heading) % 8
     return min(delta, 8 - delta)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def direction(row: int, col: int, heading: int, target_row: int, target_col: int):
     """``Navigator.direction``: ``(wanted_heading, distance)``."""
     d_row, d_col = target_row - row, target_col - col
@@ -110,7 +110,7 @@ def direction(row: int, col: int, heading: int, target_row: int, target_col: int
     return by_row, abs(d_row)
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always", _nrt=False)
 def ahead_distance(heading: int, d_row: int, d_col: int) -> int:
     if heading == 0:
         return -d_row if d_row < 0 else 0
@@ -123,7 +123,7 @@ def ahead_distance(heading: int, d_row: int, d_col: int) -> int:
     return 0
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def sweep_locate(params, ints, i: int) -> None:
     index, lane = ints[i, SW_INDEX], ints[i, SW_LANE]
     if index == ints[i, SW_N_WAYPOINTS] - 1:
@@ -140,7 +140,7 @@ def sweep_locate(params, ints, i: int) -> None:
         ints[i, SW_CURRENT_R], ints[i, SW_CURRENT_C] = along, lateral
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def sweep_next_lane(params, ints, i: int) -> None:
     ints[i, SW_LANE] += 1
     if ints[i, SW_LANE] >= ints[i, SW_N_LANES]:
@@ -161,7 +161,7 @@ def sweep_next_lane(params, ints, i: int) -> None:
     sweep_locate(params, ints, i)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def sweep_start(params, ints, i: int, corner_row: int, corner_col: int, rows: int) -> None:
     """``Sweep(bounds, corner, rows=rows, ...)`` over the robot's bounding box."""
     ints[i, H_SWEEP], ints[i, SW_ROWS], ints[i, SW_DONE] = 1, rows, 0
@@ -186,7 +186,7 @@ def sweep_start(params, ints, i: int, corner_row: int, corner_col: int, rows: in
     sweep_next_lane(params, ints, i)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def sweep_advance(params, ints, i: int) -> None:
     ints[i, SW_INDEX] += 1
     if ints[i, SW_INDEX] >= ints[i, SW_N_WAYPOINTS]:

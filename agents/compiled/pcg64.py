@@ -67,7 +67,7 @@ def unpack(rows: np.ndarray, rngs: Sequence[np.random.Generator]) -> None:
         }
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always", _nrt=False)
 def _high_product(a: np.uint64, b: np.uint64) -> np.uint64:
     """The high 64 bits of the 128-bit product of two 64-bit words."""
     a_low, a_high = a & _LOW32, a >> _U32
@@ -79,7 +79,7 @@ def _high_product(a: np.uint64, b: np.uint64) -> np.uint64:
     return a_high * b_high + (low_high >> _U32) + (high_low >> _U32) + (middle >> _U32)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def next_uint64(rows: np.ndarray, i: int) -> np.uint64:
     """One 64-bit output of generator ``i``: a step of the 128-bit LCG, then XSL-RR."""
     high, low = rows[i, 0], rows[i, 1]
@@ -95,7 +95,7 @@ def next_uint64(rows: np.ndarray, i: int) -> np.uint64:
     return (value >> rotation) | (value << ((_U0 - rotation) & _U63))
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def next_uint32(rows: np.ndarray, i: int) -> np.uint64:
     """One 32-bit output: the high half of the last 64-bit output if it is buffered,
     else the low half of a new one (whose high half is buffered)."""
@@ -108,13 +108,13 @@ def next_uint32(rows: np.ndarray, i: int) -> np.uint64:
     return value & _LOW32
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def uniform(rows: np.ndarray, i: int) -> float:
     """``rng.random()`` of generator ``i``: a float in [0, 1)."""
     return float(next_uint64(rows, i) >> _U11) * _DOUBLE_UNIT
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def integer_below(rows: np.ndarray, i: int, low: int, high: int) -> int:
     """``rng.integers(low, high)`` of generator ``i`` for ``0 < high - low < 2**32``."""
     if high - low == 1:

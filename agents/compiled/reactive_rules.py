@@ -64,10 +64,12 @@ from agents.compiled.layout import (
     QUEUE_LABEL,
     QUEUE_LEN,
     ROW,
-    S_CELLS,
     S_COUNTS,
-    S_GRIDS,
+    S_GOAL_A_CELLS,
+    S_GOAL_B_CELLS,
+    S_GRID,
     S_INTS,
+    S_KNOWN_B_CELLS,
     S_ORIGIN,
     S_PARAMS,
     S_RNG,
@@ -120,16 +122,16 @@ from agents.odometry import (
 )
 
 
-@njit(nogil=True)
+@njit(nogil=True, _nrt=False)
 def on_grab(s, i: int) -> None:
     ints = s[S_INTS]
     ints[i, H_GOAL_TARGET] = 0
     ints[i, H_HEAT_TARGET] = 0
     ints[i, HEAT_STEPS] = 0
     mem.discard_cell(
-        s[S_GRIDS],
+        s[S_GRID],
         s[S_ORIGIN],
-        s[S_CELLS],
+        s[S_KNOWN_B_CELLS],
         s[S_COUNTS],
         i,
         mem.KNOWN_B_CELLS,
@@ -140,7 +142,7 @@ def on_grab(s, i: int) -> None:
     ints[i, ESCALATION] = 0
 
 
-@njit(nogil=True)
+@njit(nogil=True, _nrt=False)
 def on_delivery(s, i: int) -> None:
     params, ints = s[S_PARAMS], s[S_INTS]
     ints[i, H_GOAL_TARGET] = 0
@@ -151,7 +153,7 @@ def on_delivery(s, i: int) -> None:
         ints[i, H_SWEEP] = 0
 
 
-@njit(nogil=True)
+@njit(nogil=True, _nrt=False)
 def grow_bbox(s, i: int) -> None:
     ints = s[S_INTS]
     row, col = ints[i, ROW], ints[i, COL]
@@ -168,17 +170,12 @@ def grow_bbox(s, i: int) -> None:
         ints[i, BOX_GREW] = ints[i, STEPS]
 
 
-@njit(nogil=True)
+@njit(nogil=True, _nrt=False)
 def read_observation(s, i: int, laser, colour, heading, carrying, blocked, stage) -> None:
     """``_read``: take in this step's readings, once, before any rule runs."""
-    params, ints, grids, origin, cells, counts = (
-        s[S_PARAMS],
-        s[S_INTS],
-        s[S_GRIDS],
-        s[S_ORIGIN],
-        s[S_CELLS],
-        s[S_COUNTS],
-    )
+    params, ints, grid, origin, counts = (
+        s[S_PARAMS], s[S_INTS], s[S_GRID], s[S_ORIGIN], s[S_COUNTS]
+    )  # fmt: skip
     ints[i, STEPS] += 1
     last_motion = ints[i, LAST_MOTION]
     if last_motion == FORWARD and not blocked[i, 0]:
@@ -193,16 +190,16 @@ def read_observation(s, i: int, laser, colour, heading, carrying, blocked, stage
     row, col = ints[i, ROW], ints[i, COL]
     if kind != FLOOR:
         if kind == GOAL_A:
-            mem.add_cell(grids, origin, cells, counts, i, mem.GOAL_A_CELLS, row, col)
+            mem.add_cell(grid, origin, s[S_GOAL_A_CELLS], counts, i, mem.GOAL_A_CELLS, row, col)
         elif kind == GOAL_B:
-            mem.add_cell(grids, origin, cells, counts, i, mem.GOAL_B_CELLS, row, col)
+            mem.add_cell(grid, origin, s[S_GOAL_B_CELLS], counts, i, mem.GOAL_B_CELLS, row, col)
         elif kind == TYPE_B:
-            mem.add_cell(grids, origin, cells, counts, i, mem.KNOWN_B_CELLS, row, col)
+            mem.add_cell(grid, origin, s[S_KNOWN_B_CELLS], counts, i, mem.KNOWN_B_CELLS, row, col)
     elif counts[i, mem.KNOWN_B_CELLS]:
-        mem.discard_cell(grids, origin, cells, counts, i, mem.KNOWN_B_CELLS, row, col)
+        mem.discard_cell(grid, origin, s[S_KNOWN_B_CELLS], counts, i, mem.KNOWN_B_CELLS, row, col)
     if reach <= 2 and not facing & 1:
         mem.set_flag(
-            grids, origin, i, row + (reach + 1) * STEP[facing, 0],
+            grid, origin, i, row + (reach + 1) * STEP[facing, 0],
             col + (reach + 1) * STEP[facing, 1], mem.SOLID,
         )  # fmt: skip
     if (
@@ -224,7 +221,7 @@ def read_observation(s, i: int, laser, colour, heading, carrying, blocked, stage
         perturb(s, i)
 
 
-@njit(nogil=True)
+@njit(nogil=True, _nrt=False)
 def new_sweep(s, i: int) -> None:
     params, ints = s[S_PARAMS], s[S_INTS]
     if ints[i, H_SWEEP] and ints[i, SW_DONE]:
@@ -238,7 +235,7 @@ def new_sweep(s, i: int) -> None:
     ints[i, H_WAYPOINT] = 0
 
 
-@njit(nogil=True)
+@njit(nogil=True, _nrt=False)
 def wander(s, i: int):
     """``wander``: the S-shaped sweep from the nearest corner."""
     params, ints = s[S_PARAMS], s[S_INTS]
@@ -255,7 +252,7 @@ def wander(s, i: int):
             ints[i, WAYPOINT_DEADLINE] = steps + 3 * distance + 20
         if (
             (wp_row == row and wp_col == col)
-            or mem.has_flag(s[S_GRIDS], s[S_ORIGIN], i, wp_row, wp_col, mem.SOLID)
+            or mem.has_flag(s[S_GRID], s[S_ORIGIN], i, wp_row, wp_col, mem.SOLID)
             or steps > ints[i, WAYPOINT_DEADLINE]
         ):
             sweep_advance(params, ints, i)
@@ -267,7 +264,7 @@ def wander(s, i: int):
     return wall_follow(s, i, L_WANDER)
 
 
-@njit(nogil=True)
+@njit(nogil=True, _nrt=False)
 def perturb(s, i: int) -> None:
     """``_perturb``: give up the current aim and make a random move out of the loop."""
     params, ints = s[S_PARAMS], s[S_INTS]
@@ -289,7 +286,7 @@ def perturb(s, i: int) -> None:
     ints[i, PERTURBING] = 1
 
 
-@njit(nogil=True)
+@njit(nogil=True, _nrt=False)
 def start_foraging(s, i: int) -> None:
     ints = s[S_INTS]
     ints[i, PHASE] = FORAGE
@@ -300,7 +297,7 @@ def start_foraging(s, i: int) -> None:
     progress(s, i)
 
 
-@njit(nogil=True)
+@njit(nogil=True, _nrt=False)
 def lap_complete(ints, i: int) -> bool:
     steps = ints[i, STEPS]
     if steps - ints[i, LAP_START] < 8:
@@ -320,7 +317,7 @@ def lap_complete(ints, i: int) -> bool:
     return steps - max(ints[i, BOX_GREW], ints[i, LAP_START]) > perimeter
 
 
-@njit(nogil=True)
+@njit(nogil=True, _nrt=False)
 def find_goal(s, i: int, thermal):
     params, ints = s[S_PARAMS], s[S_INTS]
     kind, carrying = ints[i, SURFACE], ints[i, CARRYING]
@@ -355,7 +352,7 @@ def find_goal(s, i: int, thermal):
     return FORWARD, phase_label
 
 
-@njit(nogil=True)
+@njit(nogil=True, _nrt=False)
 def forage(s, i: int, thermal):
     """``decide`` once foraging: the behaviours in priority order."""
     params, ints = s[S_PARAMS], s[S_INTS]
@@ -382,7 +379,7 @@ def forage(s, i: int, thermal):
     return motion, label
 
 
-@njit(nogil=True)
+@njit(nogil=True, _nrt=False)
 def decide(s, i: int, thermal):
     if s[S_INTS][i, PHASE] != FORAGE:
         return find_goal(s, i, thermal)

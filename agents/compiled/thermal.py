@@ -35,10 +35,11 @@ from agents.compiled.layout import (
     QUEUE_LABEL,
     ROW,
     S_B_HEAT,
-    S_CELLS,
     S_COUNTS,
-    S_GRIDS,
+    S_GRID,
     S_INTS,
+    S_KNOWN_B_CELLS,
+    S_NEAR,
     S_ORIGIN,
     S_PARAMS,
     S_THRESHOLDS,
@@ -66,7 +67,7 @@ from agents.odometry import (
 _COMPENSATED_SUM = sys.version_info >= (3, 12)
 
 
-@njit(nogil=True)
+@njit(nogil=True, _nrt=False)
 def python_sum(values: np.ndarray) -> float:
     """``sum(values)`` as the running Python computes it for a list of floats."""
     total = values[S_PARAMS]
@@ -87,7 +88,7 @@ def python_sum(values: np.ndarray) -> float:
     return total
 
 
-@njit(nogil=True, inline="always")
+@njit(nogil=True, inline="always", _nrt=False)
 def window_cell(ints, i: int, k: int):
     """World cell of thermal window cell ``k`` (row-major; row 0 three cells ahead)."""
     facing = ints[i, HEADING]
@@ -99,22 +100,15 @@ def window_cell(ints, i: int, k: int):
     )
 
 
-@njit(nogil=True)
+@njit(nogil=True, _nrt=False)
 def discount_known_b(s, i: int, heat) -> None:
     """``_discount_known_b`` on the flat (9,) reading ``heat``, in place."""
-    params, b_heat, ints, cells, counts = (
-        s[S_PARAMS],
-        s[S_B_HEAT],
-        s[S_INTS],
-        s[S_CELLS],
-        s[S_COUNTS],
-    )
+    params, b_heat, ints, counts = s[S_PARAMS], s[S_B_HEAT], s[S_INTS], s[S_COUNTS]
+    listed, near = s[S_KNOWN_B_CELLS], s[S_NEAR]  # near: room for every cell within reach
     radius = params[P_HEAT_RADIUS]
     reach = radius + 4
     row, col = ints[i, ROW], ints[i, COL]
-    listed = cells[3 * i + mem.KNOWN_B_CELLS]
     n_known = counts[i, mem.KNOWN_B_CELLS]
-    near = np.empty((n_known, 2), dtype=np.int64)
     n_near = 0
     for k in range(n_known):
         b_row, b_col = listed[k, 0], listed[k, 1]
@@ -140,7 +134,7 @@ def discount_known_b(s, i: int, heat) -> None:
         heat[k] = value if value > 0.0 else 0.0
 
 
-@njit(nogil=True)
+@njit(nogil=True, _nrt=False)
 def sensed_heat(s, i: int, b_target: bool, thermal, heat) -> bool:
     """``_sensed_heat`` into the flat (9,) ``heat``; False for the Python None."""
     thresholds, counts = s[S_THRESHOLDS], s[S_COUNTS]
@@ -155,7 +149,7 @@ def sensed_heat(s, i: int, b_target: bool, thermal, heat) -> bool:
     return True
 
 
-@njit(nogil=True)
+@njit(nogil=True, _nrt=False)
 def hottest_new_cell(s, i: int, heat):
     """``_hottest_new_cell``: ``(found, row, col)``."""
     thresholds, ints = s[S_THRESHOLDS], s[S_INTS]
@@ -165,13 +159,13 @@ def hottest_new_cell(s, i: int, heat):
         if heat[k] >= best_heat:
             cell_row, cell_col = window_cell(ints, i, k)
             if not is_ignored(s, i, cell_row, cell_col, steps) and not mem.has_flag(
-                s[S_GRIDS], s[S_ORIGIN], i, cell_row, cell_col, mem.KNOWN_B
+                s[S_GRID], s[S_ORIGIN], i, cell_row, cell_col, mem.KNOWN_B
             ):
                 found, best_row, best_col, best_heat = True, cell_row, cell_col, heat[k]
     return found, best_row, best_col
 
 
-@njit(nogil=True)
+@njit(nogil=True, _nrt=False)
 def set_heat_target(s, i: int, row: int, col: int, label: int):
     ints = s[S_INTS]
     ints[i, H_HEAT_TARGET], ints[i, HEAT_TARGET_R], ints[i, HEAT_TARGET_C] = 1, row, col
@@ -184,7 +178,7 @@ def set_heat_target(s, i: int, row: int, col: int, label: int):
     return motion, label
 
 
-@njit(nogil=True)
+@njit(nogil=True, _nrt=False)
 def approach_heat_target(s, i: int, label: int):
     ints = s[S_INTS]
     row, col = ints[i, HEAT_TARGET_R], ints[i, HEAT_TARGET_C]
@@ -199,7 +193,7 @@ def approach_heat_target(s, i: int, label: int):
     return motion, label
 
 
-@njit(nogil=True)
+@njit(nogil=True, _nrt=False)
 def column_rule(s, i: int, heat, label: int):
     """The paper's column rule on the flat (9,) reading."""
     ints = s[S_INTS]
@@ -225,7 +219,7 @@ def column_rule(s, i: int, heat, label: int):
     return FORWARD, L_FORWARD_TURN
 
 
-@njit(nogil=True)
+@njit(nogil=True, _nrt=False)
 def detect_object(s, i: int, b_target: bool, thermal):
     """``_detect_object``: a step toward heat, or NONE when there is none to follow."""
     params, thresholds, ints, counts, heat = (
@@ -249,7 +243,10 @@ def detect_object(s, i: int, b_target: bool, thermal):
     if not sensed_heat(s, i, b_target, thermal, heat):
         ints[i, HEAT_STEPS] = 0
         return NONE, 0
-    if heat.max() >= thresholds[T_RESOURCE_HEAT]:
+    hottest = heat[0]
+    for k in range(1, 9):
+        hottest = max(hottest, heat[k])
+    if hottest >= thresholds[T_RESOURCE_HEAT]:
         found, row, col = hottest_new_cell(s, i, heat)
         if found:
             return set_heat_target(s, i, row, col, label)

@@ -127,8 +127,8 @@ def test_the_compared_episodes_reach_the_rare_rules_and_the_random_draws():
     drew = (result.batch.rng_states != fresh).any(axis=1)
     assert drew.sum() >= 8, "most robots should have drawn random numbers"
     assert (result.batch.watchdog_detections > 0).any()
-    grid_sides = [grid.shape[1] for grid in result.batch.state[5]]
-    assert max(grid_sides) > 50, "a robot's memory grid grows to the arena it covers"
+    grids = result.batch.state[5][0]  # (n, 2, h, w): every robot's window on its memory
+    assert grids.shape[2] > 50, "the robots' memory grids grow to the arena they cover"
 
 
 def test_staged_episodes_collect_type_b_as_the_python_policy():
