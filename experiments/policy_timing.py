@@ -1,0 +1,154 @@
+"""What a policy's decisions cost, per robot-step, per-robot Python against compiled.
+
+:func:`time_decisions` records the observations of one seeded episode of the paper's
+world driven by the per-robot ``reactive`` policy, then times three ways of making the
+same decisions on them (each starting from a fresh reset with the same generators, so
+each makes exactly the recorded decisions, which it checks):
+
+* ``python`` — one :class:`~agents.reactive.ReactivePolicy` per robot, ``act`` per robot;
+* ``batch`` — :class:`~agents.compiled_reactive.ReactiveBatch`, one ``act_batch`` call a
+  step from Python;
+* ``compiled loop`` — the kernel (``ReactiveBatch.kernel()``) called for every step from
+  one compiled loop, as a whole episode run in compiled code calls it.
+
+The env's own step (the PettingZoo path) is timed while recording, for scale.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+import stigmergy
+from agents.compiled_reactive import ReactiveBatch
+from agents.reactive import ReactivePolicy
+from experiments.seeds import policy_rng
+from stigmergy.knowledge import Knowledge
+
+#: The observation keys the reactive rules read, in the kernel's argument order.
+READ_KEYS = ("laser", "colour", "thermal", "heading", "carrying", "blocked", "stage")
+
+
+@dataclass(frozen=True)
+class DecisionTimes:
+    """µs per robot-step of each way of deciding, on ``steps`` steps of ``robots`` robots."""
+
+    robots: int
+    steps: int
+    env: float
+    python: float
+    batch: float
+    compiled_loop: float
+
+
+@dataclass
+class _Recording:
+    ids: tuple[str, ...]
+    spaces: tuple[Any, Any]
+    knowledge: list[Knowledge]
+    per_robot: list[list[dict[str, np.ndarray]]]  # [step][robot] observation
+    stacked: list[dict[str, np.ndarray]]  # [step] (n, ...) arrays
+    actions: np.ndarray  # (steps, n) int64
+    env_seconds: float
+
+
+def _record(world: dict[str, Any], params: dict[str, Any], seed: int, steps: int) -> _Recording:
+    env = stigmergy.parallel_env(**world)
+    observations, infos = env.reset(seed=seed)
+    ids = tuple(env.possible_agents)
+    knowledge = [Knowledge.from_mapping(infos[rid]) for rid in ids]
+    spaces = (env.observation_space(ids[0]), env.action_space(ids[0]))
+    policies = _python_team(ids, spaces, knowledge, params, seed)
+    per_robot, stacked, actions, env_seconds = [], [], [], 0.0
+    for _ in range(steps):
+        rows = [{key: observations[rid][key] for key in READ_KEYS} for rid in ids]
+        per_robot.append(rows)
+        stacked.append({key: np.stack([row[key] for row in rows]) for key in READ_KEYS})
+        chosen = [policy.act(row) for policy, row in zip(policies, rows, strict=True)]
+        actions.append(chosen)
+        started = time.perf_counter()
+        observations, *_ = env.step(dict(zip(ids, chosen, strict=True)))
+        env_seconds += time.perf_counter() - started
+        if not env.agents:
+            break
+    env.close()
+    return _Recording(
+        ids, spaces, knowledge, per_robot, stacked, np.array(actions, dtype=np.int64), env_seconds
+    )
+
+
+def _python_team(ids, spaces, knowledge, params, seed) -> list[ReactivePolicy]:
+    team = []
+    for index, robot_id in enumerate(ids):
+        policy = ReactivePolicy(**params)
+        policy.reset(robot_id, *spaces, policy_rng(seed, index), knowledge[index])
+        team.append(policy)
+    return team
+
+
+def _batch(recording: _Recording, params: dict[str, Any], seed: int) -> ReactiveBatch:
+    batch = ReactiveBatch(**params)
+    rngs = [policy_rng(seed, index) for index in range(len(recording.ids))]
+    batch.reset(recording.ids, *recording.spaces, rngs, recording.knowledge)
+    return batch
+
+
+@njit
+def _decide_all_steps(function, state, laser, colour, thermal, heading, carrying, blocked,
+                      stage, actions, codes) -> None:  # fmt: skip
+    """Every recorded step's decisions in one compiled loop: (steps, n, ...) arrays."""
+    for t in range(laser.shape[0]):
+        function(*state, laser[t], colour[t], thermal[t], heading[t], carrying[t], blocked[t],
+                 stage[t], actions[t], codes[t])  # fmt: skip
+
+
+def time_decisions(
+    robots: int, side: int = 50, steps: int = 500, seed: int = 0, params: dict | None = None
+) -> DecisionTimes:
+    """µs per robot-step of the ways of deciding (module docstring), on the paper's world
+    scaled to ``side × side`` with ``robots`` robots, over the first ``steps`` steps.
+
+    Raises:
+        AssertionError: if a compiled way decides differently from the Python policy.
+    """
+    params = params or {}
+    world = {"n_robots": robots, "width": side, "height": side, "max_cycles": 10**9}
+    recording = _record(world, params, seed, steps)
+    done = len(recording.stacked)
+    robot_steps = done * robots
+
+    team = _python_team(recording.ids, recording.spaces, recording.knowledge, params, seed)
+    started = time.perf_counter()
+    for rows in recording.per_robot:
+        for policy, row in zip(team, rows, strict=True):
+            policy.act(row)
+    python = time.perf_counter() - started
+
+    batch = _batch(recording, params, seed)
+    batch.act_batch(recording.stacked[0])  # compile (or load) before timing
+    batch = _batch(recording, params, seed)
+    decided = np.empty_like(recording.actions)
+    started = time.perf_counter()
+    for t, observation in enumerate(recording.stacked):
+        decided[t] = batch.act_batch(observation)
+    batched = time.perf_counter() - started
+    assert np.array_equal(decided, recording.actions), "act_batch decided differently"
+
+    columns = [np.stack([obs[key] for obs in recording.stacked]) for key in READ_KEYS]
+    codes = np.empty_like(recording.actions)
+    warm = _batch(recording, params, seed)
+    _decide_all_steps(*warm.kernel(), *(c[:1] for c in columns), decided[:1], codes[:1])
+    function, state = _batch(recording, params, seed).kernel()
+    started = time.perf_counter()
+    _decide_all_steps(function, state, *columns, decided, codes)
+    looped = time.perf_counter() - started
+    assert np.array_equal(decided, recording.actions), "the compiled loop decided differently"
+
+    per = 1e6 / robot_steps
+    return DecisionTimes(
+        robots, done, recording.env_seconds * per, python * per, batched * per, looped * per
+    )
