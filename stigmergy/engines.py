@@ -152,8 +152,8 @@ class FastEngine:
         if floor_changed:
             # Exact updates of the stamps that changed (see stigmergy.heat).
             events = buffers.floor_events
-            for robot in np.flatnonzero(events):
-                world.heat_model.add(state.heat, state.robot_pos[robot], float(events[robot]))
+            changed = np.flatnonzero(events)
+            world.heat_model.add_many(state.heat, state.robot_pos[changed], events[changed])
         world.targets_left -= deliveries
         physics = world.physics
         kernels.deposit_and_diffuse(

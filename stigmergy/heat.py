@@ -11,18 +11,27 @@ memoised per layout. Gradients are rounded to multiples of 2⁻²⁰, so that su
 stamps are exact in float64 whatever their order: adding a stamp when a resource
 is dropped and subtracting it when one is grabbed gives exactly the field summed
 afresh, and the fast engine updates the field that way.
+
+:func:`line_of_sight` defines the shadows; :func:`add_stamps` computes the same
+stamps in compiled code, straight into a field, so that a world's heat costs a few
+microseconds to build (a test holds the two equal on every cell of many layouts).
 """
 
 from __future__ import annotations
 
+from functools import cache
+
 import numpy as np
+from numba import njit
 
 #: Heat values are whole multiples of this, which keeps float64 sums exact.
 QUANTUM = 2.0**-20
 
 
+@cache
 def gradient_offsets(radius: int) -> tuple[np.ndarray, np.ndarray]:
-    """Offsets within ``radius`` of a source and the gradient at each.
+    """Offsets within ``radius`` of a source and the gradient at each (read-only arrays,
+    computed once per radius).
 
     Returns:
         offsets: (K, 2) int64 — (d_row, d_col), the source's own cell included.
@@ -35,7 +44,14 @@ def gradient_offsets(radius: int) -> tuple[np.ndarray, np.ndarray]:
     inside = distance <= radius
     offsets = np.stack([d_row[inside], d_col[inside]], axis=1).astype(np.int64)
     gradient = np.round((1.0 - distance[inside] / (radius + 1)) / QUANTUM) * QUANTUM
+    offsets.flags.writeable = gradient.flags.writeable = False
     return offsets, gradient
+
+
+def sight_samples(offsets: np.ndarray) -> int:
+    """Samples per segment of :func:`line_of_sight`: twice the longest Chebyshev
+    offset, the same for every segment."""
+    return 2 * max(int(np.abs(offsets).max(initial=0)), 1)
 
 
 def line_of_sight(solid: np.ndarray, source: np.ndarray, offsets: np.ndarray) -> np.ndarray:
@@ -56,7 +72,7 @@ def line_of_sight(solid: np.ndarray, source: np.ndarray, offsets: np.ndarray) ->
     target = source + offsets
     inside = (target[:, 0] >= 0) & (target[:, 0] < height) & (target[:, 1] >= 0)
     inside &= target[:, 1] < width
-    steps = 2 * max(int(np.abs(offsets).max(initial=0)), 1)
+    steps = sight_samples(offsets)
     t = np.arange(1, steps) / steps  # (S,) interior sample points of the segment
     points = np.rint(source + t[None, :, None] * offsets[:, None, :]).astype(np.int64)
     points[..., 0] = points[..., 0].clip(0, height - 1)
@@ -66,18 +82,59 @@ def line_of_sight(solid: np.ndarray, source: np.ndarray, offsets: np.ndarray) ->
     return inside & ~shadowed & ~solid[clipped[:, 0], clipped[:, 1]]
 
 
+@njit(cache=True, nogil=True)
+def add_stamps(heat, solid, sources, signs, offsets, gradient, samples):
+    """Add ``signs[m]`` times the stamp of each source to ``heat``, in place.
+
+    The stamps are those of :func:`line_of_sight` × the gradient, computed the same
+    way: the same sample points, rounded half to even, clipped to the grid.
+
+    Args:
+        heat: (H, W) float64 field, updated in place.
+        solid: (H, W) bool.
+        sources: (M, 2) int64 — emitting cells.
+        signs: (M,) float64 — 1 to add a stamp, -1 to remove it.
+        offsets: (K, 2) int64 and gradient: (K,) float64, from :func:`gradient_offsets`.
+        samples: :func:`sight_samples` of ``offsets``.
+    """
+    height, width = solid.shape
+    for m in range(sources.shape[0]):
+        row, col = sources[m, 0], sources[m, 1]
+        for k in range(offsets.shape[0]):
+            d_row, d_col = offsets[k, 0], offsets[k, 1]
+            target_row, target_col = row + d_row, col + d_col
+            if target_row < 0 or target_row >= height or target_col < 0 or target_col >= width:
+                continue
+            if solid[target_row, target_col]:
+                continue
+            visible = True
+            for i in range(1, samples):
+                t = i / samples
+                r = min(max(int(np.rint(row + t * d_row)), 0), height - 1)
+                c = min(max(int(np.rint(col + t * d_col)), 0), width - 1)
+                if solid[r, c]:
+                    visible = False
+                    break
+            if visible:
+                heat[target_row, target_col] += signs[m] * gradient[k]
+
+
 class HeatModel:
     """Heat stamps of one static layout, and the field they add up to.
 
     Args:
         solid: (H, W) bool — walls and obstacles.
         radius: ``heat_radius`` of the config.
+        compiled: Build fields with :func:`add_stamps` (True) or from the memoised
+            numpy stamps of :meth:`stamp` (False, the reference); the values are equal.
     """
 
-    def __init__(self, solid: np.ndarray, radius: int) -> None:
+    def __init__(self, solid: np.ndarray, radius: int, compiled: bool = True) -> None:
         self.solid = solid
         self.radius = radius
+        self.compiled = compiled
         self.offsets, self.gradient = gradient_offsets(radius)
+        self.samples = sight_samples(self.offsets)
         self._width = solid.shape[1]
         self._stamps: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
@@ -94,6 +151,10 @@ class HeatModel:
 
     def field(self, sources: np.ndarray) -> np.ndarray:
         """(H, W) float64 heat of sources at the (M, 2) cells ``sources``."""
+        if self.compiled:
+            heat = np.zeros(self.solid.shape)
+            self.add_many(heat, sources, np.ones(len(sources)))
+            return heat
         if len(sources) == 0:
             return np.zeros(self.solid.shape)
         stamps = [self.stamp(cell) for cell in sources]
@@ -106,6 +167,19 @@ class HeatModel:
     def add(self, heat: np.ndarray, cell: np.ndarray, sign: float) -> None:
         """Add (``sign`` 1) or remove (-1) the stamp of ``cell`` in the float64 field
         ``heat``, in place; exact, so the result equals :meth:`field` afresh."""
+        if self.compiled:
+            self.add_many(heat, np.asarray(cell).reshape(1, 2), np.array([float(sign)]))
+            return
         index, value = self.stamp(cell)
         flat = heat.reshape(-1)
         flat[index] += sign * value
+
+    def add_many(self, heat: np.ndarray, cells: np.ndarray, signs: np.ndarray) -> None:
+        """:meth:`add` for the (M, 2) ``cells`` at once, with (M,) ``signs`` ±1."""
+        cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+        signs = np.asarray(signs, dtype=np.float64)
+        if not self.compiled:
+            for cell, sign in zip(cells, signs.tolist(), strict=True):
+                self.add(heat, cell, sign)
+            return
+        add_stamps(heat, self.solid, cells, signs, self.offsets, self.gradient, self.samples)

@@ -63,7 +63,10 @@ class World:
         self.streams = streams
         self.layout = layout if layout is not None else generate_layout(config, streams.layout)
         self.state: WorldState = initial_state(self.layout)
-        self.heat_model = HeatModel(self.layout.solid, config.heat_radius)
+        # The reference engine keeps the numpy stamps that define the shadows.
+        self.heat_model = HeatModel(
+            self.layout.solid, config.heat_radius, compiled=engine != "reference"
+        )
         self.physics = PheromonePhysics(
             self.layout.solid,
             config.diffusion_rate,
