@@ -1,24 +1,26 @@
 """Random worlds, generated from a seeded generator alone.
 
 Obstacles keep a free ring of one cell to the walls and to each other, so the free
-cells always form one 4-connected region (checked once more with
-:func:`scipy.ndimage.label`). Goals are straight runs of cells along a wall;
-resources and robots sit on distinct free non-goal cells.
+cells always form one 4-connected region (checked once more by a compiled flood
+fill, which a test holds to :func:`scipy.ndimage.label`). Goals are straight runs of
+cells along a wall; resources and robots sit on distinct free non-goal cells.
 """
 
 from __future__ import annotations
 
+from functools import cache
+
 import numpy as np
-from scipy import ndimage
+from numba import njit
 
 from stigmergy.config import ForagingConfig
 from stigmergy.constants import CARDINAL_HEADINGS, Item
 from stigmergy.types import WorldLayout
 
-_FOUR_CONNECTED = ndimage.generate_binary_structure(2, 1)
 #: Random obstacle draws before the lattice fallback, which bounds the time a dense
 #: world takes (well under a second); sparse worlds place theirs within far fewer.
 _MAX_OBSTACLE_TRIES = 20_000
+_CARDINAL = np.array(CARDINAL_HEADINGS, dtype=np.int64)
 
 
 def generate_layout(config: ForagingConfig, rng: np.random.Generator) -> WorldLayout:
@@ -33,8 +35,7 @@ def generate_layout(config: ForagingConfig, rng: np.random.Generator) -> WorldLa
     """
     shape = (config.height + 2, config.width + 2)
     solid = np.zeros(shape, dtype=bool)
-    solid[[0, -1], :] = True
-    solid[:, [0, -1]] = True
+    solid[0, :] = solid[-1, :] = solid[:, 0] = solid[:, -1] = True
     for top, left in _obstacle_corners(config, rng):
         solid[top : top + config.obstacle_size, left : left + config.obstacle_size] = True
     if not is_connected(solid):  # unreachable by construction; guards future changes
@@ -45,21 +46,51 @@ def generate_layout(config: ForagingConfig, rng: np.random.Generator) -> WorldLa
     resource_cells, resource_type = _place_resources(config, free, rng)
     free.flat[resource_cells] = False
     robot_cells = rng.choice(np.flatnonzero(free), size=config.n_robots, replace=False)
-    heading = rng.choice(np.array(CARDINAL_HEADINGS), size=config.n_robots)
+    # Indexing by integers() draws what choice() of the same array draws, for less.
+    heading = _CARDINAL[rng.integers(len(_CARDINAL), size=config.n_robots)]
     return WorldLayout(
         solid=solid,
         goal=goal,
         resource_pos=_cells_to_pos(resource_cells, shape),
         resource_type=resource_type,
         robot_pos=_cells_to_pos(robot_cells, shape),
-        robot_heading=heading.astype(np.int64),
+        robot_heading=heading,
     )
 
 
 def is_connected(solid: np.ndarray) -> bool:
     """Whether the non-solid cells form a single 4-connected region."""
-    _, regions = ndimage.label(~solid, structure=_FOUR_CONNECTED)
-    return regions <= 1
+    return bool(_one_free_region(solid))
+
+
+@njit(cache=True, nogil=True)
+def _one_free_region(solid):
+    """Flood fill from the first free cell; True when it reaches every free cell."""
+    height, width = solid.shape
+    free, start = 0, -1
+    for row in range(height):
+        for col in range(width):
+            if not solid[row, col]:
+                free += 1
+                if start < 0:
+                    start = row * width + col
+    if free == 0:
+        return True
+    seen = np.zeros((height, width), dtype=np.bool_)
+    stack = np.empty(free, dtype=np.int64)
+    stack[0], top, reached = start, 1, 1
+    seen[start // width, start % width] = True
+    while top > 0:
+        top -= 1
+        row, col = divmod(stack[top], width)
+        for d_row, d_col in ((-1, 0), (1, 0), (0, -1), (0, 1)):
+            r, c = row + d_row, col + d_col
+            if 0 <= r < height and 0 <= c < width and not solid[r, c] and not seen[r, c]:
+                seen[r, c] = True
+                stack[top] = r * width + c
+                top += 1
+                reached += 1
+    return reached == free
 
 
 def _obstacle_corners(config: ForagingConfig, rng: np.random.Generator) -> list[tuple[int, int]]:
@@ -82,7 +113,9 @@ def _obstacle_corners(config: ForagingConfig, rng: np.random.Generator) -> list[
             tries += 1
             if tries > _MAX_OBSTACLE_TRIES:
                 break
-            top, left = int(rng.choice(rows)), int(rng.choice(cols))
+            # rows[integers(len)] is the draw of choice(rows), without its overhead.
+            top = int(rows[rng.integers(len(rows))])
+            left = int(cols[rng.integers(len(cols))])
             # A gap of at least one cell in the Chebyshev sense between squares.
             if all(abs(top - t) > size or abs(left - c) > size for t, c in corners):
                 corners.append((top, left))
@@ -93,16 +126,20 @@ def _obstacle_corners(config: ForagingConfig, rng: np.random.Generator) -> list[
     return [lattice[i] for i in chosen]
 
 
-def _wall_runs(config: ForagingConfig) -> list[np.ndarray]:
-    """The arena cells along each wall as (L, 2) arrays: north, east, south, west."""
-    h, w = config.height, config.width
-    cols, rows = np.arange(1, w + 1), np.arange(1, h + 1)
-    return [
+@cache
+def _wall_runs(height: int, width: int) -> tuple[np.ndarray, ...]:
+    """The arena cells along each wall as read-only (L, 2) arrays: north, east, south,
+    west (built once per arena size)."""
+    cols, rows = np.arange(1, width + 1), np.arange(1, height + 1)
+    runs = (
         np.stack([np.ones_like(cols), cols], axis=1),
-        np.stack([rows, np.full_like(rows, w)], axis=1),
-        np.stack([np.full_like(cols, h), cols], axis=1),
+        np.stack([rows, np.full_like(rows, width)], axis=1),
+        np.stack([np.full_like(cols, height), cols], axis=1),
         np.stack([rows, np.ones_like(rows)], axis=1),
-    ]
+    )
+    for run in runs:
+        run.flags.writeable = False
+    return runs
 
 
 def _place_goals(
@@ -110,7 +147,7 @@ def _place_goals(
 ) -> np.ndarray:
     goal = np.zeros(shape, dtype=np.int8)
     length = config.goal_length
-    runs = [run for run in _wall_runs(config) if len(run) >= length]
+    runs = [run for run in _wall_runs(config.height, config.width) if len(run) >= length]
     for item in (Item.TYPE_A, Item.TYPE_B):
         for _ in range(1000):
             run = runs[rng.integers(len(runs))]
@@ -170,6 +207,8 @@ def _clustered_cells(
 
 
 def _cells_to_pos(cells: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
-    return np.stack(np.unravel_index(np.asarray(cells, dtype=np.int64), shape), axis=1).astype(
-        np.int64
-    )
+    """(k, 2) int64 (row, col) of flat cell indices into a grid of ``shape``."""
+    cells = np.asarray(cells, dtype=np.int64)
+    pos = np.empty((len(cells), 2), dtype=np.int64)
+    np.divmod(cells, shape[1], out=(pos[:, 0], pos[:, 1]))
+    return pos

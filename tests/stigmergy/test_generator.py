@@ -1,3 +1,4 @@
+import hashlib
 import signal
 import time
 
@@ -5,6 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
+from scipy import ndimage
 
 import stigmergy
 from stigmergy import ForagingConfig
@@ -14,6 +16,46 @@ from stigmergy.generator import generate_layout, is_connected
 
 def layout(seed, **params):
     return generate_layout(ForagingConfig(**params), np.random.default_rng(seed))
+
+
+# Digests of the layouts of seeds 0…39, taken before the generator was made faster: a
+# change of what a seed generates changes a digest.
+PINNED_LAYOUTS = {
+    "paper": ({}, "626f606022926072"),
+    "team": (dict(n_robots=16), "828ebb60b5388ca9"),
+    "dense": (dict(width=14, height=11, n_obstacles=9, obstacle_size=2, n_type_a=3, n_type_b=1,
+                   goal_length=3), "baf1d646f0098f86"),
+    "lattice": (dict(width=12, height=12, n_obstacles=9, obstacle_size=2, n_type_a=2,
+                     n_type_b=1, goal_length=3), "56b4f56ea81e8ba8"),
+    "clustered": (dict(layout="clustered", n_robots=4), "791ff78ecf72c3c6"),
+    "narrow": (dict(width=30, height=3, n_obstacles=0, n_type_a=4, n_type_b=2, goal_length=5,
+                    n_robots=3), "824e60d86e1a0255"),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("name", sorted(PINNED_LAYOUTS))
+def test_a_seed_generates_the_world_it_always_generated(name):
+    params, expected = PINNED_LAYOUTS[name]
+    digest = hashlib.sha256()
+    for seed in range(40):
+        world = layout(seed, **params)
+        for array in (world.solid, world.goal, world.resource_pos, world.resource_type,
+                      world.robot_pos, world.robot_heading):  # fmt: skip
+            digest.update(np.ascontiguousarray(array).tobytes())
+            digest.update(str(array.dtype).encode())
+    assert digest.hexdigest()[:16] == expected
+
+
+def test_the_connectivity_check_agrees_with_scipy_label():
+    rng = np.random.default_rng(2)
+    verdicts = set()
+    for _ in range(300):
+        height, width = rng.integers(1, 14, size=2)
+        solid = rng.random((height, width)) < rng.uniform(0, 0.6)
+        _, regions = ndimage.label(~solid, structure=ndimage.generate_binary_structure(2, 1))
+        assert is_connected(solid) == (regions <= 1)
+        verdicts.add(regions <= 1)
+    assert verdicts == {True, False}
 
 
 def test_same_seed_same_world_and_different_seeds_differ():
