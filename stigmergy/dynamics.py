@@ -177,12 +177,16 @@ def _drop(state: WorldState, config: ForagingConfig, drop: np.ndarray) -> tuple[
 
 def near_goal_mask(goal: np.ndarray, radius: int = GOAL_CROWD_RADIUS) -> np.ndarray:
     """(H, W) bool — cells within ``radius`` (Chebyshev distance) of a goal cell."""
-    padded = np.pad(goal != 0, radius)
     height, width = goal.shape
-    near = np.zeros(goal.shape, dtype=bool)
-    for d_row in range(2 * radius + 1):
-        for d_col in range(2 * radius + 1):
-            near |= padded[d_row : d_row + height, d_col : d_col + width]
+    # A Chebyshev square is a row window times a column window: dilate along each axis.
+    padded = np.zeros((height + 2 * radius, width + 2 * radius), dtype=bool)
+    padded[radius : radius + height, radius : radius + width] = goal != 0
+    rows = padded[:height, :].copy()
+    for d_row in range(1, 2 * radius + 1):
+        rows |= padded[d_row : d_row + height, :]
+    near = rows[:, :width].copy()
+    for d_col in range(1, 2 * radius + 1):
+        near |= rows[:, d_col : d_col + width]
     return near
 
 

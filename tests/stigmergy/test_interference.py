@@ -72,6 +72,19 @@ def test_the_goal_neighbourhood_reaches_two_cells():
     assert near[1:6, 1:6].all() and near.sum() == 25
 
 
+def test_the_goal_neighbourhood_is_every_cell_within_the_chebyshev_radius():
+    rng = np.random.default_rng(7)
+    for _ in range(40):
+        height, width = rng.integers(1, 12, size=2)
+        goal = (rng.random((height, width)) < 0.08).astype(np.int8)
+        radius = int(rng.integers(0, 4))
+        cells = np.argwhere(goal != 0)
+        grid = np.indices(goal.shape).reshape(2, -1).T
+        distance = np.abs(grid[:, None, :] - cells[None, :, :]).max(axis=2)
+        expected = (distance <= radius).any(axis=1).reshape(goal.shape)
+        np.testing.assert_array_equal(near_goal_mask(goal, radius), expected)
+
+
 def test_compiled_rule_equals_the_reference_on_random_states():
     rng = np.random.default_rng(4)
     for trial in range(20):
