@@ -151,6 +151,7 @@ class BatchedForagingEnv:
             0, max(self.n_robots, 7), (N_STATE_CHANNELS, h, w), dtype=np.int16
         )
         self.knowledge = Knowledge.from_config(self.config)
+        self._knowledge_values = self.knowledge.to_dict()
         self.world: World | None = None
         #: Whether the episode has ended (terminated or truncated); reset starts another.
         self.episode_over = True
@@ -185,7 +186,7 @@ class BatchedForagingEnv:
         info = self._info()
         n = self.n_robots
         info["knowledge"] = (self.knowledge,) * n
-        for name, value in self.knowledge.to_dict().items():
+        for name, value in self._knowledge_values.items():
             info[name] = np.full(n, value)
         return self._observations(), info
 

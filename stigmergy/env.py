@@ -163,6 +163,7 @@ class ForagingParallelEnv(ParallelEnv):
         self.agents: list[str] = []
         self._index = {agent: i for i, agent in enumerate(self.possible_agents)}
         self._info_keys = (*COUNTERS, "step")
+        self._knowledge = self.batched.knowledge.to_dict()  # the keys of the reset infos
         # Built on first request, then kept: one object per robot, so that seeding one
         # robot's space draws nothing from another's.
         self._observation_spaces: dict[str, spaces.Space] = {}
@@ -207,9 +208,8 @@ class ForagingParallelEnv(ParallelEnv):
         observations, info = self.batched.reset(seed=seed, options=options)
         self.agents = list(self.possible_agents)
         infos = self._infos(info)
-        knowledge = self.batched.knowledge.to_dict()
         for robot_info in infos.values():
-            robot_info.update(knowledge)
+            robot_info.update(self._knowledge)
         return self._per_robot(observations), infos
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
