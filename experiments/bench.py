@@ -234,6 +234,93 @@ def _time_policy_steps(agents, name: str, n: int, side: int, steps: int) -> tupl
     return (time.perf_counter() - start) / count * 1e6, act_time[0] / count * 1e6
 
 
+def _batched_stepper(env: stigmergy.BatchedForagingEnv, seed: int = 0) -> Callable[[], None]:
+    """A closure stepping the batched ``env`` with pre-drawn random actions."""
+    env.reset(seed=seed)
+    table = np.random.default_rng(seed).integers(env.n_actions, size=(512, env.n_robots))
+    counter = [0]
+
+    def step() -> None:
+        if env.episode_over:
+            env.reset()
+        env.step(table[counter[0] % len(table)])
+        counter[0] += 1
+
+    return step
+
+
+def _time_side_by_side(
+    steppers: list[Callable[[], Any]], steps: int, rounds: int = 5
+) -> list[float]:
+    """Best-of-``rounds`` µs per call of each stepper, timed in turns within each round, so
+    that a burst of load on a shared machine falls on all of them alike."""
+    best = [math.inf] * len(steppers)
+    for stepper in steppers:
+        stepper()
+    for _ in range(rounds):
+        for i, stepper in enumerate(steppers):
+            best[i] = min(best[i], _time_steps(stepper, steps, repeats=1))
+    return best
+
+
+def bench_batched(result: BenchResult, robots: list[int], steps: int) -> None:
+    """The batched env's step beside the PettingZoo env's, same worlds, same actions."""
+    for n in robots:
+        batched, per_robot = _time_side_by_side(
+            [
+                _batched_stepper(stigmergy.batched_env(**world_params(n, 50))),
+                _env_stepper(stigmergy.parallel_env(**world_params(n, 50))),
+            ],
+            max(steps // max(n // 8, 1), 20),
+        )
+        result.rows.append(
+            Row(
+                "batched env, random actions",
+                "50×50",
+                n,
+                batched,
+                note=f"{batched / n:.2f} µs per robot-step; the PettingZoo env takes "
+                f"{per_robot / batched:.2f}× as long",
+            )
+        )
+        result.rows.append(
+            Row(
+                "PettingZoo env, same actions",
+                "50×50",
+                n,
+                per_robot,
+                note=f"{per_robot / n:.2f} µs per robot-step",
+            )
+        )
+
+
+def _resetter(env: Any) -> Callable[[], Any]:
+    """A closure resetting ``env`` with a new seed at every call."""
+    seeds = iter(range(2**62))
+    return lambda: env.reset(seed=next(seeds))
+
+
+def bench_reset(result: BenchResult, resets: int) -> None:
+    """Reset of the paper's world (default config, one robot), each with a new seed,
+    beside one step of the same env in the same run."""
+    batched, per_robot = stigmergy.batched_env(), stigmergy.parallel_env()
+    reset_batched, reset_per_robot, one_step = _time_side_by_side(
+        [_resetter(batched), _resetter(per_robot), _env_stepper(stigmergy.parallel_env())],
+        resets,
+    )
+    for name, us in (("batched env", reset_batched), ("PettingZoo env", reset_per_robot)):
+        result.rows.append(
+            Row(
+                f"reset of the paper's world, {name}",
+                "50×50",
+                1,
+                us,
+                note=f"µs per reset: {us / one_step:.1f} one-robot PettingZoo steps "
+                f"of {one_step:.1f} µs",
+            )
+        )
+
+
 def bench_pheromone(result: BenchResult, cases: list[tuple[int, int]], steps: int) -> None:
     """The pheromone update against copying the same arrays, and its agreement with scipy.
 
@@ -358,6 +445,8 @@ def run_bench(quick: bool = False, others: bool = True) -> BenchResult:
     bench_floor(result, [1, 8, 64] if not quick else [1], steps * 5)
     bench_random(result, robots, sides, steps)
     bench_flat(result, robots, steps)
+    bench_batched(result, [1, 8] if quick else [1, 8, 64], steps)
+    bench_reset(result, 20 if quick else 300)
     bench_policies(result, [1, 8] if quick else [1, 8, 64, 256], sides, steps)
     bench_pheromone(result, [(8, 50)] if quick else [(8, 50), (64, 200), (256, 200)], steps)
     if others and not quick:
