@@ -67,29 +67,33 @@ def is_connected(solid: np.ndarray) -> bool:
 def _one_free_region(solid):
     """Flood fill from the first free cell; True when it reaches every free cell."""
     height, width = solid.shape
-    free, start = 0, -1
-    for row in range(height):
-        for col in range(width):
-            if not solid[row, col]:
-                free += 1
-                if start < 0:
-                    start = row * width + col
+    seen = solid.copy().ravel()  # a solid cell counts as already seen
+    free = seen.size - np.count_nonzero(seen)
     if free == 0:
         return True
-    seen = np.zeros((height, width), dtype=np.bool_)
     stack = np.empty(free, dtype=np.int64)
-    stack[0], top, reached = start, 1, 1
-    seen[start // width, start % width] = True
+    stack[0] = np.argmin(seen)  # the first free cell
+    seen[stack[0]] = True
+    top, reached = 1, 0
     while top > 0:
         top -= 1
-        row, col = divmod(stack[top], width)
-        for d_row, d_col in ((-1, 0), (1, 0), (0, -1), (0, 1)):
-            r, c = row + d_row, col + d_col
-            if 0 <= r < height and 0 <= c < width and not solid[r, c] and not seen[r, c]:
-                seen[r, c] = True
-                stack[top] = r * width + c
-                top += 1
-                reached += 1
+        cell = stack[top]
+        row = cell // width
+        col = cell - row * width
+        # Unrolled: the four neighbours, each inside the grid and not yet seen.
+        if row > 0 and not seen[cell - width]:
+            seen[cell - width] = True
+            stack[top], top = cell - width, top + 1
+        if row < height - 1 and not seen[cell + width]:
+            seen[cell + width] = True
+            stack[top], top = cell + width, top + 1
+        if col > 0 and not seen[cell - 1]:
+            seen[cell - 1] = True
+            stack[top], top = cell - 1, top + 1
+        if col < width - 1 and not seen[cell + 1]:
+            seen[cell + 1] = True
+            stack[top], top = cell + 1, top + 1
+        reached += 1
     return reached == free
 
 

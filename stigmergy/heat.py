@@ -48,10 +48,21 @@ def gradient_offsets(radius: int) -> tuple[np.ndarray, np.ndarray]:
     return offsets, gradient
 
 
-def sight_samples(offsets: np.ndarray) -> int:
-    """Samples per segment of :func:`line_of_sight`: twice the longest Chebyshev
-    offset, the same for every segment."""
-    return 2 * max(int(np.abs(offsets).max(initial=0)), 1)
+def segment_samples(offsets: np.ndarray) -> np.ndarray:
+    """(K, S, 2) float64 — the interior sample points of the segment from a source to
+    each of ``offsets``, relative to the source: ``t · offset`` for ``t = 1/S' … (S'−1)/S'``
+    with ``S'`` twice the longest Chebyshev offset, the same for every segment."""
+    steps = 2 * max(int(np.abs(offsets).max(initial=0)), 1)
+    t = np.arange(1, steps) / steps
+    return t[None, :, None] * offsets[:, None, :]
+
+
+@cache
+def sight_shifts(radius: int) -> np.ndarray:
+    """:func:`segment_samples` of the offsets of ``radius`` (read-only, once per radius)."""
+    shifts = segment_samples(gradient_offsets(radius)[0])
+    shifts.flags.writeable = False
+    return shifts
 
 
 def line_of_sight(solid: np.ndarray, source: np.ndarray, offsets: np.ndarray) -> np.ndarray:
@@ -72,9 +83,7 @@ def line_of_sight(solid: np.ndarray, source: np.ndarray, offsets: np.ndarray) ->
     target = source + offsets
     inside = (target[:, 0] >= 0) & (target[:, 0] < height) & (target[:, 1] >= 0)
     inside &= target[:, 1] < width
-    steps = sight_samples(offsets)
-    t = np.arange(1, steps) / steps  # (S,) interior sample points of the segment
-    points = np.rint(source + t[None, :, None] * offsets[:, None, :]).astype(np.int64)
+    points = np.rint(source + segment_samples(offsets)).astype(np.int64)
     points[..., 0] = points[..., 0].clip(0, height - 1)
     points[..., 1] = points[..., 1].clip(0, width - 1)
     shadowed = solid[points[..., 0], points[..., 1]].any(axis=1)
@@ -83,7 +92,7 @@ def line_of_sight(solid: np.ndarray, source: np.ndarray, offsets: np.ndarray) ->
 
 
 @njit(cache=True, nogil=True)
-def add_stamps(heat, solid, sources, signs, offsets, gradient, samples):
+def add_stamps(heat, solid, sources, signs, offsets, gradient, shifts):
     """Add ``signs[m]`` times the stamp of each source to ``heat``, in place.
 
     The stamps are those of :func:`line_of_sight` × the gradient, computed the same
@@ -95,23 +104,21 @@ def add_stamps(heat, solid, sources, signs, offsets, gradient, samples):
         sources: (M, 2) int64 — emitting cells.
         signs: (M,) float64 — 1 to add a stamp, -1 to remove it.
         offsets: (K, 2) int64 and gradient: (K,) float64, from :func:`gradient_offsets`.
-        samples: :func:`sight_samples` of ``offsets``.
+        shifts: (K, S, 2) float64 sample points, from :func:`sight_shifts`.
     """
     height, width = solid.shape
     for m in range(sources.shape[0]):
         row, col = sources[m, 0], sources[m, 1]
         for k in range(offsets.shape[0]):
-            d_row, d_col = offsets[k, 0], offsets[k, 1]
-            target_row, target_col = row + d_row, col + d_col
+            target_row, target_col = row + offsets[k, 0], col + offsets[k, 1]
             if target_row < 0 or target_row >= height or target_col < 0 or target_col >= width:
                 continue
             if solid[target_row, target_col]:
                 continue
             visible = True
-            for i in range(1, samples):
-                t = i / samples
-                r = min(max(int(np.rint(row + t * d_row)), 0), height - 1)
-                c = min(max(int(np.rint(col + t * d_col)), 0), width - 1)
+            for i in range(shifts.shape[1]):
+                r = min(max(int(np.rint(row + shifts[k, i, 0])), 0), height - 1)
+                c = min(max(int(np.rint(col + shifts[k, i, 1])), 0), width - 1)
                 if solid[r, c]:
                     visible = False
                     break
@@ -134,7 +141,7 @@ class HeatModel:
         self.radius = radius
         self.compiled = compiled
         self.offsets, self.gradient = gradient_offsets(radius)
-        self.samples = sight_samples(self.offsets)
+        self.shifts = sight_shifts(radius)
         self._width = solid.shape[1]
         self._stamps: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
@@ -182,4 +189,4 @@ class HeatModel:
             for cell, sign in zip(cells, signs.tolist(), strict=True):
                 self.add(heat, cell, sign)
             return
-        add_stamps(heat, self.solid, cells, signs, self.offsets, self.gradient, self.samples)
+        add_stamps(heat, self.solid, cells, signs, self.offsets, self.gradient, self.shifts)
