@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from stigmergy.config import ForagingConfig
-from stigmergy.dynamics import StepEvents, initial_state, near_goal_mask, targets_left
+from stigmergy.dynamics import StepEvents, initial_state, near_goal_mask
 from stigmergy.engines import DOUBLE_BUFFER_BYTES, ENGINES, Engine, check_engine
 from stigmergy.generator import generate_layout
 from stigmergy.heat import HeatModel
@@ -73,11 +73,13 @@ class World:
             config.evaporation_rate,
             config.pheromone_floor,
         )
-        self.refresh_heat()
+        # Every resource starts on the floor, so the heat of the layout's resources is
+        # the field refresh_heat() would sum (in another order: the sums are exact).
+        self.state.heat = self.heat_model.field(self.layout.resource_pos)
         #: Cells where a robot counts as crowding a goal (the layout's goal is static).
         self.near_goal = near_goal_mask(self.layout.goal)
         #: Targets not yet delivered; the episode ends when it reaches 0.
-        self.targets_left = targets_left(self.state, config)
+        self.targets_left = config.n_targets
         self.engine: Engine = ENGINES[engine](self)
 
     def step(self, motion: np.ndarray, deposit_level: np.ndarray) -> StepEvents:

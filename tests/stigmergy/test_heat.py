@@ -6,6 +6,7 @@ import pytest
 from stigmergy.config import ForagingConfig
 from stigmergy.generator import generate_layout
 from stigmergy.heat import HeatModel, gradient_offsets
+from stigmergy.world import Streams, World
 
 # Dense obstacles cast many shadows; the paper's world has few; a radius past the
 # arena reaches every wall.
@@ -16,6 +17,10 @@ WORLDS = [
     dict(width=20, height=20, n_obstacles=12, obstacle_size=1, n_type_a=3, n_type_b=1),
     dict(),
 ]
+
+
+def streams(seed: int) -> Streams:
+    return Streams.from_seed_sequence(np.random.SeedSequence(seed))
 
 
 def _reference_stamp(model: HeatModel, cell: np.ndarray) -> np.ndarray:
@@ -61,3 +66,13 @@ def test_fields_of_many_sources_added_and_removed_are_exact():
     compiled.add_many(field, sources[1:], -np.ones(len(sources) - 1))
     np.testing.assert_array_equal(field, reference.field(sources[:1]))
     np.testing.assert_array_equal(compiled.field(sources[:0]), np.zeros(layout.solid.shape))
+
+
+@pytest.mark.parametrize("engine", ["fast", "reference"])
+def test_a_new_world_starts_with_the_heat_of_the_resources_on_its_floor(engine):
+    for seed in range(5):
+        world = World(ForagingConfig(**WORLDS[seed % 2]), streams(seed), engine=engine)
+        before = world.state.heat.copy()
+        world.refresh_heat()  # summed afresh from the floor
+        assert before.sum() > 0
+        np.testing.assert_array_equal(before, world.state.heat)
