@@ -196,6 +196,8 @@ class ReactivePolicy(Policy):
     """
 
     name = "reactive"
+    #: The batched twin, compiled over all robots (the experiments use it for whole teams).
+    batched = "agents.compiled_reactive:ReactiveBatch"
 
     def __init__(
         self,
@@ -674,13 +676,15 @@ class ReactivePolicy(Policy):
         return self._nearest(self.goal_cells[self.carrying])
 
     def _nearest(self, cells: set[tuple[int, int]]) -> tuple[int, int] | None:
+        """The nearest cell not ignored (Manhattan); among equals the least ``(row, col)``,
+        so that the answer does not depend on the order a set iterates in."""
         best, best_distance = None, 1 << 30
         row, col, now = self.row, self.col, self.steps
         for cell in cells:
             if self.ignored.get(cell, -1) > now:
                 continue
             distance = abs(cell[0] - row) + abs(cell[1] - col)
-            if distance < best_distance:
+            if distance < best_distance or (distance == best_distance and cell < best):
                 best, best_distance = cell, distance
         return best
 
@@ -804,7 +808,10 @@ class ReactivePolicy(Policy):
         """The reading minus the heat that the known type-B cells would emit."""
         reach = self.heat_radius + 4
         row, col = self.row, self.col
-        near = [b for b in self.known_b if abs(b[0] - row) <= reach and abs(b[1] - col) <= reach]
+        # Sorted: the heat is subtracted in one fixed order, whatever order the set iterates in.
+        near = sorted(
+            b for b in self.known_b if abs(b[0] - row) <= reach and abs(b[1] - col) <= reach
+        )
         if not near:
             return heat
         table, radius = self._b_heat, self.heat_radius

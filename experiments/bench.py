@@ -234,6 +234,93 @@ def _time_policy_steps(agents, name: str, n: int, side: int, steps: int) -> tupl
     return (time.perf_counter() - start) / count * 1e6, act_time[0] / count * 1e6
 
 
+def _batched_stepper(env: stigmergy.BatchedForagingEnv, seed: int = 0) -> Callable[[], None]:
+    """A closure stepping the batched ``env`` with pre-drawn random actions."""
+    env.reset(seed=seed)
+    table = np.random.default_rng(seed).integers(env.n_actions, size=(512, env.n_robots))
+    counter = [0]
+
+    def step() -> None:
+        if env.episode_over:
+            env.reset()
+        env.step(table[counter[0] % len(table)])
+        counter[0] += 1
+
+    return step
+
+
+def _time_side_by_side(
+    steppers: list[Callable[[], Any]], steps: int, rounds: int = 5
+) -> list[float]:
+    """Best-of-``rounds`` µs per call of each stepper, timed in turns within each round, so
+    that a burst of load on a shared machine falls on all of them alike."""
+    best = [math.inf] * len(steppers)
+    for stepper in steppers:
+        stepper()
+    for _ in range(rounds):
+        for i, stepper in enumerate(steppers):
+            best[i] = min(best[i], _time_steps(stepper, steps, repeats=1))
+    return best
+
+
+def bench_batched(result: BenchResult, robots: list[int], steps: int) -> None:
+    """The batched env's step beside the PettingZoo env's, same worlds, same actions."""
+    for n in robots:
+        batched, per_robot = _time_side_by_side(
+            [
+                _batched_stepper(stigmergy.batched_env(**world_params(n, 50))),
+                _env_stepper(stigmergy.parallel_env(**world_params(n, 50))),
+            ],
+            max(steps // max(n // 8, 1), 20),
+        )
+        result.rows.append(
+            Row(
+                "batched env, random actions",
+                "50×50",
+                n,
+                batched,
+                note=f"{batched / n:.2f} µs per robot-step; the PettingZoo env takes "
+                f"{per_robot / batched:.2f}× as long",
+            )
+        )
+        result.rows.append(
+            Row(
+                "PettingZoo env, same actions",
+                "50×50",
+                n,
+                per_robot,
+                note=f"{per_robot / n:.2f} µs per robot-step",
+            )
+        )
+
+
+def _resetter(env: Any) -> Callable[[], Any]:
+    """A closure resetting ``env`` with a new seed at every call."""
+    seeds = iter(range(2**62))
+    return lambda: env.reset(seed=next(seeds))
+
+
+def bench_reset(result: BenchResult, resets: int) -> None:
+    """Reset of the paper's world (default config, one robot), each with a new seed,
+    beside one step of the same env in the same run."""
+    batched, per_robot = stigmergy.batched_env(), stigmergy.parallel_env()
+    reset_batched, reset_per_robot, one_step = _time_side_by_side(
+        [_resetter(batched), _resetter(per_robot), _env_stepper(stigmergy.parallel_env())],
+        resets,
+    )
+    for name, us in (("batched env", reset_batched), ("PettingZoo env", reset_per_robot)):
+        result.rows.append(
+            Row(
+                f"reset of the paper's world, {name}",
+                "50×50",
+                1,
+                us,
+                note=f"µs per reset: {us / one_step:.1f} one-robot PettingZoo steps "
+                f"of {one_step:.1f} µs",
+            )
+        )
+
+
 def bench_pheromone(result: BenchResult, cases: list[tuple[int, int]], steps: int) -> None:
     """The pheromone update against copying the same arrays, and its agreement with scipy.
 
@@ -322,6 +409,90 @@ def bench_others(result: BenchResult, steps: int) -> None:
         result.rows.append(Row("MAgent2 battle", f"{map_size}×{map_size}", n, us))
 
 
+def _fastest_path_episode(world: dict[str, Any], team: Any, seed: int, repeats: int) -> tuple:
+    """The best of ``repeats`` runs of an episode on the compiled loop (the batched path
+    when the team has no compiled step), the record, and the path's name."""
+    from experiments.episode import simulate
+
+    for path in ("compiled", "batched"):
+        try:
+            simulate(dict(world, max_cycles=5), team, seed, path=path)  # compile, warm caches
+        except ValueError:
+            continue
+        runs = [simulate(world, team, seed, path=path)[0] for _ in range(repeats)]
+        return min(r.wall_time_s for r in runs), runs[0], path
+    raise ValueError(f"team {team!r} has no batched form")
+
+
+def bench_whole_episodes(
+    result: BenchResult, robots: list[int], repeats: int = 3, **world_params: Any
+) -> None:
+    """Whole episodes of ``reactive`` on the paper's world (or with ``world_params``): the
+    per-robot PettingZoo path with the Python policy against the compiled loop, same seed,
+    records compared."""
+    from experiments.episode import simulate
+
+    for n in robots:
+        world = {**world_params, "n_robots": n}
+        reference, env = simulate(world, "reactive", 0, path="per_robot")
+        env.close()
+        seconds, record, path = _fastest_path_episode(world, "reactive", 0, repeats)
+        steps, speedup = record.steps, reference.wall_time_s / seconds
+        same = "records equal" if record == reference else "RECORDS DIFFER"
+        group = "whole episode, reactive"
+        result.rows.append(
+            Row(
+                f"{group}, per-robot PettingZoo path",
+                "paper's world",
+                n,
+                reference.wall_time_s / steps * 1e6,
+                note=f"{steps} steps",
+            )
+        )
+        result.rows.append(Row(f"{group}, {path} path", "paper's world", n, seconds / steps * 1e6,
+                               note=f"{speedup:.1f}× faster than per-robot; {same}"))  # fmt: skip
+        result.facts[f"whole_episode_speedup_{n}"] = speedup
+
+
+def bench_swarm_step(result: BenchResult, n: int = 64, side: int = 50, steps: int = 600) -> None:
+    """Env and ``reactive`` together per agent-step at ``n`` robots, on the compiled loop,
+    beside their floors: the compiled loop with ``random`` actions, and the world's own
+    step and observation (``World.step`` + ``World.observe``, no policy, no API)."""
+    world = dict(world_params(n, side), max_cycles=steps)
+    label = f"{side}×{side}"
+    floor = _world_floor_us(n, side, steps)
+    result.rows.append(Row("batched floor: World.step + observe, random actions", label, n, floor,
+                           note=f"{floor / n:.2f} µs per agent-step"))  # fmt: skip
+    for team in ("random", "reactive"):
+        seconds, record, path = _fastest_path_episode(world, team, 0, 2)
+        us = seconds / record.steps * 1e6
+        note = f"{us / n:.2f} µs per agent-step; {us / floor:.2f}× the world floor"
+        magent = result.find("MAgent2 battle", "30×30")
+        if team == "reactive" and magent is not None:
+            ratio = (us / n) / (magent.us_per_step / magent.agents)
+            note += f"; {ratio:.2f}× MAgent2 battle's env-only µs per agent-step"
+            result.facts["swarm_vs_magent2"] = ratio
+        result.rows.append(Row(f"env + {team} policy, {path} path", label, n, us, note=note))
+
+
+def _world_floor_us(n: int, side: int, steps: int) -> float:
+    """µs per ``World.step`` + ``World.observe`` with pre-drawn random actions."""
+    env = stigmergy.parallel_env(**world_params(n, side))
+    env.reset(seed=0)
+    world = env.world
+    table = np.random.default_rng(0).integers(6 * env.config.n_deposit_levels, size=(512, n))
+    motions, levels = table % 6, table // 6
+    counter = [0]
+
+    def step() -> None:
+        k = counter[0] % 512
+        counter[0] += 1
+        world.step(motions[k], levels[k])
+        world.observe()
+
+    return _time_steps(step, steps, 3)
+
+
 def measure_peak_memory(robots: int, side: int, steps: int = 50) -> dict[str, float]:
     """Peak resident size of a fresh process stepping a large world, in MB."""
     code = (
@@ -358,10 +529,14 @@ def run_bench(quick: bool = False, others: bool = True) -> BenchResult:
     bench_floor(result, [1, 8, 64] if not quick else [1], steps * 5)
     bench_random(result, robots, sides, steps)
     bench_flat(result, robots, steps)
+    bench_batched(result, [1, 8] if quick else [1, 8, 64], steps)
+    bench_reset(result, 20 if quick else 300)
     bench_policies(result, [1, 8] if quick else [1, 8, 64, 256], sides, steps)
     bench_pheromone(result, [(8, 50)] if quick else [(8, 50), (64, 200), (256, 200)], steps)
     if others and not quick:
         bench_others(result, steps)
+    bench_swarm_step(result, 8 if quick else 64, 50, steps)
+    bench_whole_episodes(result, [1] if quick else [1, 16, 128], 1 if quick else 3)
     # The floor once more at the end, keeping the faster of the two: a burst of load on
     # a shared machine then cannot make the floor look slow and the ratios look good.
     again = BenchResult()
