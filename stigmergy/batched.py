@@ -230,11 +230,12 @@ class BatchedForagingEnv:
         if self.render_mode == "human":
             self.render()  # a window follows the episode without render() calls
         n = self.n_robots
+        # np.ones / np.zeros: np.full costs several times more for a handful of robots.
         return (
             observations,
             events.rewards,
-            np.full(n, finished),
-            np.full(n, truncated),
+            (np.ones if finished else np.zeros)(n, dtype=bool),
+            (np.ones if truncated else np.zeros)(n, dtype=bool),
             info,
         )
 
@@ -300,10 +301,10 @@ class BatchedForagingEnv:
         return self.world
 
     def _require_running(self) -> World:
-        world = self._require_world()
-        if self.episode_over:
+        if self.episode_over:  # True until the first reset, so one test serves both
+            self._require_world()
             raise RuntimeError("the episode is over; call reset() to start another")
-        return world
+        return self.world  # type: ignore[return-value]
 
     def _check_actions(self, actions: Any) -> np.ndarray:
         """(n,) int64 action ids, or a one-line ValueError about the first bad one."""
@@ -335,10 +336,9 @@ class BatchedForagingEnv:
 
     def _info(self) -> dict[str, Any]:
         state = self._require_world().state
-        info: dict[str, Any] = {
-            "counters": state.counters.copy(),
-            "step": np.full(self.n_robots, state.step, dtype=np.int64),
-        }
+        step = np.empty(self.n_robots, dtype=np.int64)
+        step.fill(state.step)
+        info: dict[str, Any] = {"counters": state.counters.copy(), "step": step}
         if self.action_masks and self.observation_form != "dict":
             info["action_mask"] = self.action_mask()
         return info
