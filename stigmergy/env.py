@@ -63,7 +63,6 @@ from stigmergy.config import ForagingConfig
 from stigmergy.constants import N_MOTIONS
 from stigmergy.counters import COUNTERS
 from stigmergy.spaces import action_space
-from stigmergy.types import WorldLayout
 
 if TYPE_CHECKING:
     from stigmergy.ui.viewer import Viewer
@@ -132,33 +131,16 @@ class ForagingParallelEnv(ParallelEnv):
 
     metadata = METADATA
 
-    def __init__(
-        self,
-        config: ForagingConfig | None = None,
-        *,
-        render_mode: str | None = None,
-        observation_form: str = "dict",
-        action_masks: bool = False,
-        world: WorldLayout | None = None,
-        engine: str = "fast",
-        **world_params: Any,
-    ) -> None:
+    def __init__(self, config: ForagingConfig | None = None, **options: Any) -> None:
+        # The keywords are the batched env's (see Arguments above): one definition.
         #: The batched env behind this view: one array per quantity for the whole team.
-        self.batched = BatchedForagingEnv(
-            config,
-            render_mode=render_mode,
-            observation_form=observation_form,
-            action_masks=action_masks,
-            world=world,
-            engine=engine,
-            **world_params,
-        )
+        self.batched = BatchedForagingEnv(config, **options)
         self.config = self.batched.config
-        self.engine = engine
-        self.render_mode = render_mode
-        self.observation_form = observation_form
+        self.engine = self.batched.engine
+        self.render_mode = self.batched.render_mode
+        self.observation_form = self.batched.observation_form
         self.action_masks = self.batched.action_masks
-        self.fixed_layout = world
+        self.fixed_layout = self.batched.fixed_layout
         self.possible_agents = list(self.batched.robot_ids)
         self.agents: list[str] = []
         self._index = {agent: i for i, agent in enumerate(self.possible_agents)}
