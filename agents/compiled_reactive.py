@@ -34,68 +34,16 @@ It returns nothing.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from typing import Any, ClassVar
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
-from gymnasium import spaces
 from numba import njit
 
+from agents.batch import BatchPolicy
 from agents.compiled import layout, memory, pcg64, reactive_rules
 from agents.compiled.layout import BOX_COL_MAX, BOX_ROW_MIN, COL, LAST_MOTION, ROW
 from agents.reactive import ReactivePolicy
-from stigmergy.knowledge import Knowledge
-
-try:
-    from agents.batch import BatchPolicy
-except ImportError:  # pragma: no cover - the batched interface arrives with agents.batch
-
-    class BatchPolicy:  # type: ignore[no-redef]
-        """The part of ``agents.batch.BatchPolicy`` this module relies on."""
-
-        name: ClassVar[str] = "batch"
-        privileged: ClassVar[bool] = False
-        behaviours: tuple[str, ...] = ("idle",)
-
-        def __init__(self) -> None:
-            self.behaviour_codes = np.zeros(0, dtype=np.int64)
-
-        @classmethod
-        def supports(cls, params: Mapping[str, Any]) -> bool:
-            return True
-
-        def reset(
-            self,
-            robot_ids: Sequence[str],
-            observation_space: spaces.Space,
-            action_space: spaces.Space,
-            rngs: Sequence[np.random.Generator],
-            knowledge: Sequence[Knowledge | Mapping[str, Any]],
-        ) -> None:
-            n = len(robot_ids)
-            if len(rngs) != n or len(knowledge) != n:
-                raise ValueError(
-                    f"{type(self).__name__}.reset: {n} robots need {n} generators and {n} "
-                    f"knowledge entries; got {len(rngs)} and {len(knowledge)}"
-                )
-            self.robot_ids = tuple(robot_ids)
-            self.observation_space = observation_space
-            self.action_space = action_space
-            self.rngs = list(rngs)
-            self.knowledge = [Knowledge.from_mapping(k) for k in knowledge]
-            self.behaviour_codes = np.zeros(n, dtype=np.int64)
-            self.on_reset()
-
-        @property
-        def n_robots(self) -> int:
-            return len(self.robot_ids)
-
-        def on_reset(self) -> None:
-            pass
-
-        def labels(self) -> list[str]:
-            return [self.behaviours[code] for code in self.behaviour_codes.tolist()]
-
 
 #: ``agents.compiled.rules_digest()`` of the rules this entry point was compiled from: an
 #: edit of a rule must change this file too, or numba would load the stale compiled entry

@@ -388,6 +388,20 @@ def bench_swarm_step(result: BenchResult, n: int = 64, side: int = 50, steps: in
         result.rows.append(Row(f"env + {team} policy, {path} path", label, n, us, note=note))
 
 
+def bench_batched_policies(result: BenchResult, robots: list[int], steps: int) -> None:
+    """The reactive robot's decisions alone, per-robot Python against compiled, on the
+    same recorded observations (:func:`experiments.policy_timing.time_decisions`)."""
+    from experiments.policy_timing import time_decisions
+
+    for n in robots:
+        times = time_decisions(n, 50, steps)
+        label = "50×50"
+        for name, us in (("Python per robot", times.python), ("act_batch", times.batch),
+                         ("compiled loop", times.compiled_loop)):  # fmt: skip
+            note = f"{times.python / us:.1f}× the Python policy" if us != times.python else ""
+            result.rows.append(Row(f"reactive decisions, {name}", label, n, us * n, note=note))
+
+
 def _world_floor_us(n: int, side: int, steps: int) -> float:
     """µs per ``World.step`` + ``World.observe`` with pre-drawn random actions."""
     env = stigmergy.parallel_env(**world_params(n, side))
@@ -448,6 +462,7 @@ def run_bench(quick: bool = False, others: bool = True) -> BenchResult:
         bench_others(result, steps)
     bench_swarm_step(result, 8 if quick else 64, 50, steps)
     bench_whole_episodes(result, [1] if quick else [1, 16, 128], 1 if quick else 3)
+    bench_batched_policies(result, [1, 8] if quick else [1, 16, 64, 128], 30 if quick else 500)
     # The floor once more at the end, keeping the faster of the two: a burst of load on
     # a shared machine then cannot make the floor look slow and the ratios look good.
     again = BenchResult()
