@@ -11,7 +11,8 @@ each makes exactly the recorded decisions, which it checks):
 * ``compiled loop`` — the kernel (``ReactiveBatch.kernel()``) called for every step from
   one compiled loop, as a whole episode run in compiled code calls it.
 
-The env's own step (the PettingZoo path) is timed while recording, for scale.
+The env's own step (the PettingZoo path) is timed while recording, for scale. Times are
+CPU times of this process, which a shared machine inflates less than wall-clock times.
 """
 
 from __future__ import annotations
@@ -70,9 +71,9 @@ def _record(world: dict[str, Any], params: dict[str, Any], seed: int, steps: int
         stacked.append({key: np.stack([row[key] for row in rows]) for key in READ_KEYS})
         chosen = [policy.act(row) for policy, row in zip(policies, rows, strict=True)]
         actions.append(chosen)
-        started = time.perf_counter()
+        started = time.process_time()
         observations, *_ = env.step(dict(zip(ids, chosen, strict=True)))
-        env_seconds += time.perf_counter() - started
+        env_seconds += time.process_time() - started
         if not env.agents:
             break
     env.close()
@@ -122,20 +123,20 @@ def time_decisions(
     robot_steps = done * robots
 
     team = _python_team(recording.ids, recording.spaces, recording.knowledge, params, seed)
-    started = time.perf_counter()
+    started = time.process_time()
     for rows in recording.per_robot:
         for policy, row in zip(team, rows, strict=True):
             policy.act(row)
-    python = time.perf_counter() - started
+    python = time.process_time() - started
 
     batch = _batch(recording, params, seed)
     batch.act_batch(recording.stacked[0])  # compile (or load) before timing
     batch = _batch(recording, params, seed)
     decided = np.empty_like(recording.actions)
-    started = time.perf_counter()
+    started = time.process_time()
     for t, observation in enumerate(recording.stacked):
         decided[t] = batch.act_batch(observation)
-    batched = time.perf_counter() - started
+    batched = time.process_time() - started
     assert np.array_equal(decided, recording.actions), "act_batch decided differently"
 
     columns = [np.stack([obs[key] for obs in recording.stacked]) for key in READ_KEYS]
@@ -143,9 +144,9 @@ def time_decisions(
     warm = _batch(recording, params, seed)
     _decide_all_steps(*warm.kernel(), *(c[:1] for c in columns), decided[:1], codes[:1])
     function, state = _batch(recording, params, seed).kernel()
-    started = time.perf_counter()
+    started = time.process_time()
     _decide_all_steps(function, state, *columns, decided, codes)
-    looped = time.perf_counter() - started
+    looped = time.process_time() - started
     assert np.array_equal(decided, recording.actions), "the compiled loop decided differently"
 
     per = 1e6 / robot_steps
