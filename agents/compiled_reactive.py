@@ -57,6 +57,9 @@ _COMPILED_PARAMS = frozenset(
         "resource_heat", "min_heat", "heat_patience", "wall_wait", "restart_sweep",
     }
 )  # fmt: skip
+#: Switches of ReactivePolicy to other readings of the paper, which the compiled rules
+#: implement only at these values (the defaults: today's robot).
+_DEFAULT_ONLY = {"diagonal": False, "lap": True, "approach_origin": False, "hot_cell_target": True}
 _OBSERVATION_KEYS = ("laser", "colour", "thermal", "heading", "carrying", "blocked", "stage")
 
 
@@ -77,7 +80,7 @@ class ReactiveBatch(BatchPolicy):
 
     def __init__(self, **params: Any) -> None:
         super().__init__()
-        unknown = sorted(set(params) - _COMPILED_PARAMS)
+        unknown = _not_compiled(params)
         if unknown:
             raise ValueError(
                 f"ReactiveBatch does not implement {', '.join(unknown)}: "
@@ -91,7 +94,7 @@ class ReactiveBatch(BatchPolicy):
     def supports(cls, params: Mapping[str, Any]) -> bool:
         """Whether the compiled rules compute ``ReactivePolicy(**params)`` exactly: every
         parameter is one they implement."""
-        return set(params) <= _COMPILED_PARAMS
+        return not _not_compiled(params)
 
     def on_reset(self) -> None:
         knowledge = self.knowledge[0]
@@ -147,6 +150,18 @@ class ReactiveBatch(BatchPolicy):
     def watchdog_detections(self) -> np.ndarray:
         """(n,) int64 — loops each robot's watchdog has detected this episode."""
         return self.state[12][:, memory.WD_DETECTIONS].copy()
+
+
+def _not_compiled(params: Mapping[str, Any]) -> list[str]:
+    """The parameters (as ``name`` or ``name=value``) the compiled rules do not implement."""
+    unknown = []
+    for name, value in sorted(params.items()):
+        if name in _DEFAULT_ONLY:
+            if not (isinstance(value, bool) and value == _DEFAULT_ONLY[name]):
+                unknown.append(f"{name}={value!r}")
+        elif name not in _COMPILED_PARAMS:
+            unknown.append(name)
+    return unknown
 
 
 @njit(cache=True, nogil=True)

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from numba import njit
 
+import agents
 import stigmergy
 from agents import compiled_reactive
 from agents.compiled import pcg64, rules_digest
@@ -170,6 +171,13 @@ def test_parameters_it_does_not_compile_make_it_refuse():
     assert not ReactiveBatch.supports({"headings": 8})
     with pytest.raises(ValueError, match="does not implement headings"):
         ReactiveBatch(headings=8)
+    # The switches to other readings of the paper: only at today's robot's values.
+    assert ReactiveBatch.supports({"diagonal": False, "lap": True})
+    assert not ReactiveBatch.supports({"diagonal": True})
+    with pytest.raises(ValueError, match="does not implement lap=False"):
+        ReactiveBatch(lap=False)
+    assert agents.batched("paper_faithful") is None
+    assert isinstance(agents.batched("memory_only"), ReactiveBatch)
 
 
 def test_the_reactive_policies_name_their_batched_form():
