@@ -34,68 +34,16 @@ It returns nothing.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from typing import Any, ClassVar
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
-from gymnasium import spaces
 from numba import njit
 
+from agents.batch import BatchPolicy
 from agents.compiled import layout, memory, pcg64, reactive_rules
 from agents.compiled.layout import BOX_COL_MAX, BOX_ROW_MIN, COL, LAST_MOTION, ROW
 from agents.reactive import ReactivePolicy
-from stigmergy.knowledge import Knowledge
-
-try:
-    from agents.batch import BatchPolicy
-except ImportError:  # pragma: no cover - the batched interface arrives with agents.batch
-
-    class BatchPolicy:  # type: ignore[no-redef]
-        """The part of ``agents.batch.BatchPolicy`` this module relies on."""
-
-        name: ClassVar[str] = "batch"
-        privileged: ClassVar[bool] = False
-        behaviours: tuple[str, ...] = ("idle",)
-
-        def __init__(self) -> None:
-            self.behaviour_codes = np.zeros(0, dtype=np.int64)
-
-        @classmethod
-        def supports(cls, params: Mapping[str, Any]) -> bool:
-            return True
-
-        def reset(
-            self,
-            robot_ids: Sequence[str],
-            observation_space: spaces.Space,
-            action_space: spaces.Space,
-            rngs: Sequence[np.random.Generator],
-            knowledge: Sequence[Knowledge | Mapping[str, Any]],
-        ) -> None:
-            n = len(robot_ids)
-            if len(rngs) != n or len(knowledge) != n:
-                raise ValueError(
-                    f"{type(self).__name__}.reset: {n} robots need {n} generators and {n} "
-                    f"knowledge entries; got {len(rngs)} and {len(knowledge)}"
-                )
-            self.robot_ids = tuple(robot_ids)
-            self.observation_space = observation_space
-            self.action_space = action_space
-            self.rngs = list(rngs)
-            self.knowledge = [Knowledge.from_mapping(k) for k in knowledge]
-            self.behaviour_codes = np.zeros(n, dtype=np.int64)
-            self.on_reset()
-
-        @property
-        def n_robots(self) -> int:
-            return len(self.robot_ids)
-
-        def on_reset(self) -> None:
-            pass
-
-        def labels(self) -> list[str]:
-            return [self.behaviours[code] for code in self.behaviour_codes.tolist()]
-
 
 #: ``agents.compiled.rules_digest()`` of the rules this entry point was compiled from: an
 #: edit of a rule must change this file too, or numba would load the stale compiled entry
@@ -109,6 +57,9 @@ _COMPILED_PARAMS = frozenset(
         "resource_heat", "min_heat", "heat_patience", "wall_wait", "restart_sweep",
     }
 )  # fmt: skip
+#: Switches of ReactivePolicy to other readings of the paper, which the compiled rules
+#: implement only at these values (the defaults: today's robot).
+_DEFAULT_ONLY = {"diagonal": False, "lap": True, "approach_origin": False, "hot_cell_target": True}
 _OBSERVATION_KEYS = ("laser", "colour", "thermal", "heading", "carrying", "blocked", "stage")
 
 
@@ -129,7 +80,7 @@ class ReactiveBatch(BatchPolicy):
 
     def __init__(self, **params: Any) -> None:
         super().__init__()
-        unknown = sorted(set(params) - _COMPILED_PARAMS)
+        unknown = _not_compiled(params)
         if unknown:
             raise ValueError(
                 f"ReactiveBatch does not implement {', '.join(unknown)}: "
@@ -143,7 +94,7 @@ class ReactiveBatch(BatchPolicy):
     def supports(cls, params: Mapping[str, Any]) -> bool:
         """Whether the compiled rules compute ``ReactivePolicy(**params)`` exactly: every
         parameter is one they implement."""
-        return set(params) <= _COMPILED_PARAMS
+        return not _not_compiled(params)
 
     def on_reset(self) -> None:
         knowledge = self.knowledge[0]
@@ -199,6 +150,18 @@ class ReactiveBatch(BatchPolicy):
     def watchdog_detections(self) -> np.ndarray:
         """(n,) int64 — loops each robot's watchdog has detected this episode."""
         return self.state[12][:, memory.WD_DETECTIONS].copy()
+
+
+def _not_compiled(params: Mapping[str, Any]) -> list[str]:
+    """The parameters (as ``name`` or ``name=value``) the compiled rules do not implement."""
+    unknown = []
+    for name, value in sorted(params.items()):
+        if name in _DEFAULT_ONLY:
+            if not (isinstance(value, bool) and value == _DEFAULT_ONLY[name]):
+                unknown.append(f"{name}={value!r}")
+        elif name not in _COMPILED_PARAMS:
+            unknown.append(name)
+    return unknown
 
 
 @njit(cache=True, nogil=True)

@@ -167,9 +167,10 @@ def batched(spec: Any, **params: Any) -> BatchPolicy | None:
         spec = dict(spec)
         name = spec.pop("policy")
         return batched(name, **{**spec, **params})
-    if isinstance(spec, str) and spec in CONTROLS:
-        base, preset, _ = CONTROLS[spec]
-        return batched(base, **{**preset, **params})
+    preset = _preset(spec)
+    if preset is not None:
+        base, values, _ = preset
+        return batched(base, **{**values, **params})
     if not isinstance(spec, (str, type)):
         return spec if isinstance(spec, BatchPolicy) else None
     cls = resolve(spec)
