@@ -4,7 +4,14 @@ successor, baselines, and the interface for your own."""
 from agents.base import Policy, PrivilegedPolicy
 from agents.batch import BatchPolicy, OneRobot, PerRobot, as_batch
 from agents.registry import (
-    BUILTINS, CONTROLS, VARIANTS, batched, make, make_team, register, resolve,
+    BUILTINS,
+    CONTROLS,
+    VARIANTS,
+    batched,
+    make,
+    make_team,
+    register,
+    resolve,
 )
 
 __all__ = [
