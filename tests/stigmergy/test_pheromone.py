@@ -41,8 +41,11 @@ def test_fast_physics_equals_the_scipy_reference(stack, diffusion, evaporation, 
     physics = PheromonePhysics(solid, diffusion, evaporation, floor)
     fast = values.copy()
     physics.step(fast)
-    # Values at the floor threshold may round either way in float32.
-    borderline = np.isclose(expected, floor, rtol=1e-5, atol=1e-7)
+    # Values at the floor threshold may round either way in float32: kept by one path
+    # (float32 1e-4 is below float64 1e-4) and flushed by the other.
+    borderline = np.isclose(expected, floor, rtol=1e-5, atol=1e-7) | np.isclose(
+        fast, floor, rtol=1e-5, atol=1e-7
+    )
     scale = max(float(np.abs(expected).max()), 1.0)
     assert np.all((np.abs(fast - expected) <= 1e-6 * scale) | borderline)
 
