@@ -20,6 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from stigmergy.tiles import STORAGES, choose_storage, tiled_bytes
+
 LAYOUTS = ("uniform", "clustered")
 
 #: Largest integer a field may hold: counts and sizes index int64 arrays, and a bound
@@ -69,6 +71,9 @@ class ForagingConfig:
         heat_radius: Distance (Euclidean, cells) beyond which a resource's heat
             gradient is zero.
         max_cycles: Steps after which an episode is truncated.
+        pheromone_storage: How the fields are kept — ``"dense"`` (one array of
+            ``n_robots × H × W``), ``"tiled"`` (only the tiles a trail covers, same
+            values; see :mod:`stigmergy.tiles`) or ``"auto"``, the faster of the two.
     """
 
     n_robots: int = 1
@@ -94,6 +99,7 @@ class ForagingConfig:
     thermal_noise: float = 0.10
     heat_radius: int = 4
     max_cycles: int = 20_000
+    pheromone_storage: str = "auto"
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -122,6 +128,11 @@ class ForagingConfig:
             raise ValueError(f"deposit_unit={self.deposit_unit!r}: must be >= 0")
         if self.layout not in LAYOUTS:
             raise ValueError(f"layout={self.layout!r}: must be one of {', '.join(LAYOUTS)}")
+        if self.pheromone_storage not in STORAGES:
+            raise ValueError(
+                f"pheromone_storage={self.pheromone_storage!r}: must be one of "
+                f"{', '.join(STORAGES)}"
+            )
         check_bounded(self)
         self._check_fits()
 
@@ -266,8 +277,13 @@ def memory_estimate(config: ForagingConfig) -> dict[str, int]:
     stamp = (2 * config.heat_radius + 1) ** 2
     sources = config.n_type_a + config.n_type_b
     return {
-        # float32 fields, with the spare stack or the scratch of the physics step.
-        "pheromone fields": 2 * 4 * config.n_robots * cells,
+        # float32 fields, with the spare stack or the scratch of the physics step; in
+        # tiles, those a trail is expected to cover.
+        "pheromone fields": (
+            tiled_bytes(config)
+            if choose_storage(config) == "tiled"
+            else 2 * 4 * config.n_robots * cells
+        ),
         # floor, occupancy, heat, claims and the others' sum (8 B each), and masks.
         "grids": 42 * cells,
         # Offsets and gradient of a stamp, the sight-line samples (about 2r per offset)

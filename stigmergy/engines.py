@@ -25,6 +25,7 @@ from stigmergy.dynamics import (
 )
 from stigmergy.pheromone import deposit
 from stigmergy.sensor_table import SENSORS, Sensor, draw_noise, reading_layouts
+from stigmergy.tiles import TiledFields, read_windows
 
 if TYPE_CHECKING:
     from stigmergy.world import World
@@ -37,6 +38,9 @@ DOUBLE_BUFFER_BYTES = 32 * 2**20
 _NO_NOISE = np.empty((0, 9), dtype=np.float64)
 _NO_KERNEL_NOISE = np.empty((0, 0), dtype=np.float64)
 _FUSED = kernels.SensorReadings._fields
+#: The "windows read elsewhere" marker of :func:`stigmergy.kernels.read_sensors`.
+_NO_STACK = np.zeros((0, 1, 1), dtype=np.float32)
+_OWN, _OTHERS = _FUSED.index("pheromone_own"), _FUSED.index("pheromone_others")
 
 
 class Engine(Protocol):
@@ -99,11 +103,13 @@ class FastEngine:
             target=np.empty(n, dtype=np.int64),
             heading=np.empty(n, dtype=np.int64),
         )
+        #: Whether the fields are kept in tiles (:mod:`stigmergy.tiles`), not a stack.
+        self.tiled = isinstance(state.pheromone, TiledFields)
         # A second stack makes the physics step fastest; past DOUBLE_BUFFER_BYTES the
         # step runs in place instead, so that large worlds keep one stack in memory.
         self.spare_pheromone = (
             np.zeros_like(state.pheromone)
-            if state.pheromone.nbytes <= DOUBLE_BUFFER_BYTES
+            if not self.tiled and state.pheromone.nbytes <= DOUBLE_BUFFER_BYTES
             else IN_PLACE
         )
         self.deposit_unit = np.float32(config.deposit_unit)
@@ -156,6 +162,9 @@ class FastEngine:
                 world.heat_model.add(state.heat, state.robot_pos[robot], float(events[robot]))
         world.targets_left -= deliveries
         physics = world.physics
+        if self.tiled:
+            state.pheromone.advance(state.robot_pos, deposit_level, self.deposit_unit, self.total)
+            return StepEvents(rewards=rewards, floor_changed=floor_changed, deliveries=deliveries)
         kernels.deposit_and_diffuse(
             state.pheromone, self.spare_pheromone, state.robot_pos, deposit_level,
             self.deposit_unit, physics.keep, physics.share, physics.flush_below, self.total,
@@ -171,9 +180,18 @@ class FastEngine:
         noise = draw_noise(self._noisy, config, world.streams.sensors, n)
         fused = [np.empty(shape, dtype=dtype) for shape, dtype in self._fused_outputs]
         kernels.read_sensors(
-            state.pheromone, self.total, noise["colour"], noise.get("thermal", _NO_NOISE),
-            int(type_b_is_target(state, config)), *self._sensor_arrays, *fused,
+            _NO_STACK if self.tiled else state.pheromone, self.total, noise["colour"],
+            noise.get("thermal", _NO_NOISE), int(type_b_is_target(state, config)),
+            *self._sensor_arrays, *fused,
         )  # fmt: skip
+        if self.tiled:
+            tiles = state.pheromone
+            read_windows(
+                tiles.values, tiles.owner, tiles.tile_row, tiles.tile_col, tiles.count,
+                tiles.tile_map, self.total, state.robot_pos, state.robot_heading,
+                self.tables.window, state.solid.shape, fused[_OWN].reshape(n, -1),
+                fused[_OTHERS].reshape(n, -1),
+            )  # fmt: skip
         readings = dict(zip(_FUSED, fused, strict=True))
         if self._in_kernel_order:
             return readings

@@ -61,6 +61,7 @@ from stigmergy.constants import N_MOTIONS, N_STATE_CHANNELS
 from stigmergy.counters import COUNTERS
 from stigmergy.forms import OBSERVATION_FORMS, encode, vector_space
 from stigmergy.knowledge import Knowledge
+from stigmergy.pheromone import dense_stack
 from stigmergy.spaces import action_space, observation_space
 from stigmergy.types import WorldLayout
 from stigmergy.world import Streams, World, check_engine
@@ -307,7 +308,7 @@ class ForagingParallelEnv(ParallelEnv):
 
     def pheromone_fields(self) -> np.ndarray:
         """(n_robots, height, width) float32 copy of every robot's field, arena only."""
-        return self._require_world().state.pheromone[:, 1:-1, 1:-1].copy()
+        return dense_stack(self._require_world().state.pheromone)[:, 1:-1, 1:-1].copy()
 
     # -- helpers ---------------------------------------------------------------------
 

@@ -344,7 +344,8 @@ def read_sensors(fields, total, colour_noise, thermal_noise, stage, *arrays):
     every robot.
 
     Args:
-        fields: (n, H, W) float32 pheromone stack.
+        fields: (n, H, W) float32 pheromone stack, or an empty (0, 1, 1) one: the
+            pheromone windows are left to the caller (fields kept in tiles).
         total: (H, W) float64 sum of all fields, or a (1, 1) array to sum per window.
         colour_noise: (n, 2) added to the colour readings (drawn by the caller).
         thermal_noise: (n, 9) factors of the heat, or an empty array: no noise.
@@ -360,6 +361,7 @@ def read_sensors(fields, total, colour_noise, thermal_noise, stage, *arrays):
     # A large team reads the sum of all fields (from the physics step) minus its own.
     use_total = total.shape[0] == height and total.shape[1] == width
     full_scale = tables.colour_signatures.max()
+    dense = fields.shape[0] > 0
     # Flat views made once per call: a view per robot or cell costs reference counting.
     thermal = out.thermal.reshape(n, -1)
     own, others = out.pheromone_own.reshape(n, -1), out.pheromone_others.reshape(n, -1)
@@ -380,7 +382,8 @@ def read_sensors(fields, total, colour_noise, thermal_noise, stage, *arrays):
             solid, world.heat, r0, c0, tables.thermal[h], tables.thermal_sight[h],
             thermal_noise, i, thermal[i],
         )  # fmt: skip
-        _pheromone(fields, total, use_total, i, r0, c0, tables.window[h], own[i], others[i])
+        if dense:
+            _pheromone(fields, total, use_total, i, r0, c0, tables.window[h], own[i], others[i])
 
 
 @njit(cache=True, nogil=True, inline="always")

@@ -14,12 +14,21 @@ A stack holds one field per robot, shape ``(n, H, W)``, on the walled grid of
 :func:`step_reference` is the definition, written with :func:`scipy.ndimage.convolve`;
 :class:`PheromonePhysics` is the fast path the environment uses, and tests hold the
 two equal.
+
+A world keeps its fields either as that dense stack or, on large arenas, in the
+tiles of :class:`stigmergy.tiles.TiledFields`, which hold the same values;
+:func:`dense_stack`, :func:`dense_field` and :func:`summed_field` read either.
 """
 
 from __future__ import annotations
 
 import numpy as np
 from scipy import ndimage
+
+from stigmergy.tiles import TiledFields
+
+#: A world's pheromone fields: the (n, H, W) float32 stack, or its tiles.
+Fields = np.ndarray | TiledFields
 
 #: Weights of the 8 neighbours of a cell.
 NEIGHBOURS = np.array([[1, 1, 1], [1, 0, 1], [1, 1, 1]], dtype=np.float64)
@@ -119,3 +128,19 @@ def deposit(fields: np.ndarray, robot_pos: np.ndarray, amount: np.ndarray) -> No
     """
     robots = np.arange(len(robot_pos))
     fields[robots, robot_pos[:, 0], robot_pos[:, 1]] += amount.astype(fields.dtype)
+
+
+def dense_stack(fields: Fields) -> np.ndarray:
+    """(n, H, W) float32 — every field; the stack itself when dense, a new array when
+    tiled (``n · H · W · 4`` bytes: for views and checks, not for every step)."""
+    return fields.dense() if isinstance(fields, TiledFields) else fields
+
+
+def dense_field(fields: Fields, robot: int) -> np.ndarray:
+    """(H, W) float32 — robot ``robot``'s field (a view of the stack when dense)."""
+    return fields.field(robot) if isinstance(fields, TiledFields) else fields[robot]
+
+
+def summed_field(fields: Fields) -> np.ndarray:
+    """(H, W) float32 — the sum of every robot's field."""
+    return fields.summed() if isinstance(fields, TiledFields) else fields.sum(axis=0)

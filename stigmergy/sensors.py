@@ -27,6 +27,7 @@ from functools import lru_cache
 import numpy as np
 
 from stigmergy.constants import COLOUR_FULL_SCALE, COLOUR_SIGNATURES, HEADINGS, N_HEADINGS, Surface
+from stigmergy.pheromone import dense_stack
 from stigmergy.types import WorldState
 
 THERMAL_DEPTH = 3
@@ -182,7 +183,7 @@ def pheromone_window(state: WorldState, radius: int) -> tuple[np.ndarray, np.nda
     offsets = window_offsets(radius)
     rows, cols = _gather_cells(state, offsets)  # (n, k²)
     n, side = state.n_robots, 2 * radius + 1
-    every = state.pheromone[:, rows, cols]  # (fields, n, k²)
+    every = dense_stack(state.pheromone)[:, rows, cols]  # (fields, n, k²)
     own = every[np.arange(n), np.arange(n)]
     every[np.arange(n), np.arange(n)] = 0.0  # a fresh gather: leave each robot's own out
     others = every.sum(axis=0, dtype=np.float64).astype(np.float32)

@@ -10,11 +10,15 @@ of testing bounds.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from stigmergy.constants import Item
 from stigmergy.counters import Counter
+
+if TYPE_CHECKING:
+    from stigmergy.tiles import TiledFields
 
 
 @dataclass(frozen=True)
@@ -57,7 +61,9 @@ class WorldState:
         robot_load: (n,) int64 — index of the carried resource, -1 for none.
         occupancy: (H, W) int64 — index of the robot on a cell, -1 for none.
         heat: (H, W) float64 — heat field of the resources on the floor.
-        pheromone: (n, H, W) float32 — one pheromone field per robot.
+        pheromone: (n, H, W) float32 — one pheromone field per robot; on large arenas
+            a :class:`~stigmergy.tiles.TiledFields` holding the same values (read
+            either with :func:`stigmergy.pheromone.dense_stack`).
         blocked: (n,) bool — whether each robot's last forward move was blocked.
         counters: (n, N_COUNTERS) int64 — cumulative per-robot counters, one column
             per :class:`~stigmergy.counters.Counter`.
@@ -74,7 +80,7 @@ class WorldState:
     robot_load: np.ndarray
     occupancy: np.ndarray
     heat: np.ndarray
-    pheromone: np.ndarray
+    pheromone: np.ndarray | TiledFields
     blocked: np.ndarray
     counters: np.ndarray
     step: int = 0

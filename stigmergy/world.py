@@ -22,6 +22,7 @@ from stigmergy.engines import DOUBLE_BUFFER_BYTES, ENGINES, Engine, check_engine
 from stigmergy.generator import generate_layout
 from stigmergy.heat import HeatModel
 from stigmergy.pheromone import PheromonePhysics
+from stigmergy.tiles import TiledFields, choose_storage
 from stigmergy.types import WorldLayout, WorldState
 
 __all__ = ["DOUBLE_BUFFER_BYTES", "ENGINES", "Streams", "World", "check_engine"]
@@ -70,6 +71,14 @@ class World:
             config.evaporation_rate,
             config.pheromone_floor,
         )
+        #: ``"dense"`` or ``"tiled"``: how the pheromone fields are kept.
+        self.storage = _storage(config, engine)
+        if self.storage == "tiled":
+            # The same zero fields, in tiles; the dense stack was never touched.
+            self.state.pheromone = TiledFields(
+                self.state.n_robots, self.layout.shape, self.physics.keep, self.physics.share,
+                self.physics.flush_below,
+            )  # fmt: skip
         self.refresh_heat()
         #: Cells where a robot counts as crowding a goal (the layout's goal is static).
         self.near_goal = near_goal_mask(self.layout.goal)
@@ -94,3 +103,15 @@ class World:
     def refresh_heat(self) -> None:
         """Recompute the heat field from the resources lying on the floor."""
         self.state.heat = self.heat_model.field(np.argwhere(self.state.resource_at >= 0))
+
+
+def _storage(config: ForagingConfig, engine: str) -> str:
+    """The storage of the fields: the reference engine defines the world on the stack."""
+    if engine == "fast":
+        return choose_storage(config)
+    if config.pheromone_storage == "tiled":
+        raise ValueError(
+            f"pheromone_storage='tiled': needs engine='fast', not {engine!r} (the reference "
+            "engine keeps the dense stack)"
+        )
+    return "dense"

@@ -36,6 +36,7 @@ from gymnasium.error import DependencyNotInstalled
 from stigmergy.config import ForagingConfig
 from stigmergy.constants import HEADING_NAMES, HEADINGS, Item
 from stigmergy.counters import Counter
+from stigmergy.pheromone import dense_field, summed_field
 from stigmergy.render import (
     FLOOR_RGB,
     GOAL_A_RGB,
@@ -250,9 +251,9 @@ class Viewer:
     def overlay_field(self, state: WorldState) -> np.ndarray | None:
         """(H, W) pheromone shown under the current overlay, None when it is off."""
         if self.overlay == "own":
-            return state.pheromone[self.selected % state.n_robots]
+            return dense_field(state.pheromone, self.selected % state.n_robots)
         if self.overlay == "all":
-            return state.pheromone.sum(axis=0)
+            return summed_field(state.pheromone)
         return None
 
     def map_pixels(self, state: WorldState) -> np.ndarray:
