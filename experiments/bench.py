@@ -23,8 +23,11 @@ from pettingzoo import ParallelEnv
 
 import stigmergy
 from stigmergy import kernels
+from stigmergy.config import ForagingConfig
+from stigmergy.constants import Motion
 from stigmergy.pheromone import PheromonePhysics, step_reference
-from stigmergy.world import DOUBLE_BUFFER_BYTES
+from stigmergy.tiles import TILE, choose_storage
+from stigmergy.world import DOUBLE_BUFFER_BYTES, Streams, World
 
 
 @dataclass(frozen=True)
@@ -297,6 +300,79 @@ def _pheromone_case(rng: np.random.Generator, n: int, side: int, steps: int) -> 
     return rows
 
 
+class StraightMover:
+    """A vectorised stand-in for a team of stigmergic robots: straight runs, a turn
+    when the laser sees something adjacent or by chance (5 % a step), and the stigmergic
+    deposit levels — level 1 per cell entered, the top level for a quarter of the
+    team (robots carrying to the goal), nothing while turning. Its trails are as long
+    as evaporation lets them be, the most a trail covers.
+
+    Args:
+        n_robots: Robots it moves.
+        top_level: The highest deposit level (``n_deposit_levels − 1``).
+        seed: Seed of its random turns.
+    """
+
+    def __init__(self, n_robots: int, top_level: int, seed: int = 0) -> None:
+        self.rng = np.random.default_rng(seed)
+        self.trail = np.where(np.arange(n_robots) % 4 == 0, top_level, min(1, top_level))
+
+    def act(self, laser: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(n,) motions and (n,) deposit levels from the (n, 1) laser readings."""
+        n = len(laser)
+        turn = (laser[:, 0] == 0) | (self.rng.random(n) < 0.05)
+        sideways = np.where(self.rng.random(n) < 0.5, Motion.TURN_LEFT, Motion.TURN_RIGHT)
+        motion = np.where(turn, sideways, Motion.FORWARD).astype(np.int64)
+        return motion, np.where(turn, 0, self.trail).astype(np.int64)
+
+
+def swarm_world(robots: int, side: int, storage: str, seed: int = 0) -> World:
+    """The paper's world scaled to ``side × side`` with ``robots``, fields in ``storage``."""
+    config = ForagingConfig(**world_params(robots, side), pheromone_storage=storage)
+    return World(config, Streams.from_seed_sequence(np.random.SeedSequence(seed)))
+
+
+def swarm_step_times(world: World, steps: int, report_every: int = 0) -> list[float]:
+    """CPU µs of each step (world step and every robot's sensors) of ``world`` moved by a
+    :class:`StraightMover`; with ``report_every``, the times averaged per that many steps.
+    CPU time, not wall time: the figures of a shared machine then hold."""
+    mover = StraightMover(world.state.n_robots, world.config.n_deposit_levels - 1)
+    laser = world.observe()["laser"]
+    times = []
+    for _ in range(steps):
+        started = time.process_time()
+        world.step(*mover.act(laser))
+        laser = world.observe()["laser"]
+        times.append((time.process_time() - started) * 1e6)
+    if report_every:
+        times = [float(np.mean(times[i : i + report_every])) for i in range(0, steps, report_every)]
+    return times
+
+
+def bench_tiles(result: BenchResult, cases: list[tuple[int, int]], steps: int) -> None:
+    """Step time of worlds whose fields are dense and tiled, side by side, after
+    ``steps`` steps of a :class:`StraightMover` (trails grown), and the storage
+    ``"auto"`` picks. Tiled cost follows the trails; dense, robots × cells."""
+    for robots, side in cases:
+        label = f"{side}×{side}"
+        worlds = {storage: swarm_world(robots, side, storage) for storage in ("dense", "tiled")}
+        figures = {}
+        for storage, world in worlds.items():
+            swarm_step_times(world, steps)
+            figures[storage] = float(np.median(swarm_step_times(world, max(steps // 10, 5))))
+        tiles = worlds["tiled"].state.pheromone
+        cover = tiles.open_tiles * TILE * TILE / (robots * tiles.shape[1] * tiles.shape[2])
+        auto = choose_storage(worlds["dense"].config.replace(pheromone_storage="auto"))
+        for storage, us in figures.items():
+            note = (
+                f"{figures['dense'] / us:.1f}× dense; trails cover {cover:.1%}; auto: {auto}"
+                if storage == "tiled"
+                else f"{4 * robots * tiles.shape[1] * tiles.shape[2] / 2**20:.0f} MB stack"
+            )
+            group = f"stand-in swarm step, {storage} fields"
+            result.rows.append(Row(group, label, robots, us, note))
+
+
 def bench_others(result: BenchResult, steps: int) -> None:
     """PettingZoo's pursuit and MAgent2 at matching agent counts, when installed."""
     try:
@@ -360,6 +436,7 @@ def run_bench(quick: bool = False, others: bool = True) -> BenchResult:
     bench_flat(result, robots, steps)
     bench_policies(result, [1, 8] if quick else [1, 8, 64, 256], sides, steps)
     bench_pheromone(result, [(8, 50)] if quick else [(8, 50), (64, 200), (256, 200)], steps)
+    bench_tiles(result, [(8, 100)] if quick else [(16, 50), (64, 100), (64, 200), (64, 400)], steps)
     if others and not quick:
         bench_others(result, steps)
     # The floor once more at the end, keeping the faster of the two: a burst of load on

@@ -187,8 +187,7 @@ class FastEngine:
         if self.tiled:
             tiles = state.pheromone
             read_windows(
-                tiles.values, tiles.owner, tiles.tile_row, tiles.tile_col, tiles.count,
-                tiles.tile_map, self.total, state.robot_pos, state.robot_heading,
+                tiles.values, tiles.slots, tiles.count, tiles.tile_map, self.total, state.robot_pos, state.robot_heading,
                 self.tables.window, state.solid.shape, fused[_OWN].reshape(n, -1),
                 fused[_OTHERS].reshape(n, -1),
             )  # fmt: skip

@@ -40,7 +40,7 @@ if TYPE_CHECKING:
 
 #: The storages a config may ask for; ``"auto"`` picks one by :func:`choose_storage`.
 STORAGES = ("auto", "dense", "tiled")
-#: Side of a tile in cells.
+#: Side of a tile in cells (a compile-time constant of the kernels).
 TILE = 8
 #: ``"auto"`` stores fields in tiles when a robot's trail is expected to cover at most
 #: this share of the arena's tiles. A tiled step costs about 1.5–2× the dense step per
@@ -59,15 +59,15 @@ def trail_lifetime(config: ForagingConfig) -> float:
     return min(math.log(config.pheromone_floor / top) / math.log(decay), config.max_cycles)
 
 
-def expected_cover(config: ForagingConfig, tile: int = TILE) -> float:
+def expected_cover(config: ForagingConfig) -> float:
     """Share of the arena's tiles one robot's trail is expected to keep open.
 
     A trail is at most one cell per step of :func:`trail_lifetime`; diffusion widens
     it to about three tiles across. Random and sweeping paths cover less; this is the
     straight path's bound, which is what the choice of storage needs.
     """
-    tiles = math.ceil((config.height + 2) / tile) * math.ceil((config.width + 2) / tile)
-    along = trail_lifetime(config) / tile + 2
+    tiles = math.ceil((config.height + 2) / TILE) * math.ceil((config.width + 2) / TILE)
+    along = trail_lifetime(config) / TILE + 2
     return min(3 * along / tiles, 1.0)
 
 
@@ -79,12 +79,13 @@ def choose_storage(config: ForagingConfig) -> str:
     return "tiled" if expected_cover(config) <= CROSSOVER_COVER else "dense"
 
 
-def tiled_bytes(config: ForagingConfig, tile: int = TILE) -> int:
+def tiled_bytes(config: ForagingConfig) -> int:
     """Expected bytes of a :class:`TiledFields` of ``config``: the tile map, and two pools
     of the expected open tiles with room to double."""
-    rows, cols = math.ceil((config.height + 2) / tile), math.ceil((config.width + 2) / tile)
-    open_tiles = math.ceil(expected_cover(config, tile) * rows * cols) * config.n_robots
-    return 4 * config.n_robots * rows * cols + 2 * 2 * (4 * tile * tile + 12) * open_tiles
+    rows, cols = math.ceil((config.height + 2) / TILE), math.ceil((config.width + 2) / TILE)
+    open_tiles = math.ceil(expected_cover(config) * rows * cols) * config.n_robots
+    tile_map = 4 * config.n_robots * (rows + 2) * (cols + 2)
+    return tile_map + 2 * (2 * 4 * TILE * TILE + 16) * open_tiles
 
 
 class TiledFields:
@@ -96,14 +97,19 @@ class TiledFields:
         keep, share: (H-2, W-2) float32 interior weights of
             :class:`~stigmergy.pheromone.PheromonePhysics` (evaporation folded in).
         flush_below: Values below it become 0 (``pheromone_floor``).
-        tile: Side of a tile in cells.
 
     Attributes:
-        tile_map: (n, rows, cols) int32 — slot of each robot's tile, -1 when closed.
-        values: (capacity, tile, tile) float32 — the cells of the open tiles; slots
-            ``0 … count − 1`` are in use.
-        owner, tile_row, tile_col: (capacity,) int32 — whose tile each slot holds, where.
-        count: Open tiles.
+        tile_map: (n, rows + 2, cols + 2) int32 — slot of robot ``i``'s tile
+            ``(tr, tc)`` at ``[i, tr + 1, tc + 1]``, 0 when closed. The ring around
+            the grid stays closed: neighbour look-ups need no bounds test.
+        values: (capacity, TILE, TILE) float32 — the cells of the tiles. Slot 0 is
+            all zeros, the tile every closed one reads as; ``1 … count − 1`` are open.
+        slots: (capacity, 4) int32 — per slot its robot, tile row, tile column and
+            the mask of the neighbours its facing cells reach (bit ``3·(dr+1) + dc+1``).
+            Slots are in the order of (robot, tile row, tile column): a robot's tiles
+            lie together, its neighbouring tiles near each other, which the physics
+            reads from the cache.
+        count: Slots in use, the zero slot included.
     """
 
     def __init__(
@@ -113,37 +119,43 @@ class TiledFields:
         keep: np.ndarray,
         share: np.ndarray,
         flush_below: float,
-        tile: int = TILE,
     ) -> None:
         height, width = shape
         self.shape = (n_robots, height, width)
-        self.tile = tile
-        rows, cols = -(-height // tile), -(-width // tile)
+        rows, cols = -(-height // TILE), -(-width // TILE)
         # Weights on the whole tile grid: 0 on the walls and the padding beyond them,
-        # which keeps those cells at 0 exactly as the dense stack never writes them.
-        self.keep = np.zeros((rows * tile, cols * tile), dtype=np.float32)
-        self.share = np.zeros_like(self.keep)
-        self.keep[1 : height - 1, 1 : width - 1] = keep
-        self.share[1 : height - 1, 1 : width - 1] = share
+        # which keeps those cells at 0 exactly as the dense stack never writes them. Kept
+        # per tile, (rows, cols, TILE, TILE), so that a tile reads its weights in a block.
+        weights = np.zeros((2, rows * TILE, cols * TILE), dtype=np.float32)
+        weights[0, 1 : height - 1, 1 : width - 1] = keep
+        weights[1, 1 : height - 1, 1 : width - 1] = share
+        blocks = weights.reshape(2, rows, TILE, cols, TILE).transpose(0, 1, 3, 2, 4)
+        self.keep, self.share = np.ascontiguousarray(blocks[0]), np.ascontiguousarray(blocks[1])
         self.flush_below = np.float32(flush_below)
         # Without diffusion nothing crosses a tile's edge: no tile needs opening for it.
         self.spreads = bool(self.share.any())
-        self.tile_map = np.full((n_robots, rows, cols), -1, dtype=np.int32)
+        self.tile_map = np.zeros((n_robots, rows + 2, cols + 2), dtype=np.int32)
+        self.count = 1
         self._allocate(max(_START_SLOTS * n_robots, 16))
-        self.count = 0
 
     def _allocate(self, capacity: int) -> None:
-        """Pools of ``capacity`` slots, keeping the open tiles."""
-        used = getattr(self, "count", 0)
-        values = np.zeros((capacity, self.tile, self.tile), dtype=np.float32)
-        owner, tile_row, tile_col = (np.empty(capacity, dtype=np.int32) for _ in range(3))
-        if used:
-            values[:used] = self.values[:used]
-            owner[:used], tile_row[:used] = self.owner[:used], self.tile_row[:used]
-            tile_col[:used] = self.tile_col[:used]
-        self.values, self.owner, self.tile_row, self.tile_col = values, owner, tile_row, tile_col
-        # The physics writes every slot in use of the spare pool: it needs no copy.
+        """Pools of ``capacity`` slots, keeping the slots in use."""
+        used = self.count
+        values = np.zeros((capacity, TILE, TILE), dtype=np.float32)
+        slots = np.zeros((capacity, 4), dtype=np.int32)
+        if used > 1:
+            values[:used], slots[:used] = self.values[:used], self.slots[:used]
+        self.values, self.slots = values, slots
+        # The physics writes every open slot of the spare pool and table: only the zero
+        # slot needs setting.
         self.spare = np.empty_like(values)
+        self.spare[0] = 0.0
+        self.spare_slots = np.zeros_like(slots)
+
+    @property
+    def open_tiles(self) -> int:
+        """Tiles open over all robots."""
+        return self.count - 1
 
     def advance(
         self,
@@ -154,33 +166,32 @@ class TiledFields:
     ) -> None:
         """Deposit ``level[i] · unit`` into field ``i`` at robot ``i``'s cell, then one
         physics step of every field; see :func:`advance`."""
-        self.values, self.spare, self.owner, self.tile_row, self.tile_col, self.count = advance(
-            self.values, self.spare, self.owner, self.tile_row, self.tile_col, self.count,
-            self.tile_map, robot_pos, deposit_level, deposit_unit, self.keep, self.share,
-            self.flush_below, self.spreads, total,
+        self.values, self.spare, self.slots, self.spare_slots, self.count = advance(
+            self.values, self.spare, self.slots, self.spare_slots, self.count, self.tile_map,
+            robot_pos, deposit_level, deposit_unit, self.keep, self.share, self.flush_below,
+            self.spreads, total,
         )  # fmt: skip
-        capacity = self.values.shape[0]
-        if capacity > 4 * max(self.count, 16):
+        if self.values.shape[0] > 4 * max(self.count, 16):
             # Trails shrank: give back the slots, keeping room to grow again.
             self._allocate(2 * max(self.count, 16))
 
     @property
     def nbytes(self) -> int:
-        """Bytes the store holds: pools, slot tables and the tile map."""
-        arrays = (self.values, self.spare, self.owner, self.tile_row, self.tile_col)
-        return sum(a.nbytes for a in arrays) + self.tile_map.nbytes
+        """Bytes the store holds: pools, slot table and tile map."""
+        arrays = (self.values, self.spare, self.slots, self.spare_slots, self.tile_map)
+        return sum(a.nbytes for a in arrays)
 
     def _blocks(self, robots: np.ndarray) -> np.ndarray:
         """(len(robots), H, W) float32 dense fields of ``robots``."""
-        rows, cols = self.tile_map.shape[1:]
-        used = slice(0, self.count)
+        rows, cols = self.tile_map.shape[1] - 2, self.tile_map.shape[2] - 2
         index = np.full(self.shape[0], -1, dtype=np.int64)
         index[robots] = np.arange(len(robots))
-        slots = np.flatnonzero(index[self.owner[used]] >= 0)
-        blocks = np.zeros((len(robots), rows, cols, self.tile, self.tile), dtype=np.float32)
-        where = index[self.owner[slots]], self.tile_row[slots], self.tile_col[slots]
-        blocks[where] = self.values[slots]
-        grid = blocks.transpose(0, 1, 3, 2, 4).reshape(len(robots), rows * self.tile, -1)
+        table = self.slots[1 : self.count]
+        chosen = np.flatnonzero(index[table[:, 0]] >= 0)
+        blocks = np.zeros((len(robots), rows, cols, TILE, TILE), dtype=np.float32)
+        where = index[table[chosen, 0]], table[chosen, 1], table[chosen, 2]
+        blocks[where] = self.values[1 + chosen]
+        grid = blocks.transpose(0, 1, 3, 2, 4).reshape(len(robots), rows * TILE, -1)
         return np.ascontiguousarray(grid[:, : self.shape[1], : self.shape[2]])
 
     def dense(self) -> np.ndarray:
@@ -198,239 +209,243 @@ class TiledFields:
 
 # -- kernels -------------------------------------------------------------------------
 
+_ROBOT, _ROW, _COL, _EDGES = 0, 1, 2, 3
+_LAST = TILE - 1
+
 
 @njit(cache=True, nogil=True)
 def advance(
-    values, spare, owner, tile_row, tile_col, count, tile_map, robot_pos, deposit_level,
+    values, spare, slots, spare_slots, count, tile_map, robot_pos, deposit_level,
     deposit_unit, keep, share, flush_below, spreads, total,
 ):  # fmt: skip
     """Deposits, spread, physics and close, over the open tiles; see the module.
 
     Args:
-        values, spare: (capacity, t, t) float32 pools: the fields now, and scratch.
-        owner, tile_row, tile_col: (capacity,) int32 slot tables.
+        values, spare: (capacity, TILE, TILE) float32 pools: the fields now, and scratch.
+        slots, spare_slots: (capacity, 4) int32 slot tables of :class:`TiledFields`: the
+            one of ``values`` (in order), and scratch.
         count: Slots in use.
-        tile_map: (n, rows, cols) int32, updated in place.
+        tile_map: (n, rows + 2, cols + 2) int32, updated in place.
         robot_pos: (n, 2) int64 robot cells.
         deposit_level: (n,) int64 levels; ``deposit_unit`` float32 per level.
-        keep, share: (rows·t, cols·t) float32 weights, 0 on walls and padding.
+        keep, share: (rows, cols, TILE, TILE) float32 weights per tile, 0 on walls and
+            padding.
         flush_below: float32 floor.
         spreads: Whether diffusion may carry pheromone across a tile's edge.
         total: (H, W) float64 receiving the sum of all fields after the step (fields
             added in robot order, as the dense kernel adds them), or a (1, 1) array.
 
     Returns:
-        ``(values, spare, owner, tile_row, tile_col, count)`` after the step: the
-        pools swapped, and new arrays if they had to grow.
+        ``(values, spare, slots, spare_slots, count)`` after the step: pools and tables
+        swapped, and new arrays if they had to grow.
     """
-    size = values.shape[1]
+    ordered = count
     for i in range(robot_pos.shape[0]):
         if deposit_level[i]:
             # The dense kernel's expression, for the same float32 amount.
             amount = np.float32(deposit_level[i] * deposit_unit)
             r, c = robot_pos[i, 0], robot_pos[i, 1]
-            slot = tile_map[i, r // size, c // size]
-            if slot < 0:
+            tr, tc, y, x = r // TILE, c // TILE, r % TILE, c % TILE
+            slot = tile_map[i, tr + 1, tc + 1]
+            if slot == 0:
                 if count == values.shape[0]:
-                    values, spare, owner, tile_row, tile_col = _grown(
-                        values, owner, tile_row, tile_col
-                    )
-                slot = _open(values, owner, tile_row, tile_col, tile_map, count, i, r, c)
+                    values, spare, slots, spare_slots = _grown(values, slots)
+                slot = _open(values, slots, tile_map, count, i, tr, tc)
                 count += 1
-            values[slot, r % size, c % size] += amount
+            values[slot, y, x] += amount
+            slots[slot, _EDGES] |= _edge_bits(y, x)
     if spreads:
-        rows, cols = tile_map.shape[1], tile_map.shape[2]
         # Tiles opened here hold zeros: they spread nothing this step.
-        for s in range(count):
-            robot, tr, tc = owner[s], tile_row[s], tile_col[s]
-            for dr in range(-1, 2):
-                for dc in range(-1, 2):
-                    nr, nc = tr + dr, tc + dc
-                    if (dr == 0 and dc == 0) or not (0 <= nr < rows and 0 <= nc < cols):
-                        continue
-                    if tile_map[robot, nr, nc] >= 0 or not _edge_carries(values[s], dr, dc):
-                        continue
-                    if count == values.shape[0]:
-                        values, spare, owner, tile_row, tile_col = _grown(
-                            values, owner, tile_row, tile_col
-                        )
-                    _open(values, owner, tile_row, tile_col, tile_map, count, robot,
-                          nr * size, nc * size)  # fmt: skip
-                    count += 1
-    alive = np.empty(count, dtype=np.bool_)
-    halo = np.zeros((size + 2, size + 2), dtype=values.dtype)
-    for s in range(count):
-        _fill_halo(halo, values, tile_map[owner[s]], tile_row[s], tile_col[s], s)
-        alive[s] = _diffuse_tile(
-            halo, keep, share, tile_row[s] * size, tile_col[s] * size, flush_below, spare[s]
-        )
-    count = _close_empty(spare, owner, tile_row, tile_col, tile_map, alive, count)
+        for s in range(1, count):
+            edges = slots[s, _EDGES]
+            if edges == 0:
+                continue
+            robot, tr, tc = slots[s, _ROBOT], slots[s, _ROW], slots[s, _COL]
+            for bit in range(9):
+                nr, nc = tr + bit // 3 - 1, tc + bit % 3 - 1
+                if not (edges >> bit) & 1 or tile_map[robot, nr + 1, nc + 1] != 0:
+                    continue
+                if count == values.shape[0]:
+                    values, spare, slots, spare_slots = _grown(values, slots)
+                _open(values, slots, tile_map, count, robot, nr, nc)
+                count += 1
+    order = _in_order(slots, ordered, count, tile_map.shape[1], tile_map.shape[2])
+    halo = np.zeros((TILE + 2, TILE + 2), dtype=values.dtype)
+    # Tiles are written to the spare pool in order, those left all 0 skipped (closed).
+    kept = 1
+    for s in order:
+        robot, tr, tc = slots[s, _ROBOT], slots[s, _ROW], slots[s, _COL]
+        _fill_halo(halo, values, tile_map[robot], tr + 1, tc + 1, s)
+        _diffuse_tile(halo, keep[tr, tc], share[tr, tc], flush_below, spare, kept)
+        edges = _edges_of(spare, kept)
+        if edges != 0 or _carries(spare, kept):
+            spare_slots[kept, _ROBOT], spare_slots[kept, _ROW] = robot, tr
+            spare_slots[kept, _COL], spare_slots[kept, _EDGES] = tc, edges
+            kept += 1
+    for s in range(1, count):
+        tile_map[slots[s, _ROBOT], slots[s, _ROW] + 1, slots[s, _COL] + 1] = 0
+    for s in range(1, kept):
+        tile_map[spare_slots[s, _ROBOT], spare_slots[s, _ROW] + 1, spare_slots[s, _COL] + 1] = s
     if total.shape[0] > 1:
-        _sum_fields(spare, owner, tile_row, tile_col, count, tile_map.shape[0], total)
-    return spare, values, owner, tile_row, tile_col, count
+        _sum_fields(spare, spare_slots, kept, total)
+    return spare, values, spare_slots, slots, kept
 
 
 @njit(cache=True, nogil=True)
-def _grown(values, owner, tile_row, tile_col):
-    """Pools and tables of twice the capacity, the slots in use copied."""
+def _in_order(slots, ordered, count, rows, cols):
+    """Slots ``1 … count − 1`` in (robot, row, column) order; ``1 … ordered − 1`` already
+    are, the tiles opened this step after them are sorted and merged in."""
+    opened = np.empty(count - ordered, dtype=np.int64)
+    for k in range(count - ordered):
+        opened[k] = _key(slots, ordered + k, rows, cols)
+    rank = np.argsort(opened)
+    order = np.empty(count - 1, dtype=np.int64)
+    old, new = 1, 0
+    for k in range(count - 1):
+        take_new = new < rank.shape[0] and (
+            old >= ordered or _key(slots, old, rows, cols) > opened[rank[new]]
+        )
+        if take_new:
+            order[k] = ordered + rank[new]
+            new += 1
+        else:
+            order[k] = old
+            old += 1
+    return order
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _key(slots, s, rows, cols):
+    """Sort key of slot ``s``: its robot, then its tile's row and column."""
+    return (np.int64(slots[s, _ROBOT]) * rows + slots[s, _ROW]) * cols + slots[s, _COL]
+
+
+@njit(cache=True, nogil=True)
+def _grown(values, slots):
+    """Pools and slot tables of twice the capacity, the slots in use copied."""
     capacity = values.shape[0]
-    grown = np.zeros((2 * capacity, values.shape[1], values.shape[2]), dtype=values.dtype)
+    grown = np.zeros((2 * capacity, TILE, TILE), dtype=values.dtype)
     grown[:capacity] = values
-    return grown, np.empty_like(grown), _doubled(owner), _doubled(tile_row), _doubled(tile_col)
+    table = np.zeros((2 * capacity, slots.shape[1]), dtype=slots.dtype)
+    table[:capacity] = slots
+    spare = np.empty_like(grown)
+    spare[0] = 0.0
+    return grown, spare, table, np.zeros_like(table)
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _doubled(table):
-    bigger = np.empty(2 * table.shape[0], dtype=table.dtype)
-    bigger[: table.shape[0]] = table
-    return bigger
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _open(values, owner, tile_row, tile_col, tile_map, slot, robot, r, c):
-    """Open robot ``robot``'s tile holding cell (r, c) in ``slot``, all zeros."""
-    size = values.shape[1]
-    tr, tc = r // size, c // size
+def _open(values, slots, tile_map, slot, robot, tr, tc):
+    """Open robot ``robot``'s tile (tr, tc) in ``slot``, all zeros."""
     values[slot] = 0.0
-    owner[slot], tile_row[slot], tile_col[slot] = robot, tr, tc
-    tile_map[robot, tr, tc] = slot
+    slots[slot, _ROBOT], slots[slot, _ROW], slots[slot, _COL] = robot, tr, tc
+    slots[slot, _EDGES] = 0
+    tile_map[robot, tr + 1, tc + 1] = slot
     return slot
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _edge_carries(cells, dr, dc):
-    """Whether the cells of a tile that face its neighbour (dr, dc) hold pheromone."""
-    last = cells.shape[0] - 1
-    if dr != 0 and dc != 0:
-        return cells[0 if dr < 0 else last, 0 if dc < 0 else last] != 0
-    if dr != 0:
-        row = cells[0 if dr < 0 else last]
-        for x in range(row.shape[0]):
-            if row[x] != 0:
-                return True
-        return False
-    col = 0 if dc < 0 else last
-    for y in range(cells.shape[0]):
-        if cells[y, col] != 0:
-            return True
-    return False
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _fill_halo(halo, values, robot_tiles, tr, tc, s):
-    """(t+2, t+2) cells around tile ``s``: its own and its neighbours' facing cells."""
-    size = values.shape[1]
-    rows, cols = robot_tiles.shape
-    last = size - 1
-    halo[1 : size + 1, 1 : size + 1] = values[s]
+def _edge_bits(y, x):
+    """Mask of the neighbours a value at cell (y, x) of a tile reaches by diffusion."""
+    bits = 0
     for dr in range(-1, 2):
+        if (dr < 0 and y != 0) or (dr > 0 and y != _LAST):
+            continue
         for dc in range(-1, 2):
-            if dr == 0 and dc == 0:
+            if (dc < 0 and x != 0) or (dc > 0 and x != _LAST) or (dr == 0 and dc == 0):
                 continue
-            nr, nc = tr + dr, tc + dc
-            slot = robot_tiles[nr, nc] if 0 <= nr < rows and 0 <= nc < cols else -1
-            # Halo rows/cols covered by this neighbour, and the cells they copy.
-            y0, y1 = (0, 1) if dr < 0 else ((size + 1, size + 2) if dr > 0 else (1, size + 1))
-            x0, x1 = (0, 1) if dc < 0 else ((size + 1, size + 2) if dc > 0 else (1, size + 1))
-            if slot < 0:
-                halo[y0:y1, x0:x1] = 0.0
-                continue
-            sy = last if dr < 0 else 0
-            sx = last if dc < 0 else 0
-            for y in range(y0, y1):
-                for x in range(x0, x1):
-                    # A side neighbour gives a whole row or column; a corner one cell.
-                    cy = sy if dr != 0 else y - 1
-                    cx = sx if dc != 0 else x - 1
-                    halo[y, x] = values[slot, cy, cx]
+            bits |= 1 << (3 * (dr + 1) + dc + 1)
+    return bits
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _diffuse_tile(halo, keep, share, r0, c0, flush_below, out):
-    """One physics step of a tile from its halo, into ``out``; True if any value stays.
+def _edges_of(values, s):
+    """Mask of the neighbours of tile ``s`` that its facing cells reach by diffusion."""
+    top = bottom = left = right = False
+    for k in range(TILE):
+        top |= values[s, 0, k] != 0
+        bottom |= values[s, _LAST, k] != 0
+        left |= values[s, k, 0] != 0
+        right |= values[s, k, _LAST] != 0
+    bits = (top << 1) | (bottom << 7) | (left << 3) | (right << 5)
+    bits |= (values[s, 0, 0] != 0) << 0 | (values[s, 0, _LAST] != 0) << 2
+    bits |= (values[s, _LAST, 0] != 0) << 6 | (values[s, _LAST, _LAST] != 0) << 8
+    return bits
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _carries(values, s):
+    """Whether any cell of tile ``s`` holds pheromone."""
+    nonzero = 0
+    for y in range(TILE):
+        for x in range(TILE):
+            nonzero += values[s, y, x] != 0
+    return nonzero > 0
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _fill_halo(halo, values, robot_tiles, mr, mc, s):
+    """(TILE+2, TILE+2) cells around tile ``s`` (map cell (mr, mc)): its own and its
+    neighbours' facing cells; a closed neighbour is slot 0, all zeros."""
+    end = TILE + 1
+    for y in range(TILE):
+        for x in range(TILE):
+            halo[y + 1, x + 1] = values[s, y, x]
+    up, down = robot_tiles[mr - 1, mc], robot_tiles[mr + 1, mc]
+    left, right = robot_tiles[mr, mc - 1], robot_tiles[mr, mc + 1]
+    for k in range(TILE):
+        halo[0, k + 1] = values[up, _LAST, k]
+        halo[end, k + 1] = values[down, 0, k]
+        halo[k + 1, 0] = values[left, k, _LAST]
+        halo[k + 1, end] = values[right, k, 0]
+    halo[0, 0] = values[robot_tiles[mr - 1, mc - 1], _LAST, _LAST]
+    halo[0, end] = values[robot_tiles[mr - 1, mc + 1], _LAST, 0]
+    halo[end, 0] = values[robot_tiles[mr + 1, mc - 1], 0, _LAST]
+    halo[end, end] = values[robot_tiles[mr + 1, mc + 1], 0, 0]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _diffuse_tile(halo, keep, share, flush_below, out, s):
+    """One physics step of a tile from its halo and its (TILE, TILE) weights, into
+    ``out[s]``.
 
     The same float32 expression as :func:`stigmergy.kernels._diffuse_row`, neighbours
     added in the same order, so both storages give the same bits.
     """
-    size = out.shape[0]
     zero = out.dtype.type(0.0)
-    carries = False
-    for y in range(size):
-        above, here, below = halo[y], halo[y + 1], halo[y + 2]
-        w_keep, w_share = keep[r0 + y], share[r0 + y]
-        for x in range(size):
+    for y in range(TILE):
+        for x in range(TILE):
             around = (
-                above[x] + above[x + 1] + above[x + 2]
-                + here[x] + here[x + 2]
-                + below[x] + below[x + 1] + below[x + 2]
+                halo[y, x] + halo[y, x + 1] + halo[y, x + 2]
+                + halo[y + 1, x] + halo[y + 1, x + 2]
+                + halo[y + 2, x] + halo[y + 2, x + 1] + halo[y + 2, x + 2]
             )  # fmt: skip
-            value = w_keep[c0 + x] * here[x + 1] + w_share[c0 + x] * around
-            if value >= flush_below and value != zero:
-                out[y, x] = value
-                carries = True
-            else:
-                out[y, x] = zero
-    return carries
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _close_empty(values, owner, tile_row, tile_col, tile_map, alive, count):
-    """Close the tiles not ``alive``, moving the last slots into their place."""
-    s = 0
-    while s < count:
-        if alive[s]:
-            s += 1
-            continue
-        tile_map[owner[s], tile_row[s], tile_col[s]] = -1
-        count -= 1
-        if s < count:
-            values[s] = values[count]
-            owner[s], tile_row[s], tile_col[s] = owner[count], tile_row[count], tile_col[count]
-            alive[s] = alive[count]
-            tile_map[owner[s], tile_row[s], tile_col[s]] = s
-    return count
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _by_robot(owner, count, n_robots):
-    """Slots in use ordered by robot (counting sort; a robot's tiles keep their order)."""
-    starts = np.zeros(n_robots + 1, dtype=np.int64)
-    for s in range(count):
-        starts[owner[s] + 1] += 1
-    for i in range(n_robots):
-        starts[i + 1] += starts[i]
-    order = np.empty(count, dtype=np.int64)
-    for s in range(count):
-        order[starts[owner[s]]] = s
-        starts[owner[s]] += 1
-    return order
+            value = keep[y, x] * halo[y + 1, x + 1] + share[y, x] * around
+            out[s, y, x] = value if value >= flush_below else zero
 
 
 @njit(cache=True, nogil=True)
-def _sum_fields(values, owner, tile_row, tile_col, count, n_robots, total):
-    """``total`` = the sum of all fields in float64, fields added in robot order."""
+def _sum_fields(values, slots, count, total):
+    """``total`` = the sum of all fields in float64; the slots are in robot order, so
+    each cell adds the fields in robot order, as the dense kernel does."""
     total[:] = 0.0
     height, width = total.shape
-    size = values.shape[1]
-    for s in _by_robot(owner, count, n_robots):
-        r0, c0 = tile_row[s] * size, tile_col[s] * size
-        for y in range(min(size, height - r0)):
-            sums, cells = total[r0 + y], values[s, y]
-            for x in range(min(size, width - c0)):
-                sums[c0 + x] += cells[x]
+    for s in range(1, count):
+        r0, c0 = slots[s, _ROW] * TILE, slots[s, _COL] * TILE
+        for y in range(min(TILE, height - r0)):
+            for x in range(min(TILE, width - c0)):
+                total[r0 + y, c0 + x] += values[s, y, x]
 
 
 @njit(cache=True, nogil=True)
 def read_windows(
-    values, owner, tile_row, tile_col, count, tile_map, total, robot_pos, robot_heading,
-    window, grid_shape, own_out, others_out,
+    values, slots, count, tile_map, total, robot_pos, robot_heading, window, grid_shape,
+    own_out, others_out,
 ):  # fmt: skip
     """The pheromone sensor of every robot, read from the tiles; the values of
     :func:`stigmergy.kernels.read_sensors`.
 
     Args:
-        values, owner, tile_row, tile_col, count, tile_map: A :class:`TiledFields`'
-            pool and tables.
+        values, slots, count, tile_map: A :class:`TiledFields`' pool and tables.
         total: (H, W) float64 sum of all fields (from :func:`advance`), or a (1, 1)
             array: sum the others' fields per window cell.
         robot_pos: (n, 2) int64; robot_heading: (n,) int64.
@@ -439,32 +454,29 @@ def read_windows(
         own_out, others_out: (n, k²) float32 outputs, written in place.
     """
     height, width = grid_shape
-    size = values.shape[1]
     use_total = total.shape[0] == height and total.shape[1] == width
-    n, rows, cols = tile_map.shape
+    n, cols = tile_map.shape[0], tile_map.shape[2] - 2
     if not use_total:
         # Per grid tile, the slots of the robots that have it open, in robot order: the
         # others' sum adds the same non-zero values in the same order as the dense one.
-        starts = np.zeros(rows * cols + 1, dtype=np.int64)
-        for s in range(count):
-            starts[1 + tile_row[s] * cols + tile_col[s]] += 1
-        for t in range(rows * cols):
+        starts = np.zeros((tile_map.shape[1] - 2) * cols + 1, dtype=np.int64)
+        for s in range(1, count):
+            starts[1 + slots[s, _ROW] * cols + slots[s, _COL]] += 1
+        for t in range(starts.shape[0] - 1):
             starts[t + 1] += starts[t]
         members = np.empty(count, dtype=np.int64)
         filled = starts[:-1].copy()
-        for s in _by_robot(owner, count, n):
-            t = tile_row[s] * cols + tile_col[s]
+        for s in range(1, count):  # in robot order
+            t = slots[s, _ROW] * cols + slots[s, _COL]
             members[filled[t]] = s
             filled[t] += 1
-    zero = values.dtype.type(0.0)
     for i in range(n):
         r0, c0, offsets = robot_pos[i, 0], robot_pos[i, 1], window[robot_heading[i]]
         for cell in range(offsets.shape[0]):
             r = min(max(r0 + offsets[cell, 0], 0), height - 1)
             c = min(max(c0 + offsets[cell, 1], 0), width - 1)
-            tr, tc, y, x = r // size, c // size, r % size, c % size
-            slot = tile_map[i, tr, tc]
-            own = values[slot, y, x] if slot >= 0 else zero
+            tr, tc, y, x = r // TILE, c // TILE, r % TILE, c % TILE
+            own = values[tile_map[i, tr + 1, tc + 1], y, x]
             if use_total:
                 others = max(total[r, c] - own, 0.0)
             else:
@@ -472,7 +484,7 @@ def read_windows(
                 t = tr * cols + tc
                 for k in range(starts[t], starts[t + 1]):
                     s = members[k]
-                    if owner[s] != i:
+                    if slots[s, _ROBOT] != i:
                         others += values[s, y, x]
             own_out[i, cell] = own
             others_out[i, cell] = others

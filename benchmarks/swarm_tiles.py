@@ -1,0 +1,114 @@
+"""A large swarm with tiled pheromone fields against the dense stack, in one run.
+
+Each storage runs in a fresh process, so that its peak resident memory (VmHWM) is its
+own: the tiled world a whole episode, the dense world as many steps as it takes to
+time it (its step costs robots × cells whatever the trails, so a few steps measure
+it). The robots are :class:`experiments.bench.StraightMover`, a vectorised stand-in
+for stigmergic robots with their deposit levels (straight runs: the longest trails).
+Times are CPU time per step (world step and every robot's sensors)::
+
+    python benchmarks/swarm_tiles.py                   # 1024 robots, 400×400, 2000 steps
+    python benchmarks/swarm_tiles.py --robots 256 --side 200 --steps 500
+    python benchmarks/swarm_tiles.py --scaling 8 32 128 512 1024
+
+``--scaling`` adds the tiled step time at each team size (same arena, same steps),
+and the exponent of its growth.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+
+import numpy as np
+
+RUN = r"""
+import json, sys
+import numpy as np
+from experiments.bench import swarm_step_times, swarm_world
+
+def status(key):
+    line = [l for l in open('/proc/self/status') if l.startswith(key)]
+    return int(line[0].split()[1]) / 1024
+
+robots, side, storage, steps, every = json.loads(sys.argv[1])
+# The kernels loaded (from numba's cache), nothing of this world allocated yet.
+swarm_step_times(swarm_world(2, 20, storage), 3)
+floor = status('VmRSS')
+world = swarm_world(robots, side, storage)
+times = swarm_step_times(world, steps, every)
+fields = world.state.pheromone
+print(json.dumps({
+    "storage": world.storage, "times": times, "floor_mb": floor, "peak_mb": status('VmHWM'),
+    "store_mb": getattr(fields, "nbytes", 0) / 2**20,
+    "open_tiles": getattr(fields, "open_tiles", -1),
+}))
+"""
+
+
+def run(robots: int, side: int, storage: str, steps: int, every: int) -> dict:
+    """One storage's figures, from a fresh process."""
+    out = subprocess.run(
+        [sys.executable, "-c", RUN, json.dumps([robots, side, storage, steps, every])],
+        capture_output=True, text=True, check=True,
+    ).stdout  # fmt: skip
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--robots", type=int, default=1024)
+    parser.add_argument("--side", type=int, default=400)
+    parser.add_argument("--steps", type=int, default=2000, help="steps of the tiled episode")
+    parser.add_argument("--dense-steps", type=int, default=20, help="steps timed on dense")
+    parser.add_argument("--scaling", type=int, nargs="*", default=[], help="team sizes")
+    parser.add_argument("--json", help="also write the figures to this file")
+    args = parser.parse_args()
+    run(2, 20, "tiled", 3, 0)  # fills numba's cache, whose compiling would count as memory
+    n, side = args.robots, args.side
+    every = max(args.steps // 10, 1)
+    tiled = run(n, side, "tiled", args.steps, every)
+    dense = run(n, side, "dense", args.dense_steps, 0)
+    stack_mb = n * (side + 2) ** 2 * 4 / 2**20
+    # Steady state: the last fifth of the episode, once the oldest marks flush.
+    tiled_us = float(np.mean(tiled["times"][-max(len(tiled["times"]) // 5, 1) :]))
+    dense_us = float(np.median(dense["times"][1:] or dense["times"]))
+    figures = {"robots": n, "side": side, "steps": args.steps, "tiled": tiled, "dense": dense}
+    print(f"{n} robots on {side}×{side}; dense stack {stack_mb:.0f} MB, doubled {2 * stack_mb:.0f}")
+    print(f"tiled, {args.steps} steps, CPU ms per step every {every} steps:")
+    print("  " + " ".join(f"{t / 1e3:.1f}" for t in tiled["times"]))
+    print(
+        f"  open tiles at the end {tiled['open_tiles']:,} "
+        f"({tiled['open_tiles'] / n:.0f} per robot), store {tiled['store_mb']:.0f} MB"
+    )
+    for name, fig in (("tiled", tiled), ("dense", dense)):
+        print(
+            f"{name}: peak RSS {fig['peak_mb']:.0f} MB (process floor {fig['floor_mb']:.0f} MB, "
+            f"above it {fig['peak_mb'] - fig['floor_mb']:.0f} MB) = "
+            f"{fig['peak_mb'] / stack_mb:.1%} of one dense stack"
+        )
+    print(
+        f"step: tiled {tiled_us / 1e3:.1f} ms (steady state), dense {dense_us / 1e3:.1f} ms "
+        f"({len(dense['times'])} steps): tiled {dense_us / tiled_us:.1f}× faster"
+    )
+    figures.update(tiled_us=tiled_us, dense_us=dense_us, stack_mb=stack_mb)
+    if args.scaling:
+        from experiments.bench import fitted_exponent
+
+        steady = []
+        for robots in args.scaling:
+            times = run(robots, side, "tiled", args.steps, every)["times"]
+            steady.append(float(np.mean(times[-max(len(times) // 5, 1) :])))
+            print(f"  tiled, {robots} robots: {steady[-1] / 1e3:.2f} ms per step")
+        exponent = fitted_exponent(args.scaling, steady)
+        print(f"growth with robots {args.scaling[0]} → {args.scaling[-1]}: exponent {exponent:.2f}")
+        figures.update(scaling=dict(zip(args.scaling, steady, strict=True)), exponent=exponent)
+    if args.json:
+        with open(args.json, "w") as file:
+            json.dump(figures, file, indent=2)
+
+
+if __name__ == "__main__":
+    main()
