@@ -10,9 +10,11 @@ Times are CPU time per step (world step and every robot's sensors)::
     python benchmarks/swarm_tiles.py                   # 1024 robots, 400×400, 2000 steps
     python benchmarks/swarm_tiles.py --robots 256 --side 200 --steps 500
     python benchmarks/swarm_tiles.py --scaling 8 32 128 512 1024
+    python benchmarks/swarm_tiles.py --crossover 50 100 150 200 300 --robots 32 --steps 1200
 
 ``--scaling`` adds the tiled step time at each team size (same arena, same steps),
-and the exponent of its growth.
+and the exponent of its growth. ``--crossover`` runs instead both storages on arenas
+of each side, whole episodes, and prints where tiles become the faster storage.
 """
 
 from __future__ import annotations
@@ -64,9 +66,13 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=2000, help="steps of the tiled episode")
     parser.add_argument("--dense-steps", type=int, default=20, help="steps timed on dense")
     parser.add_argument("--scaling", type=int, nargs="*", default=[], help="team sizes")
+    parser.add_argument("--crossover", type=int, nargs="*", default=[], help="arena sides")
     parser.add_argument("--json", help="also write the figures to this file")
     args = parser.parse_args()
     run(2, 20, "tiled", 3, 0)  # fills numba's cache, whose compiling would count as memory
+    if args.crossover:
+        crossover(args.robots, args.crossover, args.steps)
+        return
     n, side = args.robots, args.side
     every = max(args.steps // 10, 1)
     tiled = run(n, side, "tiled", args.steps, every)
@@ -108,6 +114,26 @@ def main() -> None:
     if args.json:
         with open(args.json, "w") as file:
             json.dump(figures, file, indent=2)
+
+
+def crossover(robots: int, sides: list[int], steps: int) -> None:
+    """Steady-state step times of both storages per arena side, and their ratio."""
+    from stigmergy.config import ForagingConfig
+    from stigmergy.tiles import choose_storage, expected_cover
+
+    every = max(steps // 10, 1)
+    for side in sides:
+        us = {}
+        for storage in ("dense", "tiled"):
+            times = run(robots, side, storage, steps, every)["times"]
+            us[storage] = float(np.mean(times[-max(len(times) // 5, 1) :]))
+        config = ForagingConfig(n_robots=robots, width=side, height=side, max_cycles=10**9)
+        print(
+            f"{robots} robots on {side}×{side}: dense {us['dense'] / 1e3:.2f} ms, tiled "
+            f"{us['tiled'] / 1e3:.2f} ms per step, tiled {us['dense'] / us['tiled']:.2f}× "
+            f"dense; expected cover {expected_cover(config):.2f}, auto picks "
+            f"{choose_storage(config)}"
+        )
 
 
 if __name__ == "__main__":

@@ -2,9 +2,11 @@
 
 A robot's field is non-zero only near where it has been lately: evaporation shrinks
 every value and the floor flush (``pheromone_floor``) sets what is left below it to
-exactly 0. :class:`TiledFields` cuts the grid into square tiles of ``tile × tile``
-cells and keeps, per robot, only the tiles that hold a value other than 0; memory and
-the time of a step follow the trails, not ``n_robots × H × W``.
+exactly 0. :class:`TiledFields` cuts the grid into square tiles of :data:`TILE` ×
+:data:`TILE` cells and keeps, per robot, only the tiles that hold a value other than
+0; memory and the time of a step follow the trails, not ``n_robots × H × W``. What
+stays dense is a map of 4 bytes per robot and tile (1/64 of the dense stack), which
+is looked up, never swept.
 
 One step (:func:`advance`) computes exactly what
 :func:`stigmergy.kernels.deposit_and_diffuse` computes on the dense stack — the same
@@ -14,8 +16,9 @@ float32 operations in the same order, the same flush — over the active tiles:
 2. **Spread**: a tile whose edge or corner cells carry pheromone opens the closed
    neighbour beyond them, which diffusion reaches this step.
 3. **Physics**: every open tile is computed from a halo of its own cells and the
-   facing cells of its 8 neighbours (0 for a closed one), into a second pool.
-4. **Close**: tiles left all 0 by the flush are closed; their slots are reused.
+   facing cells of its 8 neighbours (0 for a closed one), into a second pool, in the
+   order of (robot, tile row, tile column).
+4. **Close**: tiles left all 0 by the flush are not kept in the second pool.
 
 A closed tile holds only zeros, so every value of the dense stack is the value of
 its tile or 0: the two storages give the same bits (tests hold them equal). Readers
