@@ -67,6 +67,7 @@ def main() -> None:
     parser.add_argument("--dense-steps", type=int, default=20, help="steps timed on dense")
     parser.add_argument("--scaling", type=int, nargs="*", default=[], help="team sizes")
     parser.add_argument("--crossover", type=int, nargs="*", default=[], help="arena sides")
+    parser.add_argument("--only-scaling", action="store_true", help="run the --scaling sizes alone")
     parser.add_argument("--json", help="also write the figures to this file")
     args = parser.parse_args()
     run(2, 20, "tiled", 3, 0)  # fills numba's cache, whose compiling would count as memory
@@ -75,6 +76,9 @@ def main() -> None:
         return
     n, side = args.robots, args.side
     every = max(args.steps // 10, 1)
+    if args.only_scaling:
+        scaling(args.scaling, side, args.steps, every)
+        return
     tiled = run(n, side, "tiled", args.steps, every)
     dense = run(n, side, "dense", args.dense_steps, 0)
     stack_mb = n * (side + 2) ** 2 * 4 / 2**20
@@ -101,19 +105,24 @@ def main() -> None:
     )
     figures.update(tiled_us=tiled_us, dense_us=dense_us, stack_mb=stack_mb)
     if args.scaling:
-        from experiments.bench import fitted_exponent
-
-        steady = []
-        for robots in args.scaling:
-            times = run(robots, side, "tiled", args.steps, every)["times"]
-            steady.append(float(np.mean(times[-max(len(times) // 5, 1) :])))
-            print(f"  tiled, {robots} robots: {steady[-1] / 1e3:.2f} ms per step")
-        exponent = fitted_exponent(args.scaling, steady)
-        print(f"growth with robots {args.scaling[0]} → {args.scaling[-1]}: exponent {exponent:.2f}")
-        figures.update(scaling=dict(zip(args.scaling, steady, strict=True)), exponent=exponent)
+        figures.update(scaling(args.scaling, side, args.steps, every))
     if args.json:
         with open(args.json, "w") as file:
             json.dump(figures, file, indent=2)
+
+
+def scaling(team_sizes: list[int], side: int, steps: int, every: int) -> dict:
+    """Steady-state tiled step time per team size, and the exponent of its growth."""
+    from experiments.bench import fitted_exponent
+
+    steady = []
+    for robots in team_sizes:
+        times = run(robots, side, "tiled", steps, every)["times"]
+        steady.append(float(np.mean(times[-max(len(times) // 5, 1) :])))
+        print(f"  tiled, {robots} robots: {steady[-1] / 1e3:.2f} ms per step", flush=True)
+    exponent = fitted_exponent(team_sizes, steady)
+    print(f"growth with robots {team_sizes[0]} → {team_sizes[-1]}: exponent {exponent:.2f}")
+    return {"scaling": dict(zip(team_sizes, steady, strict=True)), "exponent": exponent}
 
 
 def crossover(robots: int, sides: list[int], steps: int) -> None:

@@ -14,6 +14,8 @@ def test_quick_bench_measures_every_group():
         "env, random actions",
         "pheromone update, compiled kernel",
         "copy of the same arrays",
+        "stand-in swarm step, dense fields",
+        "stand-in swarm step, tiled fields",
     } <= groups
     assert all(row.us_per_step > 0 for row in result.rows)
     kernel = next(r for r in result.rows if r.group == "pheromone update, compiled kernel")
