@@ -367,7 +367,7 @@ def bench_tiles(result: BenchResult, cases: list[tuple[int, int]], steps: int) -
             note = (
                 f"{figures['dense'] / us:.1f}× dense; trails cover {cover:.1%}; auto: {auto}"
                 if storage == "tiled"
-                else f"{4 * robots * tiles.shape[1] * tiles.shape[2] / 2**20:.0f} MB stack"
+                else f"{4 * robots * tiles.shape[1] * tiles.shape[2] / 2**20:.1f} MB stack"
             )
             group = f"stand-in swarm step, {storage} fields"
             result.rows.append(Row(group, label, robots, us, note))

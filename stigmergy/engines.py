@@ -187,9 +187,9 @@ class FastEngine:
         if self.tiled:
             tiles = state.pheromone
             read_windows(
-                tiles.values, tiles.slots, tiles.count, tiles.tile_map, self.total, state.robot_pos, state.robot_heading,
-                self.tables.window, state.solid.shape, fused[_OWN].reshape(n, -1),
-                fused[_OTHERS].reshape(n, -1),
+                tiles.values, tiles.slots, tiles.count, tiles.tile_map, self.total,
+                state.robot_pos, state.robot_heading, self.tables.window, state.solid.shape,
+                fused[_OWN].reshape(n, -1), fused[_OTHERS].reshape(n, -1),
             )  # fmt: skip
         readings = dict(zip(_FUSED, fused, strict=True))
         if self._in_kernel_order:
