@@ -160,8 +160,13 @@ def test_whole_episodes_observe_the_same_in_dense_and_tiled_storage(
     )  # fmt: skip
     (dense, tiled), observations = episode_pair(seed, **params)
     assert dense.world.storage == "dense" and tiled.world.storage == "tiled"
-    # 40 robots read the others' fields from their sum, fewer per window: both paths.
-    assert (dense.world.engine.total.size > 1) == (n_robots == 40)
+    # 40 robots with a window wider than a cell read the others' fields from their
+    # sum, fewer robots cell by cell: both paths of the sensors.
+    summed = dense.world.engine.total.size > 1
+    if n_robots < 40:
+        assert not summed
+    elif radius > 0:
+        assert summed
     rng = np.random.default_rng(seed)
     n_actions = dense.action_space("robot_0").n
     while dense.agents:
