@@ -8,7 +8,7 @@ exactly 0. :class:`TiledFields` cuts the grid into square tiles of :data:`TILE` 
 stays dense is a map of 4 bytes per robot and tile (1/64 of the dense stack), which
 is looked up, never swept.
 
-One step (:func:`advance`) computes exactly what
+One step (:meth:`TiledFields.advance`) computes exactly what
 :func:`stigmergy.kernels.deposit_and_diffuse` computes on the dense stack — the same
 float32 operations in the same order, the same flush — over the active tiles:
 
@@ -46,10 +46,12 @@ STORAGES = ("auto", "dense", "tiled")
 #: Side of a tile in cells (a compile-time constant of the kernels).
 TILE = 8
 #: ``"auto"`` stores fields in tiles when a robot's trail is expected to cover at most
-#: this share of the arena's tiles. A tiled step costs about 1.5–2× the dense step per
-#: cell it computes (halos, slot look-ups), measured by ``benchmarks/swarm_tiles.py``.
+#: this share of the arena's tiles (:func:`expected_cover`). A tile costs 4–5× a dense
+#: row per cell (halos, slot look-ups, a stencil too short to vectorise); measured by
+#: ``benchmarks/swarm_tiles.py --crossover``, tiles were 0.56× dense at a cover of 0.58
+#: (200×200) and 1.4× at 0.27 (300×300).
 CROSSOVER_COVER = 0.35
-#: Slots a store starts with per robot; the pool doubles when full.
+#: Slots a store starts with per robot; the pool grows by half when full.
 _START_SLOTS = 4
 
 
@@ -84,11 +86,11 @@ def choose_storage(config: ForagingConfig) -> str:
 
 def tiled_bytes(config: ForagingConfig) -> int:
     """Expected bytes of a :class:`TiledFields` of ``config``: the tile map, and two pools
-    of the expected open tiles with room to double."""
+    of the expected open tiles with room to grow by half."""
     rows, cols = math.ceil((config.height + 2) / TILE), math.ceil((config.width + 2) / TILE)
     open_tiles = math.ceil(expected_cover(config) * rows * cols) * config.n_robots
     tile_map = 4 * config.n_robots * (rows + 2) * (cols + 2)
-    return tile_map + 2 * (2 * 4 * TILE * TILE + 16) * open_tiles
+    return tile_map + 3 * (2 * 4 * TILE * TILE + 16) * open_tiles // 2
 
 
 class TiledFields:
@@ -149,11 +151,16 @@ class TiledFields:
         if used > 1:
             values[:used], slots[:used] = self.values[:used], self.slots[:used]
         self.values, self.slots = values, slots
+        self._match_spare()
+
+    def _match_spare(self) -> None:
+        """A spare pool and table as large as the pool, the old ones let go first."""
+        self.spare = self.spare_slots = None
         # The physics writes every open slot of the spare pool and table: only the zero
         # slot needs setting.
-        self.spare = np.empty_like(values)
+        self.spare = np.empty_like(self.values)
         self.spare[0] = 0.0
-        self.spare_slots = np.zeros_like(slots)
+        self.spare_slots = np.zeros_like(self.slots)
 
     @property
     def open_tiles(self) -> int:
@@ -168,12 +175,29 @@ class TiledFields:
         total: np.ndarray,
     ) -> None:
         """Deposit ``level[i] · unit`` into field ``i`` at robot ``i``'s cell, then one
-        physics step of every field; see :func:`advance`."""
-        self.values, self.spare, self.slots, self.spare_slots, self.count = advance(
-            self.values, self.spare, self.slots, self.spare_slots, self.count, self.tile_map,
-            robot_pos, deposit_level, deposit_unit, self.keep, self.share, self.flush_below,
-            self.spreads, total,
+        physics step of every field (see the module).
+
+        Args:
+            robot_pos: (n, 2) int64 robot cells.
+            deposit_level: (n,) int64 levels; ``deposit_unit`` float32 per level.
+            total: (H, W) float64 receiving the sum of all fields after the step (added
+                in robot order, as the dense kernel adds them), or a (1, 1) array.
+        """
+        ordered = self.count
+        self.values, self.slots, self.count = open_tiles(
+            self.values, self.slots, self.count, self.tile_map, robot_pos, deposit_level,
+            deposit_unit, self.spreads,
         )  # fmt: skip
+        if self.spare.shape[0] != self.values.shape[0]:
+            # The pool grew and its old arrays are gone: only now the spare follows, so
+            # that the old and new spares are never held at once.
+            self._match_spare()
+        kept = diffuse(
+            self.values, self.spare, self.slots, self.spare_slots, ordered, self.count,
+            self.tile_map, self.keep, self.share, self.flush_below, total,
+        )  # fmt: skip
+        self.values, self.spare = self.spare, self.values
+        self.slots, self.spare_slots, self.count = self.spare_slots, self.slots, kept
         if self.values.shape[0] > 4 * max(self.count, 16):
             # Trails shrank: give back the slots, keeping room to grow again.
             self._allocate(2 * max(self.count, 16))
@@ -217,32 +241,24 @@ _LAST = TILE - 1
 
 
 @njit(cache=True, nogil=True)
-def advance(
-    values, spare, slots, spare_slots, count, tile_map, robot_pos, deposit_level,
-    deposit_unit, keep, share, flush_below, spreads, total,
+def open_tiles(
+    values, slots, count, tile_map, robot_pos, deposit_level, deposit_unit, spreads
 ):  # fmt: skip
-    """Deposits, spread, physics and close, over the open tiles; see the module.
+    """Deposits, and the tiles diffusion reaches this step, opened (steps 1 and 2).
 
     Args:
-        values, spare: (capacity, TILE, TILE) float32 pools: the fields now, and scratch.
-        slots, spare_slots: (capacity, 4) int32 slot tables of :class:`TiledFields`: the
-            one of ``values`` (in order), and scratch.
+        values: (capacity, TILE, TILE) float32 pool of the fields.
+        slots: (capacity, 4) int32 slot table of :class:`TiledFields`.
         count: Slots in use.
         tile_map: (n, rows + 2, cols + 2) int32, updated in place.
         robot_pos: (n, 2) int64 robot cells.
         deposit_level: (n,) int64 levels; ``deposit_unit`` float32 per level.
-        keep, share: (rows, cols, TILE, TILE) float32 weights per tile, 0 on walls and
-            padding.
-        flush_below: float32 floor.
         spreads: Whether diffusion may carry pheromone across a tile's edge.
-        total: (H, W) float64 receiving the sum of all fields after the step (fields
-            added in robot order, as the dense kernel adds them), or a (1, 1) array.
 
     Returns:
-        ``(values, spare, slots, spare_slots, count)`` after the step: pools and tables
-        swapped, and new arrays if they had to grow.
+        ``(values, slots, count)``: new arrays 1.5× as large if they had to grow; the
+        tiles opened are the slots from the old ``count`` on.
     """
-    ordered = count
     for i in range(robot_pos.shape[0]):
         if deposit_level[i]:
             # The dense kernel's expression, for the same float32 amount.
@@ -252,7 +268,7 @@ def advance(
             slot = tile_map[i, tr + 1, tc + 1]
             if slot == 0:
                 if count == values.shape[0]:
-                    values, spare, slots, spare_slots = _grown(values, slots)
+                    values, slots = _grown(values, slots)
                 slot = _open(values, slots, tile_map, count, i, tr, tc)
                 count += 1
             values[slot, y, x] += amount
@@ -269,12 +285,39 @@ def advance(
                 if not (edges >> bit) & 1 or tile_map[robot, nr + 1, nc + 1] != 0:
                     continue
                 if count == values.shape[0]:
-                    values, spare, slots, spare_slots = _grown(values, slots)
+                    values, slots = _grown(values, slots)
                 _open(values, slots, tile_map, count, robot, nr, nc)
                 count += 1
+    return values, slots, count
+
+
+@njit(cache=True, nogil=True)
+def diffuse(
+    values, spare, slots, spare_slots, ordered, count, tile_map, keep, share, flush_below,
+    total,
+):  # fmt: skip
+    """One physics step of every open tile, written in order into ``spare`` and
+    ``spare_slots``, tiles left all 0 closed (steps 3 and 4).
+
+    Args:
+        values, spare: (capacity, TILE, TILE) float32 pools: the fields now, and scratch.
+        slots, spare_slots: (capacity, 4) int32 slot tables: the one of ``values``, and
+            scratch.
+        ordered: Slots ``1 … ordered − 1`` are in (robot, row, column) order; those
+            after them were opened this step.
+        count: Slots in use.
+        tile_map: (n, rows + 2, cols + 2) int32, updated in place to the new slots.
+        keep, share: (rows, cols, TILE, TILE) float32 weights per tile, 0 on walls and
+            padding.
+        flush_below: float32 floor.
+        total: (H, W) float64 receiving the sum of all fields after the step, or a
+            (1, 1) array.
+
+    Returns:
+        Slots in use in ``spare``, the zero slot included.
+    """
     order = _in_order(slots, ordered, count, tile_map.shape[1], tile_map.shape[2])
     halo = np.zeros((TILE + 2, TILE + 2), dtype=values.dtype)
-    # Tiles are written to the spare pool in order, those left all 0 skipped (closed).
     kept = 1
     for s in order:
         robot, tr, tc = slots[s, _ROBOT], slots[s, _ROW], slots[s, _COL]
@@ -291,7 +334,7 @@ def advance(
         tile_map[spare_slots[s, _ROBOT], spare_slots[s, _ROW] + 1, spare_slots[s, _COL] + 1] = s
     if total.shape[0] > 1:
         _sum_fields(spare, spare_slots, kept, total)
-    return spare, values, spare_slots, slots, kept
+    return kept
 
 
 @njit(cache=True, nogil=True)
@@ -325,15 +368,14 @@ def _key(slots, s, rows, cols):
 
 @njit(cache=True, nogil=True)
 def _grown(values, slots):
-    """Pools and slot tables of twice the capacity, the slots in use copied."""
+    """The pool and slot table half as large again, the slots in use copied."""
     capacity = values.shape[0]
-    grown = np.zeros((2 * capacity, TILE, TILE), dtype=values.dtype)
+    larger = capacity + capacity // 2 + 1
+    grown = np.zeros((larger, TILE, TILE), dtype=values.dtype)
     grown[:capacity] = values
-    table = np.zeros((2 * capacity, slots.shape[1]), dtype=slots.dtype)
+    table = np.zeros((larger, slots.shape[1]), dtype=slots.dtype)
     table[:capacity] = slots
-    spare = np.empty_like(grown)
-    spare[0] = 0.0
-    return grown, spare, table, np.zeros_like(table)
+    return grown, table
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -449,7 +491,7 @@ def read_windows(
 
     Args:
         values, slots, count, tile_map: A :class:`TiledFields`' pool and tables.
-        total: (H, W) float64 sum of all fields (from :func:`advance`), or a (1, 1)
+        total: (H, W) float64 sum of all fields (from :func:`diffuse`), or a (1, 1)
             array: sum the others' fields per window cell.
         robot_pos: (n, 2) int64; robot_heading: (n,) int64.
         window: (8, k², 2) int64 offsets of the window per heading.

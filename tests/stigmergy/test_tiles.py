@@ -127,7 +127,7 @@ def test_memory_of_the_store_is_bounded_by_its_open_tiles(trail_steps):
         twins.tiles.advance(pos, np.ones(16, dtype=np.int64), UNIT, NO_TOTAL)
     tiles = twins.tiles
     # Two pools of TILE² float32 and two slot rows per slot, at most 4× the slots in use
-    # (the pool doubles when full and halves when a quarter is used), and the tile map.
+    # (the pool grows by half when full and shrinks below a quarter used), and the map.
     per_slot = 2 * (4 * TILE * TILE + 16)
     assert tiles.nbytes <= tiles.tile_map.nbytes + 4 * max(tiles.count, 16) * per_slot
     assert tiles.nbytes < 16 * 202 * 202 * 4 / 4  # a quarter of the dense stack
