@@ -183,6 +183,11 @@ class TiledFields:
             total: (H, W) float64 receiving the sum of all fields after the step (added
                 in robot order, as the dense kernel adds them), or a (1, 1) array.
         """
+        if self.values.shape[0] - self.count < self._margin():
+            # Grown here rather than in the kernel, the spare let go first: at no moment
+            # are more than the old pool and the new pools held.
+            self.spare = self.spare_slots = None
+            self._allocate(self.values.shape[0] * 3 // 2 + 2 * self.shape[0])
         ordered = self.count
         self.values, self.slots, self.count = open_tiles(
             self.values, self.slots, self.count, self.tile_map, robot_pos, deposit_level,
@@ -198,9 +203,13 @@ class TiledFields:
         )  # fmt: skip
         self.values, self.spare = self.spare, self.values
         self.slots, self.spare_slots, self.count = self.spare_slots, self.slots, kept
-        if self.values.shape[0] > 4 * max(self.count, 16):
+        if self.values.shape[0] > 4 * (self.count + self._margin()):
             # Trails shrank: give back the slots, keeping room to grow again.
-            self._allocate(2 * max(self.count, 16))
+            self._allocate(2 * (self.count + self._margin()))
+
+    def _margin(self) -> int:
+        """Free slots kept ahead of a step: what deposits and spreading may open."""
+        return 2 * self.shape[0] + self.count // 8
 
     @property
     def nbytes(self) -> int:

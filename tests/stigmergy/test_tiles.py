@@ -127,9 +127,11 @@ def test_memory_of_the_store_is_bounded_by_its_open_tiles(trail_steps):
         twins.tiles.advance(pos, np.ones(16, dtype=np.int64), UNIT, NO_TOTAL)
     tiles = twins.tiles
     # Two pools of TILE² float32 and two slot rows per slot, at most 4× the slots in use
-    # (the pool grows by half when full and shrinks below a quarter used), and the map.
+    # and the free slots kept for a step's openings (2 per robot and an eighth more),
+    # and the tile map.
     per_slot = 2 * (4 * TILE * TILE + 16)
-    assert tiles.nbytes <= tiles.tile_map.nbytes + 4 * max(tiles.count, 16) * per_slot
+    room = 4 * (tiles.count + 2 * 16 + tiles.count // 8)
+    assert tiles.nbytes <= tiles.tile_map.nbytes + room * per_slot
     assert tiles.nbytes < 16 * 202 * 202 * 4 / 4  # a quarter of the dense stack
     assert tiles.open_tiles <= 16 * (trail_steps + 3) * 3  # the trails' reach, in tiles
 
