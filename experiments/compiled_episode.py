@@ -61,12 +61,13 @@ def kernel_of(groups: Any, env: Any) -> tuple[Any, tuple] | None:
     """The ``(act, state)`` of a team that can run compiled, or None.
 
     It can when one batch policy drives every robot and offers ``kernel()``, and the
-    world runs the fast engine with the built-in sensors.
+    world runs the fast engine with the built-in sensors and dense pheromone fields
+    (the loop steps the dense stack; tiled fields take the batched path).
     """
     if len(groups) != 1 or getattr(groups[0].policy, "privileged", False):
         return None
     engine = env.world.engine
-    if engine.name != "fast" or engine.table is not SENSORS:
+    if engine.name != "fast" or engine.table is not SENSORS or env.world.storage != "dense":
         return None
     offer = getattr(groups[0].policy, "kernel", None)
     return offer() if callable(offer) else None
