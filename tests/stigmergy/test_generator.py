@@ -192,9 +192,22 @@ small_configs = st.fixed_dictionaries(
 )
 
 
+@pytest.fixture(scope="module")
+def compiled_reset():
+    """One reset of each layout first, so that the 2 s bound below times generation, not
+    the first compile of the reset's kernels (a fresh checkout has no numba cache)."""
+    for layout in ("uniform", "clustered"):
+        stigmergy.parallel_env(
+            width=9, height=9, goal_length=3, n_type_a=4, n_type_b=2, n_obstacles=2,
+            obstacle_size=1, layout=layout, n_clusters=2,
+        ).reset(seed=0)
+
+
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
 @given(params=small_configs, seed=st.integers(0, 2**32 - 1))
-def test_every_accepted_config_generates_or_fails_clearly_within_a_bound(params, seed):
+def test_every_accepted_config_generates_or_fails_clearly_within_a_bound(
+    compiled_reset, params, seed
+):
     try:
         config = ForagingConfig(**params)
     except ValueError:
