@@ -169,7 +169,7 @@ def run_study(
     bar = _progress_bar(len(pending), study.name, progress)
     sweep = _Sweep(store, backend, owner, claim_timeout, summary, bar)
     try:
-        with _Heartbeat(store.path, owner, claim_timeout / 4):
+        with _ctrl_c_enabled(), _Heartbeat(store.path, owner, claim_timeout / 4):
             sweep.run(pending)
     except KeyboardInterrupt:
         summary.interrupted = True
@@ -286,6 +286,25 @@ class _Heartbeat:
             while not self._stop.wait(self._every):
                 with contextlib.suppress(StoreError):
                     store.heartbeat(self._owner)
+
+
+@contextlib.contextmanager
+def _ctrl_c_enabled() -> Iterator[None]:
+    """Let Ctrl-C interrupt the run even in a process started with SIGINT ignored or
+    blocked: both are inherited from the parent across exec, and Python then installs
+    no KeyboardInterrupt handler, so the run would go on to its end."""
+    block = getattr(signal, "pthread_sigmask", None)  # POSIX only
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    handler = signal.signal(signal.SIGINT, signal.default_int_handler)
+    previous = block(signal.SIG_UNBLOCK, {signal.SIGINT}) if block is not None else None
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, handler)
+        if previous is not None:
+            block(signal.SIG_SETMASK, previous)
 
 
 @contextlib.contextmanager

@@ -38,22 +38,27 @@ def clean_records(spec_file, tmp_path_factory):
         return store.records()
 
 
-def sweep(spec_file, results, log, gate=None):
+def _ignore_ctrl_c():
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # as a shell does for a background job
+
+
+def sweep(spec_file, results, log, gate=None, inherit_ignored_ctrl_c=False):
     command = [sys.executable, "-m", "experiments.cli", "sweep", str(spec_file),
                "--results", str(results), "--workers", "2", "--no-snapshot"]  # fmt: skip
     env = os.environ | ({GATE: str(gate)} if gate else {})
     return subprocess.Popen(
-        command, stdout=log, stderr=subprocess.STDOUT, start_new_session=True, env=env
-    )
+        command, stdout=log, stderr=subprocess.STDOUT, start_new_session=True, env=env,
+        preexec_fn=_ignore_ctrl_c if inherit_ignored_ctrl_c else None,
+    )  # fmt: skip
 
 
-def stop_at_the_gate(spec_file, results, log, sig, timeout=120.0):
+def stop_at_the_gate(spec_file, results, log, sig, timeout=120.0, **options):
     """Run the sweep until TOTAL - 1 episodes are stored and the last is held at the
     gate, then send ``sig`` to the sweep and its workers; returns the exit status."""
     gate = results / "gate"
     gate.mkdir()
     (gate / "after").write_text(str(TOTAL - 2))  # the (TOTAL-1)-th to start is held
-    process = sweep(spec_file, results, log, gate)
+    process = sweep(spec_file, results, log, gate, **options)
     deadline = time.monotonic() + timeout
     while not (gate / "held").exists() or stored_count(results / "results.sqlite") < TOTAL - 1:
         assert process.poll() is None, "the sweep ended before it reached the gate"
@@ -98,3 +103,14 @@ def test_ctrl_c_stops_cleanly_and_keeps_finished_episodes(spec_file, clean_recor
         kept = store.records()
     assert len(kept) == TOTAL - 1
     assert all(clean_records[key] == record for key, record in kept.items())
+
+
+def test_ctrl_c_stops_a_sweep_started_with_ctrl_c_ignored(spec_file, clean_records, tmp_path):
+    """A parent's SIG_IGN (or blocked mask) survives exec; the sweep re-enables Ctrl-C."""
+    with open(tmp_path / "log", "w") as log:
+        returncode = stop_at_the_gate(
+            spec_file, tmp_path, log, signal.SIGINT, inherit_ignored_ctrl_c=True
+        )
+    output = (tmp_path / "log").read_text()
+    assert returncode == 130, output
+    assert "interrupted: finished episodes are stored" in output
