@@ -51,6 +51,11 @@ TILE = 8
 #: ``benchmarks/swarm_tiles.py --crossover``, tiles were 0.56× dense at a cover of 0.58
 #: (200×200) and 1.4× at 0.27 (300×300).
 CROSSOVER_COVER = 0.35
+#: Below this many cells ``"auto"`` keeps the fields dense however short the trails (a
+#: short episode's trails cover little of any arena): there the dense step is a few
+#: microseconds, and the crossover measurements found tiles slower at every side up to
+#: 200×200.
+MIN_TILED_CELLS = 200 * 200
 #: Slots a store starts with per robot; the pool grows by half when full.
 _START_SLOTS = 4
 
@@ -81,6 +86,8 @@ def choose_storage(config: ForagingConfig) -> str:
     storage = getattr(config, "pheromone_storage", "auto")
     if storage != "auto":
         return storage
+    if config.height * config.width < MIN_TILED_CELLS:
+        return "dense"
     return "tiled" if expected_cover(config) <= CROSSOVER_COVER else "dense"
 
 

@@ -250,3 +250,11 @@ def test_the_reference_engine_keeps_the_dense_stack():
     assert auto.storage == "dense" and isinstance(auto.state.pheromone, np.ndarray)
     with pytest.raises(ValueError, match="pheromone_storage='tiled': needs engine='fast'"):
         World(ForagingConfig(pheromone_storage="tiled"), streams, engine="reference")
+
+
+def test_auto_keeps_small_arenas_dense_even_for_short_episodes():
+    # A 5-step episode's trails cover little of the paper's world, yet there the dense
+    # step is cheaper (and the compiled episode loop needs the dense stack).
+    assert choose_storage(ForagingConfig(max_cycles=5)) == "dense"
+    assert choose_storage(ForagingConfig(width=150, height=150, max_cycles=5)) == "dense"
+    assert choose_storage(ForagingConfig(width=400, height=400)) == "tiled"
