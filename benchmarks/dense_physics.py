@@ -1,0 +1,51 @@
+"""The `stigmergy bench` rows that the dense pheromone step moves, without the rest.
+
+Robots that never deposit (``reactive``) leave their fields at zero, and the physics
+step skips them; random actions deposit, so every field stays live there. Prints the
+compiled reactive episode at 64 robots (the MAgent2 comparison row), the batched and
+PettingZoo env steps at 64 robots, reactive compiled episodes on larger arenas
+(µs per robot-step) and the pheromone update of a stack whose fields are all live::
+
+    python benchmarks/dense_physics.py --big 256 1024 --side 100 --steps 300
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from experiments.bench import (
+    BenchResult,
+    Row,
+    _fastest_path_episode,
+    bench_batched,
+    bench_pheromone,
+    bench_swarm_step,
+    format_table,
+    world_params,
+)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--big", type=int, nargs="+", default=[256, 1024])
+    parser.add_argument("--side", type=int, default=100)
+    parser.add_argument("--steps", type=int, default=300, help="steps of the big episodes")
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+    result = BenchResult()
+    bench_swarm_step(result, 64, 50, 600)
+    bench_batched(result, [64], 600)
+    for n in args.big:
+        world = dict(world_params(n, args.side), max_cycles=args.steps)
+        seconds, record, path = _fastest_path_episode(world, "reactive", 0, args.repeats)
+        us = seconds / record.steps * 1e6
+        result.rows.append(
+            Row(f"env + reactive policy, {path} path", f"{args.side}×{args.side}", n, us,
+                note=f"{us / n:.2f} µs per robot-step; {record.steps} steps")  # fmt: skip
+        )
+    bench_pheromone(result, [(8, 50), (64, 200)], 600)
+    print(format_table(result))
+
+
+if __name__ == "__main__":
+    main()
