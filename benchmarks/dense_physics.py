@@ -39,10 +39,9 @@ def main() -> None:
         world = dict(world_params(n, args.side), max_cycles=args.steps)
         seconds, record, path = _fastest_path_episode(world, "reactive", 0, args.repeats)
         us = seconds / record.steps * 1e6
-        result.rows.append(
-            Row(f"env + reactive policy, {path} path", f"{args.side}×{args.side}", n, us,
-                note=f"{us / n:.2f} µs per robot-step; {record.steps} steps")  # fmt: skip
-        )
+        note = f"{us / n:.2f} µs per robot-step; {record.steps} steps"
+        label = f"{args.side}×{args.side}"
+        result.rows.append(Row(f"env + reactive policy, {path} path", label, n, us, note=note))
     bench_pheromone(result, [(8, 50), (64, 200)], 600)
     print(format_table(result))
 
