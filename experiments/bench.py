@@ -347,6 +347,7 @@ def _pheromone_case(rng: np.random.Generator, n: int, side: int, steps: int) -> 
     pos = np.argwhere(~solid)[:n]
     levels = np.zeros(n, dtype=np.int64)
     no_total = np.zeros((1, 1))
+    live = np.ones(n, dtype=bool)
 
     # As the env runs it: double-buffered (one stack into the other, then swap them)
     # up to DOUBLE_BUFFER_BYTES, in place beyond.
@@ -354,8 +355,10 @@ def _pheromone_case(rng: np.random.Generator, n: int, side: int, steps: int) -> 
     buffers = [fields.copy(), np.zeros_like(fields) if double else np.zeros((0, 0, 0), np.float32)]
 
     def compiled() -> None:
+        # Every field stepped, as the timed steps would let them evaporate to zero.
+        live[:] = True
         kernels.deposit_and_diffuse(
-            buffers[0], buffers[1], pos, levels, np.float32(1.0), physics.keep,
+            buffers[0], buffers[1], live, pos, levels, np.float32(1.0), physics.keep,
             physics.share, physics.flush_below, no_total,
         )  # fmt: skip
         if double:

@@ -47,7 +47,7 @@ _SENSOR_STREAM, _TIE_STREAM = 0, 1
 #: The loop's arguments, flat (numba types a flat argument in C, but a nested tuple in
 #: Python, at a millisecond a call): ``_HEAD`` of :func:`run_compiled`'s own, then the
 #: world's arrays, the step buffers, the sensor tables, the readings, the policy state.
-_HEAD = 26
+_HEAD = 27
 _WORLD_END = _HEAD + len(kernels.WorldArrays._fields)
 _BUFFERS_END = _WORLD_END + len(kernels.StepBuffers._fields)
 _TABLES_END = _BUFFERS_END + len(kernels.SensorTables._fields)
@@ -98,6 +98,7 @@ def run_compiled(env: Any, group: Any, act: Any, policy_state: tuple, observatio
         group.policy.behaviour_codes, world.near_goal, physics.keep, physics.share,
         physics.flush_below, engine.deposit_unit, engine.total, config.max_cycles,
         config.collect_type_b, config.n_type_a, config.colour_noise * COLOUR_FULL_SCALE,
+        engine.live_fields,
     )  # fmt: skip
     readings = _first_readings(config, env.possible_agents, observations)
     tail = (*engine.arrays, *engine.buffers, *engine.tables, *readings, *policy_state)
@@ -224,7 +225,7 @@ def episode_loop(act, args):
     fields, spare, thermal_low, thermal_span, thermal_on = args[:5]
     status, counts, delivered, events, rewards, actions, motion, level, priority = args[5:14]
     streams, codes, near_goal, keep, share, flush_below, deposit_unit, total = args[14:22]
-    max_cycles, collect_b, n_type_a, colour_scale = args[22:_HEAD]
+    max_cycles, collect_b, n_type_a, colour_scale, live = args[22:_HEAD]
     world, buffers = args[_HEAD:_WORLD_END], args[_WORLD_END:_BUFFERS_END]
     tables, readings = args[_BUFFERS_END:_TABLES_END], args[_TABLES_END:_READINGS_END]
     policy_state = args[_READINGS_END:]
@@ -257,7 +258,7 @@ def episode_loop(act, args):
                 return fields, spare
         status[_PHASE] = 0
         kernels.deposit_and_diffuse(
-            fields, spare, robot_pos, level, deposit_unit, keep, share, flush_below, total
+            fields, spare, live, robot_pos, level, deposit_unit, keep, share, flush_below, total
         )
         if spare.shape[0] > 0:
             fields, spare = spare, fields

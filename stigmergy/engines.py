@@ -112,6 +112,11 @@ class FastEngine:
             if not self.tiled and state.pheromone.nbytes <= DOUBLE_BUFFER_BYTES
             else IN_PLACE
         )
+        #: (n,) bool — the fields that may hold a non-zero value, kept by
+        #: :func:`~stigmergy.kernels.deposit_and_diffuse`: a field that is not live is
+        #: zero in the stack and in its spare, and the physics step skips it until its
+        #: robot deposits again. All True to start: the first step finds the zero fields.
+        self.live_fields = np.ones(n, dtype=bool)
         self.deposit_unit = np.float32(config.deposit_unit)
         self.tables = kernels.SensorTables(
             sensors.laser_offsets(config.laser_range),
@@ -166,8 +171,9 @@ class FastEngine:
             state.pheromone.advance(state.robot_pos, deposit_level, self.deposit_unit, self.total)
             return StepEvents(rewards=rewards, floor_changed=floor_changed, deliveries=deliveries)
         kernels.deposit_and_diffuse(
-            state.pheromone, self.spare_pheromone, state.robot_pos, deposit_level,
-            self.deposit_unit, physics.keep, physics.share, physics.flush_below, self.total,
+            state.pheromone, self.spare_pheromone, self.live_fields, state.robot_pos,
+            deposit_level, self.deposit_unit, physics.keep, physics.share, physics.flush_below,
+            self.total,
         )  # fmt: skip
         if self.spare_pheromone is not IN_PLACE:
             # Double buffering: the new fields were written into the spare stack.

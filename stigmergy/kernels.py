@@ -262,8 +262,10 @@ def _grab_and_drop(world, motion, type_b_target, rewards, buffers):
 
 @njit(cache=True, nogil=True, inline="always")
 def _diffuse_row(above, here, below, w_keep, w_share, flush_below, row):
-    """One interior row of the physics: ``row[1:-1]`` from the rows around it."""
+    """One interior row of the physics: ``row[1:-1]`` from the rows around it; returns
+    whether any value it wrote is non-zero."""
     zero = row.dtype.type(0.0)
+    written = False
     # Same order of additions as the numpy path, so both give the same floats.
     for j in range(row.shape[0] - 2):
         around = (
@@ -272,12 +274,15 @@ def _diffuse_row(above, here, below, w_keep, w_share, flush_below, row):
             + below[j] + below[j + 1] + below[j + 2]
         )  # fmt: skip
         value = w_keep[j] * here[j + 1] + w_share[j] * around
-        row[j + 1] = value if value >= flush_below else zero
+        value = value if value >= flush_below else zero
+        row[j + 1] = value
+        written |= value != zero
+    return written
 
 
 @njit(cache=True, nogil=True)
 def deposit_and_diffuse(
-    fields, out, robot_pos, deposit_level, deposit_unit, keep, share, flush_below, total
+    fields, out, live, robot_pos, deposit_level, deposit_unit, keep, share, flush_below, total
 ):  # fmt: skip
     """Deposit ``level[i] · unit`` into field ``i`` at robot ``i``'s cell, then write
     one physics step of every field into ``out``.
@@ -290,27 +295,45 @@ def deposit_and_diffuse(
     folded in); values below ``flush_below`` become 0. When ``total`` has the shape of
     a field it receives, in float64, the sum of all fields after the step (fields
     added in order), which the sensors of a large team read instead of every field.
+
+    ``live`` ((n,) bool, updated in place) says which fields may hold a non-zero
+    value: a field that is not live is all zero in ``fields`` and in ``out``. The
+    physics of zero is zero (no value reaches ``flush_below``), so a field that is not
+    live and gets no deposit is skipped, and adds nothing to ``total`` (its sums are
+    never -0.0, so adding zeros would change no bit). A field that comes out all zero
+    is no longer live; on the double-buffered path its slot in ``fields``, which the
+    caller reuses as the next ``out``, is zeroed once then. ``live`` all True is always
+    correct: the first step then finds the fields that are zero.
     """
     for i in range(robot_pos.shape[0]):
         if deposit_level[i]:
             amount = np.float32(deposit_level[i] * deposit_unit)
             fields[i, robot_pos[i, 0], robot_pos[i, 1]] += amount
+            live[i] = True
     n, height, width = fields.shape
     summing = total.shape[0] == height and total.shape[1] == width
     if summing:
         total[:] = 0.0
     if out.shape[0] == 0:
-        _diffuse_in_place(fields, keep, share, flush_below)
+        _diffuse_in_place(fields, live, keep, share, flush_below)
     else:
         for k in range(n):
+            if not live[k]:
+                continue
             old, new = fields[k], out[k]
+            written = False
             for i in range(1, height - 1):
-                _diffuse_row(
+                written |= _diffuse_row(
                     old[i - 1], old[i], old[i + 1], keep[i - 1], share[i - 1], flush_below, new[i]
                 )
+            if not written:
+                live[k] = False
+                old[:] = 0.0
         fields = out
     if summing:
         for k in range(n):
+            if not live[k]:
+                continue
             field = fields[k]
             for i in range(1, height - 1):
                 sums, row = total[i], field[i]
@@ -319,20 +342,25 @@ def deposit_and_diffuse(
 
 
 @njit(cache=True, nogil=True)
-def _diffuse_in_place(fields, keep, share, flush_below):
-    """The physics step written over its own input, keeping two rows as they were."""
+def _diffuse_in_place(fields, live, keep, share, flush_below):
+    """The physics step of the live fields written over their own input, keeping two
+    rows as they were; a field that comes out all zero is no longer live."""
     width = fields.shape[2]
     above = np.empty(width, dtype=fields.dtype)
     here = np.empty(width, dtype=fields.dtype)
     for k in range(fields.shape[0]):
+        if not live[k]:
+            continue
         field = fields[k]
+        written = False
         above[:] = field[0]
         for i in range(1, fields.shape[1] - 1):
             here[:] = field[i]
-            _diffuse_row(
+            written |= _diffuse_row(
                 above, here, field[i + 1], keep[i - 1], share[i - 1], flush_below, field[i]
             )
             above[:] = here
+        live[k] = written
 
 
 # -- sensors -------------------------------------------------------------------------

@@ -127,8 +127,8 @@ def test_pheromone_kernel_equals_scipy_reference(shape, in_place):
     out = np.zeros((0, 0, 0), dtype=np.float32) if in_place else np.zeros_like(fields)
     total = np.zeros(shape[1:])
     kernels.deposit_and_diffuse(
-        work, out, robot_pos, levels, np.float32(1.0), physics.keep, physics.share,
-        physics.flush_below, total,
+        work, out, np.ones(shape[0], dtype=bool), robot_pos, levels, np.float32(1.0),
+        physics.keep, physics.share, physics.flush_below, total,
     )  # fmt: skip
     result = work if in_place else out
     np.testing.assert_allclose(total, result.sum(axis=0, dtype=np.float64), rtol=1e-12)

@@ -30,6 +30,7 @@ class Twins:
         self.physics = PheromonePhysics(solid, diffusion, evaporation, floor)
         self.dense = np.zeros((n, *solid.shape), dtype=np.float32)
         self.spare = np.zeros_like(self.dense)
+        self.live = np.ones(n, dtype=bool)
         self.tiles = TiledFields(
             n, solid.shape, self.physics.keep, self.physics.share, self.physics.flush_below
         )
@@ -39,8 +40,8 @@ class Twins:
     def step(self, robot_pos, levels, unit=UNIT):
         p = self.physics
         kernels.deposit_and_diffuse(
-            self.dense, self.spare, robot_pos, levels, unit, p.keep, p.share, p.flush_below,
-            self.total_dense,
+            self.dense, self.spare, self.live, robot_pos, levels, unit, p.keep, p.share,
+            p.flush_below, self.total_dense,
         )  # fmt: skip
         self.dense, self.spare = self.spare, self.dense
         self.tiles.advance(robot_pos, levels, unit, self.total_tiled)
