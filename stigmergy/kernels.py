@@ -261,9 +261,9 @@ def _grab_and_drop(world, motion, type_b_target, rewards, buffers):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _diffuse_row(above, here, below, w_keep, w_share, flush_below, row):
-    """One interior row of the physics: ``row[1:-1]`` from the rows around it; returns
-    whether any value it wrote is non-zero."""
+def _diffuse_row(above, here, below, w_keep, w_share, flush_below, row, check):
+    """One interior row of the physics: ``row[1:-1]`` from the rows around it. Returns,
+    if ``check``, whether any value it wrote is non-zero, else False."""
     zero = row.dtype.type(0.0)
     written = False
     # Same order of additions as the numpy path, so both give the same floats.
@@ -276,7 +276,9 @@ def _diffuse_row(above, here, below, w_keep, w_share, flush_below, row):
         value = w_keep[j] * here[j + 1] + w_share[j] * around
         value = value if value >= flush_below else zero
         row[j + 1] = value
-        written |= value != zero
+        # A tenth of the cost of a step of fields in cache: left out when not asked.
+        if check:
+            written |= value != zero
     return written
 
 
@@ -299,11 +301,14 @@ def deposit_and_diffuse(
     ``live`` ((n,) bool, updated in place) says which fields may hold a non-zero
     value: a field that is not live is all zero in ``fields`` and in ``out``. The
     physics of zero is zero (no value reaches ``flush_below``), so a field that is not
-    live and gets no deposit is skipped, and adds nothing to ``total`` (its sums are
-    never -0.0, so adding zeros would change no bit). A field that comes out all zero
-    is no longer live; on the double-buffered path its slot in ``fields``, which the
-    caller reuses as the next ``out``, is zeroed once then. ``live`` all True is always
-    correct: the first step then finds the fields that are zero.
+    live and gets no deposit is skipped, and adds nothing to ``total`` (whose sums start
+    at +0.0 and add no negative value, so are never -0.0, and adding a zero would change
+    no bit). A field that got no deposit and comes out all zero is no longer live; on
+    the double-buffered path its slot in ``fields``, which the caller reuses as the
+    next ``out``, is zeroed once then. A field that got a deposit stays live without
+    that check, which costs a tenth of a step and would nearly always find it non-zero.
+    ``live`` all True is always correct: the first step finds the zero fields of the
+    robots that do not deposit.
     """
     for i in range(robot_pos.shape[0]):
         if deposit_level[i]:
@@ -315,18 +320,20 @@ def deposit_and_diffuse(
     if summing:
         total[:] = 0.0
     if out.shape[0] == 0:
-        _diffuse_in_place(fields, live, keep, share, flush_below)
+        _diffuse_in_place(fields, live, deposit_level, keep, share, flush_below)
     else:
         for k in range(n):
             if not live[k]:
                 continue
             old, new = fields[k], out[k]
+            check = deposit_level[k] == 0
             written = False
             for i in range(1, height - 1):
                 written |= _diffuse_row(
-                    old[i - 1], old[i], old[i + 1], keep[i - 1], share[i - 1], flush_below, new[i]
-                )
-            if not written:
+                    old[i - 1], old[i], old[i + 1], keep[i - 1], share[i - 1], flush_below,
+                    new[i], check,
+                )  # fmt: skip
+            if check and not written:
                 live[k] = False
                 old[:] = 0.0
         fields = out
@@ -342,9 +349,10 @@ def deposit_and_diffuse(
 
 
 @njit(cache=True, nogil=True)
-def _diffuse_in_place(fields, live, keep, share, flush_below):
+def _diffuse_in_place(fields, live, deposit_level, keep, share, flush_below):
     """The physics step of the live fields written over their own input, keeping two
-    rows as they were; a field that comes out all zero is no longer live."""
+    rows as they were; a field that got no deposit and comes out all zero is no longer
+    live."""
     width = fields.shape[2]
     above = np.empty(width, dtype=fields.dtype)
     here = np.empty(width, dtype=fields.dtype)
@@ -352,15 +360,17 @@ def _diffuse_in_place(fields, live, keep, share, flush_below):
         if not live[k]:
             continue
         field = fields[k]
+        check = deposit_level[k] == 0
         written = False
         above[:] = field[0]
         for i in range(1, fields.shape[1] - 1):
             here[:] = field[i]
             written |= _diffuse_row(
-                above, here, field[i + 1], keep[i - 1], share[i - 1], flush_below, field[i]
-            )
+                above, here, field[i + 1], keep[i - 1], share[i - 1], flush_below, field[i],
+                check,
+            )  # fmt: skip
             above[:] = here
-        live[k] = written
+        live[k] = written or not check
 
 
 # -- sensors -------------------------------------------------------------------------

@@ -33,6 +33,7 @@ class Stacks:
         self.live = np.ones(n, dtype=bool)
         self.total = np.zeros(solid.shape if summed else (1, 1))
         self.reference = self.fields.copy()
+        self.levels = np.zeros(n, dtype=np.int64)
 
     def step(self, robot_pos, levels):
         p = self.physics
@@ -43,6 +44,7 @@ class Stacks:
         if self.spare.shape[0]:
             self.fields, self.spare = self.spare, self.fields
         deposit(self.reference, robot_pos, levels * UNIT)
+        self.levels = levels
         p.step(self.reference)
 
     def assert_equal(self):
@@ -53,12 +55,17 @@ class Stacks:
             for field in self.reference:  # in order, in float64, as the kernel sums
                 expected += field
             np.testing.assert_array_equal(self.total.view(np.uint64), expected.view(np.uint64))
-        # Live exactly when non-zero; not live, zero in both stacks, as the next step
-        # relies on.
-        np.testing.assert_array_equal(self.live, self.fields.any(axis=(1, 2)))
+        assert_live_exactly_when_needed(self.live, self.fields, self.levels)
         dead = ~self.live
         if self.spare.shape[0]:
             assert not self.spare[dead].any()
+
+
+def assert_live_exactly_when_needed(live, fields, levels):
+    """A field that got a deposit is live; one that did not, exactly when non-zero."""
+    checked = levels == 0
+    assert live[~checked].all()
+    np.testing.assert_array_equal(live[checked], fields[checked].any(axis=(1, 2)))
 
 
 @settings(max_examples=40, deadline=None)
@@ -145,5 +152,5 @@ def test_engine_skips_silent_robots_and_equals_the_reference(monkeypatch, in_pla
         np.testing.assert_array_equal(fast.state.robot_pos, reference.state.robot_pos)
         live = fast.engine.live_fields
         assert not live[~depositing].any()
-        np.testing.assert_array_equal(live, fast.state.pheromone.any(axis=(1, 2)))
+        assert_live_exactly_when_needed(live, fast.state.pheromone, levels)
     assert not fast.engine.live_fields.any()  # every trail has evaporated
