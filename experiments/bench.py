@@ -356,7 +356,7 @@ def _pheromone_case(rng: np.random.Generator, n: int, side: int, steps: int) -> 
 
     def compiled() -> None:
         # Every field stepped, as the timed steps would let them evaporate to zero.
-        live[:] = True
+        live.fill(True)
         kernels.deposit_and_diffuse(
             buffers[0], buffers[1], live, pos, levels, np.float32(1.0), physics.keep,
             physics.share, physics.flush_below, no_total,

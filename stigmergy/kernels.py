@@ -305,8 +305,9 @@ def deposit_and_diffuse(
     at +0.0 and add no negative value, so are never -0.0, and adding a zero would change
     no bit). A field that got no deposit and comes out all zero is no longer live; on
     the double-buffered path its slot in ``fields``, which the caller reuses as the
-    next ``out``, is zeroed once then. A field that got a deposit stays live without
-    that check, which costs a tenth of a step and would nearly always find it non-zero.
+    next ``out``, is zeroed once then. The check of a row costs a tenth of its step, so
+    it stops at the first non-zero row, and a field that got a deposit stays live
+    without it (it would nearly always find the field non-zero).
     ``live`` all True is always correct: the first step finds the zero fields of the
     robots that do not deposit.
     """
@@ -331,7 +332,7 @@ def deposit_and_diffuse(
             for i in range(1, height - 1):
                 written |= _diffuse_row(
                     old[i - 1], old[i], old[i + 1], keep[i - 1], share[i - 1], flush_below,
-                    new[i], check,
+                    new[i], check and not written,
                 )  # fmt: skip
             if check and not written:
                 live[k] = False
@@ -367,7 +368,7 @@ def _diffuse_in_place(fields, live, deposit_level, keep, share, flush_below):
             here[:] = field[i]
             written |= _diffuse_row(
                 above, here, field[i + 1], keep[i - 1], share[i - 1], flush_below, field[i],
-                check,
+                check and not written,
             )  # fmt: skip
             above[:] = here
         live[k] = written or not check
