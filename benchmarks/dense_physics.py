@@ -4,9 +4,10 @@ Robots that never deposit (``reactive``) leave their fields at zero, and the phy
 step skips them; random actions deposit, so every field stays live there. Prints the
 compiled reactive episode at 64 robots (the MAgent2 comparison row), the batched and
 PettingZoo env steps at 64 robots, reactive compiled episodes on larger arenas
-(µs per robot-step) and the pheromone update of a stack whose fields are all live::
+(µs per robot-step), the whole reactive episodes of the paper's world (per-robot path
+against compiled) and the pheromone update of a stack whose fields are all live::
 
-    python benchmarks/dense_physics.py --big 256 1024 --side 100 --steps 300
+    python benchmarks/dense_physics.py --big 256 1024 --side 100 --steps 300 --whole 1 16 128
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from experiments.bench import (
     bench_batched,
     bench_pheromone,
     bench_swarm_step,
+    bench_whole_episodes,
     format_table,
     world_params,
 )
@@ -31,6 +33,7 @@ def main() -> None:
     parser.add_argument("--side", type=int, default=100)
     parser.add_argument("--steps", type=int, default=300, help="steps of the big episodes")
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--whole", type=int, nargs="*", default=[1, 16, 128])
     args = parser.parse_args()
     result = BenchResult()
     bench_swarm_step(result, 64, 50, 600)
@@ -42,6 +45,7 @@ def main() -> None:
         note = f"{us / n:.2f} µs per robot-step; {record.steps} steps"
         label = f"{args.side}×{args.side}"
         result.rows.append(Row(f"env + reactive policy, {path} path", label, n, us, note=note))
+    bench_whole_episodes(result, args.whole, args.repeats)
     bench_pheromone(result, [(8, 50), (64, 200)], 600)
     print(format_table(result))
 
