@@ -68,28 +68,32 @@ def assert_live_exactly_when_needed(live, fields, levels):
     np.testing.assert_array_equal(live[checked], fields[checked].any(axis=(1, 2)))
 
 
-@settings(max_examples=40, deadline=None)
-@given(
-    seed=st.integers(0, 2**31 - 1),
-    height=st.integers(1, 20),
-    width=st.integers(1, 20),
-    n=st.integers(1, 8),
-    obstacles=st.sampled_from([0.0, 0.1, 0.3]),
-    diffusion=st.sampled_from([0.0, 0.05, 0.3, 1.0]),
-    evaporation=st.sampled_from([0.0, 0.01, 0.2, 1.0]),
-    floor=st.sampled_from([0.0, 1e-4, 1e-2]),
-    in_place=st.booleans(),
-    summed=st.booleans(),
+@st.composite
+def layouts(draw):
+    """A seeded generator and a walled grid of 1…20 × 1…20 cells with obstacles."""
+    rng = np.random.default_rng(draw(st.integers(0, 2**31 - 1)))
+    size = draw(st.integers(1, 20)), draw(st.integers(1, 20))
+    return rng, grid(rng, *size, draw(st.sampled_from([0.0, 0.1, 0.3])))
+
+
+#: (diffusion, evaporation, floor): evaporation 1 empties every field in one step,
+#: floor 0 flushes nothing, and 0.2 with 1e-2 flushes a trail within a few dozen steps.
+PHYSICS = st.tuples(
+    st.sampled_from([0.0, 0.05, 0.3, 1.0]),
+    st.sampled_from([0.0, 0.01, 0.2, 1.0]),
+    st.sampled_from([0.0, 1e-4, 1e-2]),
 )
-def test_skipping_zero_fields_keeps_every_value_bit_for_bit(
-    seed, height, width, n, obstacles, diffusion, evaporation, floor, in_place, summed
-):
-    rng = np.random.default_rng(seed)
-    solid = grid(rng, height, width, obstacles)
+
+
+@settings(max_examples=40, deadline=None)
+@given(layout=layouts(), physics=PHYSICS, n=st.integers(1, 8), in_place=st.booleans(),
+       summed=st.booleans())  # fmt: skip
+def test_skipping_zero_fields_keeps_every_value_bit_for_bit(layout, physics, n, in_place, summed):
+    rng, solid = layout
     free = np.argwhere(~solid)
     if len(free) == 0:
         return
-    stacks = Stacks(solid, n, diffusion, evaporation, floor, in_place, summed)
+    stacks = Stacks(solid, n, *physics, in_place, summed)
     # Many robots never deposit, some once (their fields then die by the flush when
     # anything evaporates), some often, and stop at step 50.
     kind = rng.choice([NEVER, ONCE, OFTEN], size=n, p=[0.5, 0.25, 0.25])
