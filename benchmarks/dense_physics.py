@@ -2,7 +2,8 @@
 
 Robots that never deposit (``reactive``) leave their fields at zero, and the physics
 step skips them; random actions deposit, so every field stays live there. Prints the
-compiled reactive episode at 64 robots (the MAgent2 comparison row), the batched and
+compiled reactive episode at 64 robots beside MAgent2 battle (when installed: the
+``bench`` extra) and pursuit, the batched and
 PettingZoo env steps at 64 robots, reactive compiled episodes on larger arenas
 (µs per robot-step), the whole reactive episodes of the paper's world (per-robot path
 against compiled) and the pheromone update of a stack whose fields are all live::
@@ -19,6 +20,7 @@ from experiments.bench import (
     Row,
     _fastest_path_episode,
     bench_batched,
+    bench_others,
     bench_pheromone,
     bench_swarm_step,
     bench_whole_episodes,
@@ -36,6 +38,7 @@ def main() -> None:
     parser.add_argument("--whole", type=int, nargs="*", default=[1, 16, 128])
     args = parser.parse_args()
     result = BenchResult()
+    bench_others(result, 600)  # first: the swarm row states its ratio to MAgent2's
     bench_swarm_step(result, 64, 50, 600)
     bench_batched(result, [64], 600)
     for n in args.big:
