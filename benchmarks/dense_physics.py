@@ -3,10 +3,10 @@
 Robots that never deposit (``reactive``) leave their fields at zero, and the physics
 step skips them; random actions deposit, so every field stays live there. Prints the
 compiled reactive episode at 64 robots beside MAgent2 battle (when installed: the
-``bench`` extra) and pursuit, the batched and
-PettingZoo env steps at 64 robots, reactive compiled episodes on larger arenas
-(µs per robot-step), the whole reactive episodes of the paper's world (per-robot path
-against compiled) and the pheromone update of a stack whose fields are all live::
+``bench`` extra) and pursuit, the batched and PettingZoo env steps at 64 robots,
+reactive compiled episodes on larger arenas (µs per robot-step), the whole reactive
+episodes of the paper's world (per-robot path against compiled) and the pheromone
+update of a stack whose fields are all live::
 
     python benchmarks/dense_physics.py --big 256 1024 --side 100 --steps 300 --whole 1 16 128
 """
