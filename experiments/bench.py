@@ -355,8 +355,6 @@ def _pheromone_case(rng: np.random.Generator, n: int, side: int, steps: int) -> 
     buffers = [fields.copy(), np.zeros_like(fields) if double else np.zeros((0, 0, 0), np.float32)]
 
     def compiled() -> None:
-        # Every field stepped, as the timed steps would let them evaporate to zero.
-        live.fill(True)
         kernels.deposit_and_diffuse(
             buffers[0], buffers[1], live, pos, levels, np.float32(1.0), physics.keep,
             physics.share, physics.flush_below, no_total,
@@ -370,6 +368,9 @@ def _pheromone_case(rng: np.random.Generator, n: int, side: int, steps: int) -> 
     copy = _time_steps(lambda: np.copyto(target, fields), steps)
     rows = []
     compiled()  # buffers[0] now holds one step from ``fields``
+    # Every robot deposits in the timed steps: over that many steps its field would
+    # evaporate to zero, and the kernel skips fields that are zero.
+    levels.fill(1)
     numpy_once = fields.copy()
     physics.step(numpy_once)
     for name, result, update in (
