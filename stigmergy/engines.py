@@ -116,6 +116,8 @@ class FastEngine:
         #: :func:`~stigmergy.kernels.deposit_and_diffuse`: a field that is not live is
         #: zero in the stack and in its spare, and the physics step skips it until its
         #: robot deposits again. All True to start: the first step finds the zero fields.
+        #: Code that writes into a field between steps (a test laying a trail) sets its
+        #: flag, or the step would skip what it wrote.
         self.live_fields = np.ones(n, dtype=bool)
         self.deposit_unit = np.float32(config.deposit_unit)
         self.tables = kernels.SensorTables(

@@ -220,6 +220,7 @@ def _lay(robot: int, cells, value: float):
             field = episode.env.world.state.pheromone[robot]
             for cell in cells:
                 field[cell] = value
+            episode.env.world.engine.live_fields[robot] = True  # or the step skips it
 
     return hook
 
@@ -267,6 +268,7 @@ def test_a_recruit_follows_another_robots_trail_to_its_end():
                 field = episode.env.world.state.pheromone[1]
                 for cell, value in zip(trail, strengths, strict=True):
                     field[cell] = value
+                episode.env.world.engine.live_fields[1] = True  # or the step skips it
             policy = episode.policies["robot_0"]
             cell = tuple(int(v) for v in episode.env.world.state.robot_pos[0])
             if policy.behaviour == "recruited: follow trail":

@@ -158,3 +158,25 @@ def test_engine_skips_silent_robots_and_equals_the_reference(monkeypatch, in_pla
         assert not live[~depositing].any()
         assert_live_exactly_when_needed(live, fast.state.pheromone, levels)
     assert not fast.engine.live_fields.any()  # every trail has evaporated
+
+
+def test_a_field_written_between_steps_is_stepped_once_flagged():
+    config = ForagingConfig(n_robots=3, width=12, height=10, n_type_a=2, n_type_b=0,
+                            goal_length=3, diffusion_rate=0.3, evaporation_rate=0.1)  # fmt: skip
+    fast, reference = (
+        World(config, Streams.from_seed_sequence(np.random.SeedSequence(2)), engine=engine)
+        for engine in ("fast", "reference")
+    )
+    stay, nothing = np.zeros(3, dtype=np.int64), np.zeros(3, dtype=np.int64)
+    for world in (fast, reference):
+        world.step(stay, nothing)
+    assert not fast.engine.live_fields.any()
+    cell = tuple(np.argwhere(~fast.state.solid)[5])
+    for world in (fast, reference):
+        world.state.pheromone[1][cell] = 2.0
+    fast.engine.live_fields[1] = True
+    for _ in range(3):
+        for world in (fast, reference):
+            world.step(stay, nothing)
+        np.testing.assert_array_equal(fast.state.pheromone, reference.state.pheromone)
+    assert fast.state.pheromone[1].any() and fast.engine.live_fields[1]
