@@ -300,16 +300,16 @@ def deposit_and_diffuse(
 
     ``live`` ((n,) bool, updated in place) says which fields may hold a non-zero
     value: a field that is not live is all zero in ``fields`` and in ``out``. The
-    physics of zero is zero (no value reaches ``flush_below``), so a field that is not
-    live and gets no deposit is skipped, and adds nothing to ``total`` (whose sums start
-    at +0.0 and add no negative value, so are never -0.0, and adding a zero would change
-    no bit). A field that got no deposit and comes out all zero is no longer live; on
-    the double-buffered path its slot in ``fields``, which the caller reuses as the
-    next ``out``, is zeroed once then. The check of a row costs a tenth of its step, so
-    it stops at the first non-zero row, and a field that got a deposit stays live
-    without it (it would nearly always find the field non-zero).
-    ``live`` all True is always correct: the first step finds the zero fields of the
-    robots that do not deposit.
+    physics of zero is +0.0, whatever the flush (no value is ever negative: neither
+    deposits nor weights are), so a field that is not live and gets no deposit is
+    skipped, and adds nothing to ``total`` (whose sums start at +0.0 and add no negative
+    value, so are never -0.0, and adding a zero would change no bit). A field that got
+    no deposit and comes out all zero is no longer live; on the double-buffered path
+    its slot in ``fields``, which the caller reuses as the next ``out``, is zeroed once
+    then. The check of a row costs a tenth of its step, so it stops at the first
+    non-zero row, and a field that got a deposit stays live without it (it would nearly
+    always find the field non-zero). ``live`` all True is always correct: the first
+    step finds the zero fields of the robots that do not deposit.
     """
     for i in range(robot_pos.shape[0]):
         if deposit_level[i]:
