@@ -347,6 +347,7 @@ def _pheromone_case(rng: np.random.Generator, n: int, side: int, steps: int) -> 
     pos = np.argwhere(~solid)[:n]
     levels = np.zeros(n, dtype=np.int64)
     no_total = np.zeros((1, 1))
+    live = np.ones(n, dtype=bool)
 
     # As the env runs it: double-buffered (one stack into the other, then swap them)
     # up to DOUBLE_BUFFER_BYTES, in place beyond.
@@ -355,7 +356,7 @@ def _pheromone_case(rng: np.random.Generator, n: int, side: int, steps: int) -> 
 
     def compiled() -> None:
         kernels.deposit_and_diffuse(
-            buffers[0], buffers[1], pos, levels, np.float32(1.0), physics.keep,
+            buffers[0], buffers[1], live, pos, levels, np.float32(1.0), physics.keep,
             physics.share, physics.flush_below, no_total,
         )  # fmt: skip
         if double:
@@ -367,6 +368,9 @@ def _pheromone_case(rng: np.random.Generator, n: int, side: int, steps: int) -> 
     copy = _time_steps(lambda: np.copyto(target, fields), steps)
     rows = []
     compiled()  # buffers[0] now holds one step from ``fields``
+    # Every robot deposits in the timed steps: over that many steps its field would
+    # evaporate to zero, and the kernel skips fields that are zero.
+    levels.fill(1)
     numpy_once = fields.copy()
     physics.step(numpy_once)
     for name, result, update in (
