@@ -66,9 +66,9 @@ class RandomBatch(BatchPolicy):
         return actions
 
     def kernel(self) -> tuple[object, tuple] | None:
-        """``(act, state)``: the compiled step, called as ``act(*state, laser, colour,
-        thermal, heading, carrying, blocked, stage, actions_out, codes_out)`` (the
-        convention of :mod:`agents.compiled_reactive`), and its state."""
+        """``(act, state)``: the compiled step, called as ``act(*state, *readings,
+        actions_out, codes_out)`` (the convention of :mod:`agents.compiled_reactive`: every
+        array of the observation batch, none of which it reads), and its state."""
         if self._states is None:
             return None
         return _random_kernel, (self._states, np.int64(self._levels))
@@ -107,6 +107,7 @@ def _draw_actions(states, n_levels, masks, actions):
 
 @njit(cache=True, nogil=True)
 def _random_kernel(
-    states, n_levels, laser, colour, thermal, heading, carrying, blocked, stage, actions, codes
+    states, n_levels, laser, colour, thermal, heading, carrying, blocked, stage, pheromone_own,
+    pheromone_others, actions, codes,
 ):  # fmt: skip
     _draw_actions(states, n_levels, _NO_MASK, actions)

@@ -1,10 +1,11 @@
 """Whole episodes in one compiled call: world, sensors and policy inside one numba loop.
 
 When a team is one batch policy that offers a compiled step (``kernel()`` returning
-``(act, state)``, called as ``act(*state, laser, colour, thermal, heading, carrying,
-blocked, stage, actions_out, codes_out)``, writing each robot's action and behaviour
-code, as :mod:`agents.compiled_reactive` documents it; then ``sync_generators()``, if
-the policy has it, once the episode is over), the episode loop itself runs compiled:
+``(act, state)``, called as ``act(*state, *readings, actions_out, codes_out)`` with every
+array of the observation batch in the order of :class:`stigmergy.kernels.SensorReadings`
+(the pheromone windows included), writing each robot's action and behaviour code, as
+:mod:`agents.compiled_reactive` documents it; then ``sync_generators()``, if the policy
+has it, once the episode is over), the episode loop itself runs compiled:
 the policy's step, the motions (:func:`stigmergy.kernels.step_robots`), the deposits
 and the physics (:func:`~stigmergy.kernels.deposit_and_diffuse`) and the sensors
 (:func:`~stigmergy.kernels.read_sensors`). The sensor noise and the tie-breaks are
@@ -229,14 +230,12 @@ def episode_loop(act, args):
     tables, readings = args[_BUFFERS_END:_TABLES_END], args[_TABLES_END:_READINGS_END]
     policy_state = args[_READINGS_END:]
     step_arrays, sensor_arrays = world + buffers, world + tables + readings
-    laser, colour_in, thermal_in, heading, carrying, blocked, stage_in = readings[:7]
     resource_type, resource_status, robot_pos, counters = world[4], world[5], world[6], world[9]
     n = actions.shape[0]
     colour, thermal = np.empty((n, 2)), np.empty((n if thermal_on else 0, 9))
     while True:
         if status[_PHASE] == 0:
-            act(*policy_state, laser, colour_in, thermal_in, heading, carrying, blocked,
-                stage_in, actions, codes)  # fmt: skip
+            act(*policy_state, *readings, actions, codes)
             for i in range(n):
                 counts[i, codes[i]] += 1
                 level[i], motion[i] = divmod(actions[i], N_MOTIONS)

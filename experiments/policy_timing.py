@@ -25,13 +25,13 @@ import numpy as np
 from numba import njit
 
 import stigmergy
-from agents.compiled_reactive import ReactiveBatch
+from agents.compiled_reactive import OBSERVATION_KEYS, ReactiveBatch
 from agents.reactive import ReactivePolicy
 from experiments.seeds import policy_rng
 from stigmergy.knowledge import Knowledge
 
-#: The observation keys the reactive rules read, in the kernel's argument order.
-READ_KEYS = ("laser", "colour", "thermal", "heading", "carrying", "blocked", "stage")
+#: The observation keys a kernel takes, in its argument order.
+READ_KEYS = OBSERVATION_KEYS
 
 
 @dataclass(frozen=True)
@@ -100,11 +100,11 @@ def _batch(recording: _Recording, params: dict[str, Any], seed: int) -> Reactive
 
 @njit
 def _decide_all_steps(function, state, laser, colour, thermal, heading, carrying, blocked,
-                      stage, actions, codes) -> None:  # fmt: skip
+                      stage, own, others, actions, codes) -> None:  # fmt: skip
     """Every recorded step's decisions in one compiled loop: (steps, n, ...) arrays."""
     for t in range(laser.shape[0]):
         function(*state, laser[t], colour[t], thermal[t], heading[t], carrying[t], blocked[t],
-                 stage[t], actions[t], codes[t])  # fmt: skip
+                 stage[t], own[t], others[t], actions[t], codes[t])  # fmt: skip
 
 
 def time_decisions(
