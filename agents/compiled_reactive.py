@@ -7,7 +7,9 @@ behaviour labels as a ``ReactivePolicy`` reset with that robot's generator and
 knowledge, step for step over whole episodes (``tests/agents/test_compiled_reactive.py``
 drives both on the same observations). The rules are compiled with numba
 (:mod:`agents.compiled.reactive_rules`); the Python policy stays the readable
-reference.
+reference. The same compiled step serves
+:class:`~agents.compiled_stigmergic.StigmergicBatch`, whose robots are reactive robots
+with the pheromone switches on (:mod:`agents.compiled.stigmergic_rules`).
 
 Each robot's random draws come from a copy of its own generator's PCG64 state
 (:mod:`agents.compiled.pcg64`), so they are the numbers the Python policy draws;
@@ -18,16 +20,20 @@ Each robot's random draws come from a copy of its own generator's PCG64 state
 themselves. ``act_all`` is an ``@njit`` function, callable from Python or from another
 ``@njit`` function, as::
 
-    act_all(*state, laser, colour, thermal, heading, carrying, blocked, stage,
-            actions_out, codes_out)
+    act_all(*state, *readings, actions_out, codes_out)
 
 * ``state``: the tuple of the policy's arrays (``agents.compiled.layout.STATE_NAMES``
   names them), updated in place; pass the same tuple every step.
-* ``laser, heading, carrying, blocked, stage``: (n, 1) int64; ``colour``: (n, 2)
-  float32; ``thermal``: (n, 3, 3) float32 — the observation batch's arrays, rows in
-  the order of the robots given to ``reset``.
-* ``actions_out``: (n,) int64, receives the Discrete action ids (deposit level 0);
-  ``codes_out``: (n,) int64, receives indices into :attr:`ReactiveBatch.behaviours`.
+* ``readings``: every array of the observation batch of the built-in sensors, in the
+  order of :class:`stigmergy.kernels.SensorReadings` (:data:`OBSERVATION_KEYS`), rows in
+  the order of the robots given to ``reset``: ``laser, heading, carrying, blocked,
+  stage`` (n, 1) int64, ``colour`` (n, 2) float32, ``thermal`` (n, 3, 3) float32,
+  ``pheromone_own, pheromone_others`` (n, k, k) float32. Every kernel takes them all,
+  whether or not its rules read them (the reactive rules read no pheromone), so that
+  a compiled loop calls any kernel alike.
+* ``actions_out``: (n,) int64, receives the Discrete action ids (with the deposit
+  level, 0 for the reactive robot); ``codes_out``: (n,) int64, receives indices into
+  :attr:`ReactiveBatch.behaviours`.
 
 It returns nothing.
 """
@@ -41,14 +47,16 @@ import numpy as np
 from numba import njit
 
 from agents.batch import BatchPolicy
-from agents.compiled import layout, memory, pcg64, reactive_rules
+from agents.compiled import layout, memory, pcg64, reactive_rules, stigmergic_rules
 from agents.compiled.layout import BOX_COL_MAX, BOX_ROW_MIN, COL, LAST_MOTION, ROW
 from agents.reactive import ReactivePolicy
+from stigmergy.constants import N_MOTIONS
+from stigmergy.kernels import SensorReadings
 
 #: ``agents.compiled.rules_digest()`` of the rules this entry point was compiled from: an
 #: edit of a rule must change this file too, or numba would load the stale compiled entry
 #: point from its cache (a test holds the two equal).
-RULES_DIGEST = "e79a46f56fc37b90"
+RULES_DIGEST = "2ca4af04e867a489"
 
 #: Parameters of ReactivePolicy that the compiled rules implement.
 _COMPILED_PARAMS = frozenset(
@@ -60,7 +68,8 @@ _COMPILED_PARAMS = frozenset(
 #: Switches of ReactivePolicy to other readings of the paper, which the compiled rules
 #: implement only at these values (the defaults: today's robot).
 _DEFAULT_ONLY = {"diagonal": False, "lap": True, "approach_origin": False, "hot_cell_target": True}
-_OBSERVATION_KEYS = ("laser", "colour", "thermal", "heading", "carrying", "blocked", "stage")
+#: The observation keys a kernel takes, in its argument order (module docstring).
+OBSERVATION_KEYS = SensorReadings._fields
 
 
 class ReactiveBatch(BatchPolicy):
@@ -76,33 +85,49 @@ class ReactiveBatch(BatchPolicy):
     """
 
     name = "reactive"
-    behaviours = layout.LABELS
+    behaviours = layout.REACTIVE_LABELS
+    #: The per-robot policy it is the twin of, and that policy's parameters it compiles.
+    reference_class: type[ReactivePolicy] = ReactivePolicy
+    compiled_params = _COMPILED_PARAMS
 
     def __init__(self, **params: Any) -> None:
         super().__init__()
-        unknown = _not_compiled(params)
+        unknown = self._not_compiled(params)
         if unknown:
             raise ValueError(
-                f"ReactiveBatch does not implement {', '.join(unknown)}: "
-                "run ReactivePolicy per robot"
+                f"{type(self).__name__} does not implement {', '.join(unknown)}: "
+                f"run {self.reference_class.__name__} per robot"
             )
         # The reference policy checks the parameters and derives what the rules use.
-        self.reference = ReactivePolicy(**params)
+        self.reference = self.reference_class(**params)
         self.params = dict(params)
 
     @classmethod
     def supports(cls, params: Mapping[str, Any]) -> bool:
-        """Whether the compiled rules compute ``ReactivePolicy(**params)`` exactly: every
+        """Whether the compiled rules compute ``reference_class(**params)`` exactly: every
         parameter is one they implement."""
-        return not _not_compiled(params)
+        return not cls._not_compiled(params)
+
+    @classmethod
+    def _not_compiled(cls, params: Mapping[str, Any]) -> list[str]:
+        """The parameters (as ``name`` or ``name=value``) the compiled rules do not
+        implement."""
+        unknown = []
+        for name, value in sorted(params.items()):
+            if name in _DEFAULT_ONLY:
+                if not (isinstance(value, bool) and value == _DEFAULT_ONLY[name]):
+                    unknown.append(f"{name}={value!r}")
+            elif name not in cls.compiled_params:
+                unknown.append(name)
+        return unknown
 
     def on_reset(self) -> None:
         knowledge = self.knowledge[0]
         if any(k != knowledge for k in self.knowledge):
-            raise ValueError("ReactiveBatch: its robots must share one world's knowledge")
+            raise ValueError(f"{type(self).__name__}: its robots must share one world's knowledge")
         reference, n = self.reference, self.n_robots
         reference.knowledge = knowledge
-        reference._learn_knowledge()
+        reference.on_reset()  # checks what depends on the world, derives the rest
         params = np.zeros(layout.N_PARAMS, dtype=np.int64)
         params[layout.P_WATCHDOG] = reference.use_watchdog
         params[layout.P_REPEATS] = reference.watchdog_repeats
@@ -115,7 +140,10 @@ class ReactiveBatch(BatchPolicy):
         params[layout.P_RESTART_SWEEP] = reference.restart_sweep
         params[layout.P_COLLECT_B] = reference.collect_type_b
         params[layout.P_HEAT_RADIUS] = reference.heat_radius
-        thresholds = np.array([reference.resource_heat, reference.min_heat], dtype=np.float64)
+        thresholds = np.zeros(layout.N_THRESHOLDS, dtype=np.float64)
+        thresholds[layout.T_RESOURCE_HEAT] = reference.resource_heat
+        thresholds[layout.T_MIN_HEAT] = reference.min_heat
+        self.set_parameters(params, thresholds)
         b_heat = np.array(reference._b_heat, dtype=np.float64)
         store, origin, counts = memory.new_memory(n)
         # Cells within heat_radius + 4 of a robot: the most known type B near it.
@@ -129,6 +157,10 @@ class ReactiveBatch(BatchPolicy):
         )  # fmt: skip
         self.actions = np.zeros(n, dtype=np.int64)
 
+    def set_parameters(self, params: np.ndarray, thresholds: np.ndarray) -> None:
+        """Write the subclass's own parameter columns (``P_``, ``T_``) from
+        :attr:`reference`, reset; the reactive robot's stay 0."""
+
     def kernel(self) -> tuple[Any, tuple]:
         """``(act_all, state)``: the compiled step and its state (module docstring)."""
         return act_all, self.state
@@ -136,7 +168,7 @@ class ReactiveBatch(BatchPolicy):
     def act_batch(self, observations: Mapping[str, np.ndarray]) -> np.ndarray:
         """(n,) int64 action ids, one per robot; sets :attr:`behaviour_codes`."""
         act_all(
-            *self.state, *(observations[key] for key in _OBSERVATION_KEYS),
+            *self.state, *(observations[key] for key in OBSERVATION_KEYS),
             self.actions, self.behaviour_codes,
         )  # fmt: skip
         return self.actions.copy()
@@ -152,23 +184,12 @@ class ReactiveBatch(BatchPolicy):
         return self.state[12][:, memory.WD_DETECTIONS].copy()
 
 
-def _not_compiled(params: Mapping[str, Any]) -> list[str]:
-    """The parameters (as ``name`` or ``name=value``) the compiled rules do not implement."""
-    unknown = []
-    for name, value in sorted(params.items()):
-        if name in _DEFAULT_ONLY:
-            if not (isinstance(value, bool) and value == _DEFAULT_ONLY[name]):
-                unknown.append(f"{name}={value!r}")
-        elif name not in _COMPILED_PARAMS:
-            unknown.append(name)
-    return unknown
-
-
 @njit(cache=True, nogil=True)
 def act_all(
     params, thresholds, b_heat, ints, queue, store, origin, counts,
     wd_keys, wd_visits, wd_slots, wd_meta, rng, work, near,
-    laser, colour, thermal, heading, carrying, blocked, stage, actions_out, codes_out,
+    laser, colour, thermal, heading, carrying, blocked, stage, pheromone_own, pheromone_others,
+    actions_out, codes_out,
 ) -> None:  # fmt: skip
     """Every robot's decision this step (see the module docstring for the arguments)."""
     grids, cells = store[0], store[1]
@@ -178,24 +199,28 @@ def act_all(
             grids, cells = store[0], store[1]
         _act_one(
             params, thresholds, b_heat, ints, queue, grids, origin, cells, counts,
-            wd_keys, wd_visits, wd_slots, wd_meta, rng, work, near,
-            laser, colour, thermal, heading, carrying, blocked, stage, actions_out, codes_out, i,
+            wd_keys, wd_visits, wd_slots, wd_meta, rng, work, near, laser, colour, thermal,
+            heading, carrying, blocked, stage, pheromone_own, pheromone_others, actions_out,
+            codes_out, i,
         )  # fmt: skip
 
 
 @njit(nogil=True, _nrt=False)
 def _act_one(
     params, thresholds, b_heat, ints, queue, grids, origin, cells, counts,
-    wd_keys, wd_visits, wd_slots, wd_meta, rng, work, near,
-    laser, colour, thermal, heading, carrying, blocked, stage, actions_out, codes_out, i,
+    wd_keys, wd_visits, wd_slots, wd_meta, rng, work, near, laser, colour, thermal,
+    heading, carrying, blocked, stage, pheromone_own, pheromone_others, actions_out,
+    codes_out, i,
 ) -> None:  # fmt: skip
     """Robot ``i``'s decision, its memory made room for (no reference counting here)."""
     s = (
         params, thresholds, b_heat, ints, queue, grids[i], origin, cells[i, 0], cells[i, 1],
         cells[i, 2], counts, wd_keys, wd_visits, wd_slots, wd_meta, rng, work, near,
+        pheromone_own, pheromone_others,
     )  # fmt: skip
     reactive_rules.read_observation(s, i, laser, colour, heading, carrying, blocked, stage)
     motion, label = reactive_rules.decide(s, i, thermal)
     ints[i, LAST_MOTION] = motion
-    actions_out[i] = motion  # encode_action(motion, 0): reactive lays no pheromone
+    # encode_action(motion, level): the reactive robot's level is always 0
+    actions_out[i] = motion + N_MOTIONS * stigmergic_rules.deposit_level(s, i, motion)
     codes_out[i] = label

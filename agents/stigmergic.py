@@ -66,17 +66,21 @@ from agents.validation import check_bool, check_float, check_int, check_optional
 
 #: Egocentric window offsets (row, col) from the centre — ahead, left, right, behind —
 #: and the 45° turns that face each.
-_CANDIDATES = (((-1, 0), 0), ((0, -1), -2), ((0, 1), 2), ((1, 0), 4))
+CANDIDATES = (((-1, 0), 0), ((0, -1), -2), ((0, 1), 2), ((1, 0), 4))
 
 #: Which pheromone window each trail is read from.
 OWN, OTHERS = "pheromone_own", "pheromone_others"
 
 #: Steps a trail-follower waits for a robot in its way (one coming down the trail)
 #: before it gives the trail up.
-_TRAIL_WAIT = 3
+TRAIL_WAIT = 3
 
 #: Trail steps after which the end of a recruitment run is worth a look round.
-_RECRUIT_LOOK_AFTER = 3
+RECRUIT_LOOK_AFTER = 3
+
+#: Quarter turns of the look round at a trail's end: three quarter turns, the thermal
+#: rule watching.
+LOOK_ROUND = 6
 
 
 class StigmergicPolicy(ReactivePolicy):
@@ -109,6 +113,8 @@ class StigmergicPolicy(ReactivePolicy):
     """
 
     name = "stigmergic"
+    #: The batched twin, compiled over all robots (the experiments use it for whole teams).
+    batched = "agents.compiled_stigmergic:StigmergicBatch"
 
     def __init__(
         self,
@@ -155,6 +161,11 @@ class StigmergicPolicy(ReactivePolicy):
 
     def on_reset(self) -> None:
         super().on_reset()
+        if self.knowledge.pheromone_radius < 1:
+            raise ValueError(
+                "stigmergic reads the pheromone next to the robot: pheromone_radius=0 "
+                "senses only its own cell (use 1 or more)"
+            )
         top = self.n_levels - 1
         for name, level in (("travel_level", self.travel_level), ("trail_level", self.trail_level)):
             if level is not None and level > top:
@@ -278,7 +289,7 @@ class StigmergicPolicy(ReactivePolicy):
         r_row, r_col = STEP[(self.heading + 2) % 8]
         distance = self._homeward((self.row, self.col))
         best, best_turn, best_cell = -1.0, 0, None
-        for (d_i, d_j), turn in _CANDIDATES:
+        for (d_i, d_j), turn in CANDIDATES:
             ahead, across = -d_i, d_j
             cell = (
                 self.row + ahead * f_row + across * r_row,
@@ -298,7 +309,7 @@ class StigmergicPolicy(ReactivePolicy):
         if best_turn == 0:
             if self.laser == 0:  # a robot in the way, most likely coming down the trail
                 self._trail_waited += 1
-                if self._trail_waited > _TRAIL_WAIT:
+                if self._trail_waited > TRAIL_WAIT:
                     self._following = None
                     return None
                 return STAY, label
@@ -312,8 +323,8 @@ class StigmergicPolicy(ReactivePolicy):
     def _end_trail(self, key: str) -> None:
         """At a trail's end: look round where it led somewhere (the cluster)."""
         self._following = None
-        if key == OWN or len(self._trail_visited) >= _RECRUIT_LOOK_AFTER:
-            self._look_turns = 6  # three quarter turns, the thermal rule watching
+        if key == OWN or len(self._trail_visited) >= RECRUIT_LOOK_AFTER:
+            self._look_turns = LOOK_ROUND
 
     def column_rule_allowed(self) -> bool:
         # Faint heat would pull the robot off its trail, which leads to surer heat.

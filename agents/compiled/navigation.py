@@ -6,7 +6,8 @@ lane's waypoints are arithmetic progressions, so they are computed where needed
 instead of stored — lane ``k`` lies ``min(first + k · spacing, extent − half_width)``
 cells from the starting wall (``first`` for lane 0), waypoint ``j`` of a lane is
 ``start ± j · step`` and the last is the lane's end, as ``lane_offsets`` and
-``list(range(start, end, ±step)) + [end]`` give them.
+``list(range(start, end, ±step)) + [end]`` give them. Shared lanes started from the
+high wall (``SW_REVERSED``) are those of a sweep from the low wall in reverse order.
 """
 
 from __future__ import annotations
@@ -36,6 +37,7 @@ from agents.compiled.layout import (
     SW_N_LANES,
     SW_N_WAYPOINTS,
     SW_NEXT_START,
+    SW_REVERSED,
     SW_ROWS,
     SW_WP_END,
     SW_WP_SIGN,
@@ -130,6 +132,8 @@ def sweep_locate(params, ints, i: int) -> None:
         along = ints[i, SW_WP_END]
     else:
         along = ints[i, SW_WP_START] + ints[i, SW_WP_SIGN] * params[P_WAYPOINT_STEP] * index
+    if ints[i, SW_REVERSED]:
+        lane = ints[i, SW_N_LANES] - 1 - lane
     offset = ints[i, SW_LANE_FIRST]
     if lane > 0:  # lane_offsets: each lane ``spacing`` past the last, the last one short
         offset = min(offset + lane * params[P_SPACING], ints[i, SW_LANE_LAST])
@@ -162,8 +166,11 @@ def sweep_next_lane(params, ints, i: int) -> None:
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def sweep_start(params, ints, i: int, corner_row: int, corner_col: int, rows: int) -> None:
-    """``Sweep(bounds, corner, rows=rows, ...)`` over the robot's bounding box."""
+def sweep_start(
+    params, ints, i: int, corner_row: int, corner_col: int, rows: int, shared: int
+) -> None:
+    """``Sweep(bounds, corner, rows=rows, shared=shared, ...)`` over the robot's bounding
+    box."""
     ints[i, H_SWEEP], ints[i, SW_ROWS], ints[i, SW_DONE] = 1, rows, 0
     if rows:
         low, high, start = ints[i, BOX_ROW_MIN], ints[i, BOX_ROW_MAX], corner_row
@@ -179,7 +186,12 @@ def sweep_start(params, ints, i: int, corner_row: int, corner_col: int, rows: in
     while offset + half_width < extent:
         offset = min(offset + spacing, extent - half_width)
         n_lanes += 1
-    ints[i, SW_LANE_START], ints[i, SW_LANE_SIGN] = start, 1 if start == low else -1
+    sign = 1 if start == low else -1
+    reversed_lanes = shared and sign < 0  # ``[low + o for o in reversed(offsets)]``
+    ints[i, SW_REVERSED] = 1 if reversed_lanes else 0
+    if reversed_lanes:
+        start, sign = low, 1
+    ints[i, SW_LANE_START], ints[i, SW_LANE_SIGN] = start, sign
     ints[i, SW_LANE_FIRST], ints[i, SW_LANE_LAST] = first, extent - half_width
     ints[i, SW_N_LANES], ints[i, SW_LANE] = n_lanes, -1
     ints[i, SW_N_WAYPOINTS], ints[i, SW_NEXT_START] = 0, along_start

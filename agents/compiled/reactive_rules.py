@@ -1,5 +1,9 @@
 """The rules of :class:`agents.reactive.ReactivePolicy`, compiled: one robot's decision.
 
+Where the Python policy calls a hook that :class:`agents.stigmergic.StigmergicPolicy`
+overrides, these rules call its twin in :mod:`agents.compiled.stigmergic_rules`, which
+the reactive robot's parameters make a no-op: one decision serves both robots.
+
 Every function in this package is the compiled twin of the ``ReactivePolicy`` method
 (or :mod:`agents.odometry`, :mod:`agents.sweep`, :mod:`agents.watchdog` function) of the
 same name less its underscore, and computes exactly what it computes for robot ``i`` —
@@ -19,6 +23,7 @@ from numba import njit
 
 from agents.compiled import memory as mem
 from agents.compiled import pcg64
+from agents.compiled import stigmergic_rules as stig
 from agents.compiled.layout import (
     BOX_COL_MAX,
     BOX_COL_MIN,
@@ -29,6 +34,7 @@ from agents.compiled.layout import (
     COL,
     ESCALATION,
     FIND_GOAL,
+    FOLLOWING,
     FORAGE,
     H_GOAL_TARGET,
     H_HEAT_TARGET,
@@ -45,17 +51,24 @@ from agents.compiled.layout import (
     L_FOLLOW_WALLS,
     L_GRAB,
     L_LEAVE_B,
+    L_LOOK,
     L_WANDER,
     LAP,
     LAP_START,
     LASER,
     LAST_MOTION,
+    LOOK_TURNS,
     NONE,
     ORIGIN_C,
     ORIGIN_R,
+    OTHERS_TRAIL,
     P_COLLECT_B,
+    P_RECRUIT,
+    P_RECRUIT_COOLDOWN,
     P_REPEATS,
     P_RESTART_SWEEP,
+    P_SENSE,
+    P_SHARED_LANES,
     P_WALL_WAIT,
     P_WATCHDOG,
     P_WINDOW,
@@ -63,6 +76,7 @@ from agents.compiled.layout import (
     PHASE,
     QUEUE_LABEL,
     QUEUE_LEN,
+    RECRUIT_AFTER,
     ROW,
     S_COUNTS,
     S_GOAL_A_CELLS,
@@ -84,6 +98,8 @@ from agents.compiled.layout import (
     SW_CURRENT_C,
     SW_CURRENT_R,
     SW_DONE,
+    SW_NEXT_START,
+    SW_ROWS,
     SWEEP_ROWS,
     WAITED,
     WAYPOINT_C,
@@ -104,6 +120,7 @@ from agents.compiled.movement import (
 from agents.compiled.navigation import (
     surface,
     sweep_advance,
+    sweep_next_lane,
     sweep_start,
 )
 from agents.compiled.thermal import detect_object
@@ -140,6 +157,7 @@ def on_grab(s, i: int) -> None:
     )
     progress(s, i)
     ints[i, ESCALATION] = 0
+    stig.on_grab(s, i)
 
 
 @njit(nogil=True, _nrt=False)
@@ -151,6 +169,7 @@ def on_delivery(s, i: int) -> None:
     ints[i, QUEUE_LEN] = 0
     if params[P_RESTART_SWEEP]:
         ints[i, H_SWEEP] = 0
+    stig.on_delivery(s, i)
 
 
 @njit(nogil=True, _nrt=False)
@@ -231,7 +250,8 @@ def new_sweep(s, i: int) -> None:
     col_min, col_max = ints[i, BOX_COL_MIN], ints[i, BOX_COL_MAX]
     corner_row = row_min if row - row_min <= row_max - row else row_max
     corner_col = col_min if col - col_min <= col_max - col else col_max
-    sweep_start(params, ints, i, corner_row, corner_col, ints[i, SWEEP_ROWS])
+    rows, shared = ints[i, SWEEP_ROWS], params[P_SHARED_LANES]
+    sweep_start(params, ints, i, corner_row, corner_col, rows, shared)
     ints[i, H_WAYPOINT] = 0
 
 
@@ -259,9 +279,36 @@ def wander(s, i: int):
             continue
         motion, label = go_to(s, i, wp_row, wp_col, L_WANDER)
         if motion != NONE:
-            return motion, label  # covered_ahead() is never true for this robot
+            # covered_ahead(), never true for a robot that senses no pheromone
+            if motion == FORWARD and params[P_SENSE] and stig.along_lane(ints, i):
+                if stig.covered_ahead(s, i):
+                    ints[i, SW_NEXT_START] = col if ints[i, SW_ROWS] else row  # end_lane_here
+                    sweep_next_lane(params, ints, i)
+                    continue
+            return motion, label
         sweep_advance(params, ints, i)
     return wall_follow(s, i, L_WANDER)
+
+
+@njit(nogil=True, _nrt=False)
+def explore(s, i: int):
+    """``explore``: follow a trail, look round at its end, be recruited, or wander; the
+    reactive robot, which follows no trail and is never recruited, only wanders."""
+    params, ints = s[S_PARAMS], s[S_INTS]
+    if ints[i, FOLLOWING]:
+        motion, label = stig.follow(s, i)
+        if motion != NONE:
+            return motion, label
+    if ints[i, LOOK_TURNS]:
+        ints[i, LOOK_TURNS] -= 1
+        return TURN_LEFT, L_LOOK
+    if params[P_RECRUIT] and ints[i, STEPS] >= ints[i, RECRUIT_AFTER] and stig.trail_nearby(s, i):
+        stig.start_trail(s, i, OTHERS_TRAIL)
+        ints[i, RECRUIT_AFTER] = ints[i, STEPS] + params[P_RECRUIT_COOLDOWN]
+        motion, label = stig.follow(s, i)
+        if motion != NONE:
+            return motion, label
+    return wander(s, i)
 
 
 @njit(nogil=True, _nrt=False)
@@ -373,7 +420,7 @@ def forage(s, i: int, thermal):
     motion, label = detect_object(s, i, b_target, thermal)
     if motion != NONE:
         return motion, label
-    motion, label = wander(s, i)
+    motion, label = explore(s, i)
     if kind == TYPE_B:
         return motion, L_LEAVE_B
     return motion, label

@@ -16,6 +16,7 @@ from numba import njit
 from agents.compiled import memory as mem
 from agents.compiled.layout import (
     COL,
+    FOLLOWING,
     H_HEAT_TARGET,
     HEADING,
     HEAT_DEADLINE,
@@ -250,6 +251,8 @@ def detect_object(s, i: int, b_target: bool, thermal):
         found, row, col = hottest_new_cell(s, i, heat)
         if found:
             return set_heat_target(s, i, row, col, label)
+    if ints[i, FOLLOWING]:  # column_rule_allowed(): faint heat would pull it off its trail
+        return NONE, 0
     ints[i, HEAT_STEPS] += 1
     if ints[i, HEAT_STEPS] > params[P_HEAT_PATIENCE]:
         ints[i, HEAT_STEPS] = 0
