@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -11,6 +13,9 @@ import pytest
 
 import agents
 import stigmergy
+
+# Tests import the helpers of this folder (compiled_twins).
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 
 @dataclass

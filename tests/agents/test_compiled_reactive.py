@@ -5,23 +5,23 @@ action and behaviour label of every robot must agree, as must the random draws."
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 import pytest
+from compiled_twins import Comparison
+from compiled_twins import compare as compare_twins
 from numba import njit
 
 import agents
 import stigmergy
 from agents import compiled_reactive
 from agents.compiled import pcg64, rules_digest
-from agents.compiled_reactive import ReactiveBatch, act_all
+from agents.compiled_reactive import OBSERVATION_KEYS, ReactiveBatch, act_all
 from agents.reactive import ReactivePolicy
 from experiments.seeds import policy_rng
 from stigmergy.config import ForagingConfig
 from stigmergy.knowledge import Knowledge
 
-KEYS = ("laser", "colour", "thermal", "heading", "carrying", "blocked", "stage")
+KEYS = OBSERVATION_KEYS
 WORLDS = {
     "plain": dict(width=20, height=20, n_type_a=3, n_type_b=2, n_obstacles=1, goal_length=4,
                   max_cycles=600),
@@ -47,13 +47,6 @@ CASES = [
 ]
 
 
-@dataclass
-class Comparison:
-    steps: int = 0
-    labels: set[str] = field(default_factory=set)
-    batch: ReactiveBatch | None = None
-
-
 def _state(policy: ReactivePolicy) -> str:
     return (
         f"(row, col) = ({policy.row}, {policy.col}), heading {policy.heading}, phase "
@@ -65,46 +58,9 @@ def _state(policy: ReactivePolicy) -> str:
 def compare(world: str, n_robots: int, seed: int, params: dict) -> Comparison:
     """Drive one episode with the Python policies, the compiled one deciding alongside;
     fail at the first step where any robot's action or label differs."""
-    config = ForagingConfig.from_mapping({**WORLDS[world], "n_robots": n_robots})
-    env = stigmergy.parallel_env(config=config)
-    observations, infos = env.reset(seed=seed)
-    ids = env.possible_agents
-    knowledge = [Knowledge.from_mapping(infos[rid]) for rid in ids]
-    space, actions_space = env.observation_space(ids[0]), env.action_space(ids[0])
-    policies = []
-    for index, robot_id in enumerate(ids):
-        policy = ReactivePolicy(**params)
-        policy.reset(robot_id, space, actions_space, policy_rng(seed, index), knowledge[index])
-        policies.append(policy)
-    batch = ReactiveBatch(**params)
-    batch.reset(ids, space, actions_space, [policy_rng(seed, i) for i in range(n_robots)],
-                knowledge)  # fmt: skip
-    result = Comparison(batch=batch)
-    while env.agents:
-        result.steps += 1
-        stacked = {key: np.stack([observations[rid][key] for rid in ids]) for key in KEYS}
-        compiled = batch.act_batch(stacked).tolist()
-        for index, (policy, robot_id) in enumerate(zip(policies, ids, strict=True)):
-            action = policy.act(observations[robot_id])
-            label = batch.behaviours[batch.behaviour_codes[index]]
-            if (action, policy.behaviour) != (compiled[index], label):
-                pytest.fail(
-                    f"{world} world, seed {seed}, {n_robots} robots, {params}: step "
-                    f"{result.steps}, {robot_id}: Python {action} {policy.behaviour!r}, "
-                    f"compiled {compiled[index]} {label!r}; Python state {_state(policy)}"
-                )
-            result.labels.add(label)
-        actions = {rid: policy.last_motion for rid, policy in zip(ids, policies, strict=True)}
-        observations, _, terminations, truncations, _ = env.step(actions)
-        if any(terminations.values()) or any(truncations.values()):
-            break
-    batch.sync_generators()
-    for index, policy in enumerate(policies):
-        assert batch.rngs[index].bit_generator.state == policy.rng.bit_generator.state, (
-            f"robot_{index}: the compiled policy drew a different number of random values"
-        )
-    env.close()
-    return result
+    return compare_twins(
+        world, WORLDS[world], n_robots, seed, params, ReactivePolicy, ReactiveBatch, _state
+    )
 
 
 @pytest.mark.parametrize(("world", "n_robots", "seed", "params"), CASES)
