@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import agents
+from experiments import compiled_episode
 from experiments.batched_episode import team_groups
 from experiments.episode import PolicyError, run_episode, simulate
 
@@ -75,10 +76,16 @@ COMPILED_WORLDS = {
     "staged": dict(n_robots=4, collect_type_b=True, n_type_a=1, n_type_b=1, max_cycles=1500),
     "no thermal noise": dict(n_robots=3, thermal_noise=0.0),
     "one robot": dict(n_robots=1),
+    # the ablation study's pheromone physics (experiments/specs/ablation.toml)
+    "ablation physics": dict(n_robots=6, diffusion_rate=0.0, evaporation_rate=0.005),
 }
+#: The teams the compiled loop runs: the stigmergic robot and two of its controls read
+#: the pheromone windows (in the crowd, others' pheromone comes from the summed field).
+COMPILED_TEAMS = ["random", "reactive", "memory_only", "stigmergic", "no_recruitment",
+                  "no_avoidance"]  # fmt: skip
 
 
-@pytest.mark.parametrize("team", ["random", "reactive", "memory_only"])
+@pytest.mark.parametrize("team", COMPILED_TEAMS)
 @pytest.mark.parametrize("world", list(COMPILED_WORLDS))
 def test_the_compiled_loop_leaves_the_per_robot_record(world, team):
     config = dict(SMALL, **COMPILED_WORLDS[world])
@@ -94,9 +101,30 @@ def test_the_compiled_loop_leaves_the_per_robot_record(world, team):
     assert compiled.total("grabs") > 0  # resources moved: the heat updates ran
     if team != "random":
         assert compiled.delivered > 0 and any(len(r.behaviours) > 2 for r in compiled.robots)
+    if team not in ("random", "reactive", "memory_only"):  # the robots laid their marks
+        assert env_b.pheromone_fields().any()
+    if world == "crowd" and team in ("stigmergic", "no_avoidance"):  # and followed them
+        labels = set().union(*(robot.behaviours for robot in compiled.robots))
+        assert {"follow trail", "recruited: follow trail"} <= labels
     if world == "crowd" and team == "random":  # robots met and the tie-break stream was drawn from
         fresh = simulate(dict(config, max_cycles=1), "random", 3, path="per_robot")[1]
         assert fresh.world.streams.tie_break.random() != env_a.world.streams.tie_break.random()
+
+
+@pytest.mark.parametrize(("team", "storage", "compiled"), [
+    ("stigmergic", "dense", True), ("no_return_trail", "dense", True),
+    ("stigmergic", "tiled", False), ({"policy": "stigmergic", "diagonal": True}, "dense", False),
+])  # fmt: skip
+def test_auto_runs_stigmergic_teams_compiled_on_dense_fields(monkeypatch, team, storage, compiled):
+    calls = []
+    run_compiled = compiled_episode.run_compiled
+    monkeypatch.setattr(
+        compiled_episode, "run_compiled", lambda *args: calls.append(1) or run_compiled(*args)
+    )
+    config = dict(SMALL, n_robots=3, max_cycles=50, pheromone_storage=storage)
+    record, _ = simulate(config, team, 2, path="auto")
+    assert bool(calls) == compiled
+    assert record == simulate(config, team, 2, path="per_robot")[0]
 
 
 def test_a_team_without_a_compiled_step_is_refused_the_compiled_path():
