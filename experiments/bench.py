@@ -531,15 +531,16 @@ def bench_whole_episodes(
 
 
 def bench_swarm_step(result: BenchResult, n: int = 64, side: int = 50, steps: int = 600) -> None:
-    """Env and ``reactive`` together per agent-step at ``n`` robots, on the compiled loop,
-    beside their floors: the compiled loop with ``random`` actions, and the world's own
-    step and observation (``World.step`` + ``World.observe``, no policy, no API)."""
+    """Env and ``reactive`` (and ``stigmergic``) together per agent-step at ``n`` robots, on
+    the compiled loop, beside their floors: the compiled loop with ``random`` actions, and
+    the world's own step and observation (``World.step`` + ``World.observe``, no policy,
+    no API)."""
     world = dict(world_params(n, side), max_cycles=steps)
     label = f"{side}×{side}"
     floor = _world_floor_us(n, side, steps)
     result.rows.append(Row("batched floor: World.step + observe, random actions", label, n, floor,
                            note=f"{floor / n:.2f} µs per agent-step"))  # fmt: skip
-    for team in ("random", "reactive"):
+    for team in ("random", "reactive", "stigmergic"):
         seconds, record, path = _fastest_path_episode(world, team, 0, 2)
         us = seconds / record.steps * 1e6
         note = f"{us / n:.2f} µs per agent-step; {us / floor:.2f}× the world floor"

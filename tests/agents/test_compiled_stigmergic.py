@@ -13,11 +13,14 @@ import pytest
 from compiled_twins import Comparison, compare
 
 import agents
+import stigmergy
 from agents import CONTROLS
 from agents.compiled_reactive import ReactiveBatch
 from agents.compiled_stigmergic import StigmergicBatch
 from agents.odometry import STAY
 from agents.stigmergic import StigmergicPolicy
+from experiments.seeds import policy_rng
+from stigmergy.knowledge import Knowledge
 
 #: The ablation study's pheromone physics (experiments/specs/ablation.toml): marks that
 #: do not spread and last long; the other worlds keep the default physics (diffusion on).
@@ -127,10 +130,30 @@ def test_parameters_are_checked_as_the_python_policy_checks_them():
         assert str(compiled_error.value) == str(python_error.value)
 
 
-def test_a_deposit_level_the_world_lacks_is_refused_as_the_python_policy_refuses_it():
-    config = {**WORLDS["uniform"], "n_deposit_levels": 2}
-    with pytest.raises(ValueError, match=r"trail_level=3: the world has deposit levels 0…1"):
-        compare("uniform", config, 1, 0, {"trail_level": 3}, Probe, StigmergicBatch, _state)
+def _reset_errors(world: dict, params: dict) -> list[str]:
+    """The errors that resetting a Python robot and a compiled team of one in ``world``
+    raise."""
+    env = stigmergy.parallel_env(**world, n_robots=1)
+    _, infos = env.reset(seed=0)
+    spaces = (env.observation_space("robot_0"), env.action_space("robot_0"))
+    knowledge = Knowledge.from_mapping(infos["robot_0"])
+    env.close()
+    errors = []
+    with pytest.raises(ValueError) as error:
+        StigmergicPolicy(**params).reset("robot_0", *spaces, policy_rng(0, 0), knowledge)
+    errors.append(str(error.value))
+    with pytest.raises(ValueError) as error:
+        StigmergicBatch(**params).reset(["robot_0"], *spaces, [policy_rng(0, 0)], [knowledge])
+    errors.append(str(error.value))
+    return errors
+
+
+def test_what_the_world_does_not_offer_is_refused_as_the_python_policy_refuses_it():
+    few_levels = _reset_errors({**UNIFORM, "n_deposit_levels": 2}, {"trail_level": 3})
+    assert few_levels == ["trail_level=3: the world has deposit levels 0…1 (n_deposit_levels)"] * 2
+    # The rules read the cells next to the robot, which a window of one cell lacks.
+    no_neighbours = _reset_errors({**UNIFORM, "pheromone_radius": 0}, {})
+    assert len(set(no_neighbours)) == 1 and "pheromone_radius=0" in no_neighbours[0]
 
 
 def test_parameters_it_does_not_compile_make_it_refuse():

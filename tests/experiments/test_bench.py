@@ -64,6 +64,7 @@ def test_the_batched_path_is_measured_beside_its_floor_and_the_per_robot_path():
         "batched floor: World.step + observe, random actions",
         "env + random policy, compiled path",
         "env + reactive policy, compiled path",
+        "env + stigmergic policy, compiled path",
         "whole episode, reactive, per-robot PettingZoo path",
         "whole episode, reactive, compiled path",
     ]
