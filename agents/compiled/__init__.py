@@ -5,6 +5,8 @@ holds what robots learn about cells, and the reactive ruleset is spread over
 :mod:`~agents.compiled.layout`, :mod:`~agents.compiled.navigation`,
 :mod:`~agents.compiled.movement`, :mod:`~agents.compiled.thermal` and
 :mod:`~agents.compiled.reactive_rules`; :mod:`agents.compiled_reactive` is its entry point.
+The stigmergic robot's own rules are :mod:`~agents.compiled.stigmergic_rules`, called from
+the reactive ones (:mod:`agents.compiled_stigmergic` shares the entry point).
 
 numba's on-disk cache knows a compiled function only by its own file, not the files of
 the functions it calls. So only functions that call nothing outside their own file are
