@@ -56,7 +56,7 @@ from stigmergy.kernels import SensorReadings
 #: ``agents.compiled.rules_digest()`` of the rules this entry point was compiled from: an
 #: edit of a rule must change this file too, or numba would load the stale compiled entry
 #: point from its cache (a test holds the two equal).
-RULES_DIGEST = "a4bd5151ef94511b"
+RULES_DIGEST = "975c0cd17160b5b0"
 
 #: Parameters of ReactivePolicy that the compiled rules implement.
 _COMPILED_PARAMS = frozenset(
@@ -216,10 +216,9 @@ def _act_one(
     s = (
         params, thresholds, b_heat, ints, queue, grids[i], origin, cells[i, 0], cells[i, 1],
         cells[i, 2], counts, wd_keys, wd_visits, wd_slots, wd_meta, rng, work, near,
-        pheromone_own, pheromone_others,
     )  # fmt: skip
     reactive_rules.read_observation(s, i, laser, colour, heading, carrying, blocked, stage)
-    motion, label = reactive_rules.decide(s, i, thermal)
+    motion, label = reactive_rules.decide(s, i, thermal, pheromone_own[i], pheromone_others[i])
     ints[i, LAST_MOTION] = motion
     # encode_action(motion, level): the reactive robot's level is always 0
     actions_out[i] = motion + N_MOTIONS * stigmergic_rules.deposit_level(s, i, motion)

@@ -31,9 +31,11 @@ index                   shape, dtype         what
 ``S_RNG``               (n, 6) uint64        each robot's PCG64 state (``pcg64``)
 ``S_WORK``              (9,) float64         scratch: the thermal reading, flat
 ``S_NEAR``              (m, 2) int64         scratch: known type B near the robot
-``S_PHEROMONE_OWN``,    (n, k, k) float32    this step's pheromone windows (the
-``S_PHEROMONE_OTHERS``                       observation's, row 0 ahead; k = 2r + 1)
 ======================  ===================  ==============================================
+
+The robot's pheromone windows, (k, k) float32 each (k = 2r + 1, row 0 ahead: the
+observation's ``pheromone_own`` and ``pheromone_others``), are passed beside ``s`` to the
+rules that read them, as the thermal reading is.
 
 Which cells a trail-follower passed on its run (``StigmergicPolicy._trail_visited``) lie
 in its grid too: a cell's flags shifted right by :data:`TRAIL_SHIFT` equal the run's
@@ -84,7 +86,7 @@ STATE_NAMES = (
 )  # fmt: skip
 (S_PARAMS, S_THRESHOLDS, S_B_HEAT, S_INTS, S_QUEUE, S_GRID, S_ORIGIN, S_GOAL_A_CELLS,
  S_GOAL_B_CELLS, S_KNOWN_B_CELLS, S_COUNTS, S_WD_KEYS, S_WD_VISITS, S_WD_SLOTS, S_WD_META,
- S_RNG, S_WORK, S_NEAR, S_PHEROMONE_OWN, S_PHEROMONE_OTHERS) = range(20)  # fmt: skip
+ S_RNG, S_WORK, S_NEAR) = range(18)  # fmt: skip
 
 (P_WATCHDOG, P_REPEATS, P_WINDOW, P_SPACING, P_HALF_WIDTH, P_WAYPOINT_STEP,
  P_HEAT_PATIENCE, P_WALL_WAIT, P_RESTART_SWEEP, P_COLLECT_B, P_HEAT_RADIUS,

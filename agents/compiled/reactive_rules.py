@@ -256,8 +256,9 @@ def new_sweep(s, i: int) -> None:
 
 
 @njit(nogil=True, _nrt=False)
-def wander(s, i: int):
-    """``wander``: the S-shaped sweep from the nearest corner."""
+def wander(s, i: int, own, others):
+    """``wander``: the S-shaped sweep from the nearest corner; ``own``, ``others``: the
+    robot's (k, k) pheromone windows."""
     params, ints = s[S_PARAMS], s[S_INTS]
     for _ in range(64):
         if not ints[i, H_SWEEP] or ints[i, SW_DONE]:
@@ -281,7 +282,7 @@ def wander(s, i: int):
         if motion != NONE:
             # covered_ahead(), never true for a robot that senses no pheromone
             if motion == FORWARD and params[P_SENSE] and stig.along_lane(ints, i):
-                if stig.covered_ahead(s, i):
+                if stig.covered_ahead(s, i, own, others):
                     ints[i, SW_NEXT_START] = col if ints[i, SW_ROWS] else row  # end_lane_here
                     sweep_next_lane(params, ints, i)
                     continue
@@ -291,24 +292,25 @@ def wander(s, i: int):
 
 
 @njit(nogil=True, _nrt=False)
-def explore(s, i: int):
+def explore(s, i: int, own, others):
     """``explore``: follow a trail, look round at its end, be recruited, or wander; the
     reactive robot, which follows no trail and is never recruited, only wanders."""
     params, ints = s[S_PARAMS], s[S_INTS]
     if ints[i, FOLLOWING]:
-        motion, label = stig.follow(s, i)
+        motion, label = stig.follow(s, i, own, others)
         if motion != NONE:
             return motion, label
     if ints[i, LOOK_TURNS]:
         ints[i, LOOK_TURNS] -= 1
         return TURN_LEFT, L_LOOK
-    if params[P_RECRUIT] and ints[i, STEPS] >= ints[i, RECRUIT_AFTER] and stig.trail_nearby(s, i):
+    recruitable = params[P_RECRUIT] and ints[i, STEPS] >= ints[i, RECRUIT_AFTER]
+    if recruitable and stig.trail_nearby(s, i, others):
         stig.start_trail(s, i, OTHERS_TRAIL)
         ints[i, RECRUIT_AFTER] = ints[i, STEPS] + params[P_RECRUIT_COOLDOWN]
-        motion, label = stig.follow(s, i)
+        motion, label = stig.follow(s, i, own, others)
         if motion != NONE:
             return motion, label
-    return wander(s, i)
+    return wander(s, i, own, others)
 
 
 @njit(nogil=True, _nrt=False)
@@ -365,7 +367,7 @@ def lap_complete(ints, i: int) -> bool:
 
 
 @njit(nogil=True, _nrt=False)
-def find_goal(s, i: int, thermal):
+def find_goal(s, i: int, thermal, own, others):
     params, ints = s[S_PARAMS], s[S_INTS]
     kind, carrying = ints[i, SURFACE], ints[i, CARRYING]
     if ints[i, PHASE] == FIND_GOAL and kind == GOAL_A:
@@ -380,7 +382,7 @@ def find_goal(s, i: int, thermal):
         return GRAB, L_GRAB
     if ints[i, PHASE] == LAP and lap_complete(ints, i):
         start_foraging(s, i)
-        return forage(s, i, thermal)
+        return forage(s, i, thermal, own, others)
     phase_label = L_FIND_GOAL if ints[i, PHASE] == FIND_GOAL else L_FOLLOW_WALLS
     motion, _ = queued(s, i)
     if motion != NONE:
@@ -400,7 +402,7 @@ def find_goal(s, i: int, thermal):
 
 
 @njit(nogil=True, _nrt=False)
-def forage(s, i: int, thermal):
+def forage(s, i: int, thermal, own, others):
     """``decide`` once foraging: the behaviours in priority order."""
     params, ints = s[S_PARAMS], s[S_INTS]
     kind, carrying = ints[i, SURFACE], ints[i, CARRYING]
@@ -420,14 +422,14 @@ def forage(s, i: int, thermal):
     motion, label = detect_object(s, i, b_target, thermal)
     if motion != NONE:
         return motion, label
-    motion, label = explore(s, i)
+    motion, label = explore(s, i, own, others)
     if kind == TYPE_B:
         return motion, L_LEAVE_B
     return motion, label
 
 
 @njit(nogil=True, _nrt=False)
-def decide(s, i: int, thermal):
+def decide(s, i: int, thermal, own, others):
     if s[S_INTS][i, PHASE] != FORAGE:
-        return find_goal(s, i, thermal)
-    return forage(s, i, thermal)
+        return find_goal(s, i, thermal, own, others)
+    return forage(s, i, thermal, own, others)

@@ -7,8 +7,9 @@ state tuple ``s`` (:mod:`agents.compiled.layout`); the reactive rules call them 
 robot's parameters (every switch off, deposit levels 0) each is a no-op or returns what
 the reactive hook returns, so one compiled step serves both robots.
 
-The pheromone windows are the observation's float32 values, read as float64 like the
-Python lists (``window.tolist()``); a robot that does not sense pheromone reads zeros.
+The pheromone windows ``own`` and ``others`` are robot ``i``'s (k, k) float32 rows of the
+observation, read as float64 like the Python lists (``window.tolist()``); a robot that
+does not sense pheromone reads zeros.
 """
 
 from __future__ import annotations
@@ -54,8 +55,6 @@ from agents.compiled.layout import (
     S_INTS,
     S_ORIGIN,
     S_PARAMS,
-    S_PHEROMONE_OTHERS,
-    S_PHEROMONE_OWN,
     S_THRESHOLDS,
     STEP,
     SW_INDEX,
@@ -81,9 +80,9 @@ _CANDIDATES = np.array([(d_i, d_j, turn) for (d_i, d_j), turn in CANDIDATES], dt
 
 
 @njit(nogil=True, inline="always", _nrt=False)
-def window(s, key: int):
-    """The (n, k, k) pheromone windows that trail ``key`` is read from."""
-    return s[S_PHEROMONE_OWN] if key == OWN_TRAIL else s[S_PHEROMONE_OTHERS]
+def window(key: int, own, others):
+    """The (k, k) pheromone window that trail ``key`` is read from."""
+    return own if key == OWN_TRAIL else others
 
 
 @njit(nogil=True, _nrt=False)
@@ -147,7 +146,7 @@ def visit(s, i: int, row: int, col: int) -> None:
 
 
 @njit(nogil=True, _nrt=False)
-def trail_nearby(s, i: int) -> bool:
+def trail_nearby(s, i: int, others) -> bool:
     """``_trail_nearby``: whether a cell next to the robot holds another's return trail."""
     params, ints = s[S_PARAMS], s[S_INTS]
     if not params[P_SENSE]:
@@ -157,11 +156,11 @@ def trail_nearby(s, i: int) -> bool:
         return False
     if abs(goal_row - ints[i, ROW]) + abs(goal_col - ints[i, COL]) < params[P_RECRUIT_DISTANCE]:
         return False
-    others, threshold = s[S_PHEROMONE_OTHERS], s[S_THRESHOLDS][T_RECRUIT]
-    c = others.shape[1] // 2
+    threshold = s[S_THRESHOLDS][T_RECRUIT]
+    c = others.shape[0] // 2
     for d_row in range(c - 1, c + 2):
         for d_col in range(c - 1, c + 2):
-            if float(others[i, d_row, d_col]) >= threshold:
+            if float(others[d_row, d_col]) >= threshold:
                 return True
     return False
 
@@ -179,13 +178,13 @@ def homeward(s, i: int, key: int, row: int, col: int) -> int:
 
 
 @njit(nogil=True, _nrt=False)
-def follow(s, i: int):
+def follow(s, i: int, own, others):
     """``_follow``: one step outward along the trail followed; NONE at its end."""
     params, thresholds, ints = s[S_PARAMS], s[S_THRESHOLDS], s[S_INTS]
     key, sense = ints[i, FOLLOWING], params[P_SENSE]
-    field = window(s, key)
-    centre = field.shape[1] // 2
-    here = float(field[i, centre, centre]) if sense else 0.0
+    field = window(key, own, others)
+    centre = field.shape[0] // 2
+    here = float(field[centre, centre]) if sense else 0.0
     row, col, facing = ints[i, ROW], ints[i, COL], ints[i, HEADING]
     right = (facing + 2) % 8
     distance = homeward(s, i, key, row, col)
@@ -199,7 +198,7 @@ def follow(s, i: int):
             continue
         if homeward(s, i, key, cell_row, cell_col) < distance:
             continue
-        value = float(field[i, centre + d_i, centre + d_j]) if sense else 0.0
+        value = float(field[centre + d_i, centre + d_j]) if sense else 0.0
         if value > best:
             found, best, best_turn = True, value, turn
     if not found or best < thresholds[T_FOLLOW] or best < thresholds[T_FOLLOW_RATIO] * here:
@@ -241,7 +240,7 @@ def along_lane(ints, i: int) -> bool:
 
 
 @njit(nogil=True, _nrt=False)
-def covered_ahead(s, i: int) -> bool:
+def covered_ahead(s, i: int, own, others) -> bool:
     """``covered_ahead``: ``covered_run`` marked cells in a row ahead end the lane."""
     ints = s[S_INTS]
     row, col, facing = ints[i, ROW], ints[i, COL], ints[i, HEADING]
@@ -251,7 +250,7 @@ def covered_ahead(s, i: int) -> bool:
         and ints[i, COVERED_AT_C] + STEP[facing, 1] == col
     )
     ints[i, H_COVERED_AT], ints[i, COVERED_AT_R], ints[i, COVERED_AT_C] = 1, row, col
-    if not marked_ahead(s, i):
+    if not marked_ahead(s, own, others):
         ints[i, COVERED_CELLS] = 0
         return False
     ints[i, COVERED_CELLS] = ints[i, COVERED_CELLS] + 1 if in_a_row else 1
@@ -262,13 +261,13 @@ def covered_ahead(s, i: int) -> bool:
 
 
 @njit(nogil=True, _nrt=False)
-def marked_ahead(s, i: int) -> bool:
+def marked_ahead(s, own, others) -> bool:
     """``_marked_ahead``: whether the cell ahead carries enough of the marks it reads."""
     params = s[S_PARAMS]
     if not params[P_SENSE]:
         return False
-    threshold, own, others = s[S_THRESHOLDS][T_AVOID], s[S_PHEROMONE_OWN], s[S_PHEROMONE_OTHERS]
-    c = own.shape[1] // 2
-    if params[P_AVOID_OTHERS] and float(others[i, c - 1, c]) >= threshold:
+    threshold = s[S_THRESHOLDS][T_AVOID]
+    c = own.shape[0] // 2
+    if params[P_AVOID_OTHERS] and float(others[c - 1, c]) >= threshold:
         return True
-    return params[P_AVOID_OWN] != 0 and float(own[i, c - 1, c]) >= threshold
+    return params[P_AVOID_OWN] != 0 and float(own[c - 1, c]) >= threshold
