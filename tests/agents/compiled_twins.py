@@ -19,6 +19,7 @@ import stigmergy
 from agents.compiled_reactive import OBSERVATION_KEYS
 from experiments.seeds import policy_rng
 from stigmergy.config import ForagingConfig
+from stigmergy.constants import decode_action
 from stigmergy.knowledge import Knowledge
 
 
@@ -31,8 +32,9 @@ class Comparison:
     labels: set[str] = field(default_factory=set)
     batch: Any = None
     policies: list[Any] = field(default_factory=list)
-    #: (motion, label) pairs the robots chose.
+    #: (motion, label) pairs the robots chose, and the deposit levels they sent.
     decisions: set[tuple[int, str]] = field(default_factory=set)
+    deposit_levels: set[int] = field(default_factory=set)
 
 
 def compare(
@@ -81,6 +83,7 @@ def compare(
                 )
             result.labels.add(label)
             result.decisions.add((policy.last_motion, label))
+            result.deposit_levels.add(decode_action(action)[1])
         actions = dict(zip(ids, compiled, strict=True))  # deposit levels included
         observations, _, terminations, truncations, _ = env.step(actions)
         if any(terminations.values()) or any(truncations.values()):

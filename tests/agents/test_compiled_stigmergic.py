@@ -20,6 +20,7 @@ from agents.compiled_stigmergic import StigmergicBatch
 from agents.odometry import STAY
 from agents.stigmergic import StigmergicPolicy
 from experiments.seeds import policy_rng
+from stigmergy.config import ForagingConfig
 from stigmergy.knowledge import Knowledge
 
 #: The ablation study's pheromone physics (experiments/specs/ablation.toml): marks that
@@ -100,8 +101,14 @@ def _events(result: Comparison) -> Counter[str]:
 @pytest.mark.parametrize(("world", "n_robots", "seed", "params"), CASES)
 def test_every_step_of_a_seeded_episode_decides_as_the_python_policy(world, n_robots, seed, params):
     result = _compare(world, n_robots, seed, params)
-    assert result.steps > 100
-    assert {"wander", "move to goal", "detect goal: drop"} <= result.labels
+    assert result.steps > 100 and {"wander", "move to goal"} <= result.labels
+    # The robots delivered, and the actions compared carried deposits: the trail's level
+    # (and the travel marks' unless they are off).
+    assert "detect goal: drop" in result.labels
+    top = ForagingConfig.from_mapping(WORLDS[world]).n_deposit_levels - 1
+    trail = params.get("trail_level", top)
+    travel = params.get("travel_level", 1)
+    assert {trail, travel} <= result.deposit_levels
 
 
 def test_the_compared_episodes_reach_the_pheromone_rules():
