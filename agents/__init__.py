@@ -3,6 +3,8 @@ successor, baselines, and the interface for your own."""
 
 from agents.base import Policy, PrivilegedPolicy
 from agents.batch import BatchPolicy, OneRobot, PerRobot, as_batch
+from agents.compiled_policy import CompiledPolicy
+from agents.params import Param
 from agents.registry import (
     BUILTINS,
     CONTROLS,
@@ -15,6 +17,7 @@ from agents.registry import (
 )
 
 __all__ = [
-    "BUILTINS", "CONTROLS", "VARIANTS", "BatchPolicy", "OneRobot", "PerRobot", "Policy",
+    "BUILTINS", "CONTROLS", "VARIANTS", "BatchPolicy", "CompiledPolicy", "OneRobot", "Param",
+    "PerRobot", "Policy",
     "PrivilegedPolicy", "as_batch", "batched", "make", "make_team", "register", "resolve",
 ]  # fmt: skip

@@ -118,11 +118,15 @@ class BatchPolicy:
         self.rngs = list(rngs)
         self.knowledge = [Knowledge.from_mapping(k) for k in knowledge]
         self.behaviour_codes = np.zeros(n, dtype=np.int64)
+        self.prepare_reset()
         self.on_reset()
 
     @property
     def n_robots(self) -> int:
         return len(self.robot_ids)
+
+    def prepare_reset(self) -> None:
+        """What a base class sets up before the subclass's :meth:`on_reset` (nothing here)."""
 
     def on_reset(self) -> None:
         """Hook: set up the episode's state; every attribute :meth:`reset` sets is there."""
@@ -245,3 +249,13 @@ class OneRobot(Policy):
         action = int(np.asarray(self.batch.act_batch(*args)).reshape(-1)[0])
         self.behaviour = self.batch.labels()[0]
         return action
+
+    def overridden(self, observation: Mapping[str, np.ndarray], action: int) -> None:
+        """This step's action was chosen by hand (``stigmergy play``): the batch policy is
+        told (its ``overridden_batch``, if it has one), so that it keeps track of its
+        robot as if it had chosen the action."""
+        told = getattr(self.batch, "overridden_batch", None)
+        if callable(told):
+            batch = {key: np.asarray(value)[None] for key, value in observation.items()}
+            told(batch, np.asarray([action], dtype=np.int64))
+        self.behaviour = "manual"

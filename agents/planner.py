@@ -20,7 +20,8 @@ from collections.abc import Mapping
 import numpy as np
 
 from agents.base import PrivilegedPolicy
-from agents.odometry import DROP, FORWARD, GRAB, STAY, TURN_LEFT, action_table, turn_towards
+from agents.rules.navigation import turn_towards
+from agents.rules.state import DROP, FORWARD, GRAB, STAY, TURN_LEFT
 from agents.validation import check_int
 from stigmergy.constants import HEADINGS, StateChannel
 
@@ -45,7 +46,6 @@ class PrivilegedPlanner(PrivilegedPolicy):
     def on_reset(self) -> None:
         self.index = int(self.robot_id.rsplit("_", 1)[1])
         self.collect_type_b = self.knowledge.collect_type_b
-        self._actions = action_table(self.knowledge.n_deposit_levels)
         self._path: list[int] = []
         self._target = -1
         self._waited = 0
@@ -54,7 +54,7 @@ class PrivilegedPlanner(PrivilegedPolicy):
 
     def act(self, observation: Mapping[str, np.ndarray], state: np.ndarray) -> int:
         motion, self.behaviour = self._decide(observation, state)
-        return self._actions[motion][0]
+        return motion  # deposit level 0: the action id is the motion
 
     def _decide(self, observation: Mapping[str, np.ndarray], state: np.ndarray) -> tuple[int, str]:
         width = state.shape[2]

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import stigmergy
-from agents.compiled_reactive import OBSERVATION_KEYS
+from stigmergy.sensor_table import SENSORS
 from experiments.seeds import policy_rng
 from stigmergy.config import ForagingConfig
 from stigmergy.constants import decode_action
@@ -69,7 +69,7 @@ def compare(
     while env.agents:
         result.steps += 1
         stacked = {
-            key: np.stack([observations[rid][key] for rid in ids]) for key in OBSERVATION_KEYS
+            key: np.stack([observations[rid][key] for rid in ids]) for key in (s.name for s in SENSORS)
         }
         compiled = batch.act_batch(stacked).tolist()
         for index, (policy, robot_id) in enumerate(zip(policies, ids, strict=True)):

@@ -1,0 +1,310 @@
+"""What a robot remembers of cells, in arrays: a map, cell lists and loop counts.
+
+Cells are ``(row, col)`` offsets in the robot's odometry frame. A team keeps its robots'
+memories in one store (:func:`new_store`); a rule sees its own robot's as a
+:class:`Memory` of four views (:func:`memory_of`):
+
+* ``grid`` — (2, h, w) int64: layer 0 the flags of the cells the robot knows of
+  (:data:`SOLID`, :data:`GOAL_A`, :data:`GOAL_B`, :data:`KNOWN_B`, and above
+  :data:`TRAIL_SHIFT` the number of the trail run that passed the cell), layer 1 the step
+  until which a cell is ignored (-1: never). Cell ``(row, col)`` is at ``grid[:, row -
+  origin_row, col - origin_col]``: each robot has its own window of ``h × w`` cells,
+  which :func:`make_room` moves (and, when one robot needs it, widens for all) so that
+  it holds every cell the robot has written and every cell its next step may write
+  (within :data:`REACH` of its position). So ``h × w`` follows the ground a robot
+  covers, not the arena; reading a cell outside the window gives the default, as it
+  was never written.
+* ``cells`` — (4, capacity, 2) int64: the first ``meta[COUNT + kind]`` rows of
+  ``cells[kind]`` are the cells of one flag that rules iterate over (kind 0 goal A, 1
+  goal B, 2 known type B), in no particular order (the rules that iterate break ties by
+  cell); ``cells[SCRATCH]`` is room for a rule's own list of at most as many cells.
+* ``meta`` — (9,) int64: the window's origin, the lists' lengths and the watchdog's
+  counters (the ``META_`` columns).
+* ``visits`` — (3, S) int64, the loop watchdog: an open-addressing table of visit counts
+  per ``(row, col, heading)`` (row 0 the keys, row 1 the counts) with ``S ≥ 2 · window``
+  slots, which a window of visits never fills, and in row 2 the slots in use, to clear.
+
+The functions of a robot's step allocate nothing; what allocates (:func:`make_room`)
+runs between robots' steps, when :func:`has_room` says so.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+from numba.typed import List
+
+from agents.rules.compiler import rule
+
+SOLID, GOAL_A, GOAL_B, KNOWN_B = 1, 2, 4, 8
+#: Bits of a cell's flags below the trail run's number.
+TRAIL_SHIFT = 8
+#: Cell-list kinds, and the flag each lists; ``SCRATCH`` is a rule's own room.
+GOAL_A_CELLS, GOAL_B_CELLS, KNOWN_B_CELLS, SCRATCH = 0, 1, 2, 3
+LISTED_FLAG = (GOAL_A, GOAL_B, KNOWN_B)
+#: Columns of ``meta``: the window's origin, the lists' lengths (``COUNT + kind``), the
+#: watchdog's slots in use, age and detections, and its hash shift (64 − log2 of S).
+ORIGIN_ROW, ORIGIN_COL, COUNT = 0, 1, 2
+WD_IN_USE, WD_AGE, WD_DETECTIONS, WD_SHIFT = 5, 6, 7, 8
+N_META = 9
+#: Cells a grid is made larger than needed by, on each side, when it grows.
+MARGIN = 16
+#: Cells around the robot that a step may write (4), and one more for its move.
+REACH = 5
+_FIRST_SIZE = 2 * (MARGIN + REACH) + 1
+_FIRST_CAPACITY = 16
+_HASH = -7046029254386353131  # 0x9E3779B97F4A7C15 as int64: Fibonacci hashing
+
+
+class Memory(NamedTuple):
+    """One robot's memory: views into its team's store (module docstring)."""
+
+    grid: np.ndarray  # (2, h, w) int64
+    cells: np.ndarray  # (4, capacity, 2) int64
+    meta: np.ndarray  # (N_META,) int64
+    visits: np.ndarray  # (3, S) int64
+
+
+def new_store(n: int, window: int) -> tuple:
+    """The memories of ``n`` robots that know nothing yet, whose watchdogs forget after
+    ``window`` steps: ``(lists, meta, visits)``, where ``lists`` is the typed list
+    ``[grids, cells]`` whose arrays :func:`make_room` replaces as they grow."""
+    grids = np.zeros((n, 2, _FIRST_SIZE, _FIRST_SIZE), dtype=np.int64)
+    grids[:, 1] = -1
+    lists = List()
+    lists.append(grids)
+    lists.append(np.zeros((n, 4, _FIRST_CAPACITY, 2), dtype=np.int64))
+    meta = np.zeros((n, N_META), dtype=np.int64)
+    meta[:, ORIGIN_ROW] = meta[:, ORIGIN_COL] = -(MARGIN + REACH)
+    bits = int(2 * window + 2).bit_length()
+    meta[:, WD_SHIFT] = 64 - bits
+    visits = np.zeros((n, 3, 1 << bits), dtype=np.int64)
+    visits[:, 0] = -1
+    return lists, meta, visits
+
+
+@njit(nogil=True)
+def arrays_of(store) -> tuple:
+    """``(grids, cells, meta, visits)``: the store with the arrays of its typed list, what
+    :func:`memory_of` reads (taken afresh after :func:`ensure_room`, which may replace
+    them)."""
+    lists, meta, visits = store
+    return lists[0], lists[1], meta, visits
+
+
+@rule
+def memory_of(arrays, i: int) -> Memory:
+    """Robot ``i``'s :class:`Memory`: views into the team's :func:`arrays_of`."""
+    grids, cells, meta, visits = arrays
+    return Memory(grids[i], cells[i], meta[i], visits[i])
+
+
+# -- room for a step ---------------------------------------------------------------------
+
+
+@njit(nogil=True)
+def ensure_room(store, robot, i: int) -> None:
+    """Make room in robot ``i``'s memory for its next step (:func:`has_room`)."""
+    lists, meta = store[0], store[1]
+    if not has_room(lists[0], lists[1], meta, i, robot.row, robot.col):
+        make_room(lists, meta, i, robot.box_row_min, robot.box_row_max, robot.box_col_min,
+                  robot.box_col_max)  # fmt: skip
+
+
+@njit(nogil=True, _nrt=False)
+def has_room(grids, cells, meta, i: int, row: int, col: int) -> bool:
+    """Whether robot ``i``, at ``(row, col)``, can take a step: its grid holds every cell
+    within :data:`REACH` of it, and each of its lists has room for one more cell (a step
+    adds at most one)."""
+    r, c = row - meta[i, ORIGIN_ROW], col - meta[i, ORIGIN_COL]
+    if r < REACH or c < REACH or r + REACH >= grids.shape[2] or c + REACH >= grids.shape[3]:
+        return False
+    capacity = cells.shape[2]
+    return max(meta[i, COUNT], meta[i, COUNT + 1], meta[i, COUNT + 2]) < capacity
+
+
+@njit(nogil=True)
+def make_room(lists, meta, i, row_min, row_max, col_min, col_max) -> None:
+    """Make :func:`has_room` true for robot ``i``, whose writes all lie within
+    :data:`REACH` of its bounding box ``row_min … col_max`` (its position in it): move
+    its window over its frame, after widening every robot's if that is too small; double
+    every list's capacity if one is full."""
+    grids = lists[0]
+    low_row, high_row = row_min - REACH, row_max + REACH
+    low_col, high_col = col_min - REACH, col_max + REACH
+    height, width = grids.shape[2], grids.shape[3]
+    if high_row - low_row + 1 > height or high_col - low_col + 1 > width:
+        height = max(height, high_row - low_row + 1 + 2 * MARGIN)
+        width = max(width, high_col - low_col + 1 + 2 * MARGIN)
+        wider = np.zeros((grids.shape[0], 2, height, width), dtype=np.int64)
+        wider[:, 1] = -1
+        wider[:, :, : grids.shape[2], : grids.shape[3]] = grids  # same origins
+        lists[0] = grids = wider
+    old_row, old_col = meta[i, ORIGIN_ROW], meta[i, ORIGIN_COL]
+    new_row = low_row - (height - (high_row - low_row + 1)) // 2
+    new_col = low_col - (width - (high_col - low_col + 1)) // 2
+    if new_row != old_row or new_col != old_col:
+        old = grids[i].copy()
+        grids[i, 0] = 0
+        grids[i, 1] = -1
+        # the cells both windows hold, in frame coordinates
+        top, bottom = max(old_row, new_row), min(old_row, new_row) + height
+        left, right = max(old_col, new_col), min(old_col, new_col) + width
+        if top < bottom and left < right:
+            grids[i, :, top - new_row : bottom - new_row, left - new_col : right - new_col] = old[
+                :, top - old_row : bottom - old_row, left - old_col : right - old_col
+            ]
+        meta[i, ORIGIN_ROW], meta[i, ORIGIN_COL] = new_row, new_col
+    cells = lists[1]
+    capacity = cells.shape[2]
+    if max(meta[i, COUNT], meta[i, COUNT + 1], meta[i, COUNT + 2]) >= capacity:
+        bigger = np.zeros((cells.shape[0], 4, 2 * capacity, 2), dtype=np.int64)
+        bigger[:, :, :capacity] = cells
+        lists[1] = bigger
+
+
+# -- cells -----------------------------------------------------------------------------
+
+
+@rule
+def read(m: Memory, layer: int, row: int, col: int, default: int) -> int:
+    """Layer ``layer`` of cell ``(row, col)``; ``default`` outside the window."""
+    r, c = row - m.meta[ORIGIN_ROW], col - m.meta[ORIGIN_COL]
+    grid = m.grid
+    if r < 0 or c < 0 or r >= grid.shape[1] or c >= grid.shape[2]:
+        return default
+    return grid[layer, r, c]
+
+
+@rule
+def write(m: Memory, layer: int, row: int, col: int, value: int) -> None:
+    """Set layer ``layer`` of cell ``(row, col)``, which :func:`make_room` brought in."""
+    r, c = row - m.meta[ORIGIN_ROW], col - m.meta[ORIGIN_COL]
+    grid = m.grid
+    if r < 0 or c < 0 or r >= grid.shape[1] or c >= grid.shape[2]:
+        raise IndexError("a cell outside the robot's memory grid was written")
+    grid[layer, r, c] = value
+
+
+@rule
+def has_flag(m: Memory, row: int, col: int, flag: int) -> bool:
+    return (read(m, 0, row, col, 0) & flag) != 0
+
+
+@rule
+def set_flag(m: Memory, row: int, col: int, flag: int) -> None:
+    write(m, 0, row, col, read(m, 0, row, col, 0) | flag)
+
+
+@rule
+def set_ignored(m: Memory, row: int, col: int, until: int) -> None:
+    """Ignore the cell until step ``until``."""
+    write(m, 1, row, col, until)
+
+
+@rule
+def is_ignored(m: Memory, row: int, col: int, now: int) -> bool:
+    """Whether the cell is ignored at step ``now``."""
+    return read(m, 1, row, col, -1) > now
+
+
+@rule
+def add_cell(m: Memory, kind: int, row: int, col: int) -> None:
+    """Add ``(row, col)`` to the cells of ``kind`` (a set: once only)."""
+    flag = LISTED_FLAG[kind]
+    if has_flag(m, row, col, flag):
+        return
+    set_flag(m, row, col, flag)
+    count = m.meta[COUNT + kind]
+    listed = m.cells[kind]
+    if count == listed.shape[0]:
+        raise IndexError("a cell list of the robot is full")
+    listed[count, 0], listed[count, 1] = row, col
+    m.meta[COUNT + kind] = count + 1
+
+
+@rule
+def discard_cell(m: Memory, kind: int, row: int, col: int) -> None:
+    """Remove ``(row, col)`` from the cells of ``kind``, if there."""
+    flag = LISTED_FLAG[kind]
+    if not has_flag(m, row, col, flag):
+        return
+    write(m, 0, row, col, read(m, 0, row, col, 0) & ~flag)
+    listed = m.cells[kind]
+    last = m.meta[COUNT + kind] - 1
+    for k in range(last + 1):
+        if listed[k, 0] == row and listed[k, 1] == col:
+            listed[k, 0], listed[k, 1] = listed[last, 0], listed[last, 1]
+            break
+    m.meta[COUNT + kind] = last
+
+
+@rule
+def nearest(m: Memory, kind: int, row: int, col: int, now: int):
+    """The nearest listed cell of ``kind`` not ignored at ``now`` (Manhattan; among
+    equals the least ``(row, col)``): ``(found, row, col)``."""
+    listed = m.cells[kind]
+    found, best_row, best_col, best_distance = False, 0, 0, 1 << 30
+    for k in range(m.meta[COUNT + kind]):
+        cell_row, cell_col = listed[k, 0], listed[k, 1]
+        if is_ignored(m, cell_row, cell_col, now):
+            continue
+        distance = abs(cell_row - row) + abs(cell_col - col)
+        if distance < best_distance or (
+            distance == best_distance
+            and (cell_row < best_row or (cell_row == best_row and cell_col < best_col))
+        ):
+            found, best_row, best_col, best_distance = True, cell_row, cell_col, distance
+    return found, best_row, best_col
+
+
+# -- the loop watchdog -------------------------------------------------------------------
+
+
+@rule
+def listed(m: Memory, kind: int) -> int:
+    """How many cells of ``kind`` the robot lists."""
+    return m.meta[COUNT + kind]
+
+
+@rule
+def watchdog_progress(m: Memory) -> None:
+    """Something useful happened (a grab, a drop): forget the visits."""
+    meta, visits = m.meta, m.visits
+    for k in range(meta[WD_IN_USE]):
+        slot = visits[2, k]
+        visits[0, slot] = -1
+        visits[1, slot] = 0
+    meta[WD_IN_USE] = 0
+    meta[WD_AGE] = 0
+
+
+@rule(inline=True)
+def watchdog_visit(m: Memory, row: int, col: int, heading: int, repeats: int, window: int) -> bool:
+    """Record one moving step; True when it closes a loop: a state ``(row, col,
+    heading)`` visited ``repeats`` times since the last progress, within ``window``
+    steps (the counts then restart)."""
+    meta, visits = m.meta, m.visits
+    meta[WD_AGE] += 1
+    if meta[WD_AGE] > window:
+        watchdog_progress(m)
+        meta[WD_AGE] = 1
+    key = (((row + (1 << 28)) << 32) | ((col + (1 << 28)) << 3)) | heading
+    mask = visits.shape[1] - 1
+    # the top bits of the product: every bit of the key reaches them
+    slot = ((key * _HASH) >> meta[WD_SHIFT]) & mask
+    while visits[0, slot] != -1 and visits[0, slot] != key:
+        slot = (slot + 1) & mask
+    count = visits[1, slot] + 1
+    if count >= repeats:
+        meta[WD_DETECTIONS] += 1
+        watchdog_progress(m)
+        return True
+    if visits[0, slot] == -1:
+        visits[0, slot] = key
+        visits[2, meta[WD_IN_USE]] = slot
+        meta[WD_IN_USE] += 1
+    visits[1, slot] = count
+    return False
