@@ -146,6 +146,11 @@ class CompiledPolicy(BatchPolicy):
         self.actions = np.zeros(n, dtype=np.int64)
         self._steps = team_step(cls)
 
+    def robot_state(self, i: int = 0) -> dict[str, Any]:
+        """Robot ``i``'s record as plain Python values (arrays as lists), by field."""
+        record = self.robots[i]
+        return {name: record[name].tolist() for name in self.robots.dtype.names}
+
     def kernel(self) -> tuple[Any, tuple]:
         """``(act, state)``: the compiled team step and its state, for the compiled loop
         (``act(state, readings, actions_out, codes_out)``)."""

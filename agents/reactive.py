@@ -192,6 +192,14 @@ class ReactivePolicy(CompiledPolicy):
     def on_reset(self) -> None:
         self.robots[:] = new_robots(self.n_robots, self.robots.dtype)
 
+    def memory_view(self, i: int = 0) -> memory.MemoryView:
+        """Robot ``i``'s memory, read and written from Python (:class:`~agents.rules.memory.
+        MemoryView`: its goal cells, known type B, cells found solid, ignored cells)."""
+        robot = self.robots[i]
+        box = tuple(int(robot[name]) for name in ("box_row_min", "box_row_max", "box_col_min",
+                                                   "box_col_max"))  # fmt: skip
+        return memory.MemoryView(self.state[3], i, box)
+
     @property
     def watchdog_detections(self) -> np.ndarray:
         """(n,) int64 — loops each robot's watchdog has detected this episode."""

@@ -45,10 +45,13 @@ TRAIL_SHIFT = 8
 GOAL_A_CELLS, GOAL_B_CELLS, KNOWN_B_CELLS, SCRATCH = 0, 1, 2, 3
 LISTED_FLAG = (GOAL_A, GOAL_B, KNOWN_B)
 #: Columns of ``meta``: the window's origin, the lists' lengths (``COUNT + kind``), the
-#: watchdog's slots in use, age and detections, and its hash shift (64 − log2 of S).
+#: watchdog's slots in use, age and detections, its hash shift (64 − log2 of S), and the
+#: box of cells written from outside the rules (:class:`MemoryView`), which the window
+#: keeps in view (``PINNED`` 1 once there is one).
 ORIGIN_ROW, ORIGIN_COL, COUNT = 0, 1, 2
 WD_IN_USE, WD_AGE, WD_DETECTIONS, WD_SHIFT = 5, 6, 7, 8
-N_META = 9
+PINNED, PIN_ROW_MIN, PIN_ROW_MAX, PIN_COL_MIN, PIN_COL_MAX = 9, 10, 11, 12, 13
+N_META = 14
 #: Cells a grid is made larger than needed by, on each side, when it grows.
 MARGIN = 16
 #: Cells around the robot that a step may write (4), and one more for its move.
@@ -128,9 +131,12 @@ def has_room(grids, cells, meta, i: int, row: int, col: int) -> bool:
 @njit(nogil=True)
 def make_room(lists, meta, i, row_min, row_max, col_min, col_max) -> None:
     """Make :func:`has_room` true for robot ``i``, whose writes all lie within
-    :data:`REACH` of its bounding box ``row_min … col_max`` (its position in it): move
-    its window over its frame, after widening every robot's if that is too small; double
-    every list's capacity if one is full."""
+    :data:`REACH` of its bounding box ``row_min … col_max`` (its position in it) or in its
+    pinned box: move its window over its frame, after widening every robot's if that is
+    too small; double every list's capacity if one is full."""
+    if meta[i, PINNED]:
+        row_min, row_max = min(row_min, meta[i, PIN_ROW_MIN]), max(row_max, meta[i, PIN_ROW_MAX])
+        col_min, col_max = min(col_min, meta[i, PIN_COL_MIN]), max(col_max, meta[i, PIN_COL_MAX])
     grids = lists[0]
     low_row, high_row = row_min - REACH, row_max + REACH
     low_col, high_col = col_min - REACH, col_max + REACH
@@ -308,3 +314,78 @@ def watchdog_visit(m: Memory, row: int, col: int, heading: int, repeats: int, wi
         meta[WD_IN_USE] += 1
     visits[1, slot] = count
     return False
+
+
+class MemoryView:
+    """One robot's memory read and written from Python (tests, the play window's panel).
+
+    Args:
+        store: The team's store (:func:`new_store`).
+        i: The robot.
+        box: ``(row_min, row_max, col_min, col_max)``, the robot's bounding box now.
+    """
+
+    def __init__(self, store: tuple, i: int, box: tuple[int, int, int, int]) -> None:
+        self.store, self.i, self.box = store, i, box
+
+    def _at(self, row: int, col: int) -> tuple[int, int]:
+        meta = self.store[1][self.i]
+        return row - int(meta[ORIGIN_ROW]), col - int(meta[ORIGIN_COL])
+
+    def flags(self, row: int, col: int) -> int:
+        """Layer 0 of the cell: its :data:`SOLID`, :data:`GOAL_A` … flags."""
+        grid = self.store[0][0][self.i]
+        r, c = self._at(row, col)
+        inside = 0 <= r < grid.shape[1] and 0 <= c < grid.shape[2]
+        return int(grid[0, r, c]) if inside else 0
+
+    def ignored_until(self, row: int, col: int) -> int:
+        """The step until which the cell is ignored (-1: never)."""
+        grid = self.store[0][0][self.i]
+        r, c = self._at(row, col)
+        inside = 0 <= r < grid.shape[1] and 0 <= c < grid.shape[2]
+        return int(grid[1, r, c]) if inside else -1
+
+    def cells(self, kind: int) -> set[tuple[int, int]]:
+        """The cells listed under ``kind`` (``GOAL_A_CELLS`` …)."""
+        count = int(self.store[1][self.i, COUNT + kind])
+        rows = self.store[0][1][self.i, kind, :count]
+        return {(int(r), int(c)) for r, c in rows}
+
+    def _bring_in(self, row: int, col: int) -> None:
+        meta = self.store[1]
+        i = self.i
+        if meta[i, PINNED]:
+            row_min, row_max = min(row, meta[i, PIN_ROW_MIN]), max(row, meta[i, PIN_ROW_MAX])
+            col_min, col_max = min(col, meta[i, PIN_COL_MIN]), max(col, meta[i, PIN_COL_MAX])
+        else:
+            row_min = row_max = row
+            col_min = col_max = col
+        meta[i, PINNED] = 1
+        meta[i, PIN_ROW_MIN], meta[i, PIN_ROW_MAX] = row_min, row_max
+        meta[i, PIN_COL_MIN], meta[i, PIN_COL_MAX] = col_min, col_max
+        make_room(self.store[0], meta, i, *self.box)
+
+    def set_flag(self, row: int, col: int, flag: int) -> None:
+        """Add ``flag`` to the cell (a cell the robot has found solid: :data:`SOLID`)."""
+        self._bring_in(row, col)
+        r, c = self._at(row, col)
+        self.store[0][0][self.i, 0, r, c] |= flag
+
+    def add(self, kind: int, row: int, col: int) -> None:
+        """List the cell under ``kind``, as the rules do when the robot sees it."""
+        flag = LISTED_FLAG[kind]
+        if self.flags(row, col) & flag:
+            return
+        self._bring_in(row, col)
+        self.set_flag(row, col, flag)
+        meta = self.store[1]
+        count = int(meta[self.i, COUNT + kind])
+        self.store[0][1][self.i, kind, count] = (row, col)
+        meta[self.i, COUNT + kind] = count + 1
+
+    def ignore(self, row: int, col: int, until: int) -> None:
+        """Ignore the cell until step ``until``."""
+        self._bring_in(row, col)
+        r, c = self._at(row, col)
+        self.store[0][0][self.i, 1, r, c] = until
