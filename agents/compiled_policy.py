@@ -152,15 +152,20 @@ class CompiledPolicy(BatchPolicy):
         return {name: record[name].tolist() for name in self.robots.dtype.names}
 
     def kernel(self) -> tuple[Any, tuple]:
-        """``(act, state)``: the compiled team step and its state, for the compiled loop
-        (``act(state, readings, actions_out, codes_out)``)."""
+        """``(act, state)``: the compiled team step and its state, for the compiled loop:
+        ``state = act(state, readings, actions_out, codes_out)``; hand the last state back
+        with :meth:`take_state`."""
         return self._steps.act, self.state
 
     def act_batch(self, observations: Mapping[str, np.ndarray]) -> np.ndarray:
         """(n,) int64 action ids, one per robot; sets :attr:`behaviour_codes`."""
         readings = tuple(observations[name] for name in self._layout)
-        self._steps.act(self.state, readings, self.actions, self.behaviour_codes)
+        self.state = self._steps.act(self.state, readings, self.actions, self.behaviour_codes)
         return self.actions.copy()
+
+    def take_state(self, state: tuple) -> None:
+        """Keep ``state``, the one a compiled loop's last call of ``act`` returned."""
+        self.state = state
 
     def sync_generators(self) -> None:
         """Advance the robots' generators to where the compiled draws have taken their
@@ -174,7 +179,9 @@ class CompiledPolicy(BatchPolicy):
         the action taken); a class without one is left as it was."""
         if self._steps.override is not None:
             readings = tuple(observations[name] for name in self._layout)
-            self._steps.override(self.state, readings, np.asarray(actions, dtype=np.int64))
+            self.state = self._steps.override(
+                self.state, readings, np.asarray(actions, dtype=np.int64)
+            )
 
 
 def _reading_names(observation_space: Any) -> tuple[str, ...]:
@@ -221,7 +228,8 @@ def one(robots, params, rngs, store, readings, actions, codes, i):
 def act(state, readings, actions, codes):
     robots, params, rngs, store = state
     for i in range(robots.shape[0]):
-{room}        one(robots, params, rngs, {store}, readings, actions, codes, i)
+{room}        one(robots, params, rngs, store, readings, actions, codes, i)
+    return robots, params, rngs, store
 '''
 
 _OVERRIDE = '''
@@ -236,7 +244,8 @@ def override_one(robots, params, rngs, store, readings, actions, i):
 def override(state, readings, actions):
     robots, params, rngs, store = state
     for i in range(robots.shape[0]):
-{room}        override_one(robots, params, rngs, {store}, readings, actions, i)
+{room}        override_one(robots, params, rngs, store, readings, actions, i)
+    return robots, params, rngs, store
 '''
 
 
@@ -270,7 +279,7 @@ def _generate(cls: type[CompiledPolicy]) -> TeamStep:
         owner=f"{module}:{qualname}",
         policy_import=f"from {module} import {qualname} as _policy\n" if importable else "",
         memory_import=(
-            "from agents.rules.memory import arrays_of, ensure_room, memory_of\n"
+            "from agents.rules.memory import ensure_room, memory_of\n"
             if cls.memory
             else ""
         ),
@@ -280,8 +289,7 @@ def _generate(cls: type[CompiledPolicy]) -> TeamStep:
             for k, name in enumerate(names)
         ),
         call=", ".join(args),
-        room="        ensure_room(store, robots[i], i)\n" if cls.memory else "",
-        store="arrays_of(store)" if cls.memory else "store",
+        room="        store = ensure_room(store, robots[i], i)\n" if cls.memory else "",
         one_flags="" if cls.refcounting else ", _nrt=False",
     )
     has_override = getattr(cls, "override_rule", None) is not None
@@ -344,7 +352,7 @@ def compiled_sources(cls: type) -> set[str]:
     if cls.memory:
         from agents.rules import memory
 
-        roots.extend((memory.ensure_room, memory.arrays_of, memory.memory_of))
+        roots.extend((memory.ensure_room, memory.memory_of))
     roots.append(draws.uniform)
     files: set[str] = set()
     seen: set[int] = set()

@@ -198,12 +198,15 @@ class ReactivePolicy(CompiledPolicy):
         robot = self.robots[i]
         box = tuple(int(robot[name]) for name in ("box_row_min", "box_row_max", "box_col_min",
                                                    "box_col_max"))  # fmt: skip
-        return memory.MemoryView(self.state[3], i, box)
+        return memory.MemoryView(self.state[3], i, box, self._replace_store)
+
+    def _replace_store(self, store: tuple) -> None:
+        self.state = (*self.state[:3], store)
 
     @property
     def watchdog_detections(self) -> np.ndarray:
         """(n,) int64 — loops each robot's watchdog has detected this episode."""
-        return self.state[3][1][:, memory.WD_DETECTIONS].copy()
+        return self.state[3][2][:, memory.WD_DETECTIONS].copy()
 
 
 ReactivePolicy.__doc__ += "\n" + params_docstring(PARAMS, indent="        ").replace(

@@ -34,7 +34,6 @@ from typing import NamedTuple
 
 import numpy as np
 from numba import njit
-from numba.typed import List
 
 from agents.rules.compiler import rule
 
@@ -72,35 +71,24 @@ class Memory(NamedTuple):
 
 def new_store(n: int, window: int) -> tuple:
     """The memories of ``n`` robots that know nothing yet, whose watchdogs forget after
-    ``window`` steps: ``(lists, meta, visits)``, where ``lists`` is the typed list
-    ``[grids, cells]`` whose arrays :func:`make_room` replaces as they grow."""
+    ``window`` steps: ``(grids, cells, meta, visits)``, one row per robot. The first two
+    grow (:func:`ensure_room` returns the store with them replaced)."""
     grids = np.zeros((n, 2, _FIRST_SIZE, _FIRST_SIZE), dtype=np.int64)
     grids[:, 1] = -1
-    lists = List()
-    lists.append(grids)
-    lists.append(np.zeros((n, 4, _FIRST_CAPACITY, 2), dtype=np.int64))
+    cells = np.zeros((n, 4, _FIRST_CAPACITY, 2), dtype=np.int64)
     meta = np.zeros((n, N_META), dtype=np.int64)
     meta[:, ORIGIN_ROW] = meta[:, ORIGIN_COL] = -(MARGIN + REACH)
     bits = int(2 * window + 2).bit_length()
     meta[:, WD_SHIFT] = 64 - bits
     visits = np.zeros((n, 3, 1 << bits), dtype=np.int64)
     visits[:, 0] = -1
-    return lists, meta, visits
-
-
-@njit(nogil=True)
-def arrays_of(store) -> tuple:
-    """``(grids, cells, meta, visits)``: the store with the arrays of its typed list, what
-    :func:`memory_of` reads (taken afresh after :func:`ensure_room`, which may replace
-    them)."""
-    lists, meta, visits = store
-    return lists[0], lists[1], meta, visits
+    return grids, cells, meta, visits
 
 
 @rule
-def memory_of(arrays, i: int) -> Memory:
-    """Robot ``i``'s :class:`Memory`: views into the team's :func:`arrays_of`."""
-    grids, cells, meta, visits = arrays
+def memory_of(store, i: int) -> Memory:
+    """Robot ``i``'s :class:`Memory`: views into the team's store."""
+    grids, cells, meta, visits = store
     return Memory(grids[i], cells[i], meta[i], visits[i])
 
 
@@ -108,12 +96,15 @@ def memory_of(arrays, i: int) -> Memory:
 
 
 @njit(nogil=True)
-def ensure_room(store, robot, i: int) -> None:
-    """Make room in robot ``i``'s memory for its next step (:func:`has_room`)."""
-    lists, meta = store[0], store[1]
-    if not has_room(lists[0], lists[1], meta, i, robot.row, robot.col):
-        make_room(lists, meta, i, robot.box_row_min, robot.box_row_max, robot.box_col_min,
-                  robot.box_col_max)  # fmt: skip
+def ensure_room(store, robot, i: int) -> tuple:
+    """The store with room in robot ``i``'s memory for its next step (:func:`has_room`):
+    the same arrays, or grown ones."""
+    grids, cells, meta, visits = store
+    if has_room(grids, cells, meta, i, robot.row, robot.col):
+        return store
+    grids, cells = make_room(grids, cells, meta, i, robot.box_row_min, robot.box_row_max,
+                             robot.box_col_min, robot.box_col_max)  # fmt: skip
+    return grids, cells, meta, visits
 
 
 @njit(nogil=True, _nrt=False)
@@ -129,15 +120,14 @@ def has_room(grids, cells, meta, i: int, row: int, col: int) -> bool:
 
 
 @njit(nogil=True)
-def make_room(lists, meta, i, row_min, row_max, col_min, col_max) -> None:
-    """Make :func:`has_room` true for robot ``i``, whose writes all lie within
-    :data:`REACH` of its bounding box ``row_min … col_max`` (its position in it) or in its
-    pinned box: move its window over its frame, after widening every robot's if that is
-    too small; double every list's capacity if one is full."""
+def make_room(grids, cells, meta, i, row_min, row_max, col_min, col_max) -> tuple:
+    """``(grids, cells)`` in which :func:`has_room` holds for robot ``i``, whose writes all
+    lie within :data:`REACH` of its bounding box ``row_min … col_max`` (its position in
+    it) or in its pinned box: its window moved over its frame, after every robot's was
+    widened if that was too small; every list's capacity doubled if one was full."""
     if meta[i, PINNED]:
         row_min, row_max = min(row_min, meta[i, PIN_ROW_MIN]), max(row_max, meta[i, PIN_ROW_MAX])
         col_min, col_max = min(col_min, meta[i, PIN_COL_MIN]), max(col_max, meta[i, PIN_COL_MAX])
-    grids = lists[0]
     low_row, high_row = row_min - REACH, row_max + REACH
     low_col, high_col = col_min - REACH, col_max + REACH
     height, width = grids.shape[2], grids.shape[3]
@@ -147,7 +137,7 @@ def make_room(lists, meta, i, row_min, row_max, col_min, col_max) -> None:
         wider = np.zeros((grids.shape[0], 2, height, width), dtype=np.int64)
         wider[:, 1] = -1
         wider[:, :, : grids.shape[2], : grids.shape[3]] = grids  # same origins
-        lists[0] = grids = wider
+        grids = wider
     old_row, old_col = meta[i, ORIGIN_ROW], meta[i, ORIGIN_COL]
     new_row = low_row - (height - (high_row - low_row + 1)) // 2
     new_col = low_col - (width - (high_col - low_col + 1)) // 2
@@ -163,12 +153,12 @@ def make_room(lists, meta, i, row_min, row_max, col_min, col_max) -> None:
                 :, top - old_row : bottom - old_row, left - old_col : right - old_col
             ]
         meta[i, ORIGIN_ROW], meta[i, ORIGIN_COL] = new_row, new_col
-    cells = lists[1]
     capacity = cells.shape[2]
     if max(meta[i, COUNT], meta[i, COUNT + 1], meta[i, COUNT + 2]) >= capacity:
         bigger = np.zeros((cells.shape[0], 4, 2 * capacity, 2), dtype=np.int64)
         bigger[:, :, :capacity] = cells
-        lists[1] = bigger
+        cells = bigger
+    return grids, cells
 
 
 # -- cells -----------------------------------------------------------------------------
@@ -323,37 +313,38 @@ class MemoryView:
         store: The team's store (:func:`new_store`).
         i: The robot.
         box: ``(row_min, row_max, col_min, col_max)``, the robot's bounding box now.
+        replace: Called with the new store when a write makes it grow.
     """
 
-    def __init__(self, store: tuple, i: int, box: tuple[int, int, int, int]) -> None:
-        self.store, self.i, self.box = store, i, box
+    def __init__(self, store: tuple, i: int, box: tuple[int, int, int, int], replace) -> None:
+        self.store, self.i, self.box, self._replace = store, i, box, replace
 
     def _at(self, row: int, col: int) -> tuple[int, int]:
-        meta = self.store[1][self.i]
+        meta = self.store[2][self.i]
         return row - int(meta[ORIGIN_ROW]), col - int(meta[ORIGIN_COL])
 
     def flags(self, row: int, col: int) -> int:
         """Layer 0 of the cell: its :data:`SOLID`, :data:`GOAL_A` … flags."""
-        grid = self.store[0][0][self.i]
+        grid = self.store[0][self.i]
         r, c = self._at(row, col)
         inside = 0 <= r < grid.shape[1] and 0 <= c < grid.shape[2]
         return int(grid[0, r, c]) if inside else 0
 
     def ignored_until(self, row: int, col: int) -> int:
         """The step until which the cell is ignored (-1: never)."""
-        grid = self.store[0][0][self.i]
+        grid = self.store[0][self.i]
         r, c = self._at(row, col)
         inside = 0 <= r < grid.shape[1] and 0 <= c < grid.shape[2]
         return int(grid[1, r, c]) if inside else -1
 
     def cells(self, kind: int) -> set[tuple[int, int]]:
         """The cells listed under ``kind`` (``GOAL_A_CELLS`` …)."""
-        count = int(self.store[1][self.i, COUNT + kind])
-        rows = self.store[0][1][self.i, kind, :count]
+        count = int(self.store[2][self.i, COUNT + kind])
+        rows = self.store[1][self.i, kind, :count]
         return {(int(r), int(c)) for r, c in rows}
 
     def _bring_in(self, row: int, col: int) -> None:
-        meta = self.store[1]
+        grids, cells, meta, visits = self.store
         i = self.i
         if meta[i, PINNED]:
             row_min, row_max = min(row, meta[i, PIN_ROW_MIN]), max(row, meta[i, PIN_ROW_MAX])
@@ -364,28 +355,30 @@ class MemoryView:
         meta[i, PINNED] = 1
         meta[i, PIN_ROW_MIN], meta[i, PIN_ROW_MAX] = row_min, row_max
         meta[i, PIN_COL_MIN], meta[i, PIN_COL_MAX] = col_min, col_max
-        make_room(self.store[0], meta, i, *self.box)
+        grids, cells = make_room(grids, cells, meta, i, *self.box)
+        if grids is not self.store[0] or cells is not self.store[1]:
+            self.store = (grids, cells, meta, visits)
+            self._replace(self.store)
 
     def set_flag(self, row: int, col: int, flag: int) -> None:
         """Add ``flag`` to the cell (a cell the robot has found solid: :data:`SOLID`)."""
         self._bring_in(row, col)
         r, c = self._at(row, col)
-        self.store[0][0][self.i, 0, r, c] |= flag
+        self.store[0][self.i, 0, r, c] |= flag
 
     def add(self, kind: int, row: int, col: int) -> None:
         """List the cell under ``kind``, as the rules do when the robot sees it."""
         flag = LISTED_FLAG[kind]
         if self.flags(row, col) & flag:
             return
-        self._bring_in(row, col)
         self.set_flag(row, col, flag)
-        meta = self.store[1]
+        meta = self.store[2]
         count = int(meta[self.i, COUNT + kind])
-        self.store[0][1][self.i, kind, count] = (row, col)
+        self.store[1][self.i, kind, count] = (row, col)
         meta[self.i, COUNT + kind] = count + 1
 
     def ignore(self, row: int, col: int, until: int) -> None:
         """Ignore the cell until step ``until``."""
         self._bring_in(row, col)
         r, c = self._at(row, col)
-        self.store[0][0][self.i, 1, r, c] = until
+        self.store[0][self.i, 1, r, c] = until
