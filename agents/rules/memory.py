@@ -124,41 +124,75 @@ def make_room(grids, cells, meta, i, row_min, row_max, col_min, col_max) -> tupl
     """``(grids, cells)`` in which :func:`has_room` holds for robot ``i``, whose writes all
     lie within :data:`REACH` of its bounding box ``row_min … col_max`` (its position in
     it) or in its pinned box: its window moved over its frame, after every robot's was
-    widened if that was too small; every list's capacity doubled if one was full."""
+    widened if that was too small; every list's capacity doubled if one was full.
+
+    Written with plain loops: numpy's slicing would compile its broadcasting and error
+    formatting, seconds of compilation for a few calls an episode."""
     if meta[i, PINNED]:
         row_min, row_max = min(row_min, meta[i, PIN_ROW_MIN]), max(row_max, meta[i, PIN_ROW_MAX])
         col_min, col_max = min(col_min, meta[i, PIN_COL_MIN]), max(col_max, meta[i, PIN_COL_MAX])
     low_row, high_row = row_min - REACH, row_max + REACH
     low_col, high_col = col_min - REACH, col_max + REACH
-    height, width = grids.shape[2], grids.shape[3]
+    n, height, width = grids.shape[0], grids.shape[2], grids.shape[3]
     if high_row - low_row + 1 > height or high_col - low_col + 1 > width:
+        # wider for every robot, each keeping its origin
         height = max(height, high_row - low_row + 1 + 2 * MARGIN)
         width = max(width, high_col - low_col + 1 + 2 * MARGIN)
-        wider = np.zeros((grids.shape[0], 2, height, width), dtype=np.int64)
-        wider[:, 1] = -1
-        wider[:, :, : grids.shape[2], : grids.shape[3]] = grids  # same origins
+        wider = _empty_grids(n, height, width)
+        for k in range(n):
+            _copy_window(grids[k], 0, 0, wider[k], 0, 0)
         grids = wider
     old_row, old_col = meta[i, ORIGIN_ROW], meta[i, ORIGIN_COL]
     new_row = low_row - (height - (high_row - low_row + 1)) // 2
     new_col = low_col - (width - (high_col - low_col + 1)) // 2
     if new_row != old_row or new_col != old_col:
-        old = grids[i].copy()
-        grids[i, 0] = 0
-        grids[i, 1] = -1
-        # the cells both windows hold, in frame coordinates
-        top, bottom = max(old_row, new_row), min(old_row, new_row) + height
-        left, right = max(old_col, new_col), min(old_col, new_col) + width
-        if top < bottom and left < right:
-            grids[i, :, top - new_row : bottom - new_row, left - new_col : right - new_col] = old[
-                :, top - old_row : bottom - old_row, left - old_col : right - old_col
-            ]
+        old = _empty_grids(1, height, width)[0]
+        _copy_window(grids[i], 0, 0, old, 0, 0)
+        _clear(grids[i])
+        _copy_window(old, old_row, old_col, grids[i], new_row, new_col)
         meta[i, ORIGIN_ROW], meta[i, ORIGIN_COL] = new_row, new_col
     capacity = cells.shape[2]
     if max(meta[i, COUNT], meta[i, COUNT + 1], meta[i, COUNT + 2]) >= capacity:
         bigger = np.zeros((cells.shape[0], 4, 2 * capacity, 2), dtype=np.int64)
-        bigger[:, :, :capacity] = cells
+        for k in range(cells.shape[0]):
+            for kind in range(4):
+                for j in range(capacity):
+                    bigger[k, kind, j, 0] = cells[k, kind, j, 0]
+                    bigger[k, kind, j, 1] = cells[k, kind, j, 1]
         cells = bigger
     return grids, cells
+
+
+@njit(nogil=True)
+def _empty_grids(n: int, height: int, width: int):
+    """(n, 2, height, width) grids that know nothing: flags 0, never ignored (-1)."""
+    grids = np.zeros((n, 2, height, width), dtype=np.int64)
+    for k in range(n):
+        _clear(grids[k])
+    return grids
+
+
+@njit(nogil=True, _nrt=False)
+def _clear(grid) -> None:
+    for r in range(grid.shape[1]):
+        for c in range(grid.shape[2]):
+            grid[0, r, c] = 0
+            grid[1, r, c] = -1
+
+
+@njit(nogil=True, _nrt=False)
+def _copy_window(source, source_row, source_col, target, target_row, target_col) -> None:
+    """Copy the cells both windows hold, in frame coordinates, from ``source`` (origin
+    ``(source_row, source_col)``) into ``target``."""
+    top, left = max(source_row, target_row), max(source_col, target_col)
+    bottom = min(source_row + source.shape[1], target_row + target.shape[1])
+    right = min(source_col + source.shape[2], target_col + target.shape[2])
+    for row in range(top, bottom):
+        for col in range(left, right):
+            for layer in range(2):
+                target[layer, row - target_row, col - target_col] = source[
+                    layer, row - source_row, col - source_col
+                ]
 
 
 # -- cells -----------------------------------------------------------------------------
