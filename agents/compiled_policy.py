@@ -140,8 +140,8 @@ class CompiledPolicy(BatchPolicy):
         self.rng_states = draws.pack(self.rngs)
         store = self.new_memory(n, record, knowledge) if cls.memory else ()
         robots, params = self.robots, record
-        if jit_disabled():  # plain Python reads record fields as attributes of a recarray
-            robots, params = robots.view(np.recarray), params.view(np.recarray)
+        if jit_disabled():  # plain Python: records whose fields read as attributes
+            robots, params = Records(robots), Records(params)
         self.state = (robots, params, self.rng_states, store)
         self.actions = np.zeros(n, dtype=np.int64)
         self._steps = team_step(cls)
@@ -160,7 +160,14 @@ class CompiledPolicy(BatchPolicy):
     def act_batch(self, observations: Mapping[str, np.ndarray]) -> np.ndarray:
         """(n,) int64 action ids, one per robot; sets :attr:`behaviour_codes`."""
         readings = tuple(observations[name] for name in self._layout)
-        self.state = self._steps.act(self.state, readings, self.actions, self.behaviour_codes)
+        if jit_disabled():
+            # As compiled: integers wrap (the watchdog's hash, the generator's words).
+            with np.errstate(over="ignore"):
+                self.state = self._steps.act(
+                    self.state, readings, self.actions, self.behaviour_codes
+                )
+        else:
+            self.state = self._steps.act(self.state, readings, self.actions, self.behaviour_codes)
         return self.actions.copy()
 
     def take_state(self, state: tuple) -> None:
@@ -182,6 +189,32 @@ class CompiledPolicy(BatchPolicy):
             self.state = self._steps.override(
                 self.state, readings, np.asarray(actions, dtype=np.int64)
             )
+
+
+class Records:
+    """A structured array whose items read and write their fields as attributes, as numba's
+    records do: what the rules get when they run as plain Python (``NUMBA_DISABLE_JIT=1``).
+    (numpy's own records would give ``params.diagonal`` its method of that name.)"""
+
+    def __init__(self, array: np.ndarray) -> None:
+        self.array, self.shape = array, array.shape
+
+    def __getitem__(self, i: int) -> _Fields:
+        return _Fields(self.array, i)
+
+
+class _Fields:
+    __slots__ = ("_array", "_i")
+
+    def __init__(self, array: np.ndarray, i: int) -> None:
+        object.__setattr__(self, "_array", array)
+        object.__setattr__(self, "_i", i)
+
+    def __getattr__(self, name: str) -> Any:
+        return self._array[name][self._i]
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        self._array[name][self._i] = value
 
 
 def _reading_names(observation_space: Any) -> tuple[str, ...]:
@@ -260,7 +293,7 @@ def team_step(cls: type[CompiledPolicy]) -> TeamStep:
 def _generate(cls: type[CompiledPolicy]) -> TeamStep:
     """Write, load (cached when the class is importable) and return the team step."""
     decide = cls.__dict__.get("decide") or cls.decide
-    if not isinstance(decide, CPUDispatcher):
+    if not (isinstance(decide, CPUDispatcher) or jit_disabled() and callable(decide)):
         raise TypeError(
             f"{cls.__name__}.decide must be a numba @njit function, not "
             f"{type(decide).__name__}"

@@ -105,8 +105,8 @@ def diagonal_direction(row: int, col: int, target_row: int, target_col: int):
     that brings the robot one cell closer "horizontally and vertically, if possible" and
     the cells along it before one offset is used up (0: arrived, heading 0)."""
     d_row, d_col = target_row - row, target_col - col
-    sign_row = (d_row > 0) - (d_row < 0)
-    sign_col = (d_col > 0) - (d_col < 0)
+    sign_row = int(d_row > 0) - int(d_row < 0)
+    sign_col = int(d_col > 0) - int(d_col < 0)
     if sign_row == 0 and sign_col == 0:
         return 0, 0
     wanted = _HEADING_OF_SIGNS[sign_row + 1, sign_col + 1]
