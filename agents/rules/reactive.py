@@ -80,9 +80,10 @@ from stigmergy.constants import N_MOTIONS
 def decide(h, robot, params, m, sensed, rng):
     """One decision: ``(action id, behaviour label)``."""
     read_observation(robot, params, m, sensed, rng)
+    motion, label = NONE, 0
     if robot.phase != FORAGE:
         motion, label = find_goal(h, robot, params, m, sensed, rng)
-    else:
+    if motion == NONE:  # foraging, or the search for the goal and the arena just ended
         motion, label = forage(h, robot, params, m, sensed, rng)
     robot.last_motion = motion
     return motion + N_MOTIONS * h.deposit_level(h, robot, params, m, sensed, rng, motion), label
@@ -327,7 +328,8 @@ def perturb(robot, params, m, rng) -> None:
 def find_goal(h, robot, params, m, sensed, rng):
     """find_goal: along the walls (turning left when blocked) until the colour sensors see
     goal A; then the lap of the walls back to it (or, without the lap, on to the corner
-    ahead), grabbing type A met on the way and dropping it on the goal."""
+    ahead), grabbing type A met on the way and dropping it on the goal. NONE once the
+    robot knows the goal and the arena: it forages from this step on."""
     kind, carrying = robot.surface, robot.carrying
     if robot.phase == FIND_GOAL and kind == GOAL_A:
         robot.origin_row, robot.origin_col = robot.row, robot.col
@@ -345,7 +347,7 @@ def find_goal(h, robot, params, m, sensed, rng):
         robot.phase == CORNER and corner_located(robot, params)
     ):
         start_foraging(robot, params, m)
-        return forage(h, robot, params, m, sensed, rng)
+        return NONE, 0
     phase_label = PHASE_LABELS[robot.phase]
     motion, _ = queued(robot, rng, L_PERTURB)
     if motion != NONE:
