@@ -94,17 +94,25 @@ class RobotRecord:
     counters: dict[str, int]
     behaviours: dict[str, int]
 
-    def __getattr__(self, name: str) -> int:
-        # Looked up only when no field or property has the name: the counters.
+    def __getattr__(self, name: str) -> int | float:
+        # Looked up only when no field or property has the name: the counters; one that
+        # the record predates reads NaN.
         counters = self.__dict__.get("counters", {})
         if name in counters:
             return counters[name]
+        if name in COUNTERS:
+            return float("nan")
         raise AttributeError(f"{type(self).__name__} has no attribute or counter {name!r}")
 
     @property
     def deliveries(self) -> int:
         """Resources of every type it delivered to their goal."""
         return sum(self.counters[name] for name in DELIVERY_COUNTERS.values())
+
+    @property
+    def absent_counters(self) -> tuple[str, ...]:
+        """Counters of :data:`~stigmergy.counters.COUNTERS` this record predates."""
+        return tuple(name for name in COUNTERS if name not in self.counters)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-JSON form: the counters stand beside the other fields, one key each."""
@@ -117,10 +125,12 @@ class RobotRecord:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> RobotRecord:
+        """Inverts :meth:`to_dict`; a record stored before a counter was added lacks it
+        (:attr:`absent_counters`), and a counter since removed is dropped."""
         return cls(
             robot_id=data["robot_id"],
             policy=dict(data["policy"]),
-            counters={name: int(data[name]) for name in COUNTERS},
+            counters={name: int(data[name]) for name in COUNTERS if name in data},
             behaviours=dict(data["behaviours"]),
         )
 
@@ -164,9 +174,16 @@ class EpisodeRecord:
     def delivered(self) -> int:
         return len(self.deliveries)
 
-    def total(self, counter: str) -> int:
-        """Sum over the team of a per-robot counter (``"moves"``, …) or ``"deliveries"``."""
+    def total(self, counter: str) -> int | float:
+        """Sum over the team of a per-robot counter (``"moves"``, …) or ``"deliveries"``;
+        NaN for a counter the record predates."""
         return sum(getattr(robot, counter) for robot in self.robots)
+
+    @property
+    def absent_counters(self) -> tuple[str, ...]:
+        """Counters this record predates (stored before they were added): they read NaN."""
+        absent = {name for robot in self.robots for name in robot.absent_counters}
+        return tuple(name for name in COUNTERS if name in absent)
 
     @property
     def efficiency(self) -> float:

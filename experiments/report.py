@@ -501,6 +501,11 @@ def write_report(
         "Truncated episodes count as not completed and enter the step statistics at "
         "max_cycles. CIs are bootstrap 95 % intervals of the mean.",
         "",
+    ]
+    absent = absent_counters_text(results)
+    if absent:
+        lines += [absent, ""]
+    lines += [
         "## Results",
         "",
         results_text(results),
@@ -526,6 +531,23 @@ def write_report(
     path = folder / "report.md"
     path.write_text("\n".join(lines), encoding="utf-8")
     return path
+
+
+def absent_counters_text(results: Results) -> str:
+    """A sentence naming the counters some stored episodes predate (they read NaN there and
+    are left out of those figures), or "" when every record has every counter."""
+    absent: dict[str, int] = {}
+    for record in results.records.values():
+        for name in record.absent_counters:
+            absent[name] = absent.get(name, 0) + 1
+    if not absent:
+        return ""
+    listed = ", ".join(f"`{name}` ({count} of {len(results.records)} episodes)"
+                       for name, count in absent.items())  # fmt: skip
+    return (
+        f"Some episodes were stored before counters were added and lack them: {listed}; "
+        "their figures leave those episodes out."
+    )
 
 
 def _code_text(results: Results) -> str:
