@@ -1,8 +1,10 @@
-"""A minimal episode loop for the policy tests (independent of ``experiments``)."""
+"""A minimal episode loop for the policy tests (independent of ``experiments``), and ways
+to read and call the compiled robots' rules from a test."""
 
 from __future__ import annotations
 
 import sys
+from collections import Counter, namedtuple
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -10,9 +12,17 @@ from typing import Any
 
 import numpy as np
 import pytest
+from numba import njit
 
 import agents
 import stigmergy
+from agents.batch import OneRobot
+from agents.compiled_policy import CompiledPolicy
+from agents.rules import memory as mem
+from agents.rules.state import FORAGE
+from stigmergy.constants import N_MOTIONS
+from stigmergy.fixtures import world_from_ascii
+from stigmergy.sensor_table import SENSORS
 
 # Tests import the helpers of this folder (compiled_twins).
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -146,3 +156,211 @@ def module_from_doc(tmp_path, monkeypatch):
     yield write
     for name in written:
         sys.modules.pop(name, None)
+
+
+# -- the compiled robots from a test ------------------------------------------------------
+
+
+def compiled(policy: Any) -> CompiledPolicy:
+    """The compiled policy behind ``policy`` (a per-robot :class:`OneRobot` or itself)."""
+    return policy.batch if isinstance(policy, OneRobot) else policy
+
+
+def one_robot(policy: CompiledPolicy) -> OneRobot:
+    """``policy`` driving one robot, where a per-robot policy is expected."""
+    return OneRobot(policy)
+
+
+def state(policy: Any, i: int = 0) -> dict[str, Any]:
+    """Robot ``i``'s record, by field (:meth:`CompiledPolicy.robot_state`)."""
+    return compiled(policy).robot_state(i)
+
+
+def position(policy: Any, i: int = 0) -> tuple[int, int]:
+    """The dead-reckoned ``(row, col)`` offset of robot ``i`` from its start cell."""
+    record = compiled(policy).robots[i]
+    return int(record["row"]), int(record["col"])
+
+
+def cell(policy: Any, name: str, i: int = 0) -> tuple[int, int] | None:
+    """The record's optional cell ``name`` (``heat_target``, ``goal_target``): ``(row,
+    col)``, or None while its ``has_`` flag is down."""
+    record = compiled(policy).robots[i]
+    if not record[f"has_{name}"]:
+        return None
+    return int(record[f"{name}_row"]), int(record[f"{name}_col"])
+
+
+def bounds(policy: Any, i: int = 0) -> tuple[int, int, int, int]:
+    """The arena as robot ``i``'s sweeps know it: ``(row_min, row_max, col_min, col_max)``."""
+    record = compiled(policy).robots[i]
+    return tuple(int(record[f"bound_{end}"]) for end in ("row_min", "row_max", "col_min",
+                                                           "col_max"))  # fmt: skip
+
+
+#: A robot's readings as the rules take them (the team step's ``sensed``).
+Sensed = namedtuple("Sensed", [s.name for s in SENSORS])
+
+
+def sensed_of(observation: dict[str, Any]) -> Sensed:
+    """One robot's observation as the rules read it: a reading of shape (1,) as a number."""
+    values = []
+    for s in SENSORS:
+        value = np.asarray(observation[s.name])
+        values.append(value.reshape(-1)[0] if value.shape == (1,) else value)
+    return Sensed(*values)
+
+
+@njit
+def call(rule: Any, *args: Any) -> Any:
+    """``rule(*args)`` from Python: a rule has no CPython entry of its own (calling one
+    directly crashes the interpreter), and ``rule.py_func`` runs only a rule that calls
+    no other rule."""
+    return rule(*args)
+
+
+def memory_of(policy: Any, i: int = 0) -> mem.Memory:
+    """Robot ``i``'s memory as its rules see it, with room for a step."""
+    policy = compiled(policy)
+    store = policy.state[3]
+    mem.ensure_room(store, policy.robots[i], i)
+    grids, cells = store[0][0], store[0][1]
+    return mem.Memory(grids[i], cells[i], store[1][i], store[2][i])
+
+
+_HOOK_CALLS: dict[Any, Any] = {}
+
+
+def call_hook(policy: Any, hook: Any, observation: dict[str, Any], *extra: Any, i: int = 0):
+    """``hook(h, robot, params, m, sensed, rng, *extra)`` for robot ``i`` of ``policy`` (reset
+    for an episode), with ``policy``'s hooks ``h`` and the readings ``observation``: a
+    hook, or any rule of that signature, called from a test as a decision would."""
+    policy = compiled(policy)
+    hooks = policy.hooks
+    trampoline = _HOOK_CALLS.get(hooks)
+    if trampoline is None:
+
+        @njit
+        def trampoline(function, robot, params, m, sensed, rng, *extra):
+            return function(hooks, robot, params, m, sensed, rng, *extra)
+
+        _HOOK_CALLS[hooks] = trampoline
+    m = memory_of(policy, i)
+    return trampoline(hook, policy.robots[i], policy.params_record[0], m, sensed_of(observation),
+                      policy.rng_states[i], *extra)  # fmt: skip
+
+
+def observation(thermal: Any = None, *, heading: int = 0, laser: int = 6, own: Any = None,
+                others: Any = None, carrying: int = 0) -> dict[str, np.ndarray]:  # fmt: skip
+    """One robot's observation on bare floor: the thermal and pheromone windows (3×3,
+    row 0 ahead; zeros when not given), its heading and laser reading."""
+
+    def window(values: Any) -> np.ndarray:
+        return np.asarray(np.zeros((3, 3)) if values is None else values, dtype=np.float32)
+
+    return {
+        "laser": np.array([laser]),
+        "colour": np.zeros(2, dtype=np.float32),
+        "thermal": window(thermal),
+        "heading": np.array([heading]),
+        "carrying": np.array([carrying]),
+        "blocked": np.array([0]),
+        "stage": np.array([0]),
+        "pheromone_own": window(own),
+        "pheromone_others": window(others),
+    }
+
+
+def true_position(env: Any, index: int = 0) -> tuple[int, int]:
+    row, col = env.world.state.robot_pos[index]
+    return int(row), int(col)
+
+
+def forager(art: str, known_goal: Sequence[tuple[int, int]], policy_class: type = None,
+            **params: Any):  # fmt: skip
+    """One robot of ``policy_class(**params)`` (reactive by default) on the world ``art``,
+    past its lap: it knows the goal cells ``known_goal`` (grid cells, the first one its
+    goal's (0, 0)) and the arena. Returns ``(env, policy, observation)``, ``policy`` a
+    per-robot :class:`OneRobot`."""
+    from agents.reactive import ReactivePolicy
+
+    config, world = world_from_ascii(art)
+    env = stigmergy.parallel_env(config=config, world=world)
+    observations, infos = env.reset(seed=0)
+    policy = OneRobot((policy_class or ReactivePolicy)(**params))
+    policy.reset("robot_0", env.observation_space("robot_0"), env.action_space("robot_0"),
+                 np.random.default_rng(0), infos["robot_0"])  # fmt: skip
+    start = true_position(env)
+    interior = np.argwhere(~world.solid)
+    (row_min, col_min), (row_max, col_max) = interior.min(axis=0) - start, interior.max(axis=0) - start
+    record = policy.batch.robots[0]
+    record["phase"] = FORAGE
+    record["origin_row"], record["origin_col"] = known_goal[0][0] - start[0], known_goal[0][1] - start[1]
+    for prefix in ("bound", "box"):
+        record[f"{prefix}_row_min"], record[f"{prefix}_row_max"] = row_min, row_max
+        record[f"{prefix}_col_min"], record[f"{prefix}_col_max"] = col_min, col_max
+    memory = policy.batch.memory_view(0)
+    for row, col in known_goal:
+        memory.add(mem.GOAL_A_CELLS, row - start[0], col - start[1])
+    return env, policy, observations["robot_0"]
+
+
+# -- a compiled team over an episode ------------------------------------------------------
+
+
+@dataclass
+class TeamEpisode:
+    """What a compiled team did over one episode: its policy (to read its state after the
+    episode), how often each behaviour label was shown, the ``(motion, label)`` pairs
+    chosen and the deposit levels sent."""
+
+    policy: CompiledPolicy
+    env: Any
+    steps: int = 0
+    completed: bool = False
+    infos: dict[str, dict] = field(default_factory=dict)
+    behaviours: Counter[str] = field(default_factory=Counter)
+    decisions: set[tuple[int, str]] = field(default_factory=set)
+    deposit_levels: set[int] = field(default_factory=set)
+
+    @property
+    def labels(self) -> set[str]:
+        return set(self.behaviours)
+
+    def total(self, counter: str) -> int:
+        return sum(int(info[counter]) for info in self.infos.values())
+
+
+def run_team(policy: CompiledPolicy, *, seed: int = 0, config: Any = None, world: Any = None,
+             max_steps: int | None = None, **world_params: Any) -> TeamEpisode:  # fmt: skip
+    """Run one episode with ``policy`` deciding for the whole team on the batched path, each
+    robot with the generator :func:`run` gives it."""
+    env = stigmergy.parallel_env(config=config, world=world, **world_params)
+    observations, infos = env.reset(seed=seed)
+    ids = list(env.possible_agents)
+    rngs = [np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(1, index)))
+            for index in range(len(ids))]  # fmt: skip
+    policy.reset(ids, env.observation_space(ids[0]), env.action_space(ids[0]), rngs,
+                 [infos[robot_id] for robot_id in ids])  # fmt: skip
+    episode = TeamEpisode(policy=policy, env=env, infos=infos)
+    limit = max_steps if max_steps is not None else env.config.max_cycles
+    names = [s.name for s in SENSORS]
+    while env.agents and episode.steps < limit:
+        batch = {name: np.stack([observations[robot_id][name] for robot_id in ids])
+                 for name in names}  # fmt: skip
+        actions = policy.act_batch(batch)
+        for action, label in zip(actions.tolist(), policy.labels(), strict=True):
+            episode.behaviours[label] += 1
+            episode.decisions.add((action % N_MOTIONS, label))
+            episode.deposit_levels.add(action // N_MOTIONS)
+        observations, _, terminations, truncations, infos = env.step(
+            dict(zip(ids, actions.tolist(), strict=True))
+        )
+        episode.steps += 1
+        episode.infos = infos
+        if any(terminations.values()):
+            episode.completed = True
+        if any(truncations.values()):
+            break
+    policy.sync_generators()
+    return episode
