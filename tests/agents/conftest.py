@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numba
 import numpy as np
 import pytest
 from numba import njit
@@ -194,8 +195,9 @@ def cell(policy: Any, name: str, i: int = 0) -> tuple[int, int] | None:
 def bounds(policy: Any, i: int = 0) -> tuple[int, int, int, int]:
     """The arena as robot ``i``'s sweeps know it: ``(row_min, row_max, col_min, col_max)``."""
     record = compiled(policy).robots[i]
-    return tuple(int(record[f"bound_{end}"]) for end in ("row_min", "row_max", "col_min",
-                                                           "col_max"))  # fmt: skip
+    return tuple(
+        int(record[f"bound_{end}"]) for end in ("row_min", "row_max", "col_min", "col_max")
+    )
 
 
 #: A robot's readings as the rules take them (the team step's ``sensed``).
@@ -246,12 +248,26 @@ def call_hook(policy: Any, hook: Any, observation: dict[str, Any], *extra: Any, 
 
         _HOOK_CALLS[hooks] = trampoline
     m = memory_of(policy, i)
-    return trampoline(hook, policy.robots[i], policy.params_record[0], m, sensed_of(observation),
-                      policy.rng_states[i], *extra)  # fmt: skip
+    return trampoline(
+        hook,
+        policy.robots[i],
+        policy.params_record[0],
+        m,
+        sensed_of(observation),
+        policy.rng_states[i],
+        *extra,
+    )
 
 
-def observation(thermal: Any = None, *, heading: int = 0, laser: int = 6, own: Any = None,
-                others: Any = None, carrying: int = 0) -> dict[str, np.ndarray]:  # fmt: skip
+def observation(
+    thermal: Any = None,
+    *,
+    heading: int = 0,
+    laser: int = 6,
+    own: Any = None,
+    others: Any = None,
+    carrying: int = 0,
+) -> dict[str, np.ndarray]:
     """One robot's observation on bare floor: the thermal and pheromone windows (3×3,
     row 0 ahead; zeros when not given), its heading and laser reading."""
 
@@ -276,8 +292,9 @@ def true_position(env: Any, index: int = 0) -> tuple[int, int]:
     return int(row), int(col)
 
 
-def forager(art: str, known_goal: Sequence[tuple[int, int]], policy_class: type = None,
-            **params: Any):  # fmt: skip
+def forager(
+    art: str, known_goal: Sequence[tuple[int, int]], policy_class: type | None = None, **params
+) -> tuple[Any, OneRobot, dict]:
     """One robot of ``policy_class(**params)`` (reactive by default) on the world ``art``,
     past its lap: it knows the goal cells ``known_goal`` (grid cells, the first one its
     goal's (0, 0)) and the arena. Returns ``(env, policy, observation)``, ``policy`` a
@@ -288,20 +305,28 @@ def forager(art: str, known_goal: Sequence[tuple[int, int]], policy_class: type 
     env = stigmergy.parallel_env(config=config, world=world)
     observations, infos = env.reset(seed=0)
     policy = OneRobot((policy_class or ReactivePolicy)(**params))
-    policy.reset("robot_0", env.observation_space("robot_0"), env.action_space("robot_0"),
-                 np.random.default_rng(0), infos["robot_0"])  # fmt: skip
-    start = true_position(env)
-    interior = np.argwhere(~world.solid)
-    (row_min, col_min), (row_max, col_max) = interior.min(axis=0) - start, interior.max(axis=0) - start
+    policy.reset(
+        "robot_0",
+        env.observation_space("robot_0"),
+        env.action_space("robot_0"),
+        np.random.default_rng(0),
+        infos["robot_0"],
+    )
+    start_row, start_col = true_position(env)
+    interior = np.argwhere(~world.solid) - (start_row, start_col)  # in the odometry frame
+    (row_min, col_min), (row_max, col_max) = interior.min(axis=0), interior.max(axis=0)
     record = policy.batch.robots[0]
     record["phase"] = FORAGE
-    record["origin_row"], record["origin_col"] = known_goal[0][0] - start[0], known_goal[0][1] - start[1]
-    for prefix in ("bound", "box"):
+    record["origin_row"], record["origin_col"] = (
+        known_goal[0][0] - start_row,
+        known_goal[0][1] - start_col,
+    )
+    for prefix in ("bound", "box"):  # the arena, and the cells of its lap
         record[f"{prefix}_row_min"], record[f"{prefix}_row_max"] = row_min, row_max
         record[f"{prefix}_col_min"], record[f"{prefix}_col_max"] = col_min, col_max
-    memory = policy.batch.memory_view(0)
+    memory = policy.batch.memory_view(0)  # after the box: the view keeps it in its window
     for row, col in known_goal:
-        memory.add(mem.GOAL_A_CELLS, row - start[0], col - start[1])
+        memory.add(mem.GOAL_A_CELLS, row - start_row, col - start_col)
     return env, policy, observations["robot_0"]
 
 
@@ -330,37 +355,81 @@ class TeamEpisode:
     def total(self, counter: str) -> int:
         return sum(int(info[counter]) for info in self.infos.values())
 
+    @property
+    def delivered(self) -> int:
+        return self.total("deliveries_a") + self.total("deliveries_b")
 
-def run_team(policy: CompiledPolicy, *, seed: int = 0, config: Any = None, world: Any = None,
-             max_steps: int | None = None, **world_params: Any) -> TeamEpisode:  # fmt: skip
-    """Run one episode with ``policy`` deciding for the whole team on the batched path, each
-    robot with the generator :func:`run` gives it."""
+
+def team_step(policy: CompiledPolicy) -> Callable[[tuple, np.ndarray, np.ndarray], None]:
+    """``step(readings, actions, codes)``: the policy's compiled team step (:meth:`kernel`),
+    as the compiled episode loop calls it. Its overload is looked up once: a call through
+    the dispatcher types the robots' and parameters' record dtypes anew (about 1 ms a
+    call, a hundred times the step of a robot)."""
+    act, state = policy.kernel()
+    entry = None
+
+    def step(readings: tuple, actions: np.ndarray, codes: np.ndarray) -> None:
+        nonlocal entry
+        if entry is None:
+            act(state, readings, actions, codes)
+            types = tuple(numba.typeof(value) for value in (state, readings, actions, codes))
+            entry = act.overloads[types].entry_point
+        else:
+            entry(state, readings, actions, codes)
+
+    return step
+
+
+def run_team(
+    policy: CompiledPolicy,
+    *,
+    seed: int = 0,
+    config: Any = None,
+    world: Any = None,
+    max_steps: int | None = None,
+    on_step: Callable[[TeamEpisode, dict], None] | None = None,
+    **world_params: Any,
+) -> TeamEpisode:
+    """Run one episode with ``policy`` deciding for the whole team, as the compiled loop
+    drives it (:func:`team_step`), each robot with the generator :func:`run` gives it."""
     env = stigmergy.parallel_env(config=config, world=world, **world_params)
     observations, infos = env.reset(seed=seed)
     ids = list(env.possible_agents)
-    rngs = [np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(1, index)))
-            for index in range(len(ids))]  # fmt: skip
-    policy.reset(ids, env.observation_space(ids[0]), env.action_space(ids[0]), rngs,
-                 [infos[robot_id] for robot_id in ids])  # fmt: skip
+    rngs = [
+        np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(1, index)))
+        for index in range(len(ids))
+    ]
+    policy.reset(
+        ids,
+        env.observation_space(ids[0]),
+        env.action_space(ids[0]),
+        rngs,
+        [infos[robot_id] for robot_id in ids],
+    )
     episode = TeamEpisode(policy=policy, env=env, infos=infos)
     limit = max_steps if max_steps is not None else env.config.max_cycles
     names = [s.name for s in SENSORS]
+    step = team_step(policy)
+    actions = np.zeros(len(ids), dtype=np.int64)
+    codes = policy.behaviour_codes
     while env.agents and episode.steps < limit:
-        batch = {name: np.stack([observations[robot_id][name] for robot_id in ids])
-                 for name in names}  # fmt: skip
-        actions = policy.act_batch(batch)
-        for action, label in zip(actions.tolist(), policy.labels(), strict=True):
+        readings = tuple(
+            np.stack([observations[robot_id][name] for robot_id in ids]) for name in names
+        )
+        step(readings, actions, codes)
+        chosen = actions.tolist()
+        for action, label in zip(chosen, policy.labels(), strict=True):
             episode.behaviours[label] += 1
             episode.decisions.add((action % N_MOTIONS, label))
             episode.deposit_levels.add(action // N_MOTIONS)
         observations, _, terminations, truncations, infos = env.step(
-            dict(zip(ids, actions.tolist(), strict=True))
+            dict(zip(ids, chosen, strict=True))
         )
         episode.steps += 1
         episode.infos = infos
+        if on_step is not None:
+            on_step(episode, observations)
         if any(terminations.values()):
             episode.completed = True
-        if any(truncations.values()):
-            break
     policy.sync_generators()
     return episode

@@ -7,19 +7,28 @@ import pytest
 
 import agents
 import stigmergy
-from agents.odometry import FORWARD, TURN_LEFT, TURN_RIGHT
-from agents.reactive import FORAGE, ReactivePolicy
-from agents.sweep import Bounds
-from agents.watchdog import LoopWatchdog
+from agents.batch import OneRobot
+from agents.reactive import ReactivePolicy
+from agents.rules import memory as mem
+from agents.rules import reactive as rules
+from agents.rules.compiler import rule
+from agents.rules.state import FIND_GOAL, FORWARD, REACTIVE_LABELS, TURN_LEFT, TURN_RIGHT
+from agents.stigmergic import StigmergicPolicy
+from stigmergy import draws
 from stigmergy.constants import Motion, decode_action, encode_action
 from stigmergy.fixtures import world_from_ascii
 
-from .conftest import LoopMonitor, run
-
-
-def _true_position(env, index=0):
-    row, col = env.world.state.robot_pos[index]
-    return int(row), int(col)
+from .conftest import (
+    LoopMonitor,
+    cell,
+    compiled,
+    forager,
+    observation,
+    position,
+    run,
+    run_team,
+    true_position,
+)
 
 
 @pytest.mark.parametrize("heading", [0, 2, 4, 6])
@@ -41,45 +50,15 @@ def test_wall_follower_finds_the_goal_from_every_start_heading(heading):
     found = {}
 
     def watch(episode, _):
-        policy = episode.policies["robot_0"]
-        if policy.goal_origin is not None and "cell" not in found:
-            found["cell"] = _true_position(episode.env)
+        robot = compiled(episode.policies["robot_0"]).robots[0]
+        if robot["phase"] != FIND_GOAL and "cell" not in found:
+            found["cell"] = true_position(episode.env)
             found["step"] = episode.steps
 
     run("reactive", config=config, world=world, max_steps=200, on_step=watch)
     assert "cell" in found, "the goal was never found"
     assert world.goal[found["cell"]] == 1
     assert found["step"] < 60
-
-
-def _forager(art, known_goal, **params):
-    """A reactive policy past its lap: it knows the goal cells and the arena."""
-    config, world = world_from_ascii(art)
-    env = stigmergy.parallel_env(config=config, world=world)
-    observations, infos = env.reset(seed=0)
-    policy = ReactivePolicy(**params)
-    policy.reset(
-        "robot_0",
-        env.observation_space("robot_0"),
-        env.action_space("robot_0"),
-        np.random.default_rng(0),
-        infos["robot_0"],
-    )
-    start = _true_position(env)
-    to_odometry = lambda cell: (cell[0] - start[0], cell[1] - start[1])  # noqa: E731
-    interior = np.argwhere(~world.solid)
-    low, high = interior.min(axis=0), interior.max(axis=0)
-    policy.phase = FORAGE
-    policy.goal_cells[1] = {to_odometry(c) for c in known_goal}
-    policy.goal_origin = to_odometry(known_goal[0])
-    policy.bounds = Bounds(*to_odometry(low), *to_odometry(high))
-    policy._bbox = [
-        policy.bounds.row_min,
-        policy.bounds.row_max,
-        policy.bounds.col_min,
-        policy.bounds.col_max,
-    ]
-    return env, policy, observations["robot_0"]
 
 
 def test_avoidance_gets_round_a_4x4_obstacle_between_robot_and_goal():
@@ -98,28 +77,39 @@ def test_avoidance_gets_round_a_4x4_obstacle_between_robot_and_goal():
         #....AA......#
         ##############
     """
-    env, policy, observation = _forager(art, [(11, 5), (11, 6)])
-    seen = []
+    env, policy, seen_first = forager(art, [(11, 5), (11, 6)])
+    seen, reading = [], seen_first
     for _ in range(120):
-        observation, _, terminations, _, _ = env.step({"robot_0": policy.act(observation)})
-        observation = observation["robot_0"]
+        readings, _, terminations, _, _ = env.step({"robot_0": policy.act(reading)})
+        reading = readings["robot_0"]
         seen.append(policy.behaviour)
         if terminations["robot_0"]:
             break
     assert terminations["robot_0"], f"not delivered; behaviours {sorted(set(seen))}"
     assert "avoid obstacle" in seen
     assert "move to goal" in seen
-    assert policy.watchdog.detections == 0
+    assert policy.batch.watchdog_detections.tolist() == [0]
+
+
+BLIND = len(REACTIVE_LABELS)
+
+
+@rule
+def clumsy_decide(h, robot, params, m, sensed, rng):
+    """The reactive decision, but now and then a blind forward move."""
+    action, label = rules.decide(h, robot, params, m, sensed, rng)
+    if draws.uniform(rng) < 0.25:
+        robot.last_motion = FORWARD  # what it did, for its dead reckoning
+        return FORWARD, BLIND
+    return action, label
 
 
 class Clumsy(ReactivePolicy):
     """A reactive robot that now and then moves forward blindly, into walls and robots."""
 
-    def decide(self):
-        motion, label = super().decide()
-        if self.rng.random() < 0.25:
-            return FORWARD, "blind forward"
-        return motion, label
+    name = "clumsy"
+    behaviours = (*REACTIVE_LABELS, "blind forward")
+    decide = clumsy_decide
 
 
 def test_dead_reckoning_stays_exact_across_blocked_moves():
@@ -144,35 +134,28 @@ def test_dead_reckoning_stays_exact_across_blocked_moves():
 
     def check(episode, _):
         for index, robot_id in enumerate(episode.env.possible_agents):
-            believed = episode.policies[robot_id].position
+            believed = position(episode.policies[robot_id])
             row, col = previous[index]
             if believed != (row - starts[index][0], col - starts[index][1]):
                 errors.append((episode.steps, robot_id))
-            previous[index] = _true_position(episode.env, index)
+            previous[index] = true_position(episode.env, index)
+
+    blind = []
+
+    def check_and_count(episode, observations):
+        check(episode, observations)
+        blind.extend(p.behaviour == "blind forward" for p in episode.policies.values())
 
     episode = run(
-        [Clumsy(), Clumsy(), Clumsy(), ReactivePolicy()],
+        [OneRobot(Clumsy()), OneRobot(Clumsy()), OneRobot(Clumsy()), "reactive"],
         config=config,
         world=world,
         max_steps=600,
-        on_step=check,
+        on_step=check_and_count,
     )
+    assert sum(blind) > 20
     assert episode.total("blocked_moves") > 20
     assert errors == []
-
-
-def _observation(thermal, heading=0, laser=6):
-    return {
-        "laser": np.array([laser]),
-        "colour": np.zeros(2, dtype=np.float32),
-        "thermal": np.asarray(thermal, dtype=np.float32),
-        "heading": np.array([heading]),
-        "carrying": np.array([0]),
-        "blocked": np.array([0]),
-        "stage": np.array([0]),
-        "pheromone_own": np.zeros((3, 3), dtype=np.float32),
-        "pheromone_others": np.zeros((3, 3), dtype=np.float32),
-    }
 
 
 def _fresh_forager():
@@ -186,12 +169,12 @@ def _fresh_forager():
         #AAA.....#
         ##########
     """
-    _, policy, _ = _forager(art, [(6, 1), (6, 2), (6, 3)])
+    _, policy, _ = forager(art, [(6, 1), (6, 2), (6, 3)])
     return policy
 
 
 def _motion(policy, thermal):
-    return decode_action(policy.act(_observation(thermal)))[0]
+    return decode_action(policy.act(observation(thermal)))[0]
 
 
 def test_thermal_rule_heads_for_the_hotter_column():
@@ -227,23 +210,23 @@ def test_a_cell_hot_enough_for_a_resource_becomes_the_target():
     policy = _fresh_forager()
     # A resource on the cell one ahead and one to the left.
     assert _motion(policy, [[0.2, 0.2, 0.0], [0.5, 0.5, 0.1], [1.0, 0.8, 0.3]]) == FORWARD
-    row, col = policy.position
-    assert policy.heat_target == (row - 1, col - 1)
+    row, col = position(policy)
+    assert cell(policy, "heat_target") == (row - 1, col - 1)
 
 
 def test_known_type_b_heat_is_discounted():
     policy = _fresh_forager()
-    row, col = policy.position
-    policy.known_b.add((row - 2, col - 1))  # a type B two ahead, one left
+    row, col = position(policy)
+    policy.batch.memory_view().add(mem.KNOWN_B_CELLS, row - 2, col - 1)  # two ahead, one left
     heat_of_b = [[0.8, 0.72, 0.55], [1.0, 0.8, 0.55], [0.8, 0.72, 0.55]]
-    policy.act(_observation(heat_of_b))
-    assert policy.heat_target is None
+    policy.act(observation(heat_of_b))
+    assert cell(policy, "heat_target") is None
     assert not policy.behaviour.startswith("detect object")
 
 
 def test_paper_world_is_cleared_by_one_robot():
     for seed in range(10):
-        episode = run("reactive", seed=seed)
+        episode = run_team(ReactivePolicy(), seed=seed)
         assert episode.completed, f"seed {seed}: {episode.delivered} of 20 delivered"
 
 
@@ -322,27 +305,16 @@ def test_watchdog_gets_the_robot_out_of_a_loop_that_otherwise_persists():
     )
     assert with_watchdog.completed
     assert stuck_with.stuck == []
-    assert with_watchdog.policies["robot_0"].watchdog.detections >= 1
+    assert compiled(with_watchdog.policies["robot_0"]).watchdog_detections[0] >= 1
 
 
-def test_watchdog_counts_repeated_states_between_progress():
-    watchdog = LoopWatchdog(repeats=3, window=100)
-    circle = [(0, 0, 0), (0, 1, 2), (1, 1, 4), (1, 0, 6)]
-    fired = [watchdog.visit(*state) for _ in range(3) for state in circle]
-    assert fired.index(True) == 8  # the third visit of the first state
-    watchdog.progress()
-    assert not any(watchdog.visit(*state) for state in circle * 2)
-    with pytest.raises(ValueError, match="repeats"):
-        LoopWatchdog(repeats=1)
-
-
-@pytest.mark.parametrize("policy", ["reactive", "stigmergic"])
+@pytest.mark.parametrize("policy", [ReactivePolicy, StigmergicPolicy])
 @pytest.mark.parametrize("n_robots", [1, 2, 4, 8])
 def test_no_robot_ends_in_a_loop(policy, n_robots):
     for seed in range(20):
         monitor = LoopMonitor()
-        episode = run(
-            policy,
+        episode = run_team(
+            policy(),
             seed=seed,
             n_robots=n_robots,
             width=16,
@@ -365,7 +337,7 @@ def test_parameters_are_validated_with_their_names():
         ReactivePolicy(watchdog="yes")
     with pytest.raises(ValueError, match="restart_sweep"):
         ReactivePolicy(restart_sweep=1)
-    with pytest.raises(ValueError, match="bad parameters"):
+    with pytest.raises(ValueError, match="^reactive has no parameter lane_width; its parameters"):
         agents.make("reactive", lane_width=3)
 
 
@@ -373,13 +345,13 @@ def test_dead_reckoning_survives_manual_control():
     """Driven by hand for a while (``overridden``), the robot still knows where it is."""
     env = stigmergy.parallel_env()
     observations, infos = env.reset(seed=3)
-    policy = ReactivePolicy()
+    policy = agents.make("reactive")
     policy.reset("robot_0", env.observation_space("robot_0"), env.action_space("robot_0"),
-                 np.random.default_rng(0), infos["robot_0"])
+                 np.random.default_rng(0), infos["robot_0"])  # fmt: skip
     start = env.world.state.robot_pos[0].copy()
     observations, *_ = env.step({"robot_0": policy.act(observations["robot_0"])})
     manual = [Motion.TURN_LEFT, Motion.TURN_LEFT, Motion.FORWARD, Motion.FORWARD,
-              Motion.TURN_RIGHT, Motion.FORWARD]
+              Motion.TURN_RIGHT, Motion.FORWARD]  # fmt: skip
     for motion in manual:
         action = encode_action(motion)
         policy.overridden(observations["robot_0"], action)
@@ -388,4 +360,4 @@ def test_dead_reckoning_survives_manual_control():
         observations, *_ = env.step({"robot_0": policy.act(observations["robot_0"])})
     policy.act(observations["robot_0"])  # folds in the last move
     moved = env.world.state.robot_pos[0] - start
-    assert policy.position == (int(moved[0]), int(moved[1]))
+    assert position(policy) == (int(moved[0]), int(moved[1]))
