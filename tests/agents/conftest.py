@@ -230,15 +230,28 @@ def memory_of(policy: Any, i: int = 0) -> mem.Memory:
     return mem.Memory(grids[i], cells[i], store[1][i], store[2][i])
 
 
+def rule_args(policy: Any, observation: dict[str, Any], i: int = 0) -> tuple:
+    """``(robot, params, m, sensed, rng)``: what a decision passes its rules for robot ``i``
+    of ``policy`` (reset for an episode) on the readings ``observation``; the record and
+    the memory are the policy's own, so a rule called with them writes its state."""
+    policy = compiled(policy)
+    return (
+        policy.robots[i],
+        policy.params_record[0],
+        memory_of(policy, i),
+        sensed_of(observation),
+        policy.rng_states[i],
+    )
+
+
 _HOOK_CALLS: dict[Any, Any] = {}
 
 
 def call_hook(policy: Any, hook: Any, observation: dict[str, Any], *extra: Any, i: int = 0):
-    """``hook(h, robot, params, m, sensed, rng, *extra)`` for robot ``i`` of ``policy`` (reset
-    for an episode), with ``policy``'s hooks ``h`` and the readings ``observation``: a
-    hook, or any rule of that signature, called from a test as a decision would."""
-    policy = compiled(policy)
-    hooks = policy.hooks
+    """``hook(h, robot, params, m, sensed, rng, *extra)`` (:func:`rule_args`) with
+    ``policy``'s hooks ``h``: a hook, or any rule of that signature, called from a test as
+    a decision would."""
+    hooks = compiled(policy).hooks
     trampoline = _HOOK_CALLS.get(hooks)
     if trampoline is None:
 
@@ -247,16 +260,7 @@ def call_hook(policy: Any, hook: Any, observation: dict[str, Any], *extra: Any, 
             return function(hooks, robot, params, m, sensed, rng, *extra)
 
         _HOOK_CALLS[hooks] = trampoline
-    m = memory_of(policy, i)
-    return trampoline(
-        hook,
-        policy.robots[i],
-        policy.params_record[0],
-        m,
-        sensed_of(observation),
-        policy.rng_states[i],
-        *extra,
-    )
+    return trampoline(hook, *rule_args(policy, observation, i), *extra)
 
 
 def observation(
@@ -285,6 +289,27 @@ def observation(
         "pheromone_own": window(own),
         "pheromone_others": window(others),
     }
+
+
+def reset_alone(policy: CompiledPolicy, seed: int = 0, **world_params: Any) -> CompiledPolicy:
+    """``policy`` reset for one robot of a world of ``world_params`` (the paper's by
+    default), its readings to be given by hand."""
+    env = stigmergy.parallel_env(**world_params)
+    _, infos = env.reset(seed=seed)
+    ids = list(env.possible_agents)
+    rngs = [
+        np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(1, i)))
+        for i in range(len(ids))
+    ]
+    policy.reset(
+        ids,
+        env.observation_space(ids[0]),
+        env.action_space(ids[0]),
+        rngs,
+        [infos[robot_id] for robot_id in ids],
+    )
+    env.close()
+    return policy
 
 
 def true_position(env: Any, index: int = 0) -> tuple[int, int]:

@@ -7,13 +7,26 @@ import pytest
 
 import agents
 from agents.base import Policy
-from agents.odometry import FORWARD
-from agents.reactive import FORAGE
+from agents.batch import OneRobot
+from agents.reactive import ReactivePolicy
+from agents.rules import memory as mem
+from agents.rules import stigmergic as rules
+from agents.rules.state import FORAGE, FORWARD, NO_TRAIL, NONE, OWN_TRAIL
 from agents.stigmergic import StigmergicPolicy
 from stigmergy.constants import decode_action
 from stigmergy.fixtures import world_from_ascii
 
-from .conftest import LoopMonitor, run
+from .conftest import (
+    LoopMonitor,
+    call,
+    call_hook,
+    compiled,
+    observation,
+    reset_alone,
+    rule_args,
+    run,
+    run_team,
+)
 
 CLUSTER_WORLD = """
     ####################
@@ -37,19 +50,20 @@ CLUSTER_WORLD = """
 def test_deposits_travel_marks_searching_and_a_strong_trail_carrying():
     config, world = world_from_ascii(CLUSTER_WORLD)
     levels = {"carrying": set(), "searching": set(), "turning": set(), "lap": set()}
-    policy = StigmergicPolicy()
+    policy = OneRobot(StigmergicPolicy())
     original = policy.act
 
     def spy(observation):
         action = original(observation)
         motion, level = decode_action(action)
+        robot = policy.batch.robots[0]
         if motion in (2, 3):
             levels["turning"].add(level)
-        elif motion != FORWARD or policy._following:
+        elif motion != FORWARD or robot["following"] != NO_TRAIL:
             pass  # following its trail back, the robot lays nothing
         elif observation["carrying"][0]:
             levels["carrying"].add(level)
-        elif policy.phase == FORAGE:
+        elif robot["phase"] == FORAGE:
             levels["searching"].add(level)
         else:
             levels["lap"].add(level)
@@ -106,87 +120,84 @@ def _far_cluster_world() -> str:
 
 def test_a_far_cluster_costs_fewer_moves_than_for_the_reactive_robot():
     config, world = world_from_ascii(_far_cluster_world())
-    reactive = run("reactive", config=config, world=world)
-    stigmergic = run("stigmergic", config=config, world=world)
+    reactive = run_team(ReactivePolicy(), config=config, world=world)
+    stigmergic = run_team(StigmergicPolicy(), config=config, world=world)
     assert reactive.completed and stigmergic.completed
     assert stigmergic.total("moves") < 0.8 * reactive.total("moves")
 
 
-def sense(policy: StigmergicPolicy, *, others=None, own=None, cell=(0, 0), heading=0) -> None:
-    """Give ``policy`` pheromone windows (3×3, row 0 ahead) and a pose, as a step would."""
-    policy.observation = {
-        "pheromone_others": np.array(
-            others if others is not None else np.zeros((3, 3)), dtype=np.float32
-        ),
-        "pheromone_own": np.array(own if own is not None else np.zeros((3, 3)), dtype=np.float32),
-    }
-    policy.row, policy.col = cell
-    policy.heading = heading
-    policy.steps, policy.ignored = 100, {}
-    policy.goal_cells = {1: {(cell[0] + 20, cell[1])}, 2: set()}  # 20 cells south
+def sense(policy: StigmergicPolicy, *, others=None, own=None, cell=(0, 0), heading=0) -> dict:
+    """Put ``policy``'s robot on ``cell`` facing ``heading`` at step 100, a goal cell known 20
+    cells south; its readings: pheromone windows ``others`` and ``own`` (3×3, row 0
+    ahead)."""
+    robot = policy.robots[0]
+    robot["row"], robot["col"] = cell
+    robot["heading"], robot["steps"] = heading, 100
+    policy.memory_view().add(mem.GOAL_A_CELLS, cell[0] + 20, cell[1])
+    return observation(heading=heading, others=others, own=own)
+
+
+def stigmergic(**params) -> StigmergicPolicy:
+    """A stigmergic robot of ``params``, reset for an episode, its readings given by hand."""
+    return reset_alone(StigmergicPolicy(**params))
+
+
+def covered_ahead(policy: StigmergicPolicy, readings: dict) -> bool:
+    """The robot's covered_ahead hook on ``readings``, as its sweep asks it."""
+    return call_hook(policy, policy.hooks.covered_ahead, readings)
 
 
 AHEAD = [[0, 0.6, 0], [0, 0, 0], [0, 0, 0]]
 
 
 def test_a_lane_marked_by_another_robot_is_left():
-    policy = StigmergicPolicy(avoid_threshold=0.5, covered_run=1)
-    sense(policy, others=AHEAD)
-    assert policy.covered_ahead()
-    sense(policy, others=[[0, 0.4, 0], [0, 0, 0], [0, 0, 0]])
-    assert not policy.covered_ahead()
+    policy = stigmergic(avoid_threshold=0.5, covered_run=1)
+    assert covered_ahead(policy, sense(policy, others=AHEAD))
+    assert not covered_ahead(policy, sense(policy, others=[[0, 0.4, 0], [0, 0, 0], [0, 0, 0]]))
 
 
 def test_a_lane_ends_after_a_run_of_marked_cells_not_at_one_crossing():
-    policy = StigmergicPolicy(avoid_threshold=0.5, covered_run=3)
+    policy = stigmergic(avoid_threshold=0.5, covered_run=3)
     # Heading north (row − 1 per step): three marked cells in a row end the lane.
-    answers = []
-    for row in (10, 9, 8):
-        sense(policy, others=AHEAD, cell=(row, 4))
-        answers.append(policy.covered_ahead())
+    answers = [covered_ahead(policy, sense(policy, others=AHEAD, cell=(row, 4)))
+               for row in (10, 9, 8)]  # fmt: skip
     assert answers == [False, False, True]
     # A marked cell, a clean one, a marked one: a path crossed the lane twice.
-    answers = []
-    for row, marks in ((10, AHEAD), (9, None), (8, AHEAD), (7, AHEAD)):
-        sense(policy, others=marks, cell=(row, 4))
-        answers.append(policy.covered_ahead())
+    answers = [covered_ahead(policy, sense(policy, others=marks, cell=(row, 4)))
+               for row, marks in ((10, AHEAD), (9, None), (8, AHEAD), (7, AHEAD))]  # fmt: skip
     assert answers == [False, False, False, False]
     # Marked cells that are not consecutive along the heading do not add up.
     for cell in ((10, 4), (10, 6), (10, 8)):
-        sense(policy, others=AHEAD, cell=cell)
-        assert not policy.covered_ahead()
+        assert not covered_ahead(policy, sense(policy, others=AHEAD, cell=cell))
 
 
 def test_own_marks_end_a_lane_only_with_avoid_own():
     for avoid_own, expected in ((True, True), (False, False)):
-        policy = StigmergicPolicy(avoid_threshold=0.5, covered_run=1, avoid_own=avoid_own)
-        sense(policy, own=AHEAD)
-        assert policy.covered_ahead() is expected
+        policy = stigmergic(avoid_threshold=0.5, covered_run=1, avoid_own=avoid_own)
+        assert covered_ahead(policy, sense(policy, own=AHEAD)) is expected
+
+
+def _follows(policy: StigmergicPolicy, readings: dict) -> bool:
+    """Whether the robot, on its own trail from the cell of a delivery, takes a step along
+    it on ``readings``."""
+    call(rules.start_trail, policy.robots[0], OWN_TRAIL)
+    motion, _ = call(rules.follow, *rule_args(policy, readings)[:4])
+    return motion != NONE
 
 
 def test_without_sensing_every_window_reads_empty():
-    policy = StigmergicPolicy(sense_pheromone=False, covered_run=1)
     full = np.full((3, 3), 5.0)
-    sense(policy, others=full, own=full)
-    assert policy.window("pheromone_own") == [[0.0] * 3] * 3
-    assert policy.window("pheromone_others") == [[0.0] * 3] * 3
-    assert not policy.covered_ahead()
-    assert not policy._trail_nearby()
-    sensing = StigmergicPolicy(covered_run=1)
-    sense(sensing, others=full, own=full)
-    assert sensing.covered_ahead() and sensing._trail_nearby()
-
-
-def test_shared_lanes_are_the_same_from_either_corner():
-    from agents.sweep import Bounds, Sweep
-
-    bounds = Bounds(0, 49, 0, 49)
-    kwargs = dict(rows=True, spacing=9, half_width=4, step=4)
-    north = Sweep(bounds, (0, 0), shared=True, **kwargs).lanes
-    south = Sweep(bounds, (49, 0), shared=True, **kwargs).lanes
-    assert sorted(north) == sorted(south) and south == sorted(south, reverse=True)
-    # Laid from the starting wall (the reactive robot's sweep), they differ.
-    assert sorted(Sweep(bounds, (49, 0), **kwargs).lanes) != sorted(north)
+    blind = stigmergic(sense_pheromone=False, covered_run=1)
+    readings = sense(blind, others=full, own=full)
+    # Every rule that reads pheromone reads nothing: the lane, a recruiting trail, its own.
+    assert not covered_ahead(blind, readings)
+    assert not call(rules.trail_nearby, *rule_args(blind, readings)[:4])
+    assert not _follows(blind, readings)
+    sensing = stigmergic(covered_run=1)
+    readings = sense(sensing, others=full, own=full)
+    assert covered_ahead(sensing, readings)
+    assert call(rules.trail_nearby, *rule_args(sensing, readings)[:4])
+    assert _follows(sensing, readings)
 
 
 class Still(Policy):
@@ -239,11 +250,12 @@ def test_own_marks_along_lanes_make_the_robot_skip_them():
 
         def watch(episode, observations, visits=visits):
             _lay(0, marked, 1.0)(episode, observations)
-            if episode.policies["robot_0"].phase == FORAGE and not episode.total("grabs"):
+            phase = compiled(episode.policies["robot_0"]).robots[0]["phase"]
+            if phase == FORAGE and not episode.total("grabs"):
                 cell = tuple(int(v) for v in episode.env.world.state.robot_pos[0])
                 visits[0] += cell in marked
 
-        policy = StigmergicPolicy(avoid_own=avoid_own, recruit=False)
+        policy = OneRobot(StigmergicPolicy(avoid_own=avoid_own, recruit=False))
         episode = run([policy], config=config, world=world, max_steps=1500, on_step=watch)
         first_grab[avoid_own] = episode.infos["robot_0"]["grabs"]
         on_marked_lanes[avoid_own] = visits[0]
@@ -276,7 +288,7 @@ def test_a_recruit_follows_another_robots_trail_to_its_end():
             elif seen["recruited"] and seen["end"] is None:
                 seen["end"] = cell
 
-        policies = [StigmergicPolicy(recruit=recruit, avoid_others=False), Still()]
+        policies = [OneRobot(StigmergicPolicy(recruit=recruit, avoid_others=False)), Still()]
         run(policies, config=config, world=world, max_steps=900, on_step=watch)
         if recruit:
             assert len(seen["recruited"]) >= 8
@@ -292,7 +304,7 @@ def test_parameters_are_validated_with_their_names():
         StigmergicPolicy(follow_ratio=2.0)
     with pytest.raises(ValueError, match="travel_level"):
         StigmergicPolicy(travel_level=-1)
-    with pytest.raises(ValueError, match="bad parameters"):
+    with pytest.raises(ValueError, match="^stigmergic has no parameter trail_strength; its"):
         agents.make("stigmergic", trail_strength=3)
     config, world = world_from_ascii(CLUSTER_WORLD)
     with pytest.raises(ValueError, match="trail_level=9"):
@@ -301,8 +313,8 @@ def test_parameters_are_validated_with_their_names():
 
 def test_a_team_shares_the_work_without_loops():
     monitor = LoopMonitor()
-    episode = run(
-        "stigmergic",
+    episode = run_team(
+        StigmergicPolicy(),
         seed=1,
         n_robots=4,
         layout="clustered",
@@ -312,20 +324,28 @@ def test_a_team_shares_the_work_without_loops():
     assert monitor.stuck == []
 
 
-def test_the_stigmergic_robot_overrides_only_public_hooks_of_the_reactive_one():
-    from agents.base import Policy
+def test_the_stigmergic_robot_is_the_reactive_one_with_its_hooks_replaced():
     from agents.planner import PrivilegedPlanner
-    from agents.reactive import ReactivePolicy
+    from agents.rules import reactive as reactive_rules
 
-    for subclass, parent in ((StigmergicPolicy, ReactivePolicy), (PrivilegedPlanner, Policy)):
-        overridden = {
-            name
-            for name, value in vars(subclass).items()
-            if callable(value) and hasattr(parent, name) and not name.startswith("__")
-        }
-        assert overridden and all(not name.startswith("_") for name in overridden), overridden
-    hooks = ("on_reset", "decide", "explore", "covered_ahead", "column_rule_allowed",
-             "deposit_level", "on_grab", "on_delivery")  # fmt: skip
-    for hook in hooks:
-        assert f":meth:`{hook}`" in ReactivePolicy.__doc__, hook  # documented in the list
-        assert getattr(ReactivePolicy, hook).__doc__, hook  # with its contract
+    # It changes the reactive robot's hooks, parameters and labels, never its decision.
+    assert StigmergicPolicy.decide is ReactivePolicy.decide
+    assert StigmergicPolicy.robot == ReactivePolicy.robot
+    assert StigmergicPolicy.params[: len(ReactivePolicy.params)] == ReactivePolicy.params
+    reactive_labels = ReactivePolicy.behaviours
+    assert StigmergicPolicy.behaviours[: len(reactive_labels)] == reactive_labels
+    names = ReactivePolicy.hooks.names
+    assert StigmergicPolicy.hooks.names == names
+    ours, theirs = StigmergicPolicy.hooks, ReactivePolicy.hooks
+    assert all(getattr(ours, name) is not getattr(theirs, name) for name in names)
+    # Each hook is documented, with its contract, where the rules that call it are.
+    section = reactive_rules.__doc__.split("## Hooks", 1)[1]
+    for hook in ReactivePolicy.hooks.names:
+        assert f"``{hook}``" in section, hook
+    # The planner, a per-robot policy, overrides only public methods of its base.
+    overridden = {
+        name
+        for name, value in vars(PrivilegedPlanner).items()
+        if callable(value) and hasattr(Policy, name) and not name.startswith("__")
+    }
+    assert overridden and all(not name.startswith("_") for name in overridden), overridden
