@@ -9,18 +9,23 @@ from agents.reactive import ReactivePolicy
 from agents.stigmergic import StigmergicPolicy
 from stigmergy.fixtures import world_from_ascii
 
-from .conftest import run
-from .test_stigmergic import AHEAD, CLUSTER_WORLD, sense
+from .conftest import compiled, run
+from .test_stigmergic import AHEAD, CLUSTER_WORLD, covered_ahead, sense, stigmergic
+
+
+def _values(spec) -> dict:
+    """The checked parameters of the robot ``agents.make(spec)`` builds."""
+    return compiled(agents.make(spec)).values
 
 
 def test_every_control_is_its_policy_with_one_switch_off():
-    memory = agents.make("memory_only")
-    assert type(memory) is ReactivePolicy and memory.restart_sweep is False
-    assert agents.make("no_pheromone").sense_pheromone is False
-    assert agents.make("no_own_trail").avoid_own is False
-    assert agents.make("no_return_trail").follow_trail is False
-    assert agents.make("no_avoidance").avoid_others is False
-    assert agents.make("no_recruitment").recruit is False
+    memory = compiled(agents.make("memory_only"))
+    assert type(memory) is ReactivePolicy and memory.values["restart_sweep"] is False
+    assert _values("no_pheromone")["sense_pheromone"] is False
+    assert _values("no_own_trail")["avoid_own"] is False
+    assert _values("no_return_trail")["follow_trail"] is False
+    assert _values("no_avoidance")["avoid_others"] is False
+    assert _values("no_recruitment")["recruit"] is False
     for name in (
         "no_pheromone",
         "no_own_trail",
@@ -28,16 +33,16 @@ def test_every_control_is_its_policy_with_one_switch_off():
         "no_avoidance",
         "no_recruitment",
     ):
-        assert type(agents.make(name)) is StigmergicPolicy
+        assert type(compiled(agents.make(name))) is StigmergicPolicy
         assert agents.resolve(name) is StigmergicPolicy
     # Parameters given with a control's name add to its preset.
-    tuned = agents.make({"policy": "no_avoidance", "travel_level": 0})
-    assert (tuned.avoid_others, tuned.travel_level) == (False, 0)
+    tuned = _values({"policy": "no_avoidance", "travel_level": 0})
+    assert (tuned["avoid_others"], tuned["travel_level"]) == (False, 0)
     # Each control differs from stigmergic in its one switch alone.
-    full = vars(agents.make("stigmergic"))
+    full = _values("stigmergic")
     for name, (base, _, _) in agents.CONTROLS.items():
         if base == "stigmergic":
-            control = vars(agents.make(name))
+            control = _values(name)
             changed = {k for k in full if control[k] != full[k]}
             assert len(changed) == 1, (name, changed)
 
@@ -62,18 +67,17 @@ def test_switches_are_validated_with_their_names():
         agents.make("memory")
 
 
-def _covered(policy: StigmergicPolicy) -> bool:
-    sense(policy, others=AHEAD, own=AHEAD)
-    return policy.covered_ahead()
+def _covered(**params) -> bool:
+    policy = stigmergic(**params)
+    return covered_ahead(policy, sense(policy, others=AHEAD, own=AHEAD))
 
 
 def test_without_avoidance_or_pheromone_a_marked_lane_is_not_left():
-    assert _covered(StigmergicPolicy(avoid_threshold=0.5, covered_run=1))
-    assert _covered(StigmergicPolicy(avoid_threshold=0.5, covered_run=1, avoid_others=False))
-    assert _covered(StigmergicPolicy(avoid_threshold=0.5, covered_run=1, avoid_own=False))
-    neither = dict(avoid_threshold=0.5, covered_run=1, avoid_own=False, avoid_others=False)
-    assert not _covered(StigmergicPolicy(**neither))
-    assert not _covered(StigmergicPolicy(avoid_threshold=0.5, covered_run=1, sense_pheromone=False))
+    assert _covered(avoid_threshold=0.5, covered_run=1)
+    assert _covered(avoid_threshold=0.5, covered_run=1, avoid_others=False)
+    assert _covered(avoid_threshold=0.5, covered_run=1, avoid_own=False)
+    assert not _covered(avoid_threshold=0.5, covered_run=1, avoid_own=False, avoid_others=False)
+    assert not _covered(avoid_threshold=0.5, covered_run=1, sense_pheromone=False)
 
 
 def _behaviours(policy: str) -> tuple[set[str], int]:
