@@ -3,28 +3,28 @@
 
 from __future__ import annotations
 
-import inspect
 import re
 from pathlib import Path
 
 import pytest
 
 import agents
-from agents.odometry import FORWARD, STEP, TURN_LEFT, diagonal_direction
-from agents.reactive import CORNER, FORAGE, LAP, ReactivePolicy
-from agents.sweep import Bounds
+from agents.batch import OneRobot
+from agents.reactive import ReactivePolicy
+from agents.rules.navigation import diagonal_direction
+from agents.rules.state import CORNER, FIND_GOAL, FORAGE, FORWARD, LAP, STEP, TURN_LEFT
 from stigmergy.config import ForagingConfig
 from stigmergy.knowledge import Knowledge
 
-from .conftest import run
-from .test_reactive import _forager, _motion
+from .conftest import bounds, cell, compiled, forager, run, run_team
+from .test_reactive import _motion
 
 SWITCHES = ("diagonal", "lap", "approach_origin", "hot_cell_target")
 SMALL = dict(width=20, height=20, n_type_a=4, n_type_b=2, goal_length=4, max_cycles=3000)
 FIDELITY_DOC = Path(__file__).resolve().parents[2] / "docs" / "fidelity.md"
 
 
-def _watch(policy: ReactivePolicy, seed: int, world: dict | None = None, **step_checks):
+def _watch(policy: ReactivePolicy, seed: int, world: dict | None = None):
     """Run one robot and, every step, record (true move, heading before, policy state)."""
     world = SMALL if world is None else world
     trace = []
@@ -34,15 +34,19 @@ def _watch(policy: ReactivePolicy, seed: int, world: dict | None = None, **step_
         state = episode.env.world.state
         position = tuple(int(v) for v in state.robot_pos[0])
         step = (position[0] - previous["pos"][0], position[1] - previous["pos"][1])
+        robot = policy.robots[0]
+        found = robot["phase"] != FIND_GOAL
         trace.append(
             {
                 "move": step,
                 "heading": previous["heading"],
-                "label": policy.behaviour,
-                "phase": policy.phase,
-                "heat_target": policy.heat_target,
-                "goal_target": policy._goal_target,
-                "goal_origin": policy.goal_origin,
+                "label": policy.labels()[0],
+                "phase": int(robot["phase"]),
+                "heat_target": cell(policy, "heat_target"),
+                "goal_target": cell(policy, "goal_target"),
+                "goal_origin": (int(robot["origin_row"]), int(robot["origin_col"]))
+                if found
+                else None,
             }
         )
         previous["pos"], previous["heading"] = position, int(state.robot_heading[0])
@@ -53,21 +57,23 @@ def _watch(policy: ReactivePolicy, seed: int, world: dict | None = None, **step_
     env.reset(seed=seed)
     previous["pos"] = tuple(int(v) for v in env.world.state.robot_pos[0])
     previous["heading"] = int(env.world.state.robot_heading[0])
-    episode = run([policy], seed=seed, on_step=on_step, **world)
+    episode = run([OneRobot(policy)], seed=seed, on_step=on_step, **world)
     return episode, trace
 
 
 def test_the_variant_is_the_reactive_robot_with_every_switch_set_the_papers_way():
-    faithful = agents.make("paper_faithful")
+    faithful = compiled(agents.make("paper_faithful"))
     assert type(faithful) is ReactivePolicy
-    assert (faithful.diagonal, faithful.lap) == (True, False)
-    assert (faithful.approach_origin, faithful.hot_cell_target) == (True, False)
+    values = faithful.values
+    assert (values["diagonal"], values["lap"]) == (True, False)
+    assert (values["approach_origin"], values["hot_cell_target"]) == (True, False)
     assert agents.resolve("paper_faithful") is ReactivePolicy
     # Unstated settings fitted on top of the variant.
-    assert agents.make({"policy": "paper_faithful", "lane_spacing": 17}).lane_spacing == 17
-    default = ReactivePolicy()
-    assert (default.diagonal, default.lap) == (False, True)
-    assert (default.approach_origin, default.hot_cell_target) == (False, True)
+    tuned = compiled(agents.make({"policy": "paper_faithful", "lane_spacing": 17}))
+    assert tuned.values["lane_spacing"] == 17
+    default = ReactivePolicy().values
+    assert (default["diagonal"], default["lap"]) == (False, True)
+    assert (default["approach_origin"], default["hot_cell_target"]) == (False, True)
 
 
 @pytest.mark.parametrize("switch", SWITCHES)
@@ -84,12 +90,13 @@ def test_an_unknown_name_lists_the_variant():
 
 
 def test_diagonal_direction_steps_closer_on_both_axes_while_it_can():
-    assert diagonal_direction(0, 0, -3, 5) == (1, 3)  # NE until the rows are used up
-    assert diagonal_direction(0, 0, 4, -2) == (5, 2)  # SW
-    assert diagonal_direction(0, 0, 0, -7) == (6, 7)  # W
-    assert diagonal_direction(2, 2, 2, 2)[1] == 0
-    for heading, (d_row, d_col) in enumerate(STEP):
-        assert diagonal_direction(0, 0, 3 * d_row, 3 * d_col) == (heading, 3)
+    direction = diagonal_direction.py_func
+    assert direction(0, 0, -3, 5) == (1, 3)  # NE until the rows are used up
+    assert direction(0, 0, 4, -2) == (5, 2)  # SW
+    assert direction(0, 0, 0, -7) == (6, 7)  # W
+    assert direction(2, 2, 2, 2)[1] == 0
+    for heading, (d_row, d_col) in enumerate(STEP.tolist()):
+        assert direction(0, 0, 3 * d_row, 3 * d_col) == (heading, 3)
 
 
 def test_with_45_degree_headings_the_robot_moves_diagonally_and_reads_heat_there():
@@ -108,12 +115,12 @@ def test_with_45_degree_headings_the_robot_moves_diagonally_and_reads_heat_there
 
 def test_with_45_degree_headings_the_column_rule_turns_45_degrees_and_90_when_sharp():
     left_far = [[0.6, 0.2, 0.0], [0.5, 0.2, 0.0], [0.4, 0.2, 0.0]]
-    _, policy, _ = _forager(_ART, [(6, 1), (6, 2), (6, 3)], diagonal=True)
+    _, policy, _ = forager(_ART, [(6, 1), (6, 2), (6, 3)], diagonal=True)
     assert _motion(policy, left_far) == FORWARD
     assert _motion(policy, left_far) == TURN_LEFT
-    assert policy._queue == []  # one 45° action, the whole turn
+    assert policy.batch.robots[0]["queue_len"] == 0  # one 45° action, the whole turn
     left_near = [[0.3, 0.1, 0.0], [0.5, 0.2, 0.0], [0.8, 0.3, 0.0]]
-    _, policy, _ = _forager(_ART, [(6, 1), (6, 2), (6, 3)], diagonal=True)
+    _, policy, _ = forager(_ART, [(6, 1), (6, 2), (6, 3)], diagonal=True)
     assert [_motion(policy, left_near), _motion(policy, left_near)] == [TURN_LEFT, TURN_LEFT]
 
 
@@ -129,14 +136,15 @@ _ART = """
 """
 
 
-def _true_bounds(seed: int, world: dict) -> Bounds:
-    """The arena in the odometry frame of the robot's start cell."""
+def _true_bounds(seed: int, world: dict) -> tuple[int, int, int, int]:
+    """The arena in the odometry frame of the robot's start cell: ``(row_min, row_max,
+    col_min, col_max)``."""
     import stigmergy
 
     env = stigmergy.parallel_env(**world)
     env.reset(seed=seed)
     row, col = (int(v) for v in env.world.state.robot_pos[0])
-    return Bounds(1 - row, world["height"] - row, 1 - col, world["width"] - col)
+    return (1 - row, world["height"] - row, 1 - col, world["width"] - col)
 
 
 @pytest.mark.parametrize("seed", [1, 2, 3, 4])
@@ -147,11 +155,11 @@ def test_without_the_lap_the_robot_never_follows_the_walls_and_knows_the_arena(s
     assert episode.completed
     found = next(i for i, t in enumerate(trace) if t["goal_origin"] is not None)
     after = trace[found:]
-    assert all(t["phase"] != LAP and t["label"] != LAP for t in after)
+    assert all(t["phase"] != LAP and t["label"] != "follow walls" for t in after)
     corner_steps = sum(t["phase"] == CORNER for t in after)
     assert 0 < corner_steps <= world["width"] + world["height"]
-    assert policy.phase == FORAGE
-    assert policy.bounds == _true_bounds(seed, world)
+    assert policy.robots[0]["phase"] == FORAGE
+    assert bounds(policy) == _true_bounds(seed, world)
     # The default robot's lap, for contrast, is a walk along every wall.
     _, lapping = _watch(ReactivePolicy(), seed, world)
     assert sum(t["phase"] == LAP for t in lapping) > world["width"] + world["height"]
@@ -184,15 +192,15 @@ def test_the_pure_column_rule_never_sets_a_heat_target():
 def test_a_hot_cell_steers_the_pure_column_rule_only_through_its_column():
     # A resource one ahead and one to the left: the default robot targets the cell.
     thermal = [[0.2, 0.2, 0.0], [0.5, 0.5, 0.1], [1.0, 0.8, 0.3]]
-    _, policy, _ = _forager(_ART, [(6, 1), (6, 2), (6, 3)], hot_cell_target=False)
+    _, policy, _ = forager(_ART, [(6, 1), (6, 2), (6, 3)], hot_cell_target=False)
     assert _motion(policy, thermal) == TURN_LEFT  # left column, near row hotter: sharp
-    assert policy.heat_target is None
+    assert cell(policy, "heat_target") is None
     assert policy.behaviour == "detect object: sharp turn"
 
 
 def test_the_paper_faithful_robot_clears_the_paper_world():
     for seed in (0, 1):
-        episode = run("paper_faithful", seed=seed)
+        episode = run_team(ReactivePolicy(**agents.VARIANTS["paper_faithful"][1]), seed=seed)
         assert episode.completed, f"seed {seed}: {episode.delivered} of 20 delivered"
 
 
@@ -214,7 +222,7 @@ def _doc_switches() -> set[str]:
 
 def test_the_fidelity_doc_names_every_switch_and_no_other():
     named = _doc_switches()
-    parameters = set(inspect.signature(ReactivePolicy).parameters)
+    parameters = {p.name for p in ReactivePolicy.params}
     assert named <= parameters, f"docs/fidelity.md names no such parameter: {named - parameters}"
     presets = {p for _, params, _ in agents.VARIANTS.values() for p in params}
     assert presets <= named, f"docs/fidelity.md lacks the switches {presets - named}"
