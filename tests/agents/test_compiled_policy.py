@@ -1,0 +1,128 @@
+"""A compiled policy (:mod:`agents.compiled_policy`) as the built-in robots use it: its team
+step inside other compiled code, its robots' generators, its cache, and every preset of
+the built-ins compiled."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from numba import njit
+
+import agents
+import stigmergy
+from agents.compiled_policy import compiled_sources
+from agents.reactive import ReactivePolicy
+from agents.stigmergic import StigmergicPolicy
+from stigmergy import draws
+from stigmergy.sensor_table import SENSORS
+
+from .conftest import reset_alone
+
+ROOT = Path(__file__).resolve().parents[2]
+PLAIN = dict(width=20, height=20, n_type_a=3, n_type_b=2, n_obstacles=1, goal_length=4,
+             max_cycles=600)  # fmt: skip
+
+
+@njit
+def _steps_in_compiled_code(act, state, readings, actions, codes):
+    act(state, readings, actions, codes)
+
+
+@pytest.mark.parametrize("policy_class", [ReactivePolicy, StigmergicPolicy])
+def test_the_team_step_runs_inside_another_compiled_function(policy_class):
+    env = stigmergy.parallel_env(**PLAIN, n_robots=4)
+    observations, infos = env.reset(seed=3)
+    ids = env.possible_agents
+    knowledge = [infos[robot_id] for robot_id in ids]
+    space, action_space = env.observation_space(ids[0]), env.action_space(ids[0])
+    by_python, by_kernel = policy_class(), policy_class()
+    for policy in (by_python, by_kernel):
+        rngs = [
+            np.random.default_rng(np.random.SeedSequence(3, spawn_key=(1, i))) for i in range(4)
+        ]
+        policy.reset(ids, space, action_space, rngs, knowledge)
+    act, state = by_kernel.kernel()
+    actions, codes = np.zeros(4, dtype=np.int64), np.zeros(4, dtype=np.int64)
+    labels = set()
+    for _ in range(60):
+        stacked = {s.name: np.stack([observations[rid][s.name] for rid in ids]) for s in SENSORS}
+        expected = by_python.act_batch(stacked)
+        _steps_in_compiled_code(act, state, tuple(stacked[s.name] for s in SENSORS), actions, codes)
+        assert actions.tolist() == expected.tolist()
+        assert codes.tolist() == by_python.behaviour_codes.tolist()
+        labels |= set(by_python.labels())
+        observations, *_ = env.step(dict(zip(ids, expected.tolist(), strict=True)))
+    env.close()
+    assert len(labels) >= 2  # the robots did more than one thing
+
+
+def test_the_rules_draw_what_each_robots_generator_draws():
+    """The rules draw from copies of the robots' generators (stigmergy.draws), exactly
+    what numpy would draw; sync_generators hands the generators back where they are."""
+    policy = reset_alone(ReactivePolicy(), seed=42, n_robots=2)
+    numpy_rngs = [np.random.default_rng(np.random.SeedSequence(42, spawn_key=(1, i)))
+                  for i in range(2)]  # fmt: skip
+    order = np.random.default_rng(7)
+    for choice, i in zip(order.integers(0, 3, size=2000).tolist(),
+                         order.integers(0, 2, size=2000).tolist(), strict=True):  # fmt: skip
+        rows, numpy_rng = policy.rng_states[i], numpy_rngs[i]
+        if choice == 0:
+            assert draws.uniform(rows) == numpy_rng.random()
+        elif choice == 1:
+            assert draws.integers(rows, 1, 4) == numpy_rng.integers(1, 4)
+        else:
+            assert draws.integers(rows, -3, 1000) == numpy_rng.integers(-3, 1000)
+    policy.sync_generators()
+    for rng, numpy_rng in zip(policy.rngs, numpy_rngs, strict=True):
+        assert rng.bit_generator.state == numpy_rng.bit_generator.state
+
+
+def test_a_generator_other_than_pcg64_is_refused():
+    env = stigmergy.parallel_env()
+    _, infos = env.reset(seed=0)
+    with pytest.raises(ValueError, match="MT19937"):
+        ReactivePolicy().reset(
+            ["robot_0"], env.observation_space("robot_0"), env.action_space("robot_0"),
+            [np.random.Generator(np.random.MT19937(0))], [infos["robot_0"]],
+        )  # fmt: skip
+
+
+def test_every_control_and_variant_is_compiled_with_its_parameters():
+    presets = {**agents.CONTROLS, **agents.VARIANTS}
+    for name, (base, values, _) in presets.items():
+        batch = agents.batched(name)
+        assert type(batch) is agents.resolve(base), name
+        assert {key: batch.values[key] for key in values} == values, name
+        # The per-robot policy of the name is the same compiled robot, for one robot.
+        single = agents.make(name)
+        assert type(single.batch) is type(batch) and single.batch.values == batch.values
+    assert agents.batched("stigmergic", diagonal=True).values["diagonal"] is True
+    tuned = agents.batched({"policy": "no_recruitment", "lap": False})
+    assert (tuned.values["recruit"], tuned.values["lap"]) == (False, False)
+
+
+@pytest.mark.parametrize("policy_class", [ReactivePolicy, StigmergicPolicy])
+def test_the_team_step_is_cached_under_every_file_of_its_rules(policy_class):
+    """The cached team step is named after the sources it compiles: a rule edited
+    anywhere must recompile it."""
+    hashed = {Path(path) for path in compiled_sources(policy_class)}
+    rules = {ROOT / "agents" / "rules" / name for name in (
+        "memory.py", "navigation.py", "reactive.py", "sweep.py", "thermal.py")}  # fmt: skip
+    assert rules <= hashed
+    assert ROOT / "stigmergy" / "draws.py" in hashed
+    if policy_class is StigmergicPolicy:
+        assert ROOT / "agents" / "rules" / "stigmergic.py" in hashed
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="compiled_sources follows compiled functions only: the modules of the constants "
+    "the rules freeze (agents/rules/state.py, stigmergy/constants.py) are not hashed, so "
+    "an edit of a constant there reuses a stale cached team step",
+)
+def test_the_team_step_is_cached_under_the_constants_it_freezes():
+    hashed = {Path(path) for path in compiled_sources(StigmergicPolicy)}
+    assert ROOT / "agents" / "rules" / "state.py" in hashed
+    assert ROOT / "stigmergy" / "constants.py" in hashed
