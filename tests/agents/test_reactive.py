@@ -330,6 +330,68 @@ def test_no_robot_ends_in_a_loop(policy, n_robots):
         assert monitor.stuck == [], f"seed {seed}: stuck {monitor.stuck}"
 
 
+#: Worlds of whole episodes: small ones with and without staging and clusters, and the
+#: paper's 50 × 50 world cut short.
+WORLDS = {
+    "plain": dict(width=20, height=20, n_type_a=3, n_type_b=2, n_obstacles=1, goal_length=4,
+                  max_cycles=600),
+    "staged": dict(width=20, height=20, n_type_a=2, n_type_b=2, n_obstacles=2, goal_length=4,
+                   max_cycles=1500, collect_type_b=True),
+    "clustered": dict(width=30, height=30, layout="clustered", n_type_a=12, n_type_b=4,
+                      goal_length=6, max_cycles=1500),
+    "paper": dict(max_cycles=2500),
+}  # fmt: skip
+MEMORY_ONLY = {"restart_sweep": False}
+CROWDED = ("paper", 16, 1, {"lane_spacing": 5, "heat_patience": 20, "wall_wait": 0})
+EPISODES = [
+    ("plain", 1, 3, {}),
+    ("plain", 4, 11, {}),
+    ("plain", 16, 5, {}),
+    ("staged", 1, 5, {}),
+    ("staged", 4, 5, MEMORY_ONLY),
+    ("clustered", 4, 7, {}),
+    ("clustered", 16, 2, {"lane_spacing": 3, "heat_patience": 4}),
+    ("paper", 1, 3, {}),
+    ("paper", 4, 9, MEMORY_ONLY),
+    CROWDED,
+    ("paper", 16, 4, {"watchdog_repeats": 3, "waypoint_step": 3, "resource_heat": 0.8}),
+]
+
+
+def _episode(world: str, n_robots: int, seed: int, params: dict):
+    return run_team(ReactivePolicy(**params), seed=seed, n_robots=n_robots, **WORLDS[world])
+
+
+@pytest.mark.parametrize(("world", "n_robots", "seed", "params"), EPISODES)
+def test_every_robot_team_leaves_the_walls_and_forages(world, n_robots, seed, params):
+    episode = _episode(world, n_robots, seed, params)
+    assert episode.steps > 100
+    assert {"wander", "move to goal", "detect goal: drop"} <= episode.labels
+
+
+def test_a_crowded_episode_reaches_the_rare_rules_and_the_random_draws():
+    """One long crowded episode meets the watchdog, obstacle avoidance, the thermal
+    rule's turns and type B."""
+    episode = _episode(*CROWDED)
+    assert {
+        "watchdog: perturb", "avoid obstacle", "detect object: approach heat",
+        "detect object: sharp turn", "detect object: forward, then turn",
+        "detect avoid: leave type B", "follow walls", "find goal",
+    } <= episode.labels  # fmt: skip
+    policy = episode.policy
+    fresh = draws.pack([np.random.default_rng(np.random.SeedSequence(1, spawn_key=(1, i)))
+                        for i in range(16)])  # fmt: skip
+    drew = (policy.rng_states != fresh).any(axis=1)
+    assert drew.sum() >= 8, "most robots should have drawn random numbers"
+    assert (policy.watchdog_detections > 0).any()
+    grids = policy.state[3][0][0]  # (n, 2, h, w): every robot's window on its memory
+    assert grids.shape[2] > 50, "the robots' memory grids grow to the arena they cover"
+
+
+def test_staged_episodes_collect_type_b():
+    assert "collect type B" in _episode("staged", 1, 2, {}).labels
+
+
 def test_parameters_are_validated_with_their_names():
     with pytest.raises(ValueError, match="waypoint_step"):
         ReactivePolicy(waypoint_step=0)
@@ -339,6 +401,19 @@ def test_parameters_are_validated_with_their_names():
         ReactivePolicy(restart_sweep=1)
     with pytest.raises(ValueError, match="^reactive has no parameter lane_width; its parameters"):
         agents.make("reactive", lane_width=3)
+    # A bad value is one line that names it, and the bound or the kind it breaks.
+    for bad, message in (
+        ({"lane_spacing": 0}, "lane_spacing=0: must be >= 1"),
+        ({"watchdog": 1}, "watchdog=1: must be true or false"),
+        ({"resource_heat": "hot"}, "resource_heat='hot': must be a number >= 0.0"),
+        ({"watchdog_window": 3}, "watchdog_window=3: must be >= watchdog_repeats (4)"),
+    ):
+        with pytest.raises(ValueError) as error:
+            ReactivePolicy(**bad)
+        assert str(error.value) == message
+    # The stigmergic robot's parameters are its own.
+    with pytest.raises(ValueError, match="^reactive has no parameter covered_run;"):
+        ReactivePolicy(covered_run=3)
 
 
 def test_dead_reckoning_survives_manual_control():

@@ -6,12 +6,14 @@ import numpy as np
 import pytest
 
 import agents
+import stigmergy
 from agents.base import Policy
 from agents.batch import OneRobot
 from agents.reactive import ReactivePolicy
 from agents.rules import memory as mem
 from agents.rules import stigmergic as rules
-from agents.rules.state import FORAGE, FORWARD, NO_TRAIL, NONE, OWN_TRAIL
+from agents.rules.compiler import rule
+from agents.rules.state import FORAGE, FORWARD, NO_TRAIL, NONE, OWN_TRAIL, STAY
 from agents.stigmergic import StigmergicPolicy
 from stigmergy.constants import decode_action
 from stigmergy.fixtures import world_from_ascii
@@ -299,6 +301,116 @@ def test_a_recruit_follows_another_robots_trail_to_its_end():
             assert seen["recruited"] == []
 
 
+#: The ablation study's pheromone physics (experiments/specs/ablation.toml): marks that
+#: do not spread and last long; the other worlds keep the default physics (diffusion on).
+ABLATION = dict(diffusion_rate=0.0, evaporation_rate=0.005)
+UNIFORM = dict(width=20, height=20, n_type_a=3, n_type_b=2, n_obstacles=1, goal_length=4,
+               max_cycles=600)  # fmt: skip
+CLUSTERED = dict(width=30, height=30, layout="clustered", n_type_a=12, n_type_b=4,
+                 goal_length=6, max_cycles=1500)  # fmt: skip
+WORLDS = {
+    "uniform": UNIFORM | ABLATION,
+    "clustered": CLUSTERED | ABLATION,
+    "uniform, default physics": UNIFORM,
+    "clustered, default physics": CLUSTERED,
+    "staged": dict(UNIFORM, n_type_a=2, n_obstacles=2, max_cycles=1200, collect_type_b=True,
+                   n_deposit_levels=4),
+}  # fmt: skip
+#: The controls that are stigmergic with one switch off, by name.
+CONTROLS = {name: values for name, (base, values, _) in agents.CONTROLS.items()
+            if base == "stigmergic"}  # fmt: skip
+EPISODES = [
+    ("uniform", 1, 3, {}),
+    ("uniform", 4, 11, {}),
+    ("uniform", 16, 5, {}),
+    ("clustered", 1, 2, {}),
+    ("clustered", 4, 7, {}),
+    ("clustered", 16, 2, {}),
+    ("uniform, default physics", 4, 3, {}),
+    ("uniform, default physics", 16, 1, {}),
+    ("clustered, default physics", 1, 5, {}),
+    ("clustered, default physics", 4, 9, {}),
+    ("clustered, default physics", 16, 4, {}),
+    ("staged", 4, 5, {"travel_level": 2, "trail_level": 3}),
+    ("clustered", 4, 3, {"covered_run": 1, "shared_lanes": False}),
+    ("clustered", 16, 6, {"follow_ratio": 0.9, "recruit_threshold": 0.6, "recruit_cooldown": 20}),
+    ("clustered, default physics", 16, 8,
+     {"covered_run": 5, "follow_ratio": 0.2, "trail_level": 1, "recruit_cooldown": 0}),
+    ("uniform", 4, 4, {"travel_level": 0, "shared_lanes": False, "restart_sweep": False}),
+    *(("clustered", 4, 7, values) for values in CONTROLS.values()),
+    *(("clustered, default physics", 16, 2, values) for values in CONTROLS.values()),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("world", "n_robots", "seed", "params"), EPISODES)
+def test_every_team_forages_and_lays_its_trail_and_travel_marks(world, n_robots, seed, params):
+    episode = run_team(StigmergicPolicy(**params), seed=seed, n_robots=n_robots, **WORLDS[world])
+    assert episode.steps > 100 and {"wander", "move to goal"} <= episode.labels
+    assert "detect goal: drop" in episode.labels
+    # The actions carried deposits: the trail's level (and the travel marks' unless off).
+    top = episode.env.config.n_deposit_levels - 1
+    trail, travel = params.get("trail_level", top), params.get("travel_level", 1)
+    assert {trail, travel} <= episode.deposit_levels
+
+
+@rule
+def counting_covered_ahead(h, robot, params, m, sensed, rng) -> bool:
+    """covered_ahead, counting the lanes it ends."""
+    covered = rules.covered_ahead(h, robot, params, m, sensed, rng)
+    if covered:
+        robot.covered_lanes += 1
+    return covered
+
+
+@rule
+def counting_explore(h, robot, params, m, sensed, rng):
+    """explore, counting the trails that end (not those given up for a robot in the way)."""
+    following, trail_run = robot.following, robot.trail_run
+    motion, label = rules.explore(h, robot, params, m, sensed, rng)
+    on_a_trail = following != NO_TRAIL or robot.trail_run != trail_run
+    if on_a_trail and robot.following == NO_TRAIL and robot.trail_waited <= rules.TRAIL_WAIT:
+        robot.trail_ends += 1
+    return motion, label
+
+
+class Counting(StigmergicPolicy):
+    """The stigmergic robot, counting the rare events of its rules."""
+
+    name = "counting"
+    robot = StigmergicPolicy.robot + (("covered_lanes", np.int64), ("trail_ends", np.int64))
+    hooks = StigmergicPolicy.hooks.replace(
+        covered_ahead=counting_covered_ahead, explore=counting_explore
+    )
+
+
+# numba passes the probe's longer record to rules compiled for the stigmergic robot's (its
+# fields a prefix of the probe's, by reference) and says so: an experimental feature.
+@pytest.mark.filterwarnings("ignore::numba.NumbaExperimentalFeatureWarning")
+def test_crowded_episodes_reach_the_pheromone_rules():
+    """Crowded clustered episodes follow their own trails and others', look round at
+    the end, give a trail up for a robot in the way, and finish lanes at marked ground."""
+    labels, decisions, covered_lanes, trail_ends = set(), set(), 0, 0
+    for world, seed in (("clustered", 2), ("clustered, default physics", 4)):
+        episode = run_team(Counting(), seed=seed, n_robots=16, **WORLDS[world])
+        labels |= episode.labels
+        decisions |= episode.decisions
+        covered_lanes += int(episode.policy.robots["covered_lanes"].sum())
+        trail_ends += int(episode.policy.robots["trail_ends"].sum())
+    assert {"follow trail", "recruited: follow trail", "look around"} <= labels
+    assert covered_lanes > 0 and trail_ends > 0
+    trail_labels = ("follow trail", "recruited: follow trail")
+    assert any((STAY, label) in decisions for label in trail_labels), "no trail wait"
+
+
+@pytest.mark.filterwarnings("ignore::numba.NumbaExperimentalFeatureWarning")
+def test_the_counting_probe_decides_as_the_stigmergic_robot():
+    """The probe's counters change nothing of what the robots do."""
+    world = WORLDS["clustered, default physics"]
+    probe = run_team(Counting(), seed=4, n_robots=16, **world)
+    plain = run_team(StigmergicPolicy(), seed=4, n_robots=16, **world)
+    assert probe.behaviours == plain.behaviours and probe.steps == plain.steps
+
+
 def test_parameters_are_validated_with_their_names():
     with pytest.raises(ValueError, match="follow_ratio"):
         StigmergicPolicy(follow_ratio=2.0)
@@ -309,6 +421,42 @@ def test_parameters_are_validated_with_their_names():
     config, world = world_from_ascii(CLUSTER_WORLD)
     with pytest.raises(ValueError, match="trail_level=9"):
         run({"policy": "stigmergic", "trail_level": 9}, config=config, world=world, max_steps=1)
+    # A bad value is one line that names it, and the bound or the kind it breaks.
+    for bad, message in (
+        ({"covered_run": 0}, "covered_run=0: must be >= 1"),
+        ({"follow_ratio": 1.5}, "follow_ratio=1.5: must be in [0.0, 1.0]"),
+        ({"recruit": 1}, "recruit=1: must be true or false"),
+        ({"lane_spacing": 0}, "lane_spacing=0: must be >= 1"),
+    ):
+        with pytest.raises(ValueError) as error:
+            StigmergicPolicy(**bad)
+        assert str(error.value) == message
+
+
+def _reset_error(world: dict, params: dict, *, per_robot: bool) -> str:
+    """The error that resetting a stigmergic robot of ``params`` in ``world`` raises, as a
+    team of one or as a per-robot policy."""
+    env = stigmergy.parallel_env(**world, n_robots=1)
+    _, infos = env.reset(seed=0)
+    spaces = (env.observation_space("robot_0"), env.action_space("robot_0"))
+    env.close()
+    rng = np.random.default_rng(0)
+    with pytest.raises(ValueError) as error:
+        if per_robot:
+            agents.make("stigmergic", **params).reset("robot_0", *spaces, rng, infos["robot_0"])
+        else:
+            StigmergicPolicy(**params).reset(["robot_0"], *spaces, [rng], [infos["robot_0"]])
+    return str(error.value)
+
+
+@pytest.mark.parametrize("per_robot", [False, True])
+def test_what_the_world_does_not_offer_is_refused(per_robot):
+    few_levels = _reset_error({**UNIFORM, "n_deposit_levels": 2}, {"trail_level": 3},
+                              per_robot=per_robot)  # fmt: skip
+    assert few_levels == "trail_level=3: the world has deposit levels 0…1 (n_deposit_levels)"
+    # The rules read the cells next to the robot, which a window of one cell lacks.
+    no_neighbours = _reset_error({**UNIFORM, "pheromone_radius": 0}, {}, per_robot=per_robot)
+    assert "pheromone_radius=0" in no_neighbours and "\n" not in no_neighbours
 
 
 def test_a_team_shares_the_work_without_loops():
