@@ -9,14 +9,13 @@ from pathlib import Path
 import pytest
 
 import agents
-from agents.batch import OneRobot
 from agents.reactive import ReactivePolicy
 from agents.rules.navigation import diagonal_direction
 from agents.rules.state import CORNER, FIND_GOAL, FORAGE, FORWARD, LAP, STEP, TURN_LEFT
 from stigmergy.config import ForagingConfig
 from stigmergy.knowledge import Knowledge
 
-from .conftest import bounds, cell, compiled, forager, run, run_team
+from .conftest import bounds, cell, compiled, forager, run_team
 from .test_reactive import _motion
 
 SWITCHES = ("diagonal", "lap", "approach_origin", "hot_cell_target")
@@ -57,7 +56,7 @@ def _watch(policy: ReactivePolicy, seed: int, world: dict | None = None):
     env.reset(seed=seed)
     previous["pos"] = tuple(int(v) for v in env.world.state.robot_pos[0])
     previous["heading"] = int(env.world.state.robot_heading[0])
-    episode = run([OneRobot(policy)], seed=seed, on_step=on_step, **world)
+    episode = run_team(policy, seed=seed, on_step=on_step, **world)
     return episode, trace
 
 
