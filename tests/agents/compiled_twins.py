@@ -16,11 +16,11 @@ import numpy as np
 import pytest
 
 import stigmergy
-from stigmergy.sensor_table import SENSORS
 from experiments.seeds import policy_rng
 from stigmergy.config import ForagingConfig
 from stigmergy.constants import decode_action
 from stigmergy.knowledge import Knowledge
+from stigmergy.sensor_table import SENSORS
 
 
 @dataclass
@@ -69,7 +69,7 @@ def compare(
     while env.agents:
         result.steps += 1
         stacked = {
-            key: np.stack([observations[rid][key] for rid in ids]) for key in (s.name for s in SENSORS)
+            s.name: np.stack([observations[rid][s.name] for rid in ids]) for s in SENSORS
         }
         compiled = batch.act_batch(stacked).tolist()
         for index, (policy, robot_id) in enumerate(zip(policies, ids, strict=True)):

@@ -81,6 +81,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from agents.base import Policy
+from agents.validation import check_bool, check_float, check_int, check_optional
 from reference.odometry import (
     DROP,
     FLOOR,
@@ -101,7 +102,6 @@ from reference.odometry import (
     turn_towards,
 )
 from reference.sweep import Bounds, Sweep
-from agents.validation import check_bool, check_float, check_int, check_optional
 from reference.watchdog import LoopWatchdog
 from stigmergy.constants import decode_action
 

@@ -60,9 +60,9 @@ from __future__ import annotations
 
 from typing import Any
 
+from agents.validation import check_bool, check_float, check_int, check_optional
 from reference.odometry import FORWARD, GRAB, STAY, STEP, TURN_LEFT, TURN_RIGHT
 from reference.reactive import FORAGE, ReactivePolicy
-from agents.validation import check_bool, check_float, check_int, check_optional
 
 #: Egocentric window offsets (row, col) from the centre — ahead, left, right, behind —
 #: and the 45° turns that face each.
