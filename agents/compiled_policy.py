@@ -43,6 +43,7 @@ compiled episode loop.
 
 from __future__ import annotations
 
+import ast
 import hashlib
 import importlib.util
 import inspect
@@ -160,14 +161,10 @@ class CompiledPolicy(BatchPolicy):
     def act_batch(self, observations: Mapping[str, np.ndarray]) -> np.ndarray:
         """(n,) int64 action ids, one per robot; sets :attr:`behaviour_codes`."""
         readings = tuple(observations[name] for name in self._layout)
-        if jit_disabled():
-            # As compiled: integers wrap (the watchdog's hash, the generator's words).
-            with np.errstate(over="ignore"):
-                self.state = self._steps.act(
-                    self.state, readings, self.actions, self.behaviour_codes
-                )
-        else:
-            self.state = self._steps.act(self.state, readings, self.actions, self.behaviour_codes)
+        store = call(self._steps.act_store, self.state, readings, self.actions,
+                     self.behaviour_codes)  # fmt: skip
+        if store is not self.state[3]:
+            self.state = (*self.state[:3], store)
         return self.actions.copy()
 
     def take_state(self, state: tuple) -> None:
@@ -186,9 +183,9 @@ class CompiledPolicy(BatchPolicy):
         the action taken); a class without one is left as it was."""
         if self._steps.override is not None:
             readings = tuple(observations[name] for name in self._layout)
-            self.state = self._steps.override(
-                self.state, readings, np.asarray(actions, dtype=np.int64)
-            )
+            actions = np.asarray(actions, dtype=np.int64)
+            self.state = (*self.state[:3], call(self._steps.override, self.state, readings,
+                                                actions))  # fmt: skip
 
 
 class Records:
@@ -233,7 +230,8 @@ def _reading_names(observation_space: Any) -> tuple[str, ...]:
 
 
 class TeamStep(types.SimpleNamespace):
-    """The compiled entries of one policy class: ``act`` (and ``override`` or None)."""
+    """The compiled entries of one policy class: ``act``, ``act_store`` (``act`` for
+    Python callers, returning the memory store alone) and ``override`` (or None)."""
 
 
 _STEPS: dict[type, TeamStep] = {}
@@ -263,6 +261,12 @@ def act(state, readings, actions, codes):
     for i in range(robots.shape[0]):
 {room}        one(robots, params, rngs, store, readings, actions, codes, i)
     return robots, params, rngs, store
+
+
+@njit(nogil=True, cache={cache})
+def act_store(state, readings, actions, codes):
+    # From Python: only the memory store comes back (the records cost microseconds to box).
+    return act(state, readings, actions, codes)[3]
 '''
 
 _OVERRIDE = '''
@@ -278,7 +282,7 @@ def override(state, readings, actions):
     robots, params, rngs, store = state
     for i in range(robots.shape[0]):
 {room}        override_one(robots, params, rngs, store, readings, actions, i)
-    return robots, params, rngs, store
+    return store
 '''
 
 
@@ -332,12 +336,14 @@ def _generate(cls: type[CompiledPolicy]) -> TeamStep:
     if importable:
         try:
             loaded = _load_cached(cls, text)
-            return TeamStep(act=loaded.act, override=getattr(loaded, "override", None))
+            return TeamStep(act=loaded.act, act_store=loaded.act_store,
+                            override=getattr(loaded, "override", None))  # fmt: skip
         except OSError:  # no cache folder: compiled in this process
             text = text.replace("cache=True", "cache=False")
     namespace: dict[str, Any] = {"_policy": cls}
     exec(compile(text, f"<team step of {qualname}>", "exec"), namespace)
-    return TeamStep(act=namespace["act"], override=namespace.get("override"))
+    return TeamStep(act=namespace["act"], act_store=namespace["act_store"],
+                    override=namespace.get("override"))  # fmt: skip
 
 
 def _reading_shapes() -> dict[str, tuple[int, ...]]:
@@ -375,7 +381,9 @@ def _load_cached(cls: type, text: str) -> Any:
 
 
 def compiled_sources(cls: type) -> set[str]:
-    """The source files of every compiled function the class's team step may call."""
+    """The source files the class's team step may compile or take values from: the file
+    of every compiled function it may call, and of every module those files import from
+    (their constants are compiled in too), outside the installed libraries."""
     roots: list[Any] = [cls.__dict__.get("decide") or cls.decide]
     if cls.hooks is not None:
         roots.extend(cls.hooks.functions())
@@ -387,7 +395,7 @@ def compiled_sources(cls: type) -> set[str]:
 
         roots.extend((memory.ensure_room, memory.memory_of))
     roots.append(draws.uniform)
-    files: set[str] = set()
+    modules: set[str] = set()
     seen: set[int] = set()
     while roots:
         function = roots.pop()
@@ -395,16 +403,14 @@ def compiled_sources(cls: type) -> set[str]:
             continue
         seen.add(id(function))
         python = function.py_func
-        source = inspect.getsourcefile(python)
-        if source:
-            files.add(source)
+        modules.add(python.__module__)
         roots.extend(_callees(python.__code__, python.__globals__))
-    return files
+    return {path for name in _imported_closure(modules) if (path := _source_of(name))}
 
 
 def _callees(code: types.CodeType, namespace: Mapping[str, Any]) -> list[Any]:
     """Compiled functions a code object names: globals, attributes of module globals,
-    members of global tuples (hooks), in nested code objects too."""
+    members of global hooks, in nested code objects too."""
     found: list[Any] = []
     names = set(code.co_names)
     for name in names:
@@ -422,6 +428,73 @@ def _callees(code: types.CodeType, namespace: Mapping[str, Any]) -> list[Any]:
         if isinstance(constant, types.CodeType):
             found.extend(_callees(constant, namespace))
     return found
+
+
+def _imported_closure(names: set[str]) -> set[str]:
+    """``names`` and every module they import from (read from their ``import``
+    statements), transitively, leaving out modules outside the project and the user's
+    code (the standard library, site-packages)."""
+    found: set[str] = set()
+    pending = list(names)
+    while pending:
+        name = pending.pop()
+        path = _source_of(name)
+        if name in found or path is None:
+            continue
+        found.add(name)
+        pending.extend(_imports_of(name, Path(path)))
+    return found
+
+
+def _imports_of(name: str, path: Path) -> list[str]:
+    """The modules the source of module ``name`` imports from (absolute names)."""
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    imported: list[str] = []
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            imported.extend(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                parent = package.rsplit(".", node.level - 1)[0] if node.level > 1 else package
+                base = f"{parent}.{base}" if base else parent
+            for alias in node.names:
+                # ``from package import module`` needs the module, not the package
+                module = f"{base}.{alias.name}"
+                imported.append(module if module in sys.modules else base)
+    return [module for module in imported if module in sys.modules]
+
+
+def _source_of(name: str) -> str | None:
+    """The source file of module ``name`` when it is the project's or a user's (not the
+    standard library's or an installed library's), else None."""
+    module = sys.modules.get(name)
+    path = getattr(module, "__file__", None)
+    if not path or not path.endswith(".py"):
+        return None
+    resolved = Path(path).resolve()
+    if any(resolved.is_relative_to(folder) for folder in _library_folders()):
+        return None
+    return str(resolved)
+
+
+def _library_folders() -> list[Path]:
+    import site
+    import sysconfig
+
+    folders = {sysconfig.get_paths()[key] for key in ("stdlib", "platstdlib", "purelib", "platlib")}
+    folders.update(getattr(site, "getsitepackages", list)())
+    return [Path(folder).resolve() for folder in folders]
+
+
+def call(function: Any, *args: Any) -> Any:
+    """``function(*args)``, a compiled team step called from Python; as plain Python
+    (``NUMBA_DISABLE_JIT=1``) with integers wrapping as compiled code wraps them (the
+    watchdog's hash, the generator's words)."""
+    if jit_disabled():
+        with np.errstate(over="ignore"):
+            return function(*args)
+    return function(*args)
 
 
 def jit_disabled() -> bool:

@@ -82,7 +82,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from agents.compiled_policy import CompiledPolicy
 from agents.params import Param
@@ -90,7 +89,6 @@ from agents.params import docstring as params_docstring
 from agents.rules import memory
 from agents.rules import reactive as rules
 from agents.rules.state import REACTIVE_LABELS, ROBOT_SPEC, new_robots
-from stigmergy.constants import N_MOTIONS
 from stigmergy.knowledge import Knowledge
 
 #: The reactive robot's parameters.
@@ -138,20 +136,11 @@ DERIVED = (
 )  # fmt: skip
 
 
-@njit(nogil=True, _nrt=False)
-def override_rule(h, robot, params, m, sensed, rng, action: int) -> None:
-    """A motion chosen by hand: read the step as a decision would and remember the
-    motion, so that dead reckoning stays exact; the manoeuvre under way is dropped."""
-    rules.read_observation(robot, params, m, sensed, rng)
-    robot.last_motion = action % N_MOTIONS
-    robot.queue_len = 0
-
-
 class ReactivePolicy(CompiledPolicy):
     """The paper's reactive robot; see the module docstring for the rules.
 
     A subclass changes its rules by replacing hooks (:mod:`agents.rules.reactive`,
-    ``hooks = ReactivePolicy.hooks._replace(explore=my_explore)``), adding parameters
+    ``hooks = ReactivePolicy.hooks.replace(explore=my_explore)``), adding parameters
     (``params = ReactivePolicy.params + (Param(...),)``) and fields of the robot's
     record (``robot = ReactivePolicy.robot + ((name, dtype),)``); it stays compiled.
     """
@@ -165,7 +154,7 @@ class ReactivePolicy(CompiledPolicy):
     hooks = rules.HOOKS
     memory = True
     refcounting = False  # the rules allocate nothing
-    override_rule = override_rule
+    override_rule = rules.override
 
     def validate(self, values: dict[str, Any]) -> None:
         if values["watchdog_window"] < values["watchdog_repeats"]:

@@ -138,7 +138,8 @@ def make(spec: Any, **params: Any) -> Policy:
     if not isinstance(spec, (str, type)):
         if params:
             raise ValueError("parameters cannot be given with a policy instance")
-        return spec  # an instance already
+        # an instance already; a batch policy drives this one robot
+        return OneRobot(spec) if isinstance(spec, BatchPolicy) else spec
     named = _preset(spec)
     if named is not None:
         base, preset, _ = named

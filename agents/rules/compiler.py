@@ -23,12 +23,17 @@ from numba.core.typing.templates import AttributeTemplate, infer_getattr
 
 
 class RuleDispatcher(CPUDispatcher):
-    """A dispatcher that types calls from compiled code without literal values."""
+    """A dispatcher that types calls from compiled code without literal values, and runs
+    the plain Python function when called from Python (a rule has no CPython entry
+    point; calling one from Python is a test, a debugger, or a baseline's helper)."""
 
     def get_call_template(self, args: Any, kws: Any) -> Any:
         args = tuple(types.unliteral(a) for a in args)
         kws = {name: types.unliteral(value) for name, value in kws.items()}
         return super().get_call_template(args, kws)
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        return self.py_func(*args, **kwargs)
 
 
 def rule(function: Callable[..., Any] | None = None, *, inline: bool = False) -> Any:
@@ -105,7 +110,8 @@ class HooksType(types.Type):
 
     def __init__(self, names: tuple[str, ...], functions: tuple[Any, ...]) -> None:
         self.names, self.functions = names, functions
-        inner = ", ".join(f"{n}={f.py_func.__qualname__}" for n, f in zip(names, functions, strict=True))
+        pairs = zip(names, functions, strict=True)
+        inner = ", ".join(f"{n}={f.py_func.__qualname__}" for n, f in pairs)
         super().__init__(name=f"Hooks({inner})")
 
     @property

@@ -89,6 +89,16 @@ def decide(h, robot, params, m, sensed, rng):
     return motion + N_MOTIONS * h.deposit_level(h, robot, params, m, sensed, rng, motion), label
 
 
+@rule
+def override(h, robot, params, m, sensed, rng, action: int) -> None:
+    """A motion chosen by hand (the play window): read the step as a decision would and
+    remember the motion, so that dead reckoning stays exact; the manoeuvre under way is
+    dropped."""
+    read_observation(robot, params, m, sensed, rng)
+    robot.last_motion = action % N_MOTIONS
+    robot.queue_len = 0
+
+
 @rule(inline=True)
 def read_observation(robot, params, m, sensed, rng) -> None:
     """Take in this step's readings: dead reckoning, what the cell shows, walls ahead,
@@ -494,4 +504,4 @@ HOOKS = Hooks(
     on_delivery=forget_on_delivery,
 )
 
-__all__ = ["HOOKS", "decide"]
+__all__ = ["HOOKS", "decide", "override"]

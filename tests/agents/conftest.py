@@ -224,10 +224,9 @@ def call(rule: Any, *args: Any) -> Any:
 def memory_of(policy: Any, i: int = 0) -> mem.Memory:
     """Robot ``i``'s memory as its rules see it, with room for a step."""
     policy = compiled(policy)
-    store = policy.state[3]
-    mem.ensure_room(store, policy.robots[i], i)
-    grids, cells = store[0][0], store[0][1]
-    return mem.Memory(grids[i], cells[i], store[1][i], store[2][i])
+    store = mem.ensure_room(policy.state[3], policy.robots[i], i)
+    policy.state = (*policy.state[:3], store)
+    return mem.Memory(*(part[i] for part in store))
 
 
 def rule_args(policy: Any, observation: dict[str, Any], i: int = 0) -> tuple:
@@ -387,20 +386,13 @@ class TeamEpisode:
 
 def team_step(policy: CompiledPolicy) -> Callable[[tuple, np.ndarray, np.ndarray], None]:
     """``step(readings, actions, codes)``: the policy's compiled team step (:meth:`kernel`),
-    as the compiled episode loop calls it. Its overload is looked up once: a call through
-    the dispatcher types the robots' and parameters' record dtypes anew (about 1 ms a
-    call, a hundred times the step of a robot)."""
+    as the compiled episode loop calls it, its state handed from call to call."""
     act, state = policy.kernel()
-    entry = None
 
     def step(readings: tuple, actions: np.ndarray, codes: np.ndarray) -> None:
-        nonlocal entry
-        if entry is None:
-            act(state, readings, actions, codes)
-            types = tuple(numba.typeof(value) for value in (state, readings, actions, codes))
-            entry = act.overloads[types].entry_point
-        else:
-            entry(state, readings, actions, codes)
+        nonlocal state
+        state = act(state, readings, actions, codes)
+        policy.take_state(state)
 
     return step
 

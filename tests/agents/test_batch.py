@@ -1,5 +1,5 @@
-"""Batch policies: the base class, the adapters both ways, and ``random``'s batched form
-drawing exactly what the per-robot policy draws."""
+"""Batch policies: the base class, the adapters both ways, and ``random`` drawing for a
+team exactly what it draws for each robot alone."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 import agents
 import stigmergy
 from agents.batch import OneRobot, PerRobot, as_batch
-from agents.random_policy import RandomBatch, RandomPolicy
+from agents.random_policy import RandomPolicy
 from experiments.seeds import policy_rng
 
 
@@ -17,11 +17,11 @@ def _reset_both(n: int, seed: int, **world):
     env = stigmergy.parallel_env(n_robots=n, **world)
     observations, infos = env.reset(seed=seed)
     ids = env.possible_agents
-    singles = [RandomPolicy() for _ in ids]
+    singles = [agents.make("random") for _ in ids]
     for i, (robot, policy) in enumerate(zip(ids, singles, strict=True)):
         policy.reset(robot, env.observation_space(robot), env.action_space(robot),
                      policy_rng(seed, i), infos[robot])  # fmt: skip
-    batch = RandomBatch()
+    batch = RandomPolicy()
     batch.reset(ids, env.observation_space(ids[0]), env.action_space(ids[0]),
                 [policy_rng(seed, i) for i in range(n)], [infos[r] for r in ids])  # fmt: skip
     return env, observations, singles, batch
@@ -54,7 +54,7 @@ def test_random_batch_with_another_generator_draws_in_python_the_same_values():
     env = stigmergy.parallel_env(n_robots=2)
     observations, infos = env.reset(seed=3)
     ids = env.possible_agents
-    batch = RandomBatch()
+    batch = RandomPolicy()
     generators = [np.random.Generator(np.random.MT19937(i)) for i in range(2)]
     twins = [np.random.Generator(np.random.MT19937(i)) for i in range(2)]
     batch.reset(ids, env.observation_space(ids[0]), env.action_space(ids[0]), generators,
@@ -95,7 +95,7 @@ def test_per_robot_refuses_an_action_outside_the_space_and_names_the_robot():
     env = stigmergy.parallel_env(n_robots=2)
     observations, infos = env.reset(seed=0)
     ids = env.possible_agents
-    batch = PerRobot([RandomPolicy(), Wild()])
+    batch = PerRobot([agents.make("random"), Wild()])
     batch.reset(ids, env.observation_space(ids[0]), env.action_space(ids[0]),
                 [policy_rng(0, i) for i in range(2)], [infos[r] for r in ids])  # fmt: skip
     rows = {k: np.stack([observations[r][k] for r in ids]) for k in observations["robot_0"]}
@@ -105,31 +105,43 @@ def test_per_robot_refuses_an_action_outside_the_space_and_names_the_robot():
 
 
 def test_a_batch_policy_class_is_a_team_spec_driving_one_robot_through_make():
-    policy = agents.make("agents.random_policy:RandomBatch")
+    policy = agents.make("agents.random_policy:RandomPolicy")
     assert isinstance(policy, OneRobot) and policy.name == "random"
-    twin = RandomPolicy()
+    assert isinstance(agents.make(RandomPolicy()), OneRobot)  # an instance, too
     env = stigmergy.parallel_env(n_robots=1)
     observations, infos = env.reset(seed=2)
-    for p in (policy, twin):
-        p.reset("robot_0", env.observation_space("robot_0"), env.action_space("robot_0"),
-                policy_rng(2, 0), infos["robot_0"])  # fmt: skip
+    policy.reset("robot_0", env.observation_space("robot_0"), env.action_space("robot_0"),
+                 policy_rng(2, 0), infos["robot_0"])  # fmt: skip
+    twin = policy_rng(2, 0)
+    levels = infos["robot_0"]["n_deposit_levels"]
     for _ in range(30):
-        assert policy.act(observations["robot_0"]) == twin.act(observations["robot_0"])
+        expected = int(twin.integers(6)) + 6 * int(twin.integers(levels))
+        assert policy.act(observations["robot_0"]) == expected
         assert policy.behaviour == "random"
 
 
 def test_batched_forms_come_from_the_class_itself_not_from_a_parent():
-    class MyRandom(RandomPolicy):
-        def act(self, observation):
-            return 0
+    class Walker(agents.Policy):
+        batched = "agents.random_policy:RandomPolicy"
 
-    assert isinstance(agents.batched("random"), RandomBatch)
-    assert isinstance(agents.batched({"policy": "agents.random_policy:RandomBatch"}), RandomBatch)
-    assert agents.batched(MyRandom) is None  # it changed the rules: no inherited twin
+        def act(self, observation):
+            return 1
+
+    class Runner(Walker):  # changes nothing, names no batched form of its own
+        pass
+
+    class MyRandom(RandomPolicy):  # a compiled policy is its own batched form
+        name = "my_random"
+
+    assert isinstance(agents.batched("random"), RandomPolicy)
+    assert isinstance(agents.batched({"policy": "agents.random_policy:RandomPolicy"}), RandomPolicy)
+    assert isinstance(agents.batched(Walker), RandomPolicy)
+    assert agents.batched(Runner) is None  # no inherited twin
+    assert isinstance(agents.batched(MyRandom), MyRandom)
     assert agents.batched("privileged_planner") is None
 
 
 def test_reset_needs_one_generator_and_one_knowledge_per_robot():
-    batch = RandomBatch()
+    batch = RandomPolicy()
     with pytest.raises(ValueError, match="2 robots need 2 generators"):
         batch.reset(["robot_0", "robot_1"], None, None, [np.random.default_rng()], [{}, {}])

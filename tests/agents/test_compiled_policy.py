@@ -116,13 +116,10 @@ def test_the_team_step_is_cached_under_every_file_of_its_rules(policy_class):
         assert ROOT / "agents" / "rules" / "stigmergic.py" in hashed
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="compiled_sources follows compiled functions only: the modules of the constants "
-    "the rules freeze (agents/rules/state.py, stigmergy/constants.py) are not hashed, so "
-    "an edit of a constant there reuses a stale cached team step",
-)
 def test_the_team_step_is_cached_under_the_constants_it_freezes():
+    """The rules compile in the constants they import (labels, motions): the files those
+    come from key the cached team step too, and nothing else does."""
     hashed = {Path(path) for path in compiled_sources(StigmergicPolicy)}
     assert ROOT / "agents" / "rules" / "state.py" in hashed
     assert ROOT / "stigmergy" / "constants.py" in hashed
+    assert not hashed & {ROOT / "stigmergy" / "env.py", ROOT / "experiments" / "plots.py"}

@@ -384,7 +384,7 @@ def test_a_crowded_episode_reaches_the_rare_rules_and_the_random_draws():
     drew = (policy.rng_states != fresh).any(axis=1)
     assert drew.sum() >= 8, "most robots should have drawn random numbers"
     assert (policy.watchdog_detections > 0).any()
-    grids = policy.state[3][0][0]  # (n, 2, h, w): every robot's window on its memory
+    grids = policy.state[3][0]  # (n, 2, h, w): every robot's window on its memory
     assert grids.shape[2] > 50, "the robots' memory grids grow to the arena they cover"
 
 

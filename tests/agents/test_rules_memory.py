@@ -12,7 +12,7 @@ from .conftest import call
 
 def _memory(window: int) -> mem.Memory:
     """A robot's memory that knows nothing yet, its watchdog forgetting after ``window``."""
-    (grids, cells), meta, visits = mem.new_store(1, window)
+    grids, cells, meta, visits = mem.new_store(1, window)
     return mem.Memory(grids[0], cells[0], meta[0], visits[0])
 
 
