@@ -12,25 +12,24 @@ reference. The same compiled step serves
 with the pheromone switches on (:mod:`agents.compiled.stigmergic_rules`).
 
 Each robot's random draws come from a copy of its own generator's PCG64 state
-(:mod:`agents.compiled.pcg64`), so they are the numbers the Python policy draws;
+(:mod:`stigmergy.draws`), so they are the numbers the Python policy draws;
 :meth:`ReactiveBatch.sync_generators` writes the advanced states back.
 
 ## The compiled entry point
 :meth:`ReactiveBatch.kernel` returns ``(act_all, state)`` for loops that are compiled
-themselves. ``act_all`` is an ``@njit`` function, callable from Python or from another
-``@njit`` function, as::
+themselves (:meth:`stigmergy.world.World.run`). ``act_all`` is an ``@njit`` function,
+callable from Python or from another ``@njit`` function, as::
 
-    act_all(*state, *readings, actions_out, codes_out)
+    act_all(state, readings, actions_out, codes_out)
 
 * ``state``: the tuple of the policy's arrays (``agents.compiled.layout.STATE_NAMES``
   names them), updated in place; pass the same tuple every step.
-* ``readings``: every array of the observation batch of the built-in sensors, in the
-  order of :class:`stigmergy.kernels.SensorReadings` (:data:`OBSERVATION_KEYS`), rows in
-  the order of the robots given to ``reset``: ``laser, heading, carrying, blocked,
-  stage`` (n, 1) int64, ``colour`` (n, 2) float32, ``thermal`` (n, 3, 3) float32,
-  ``pheromone_own, pheromone_others`` (n, k, k) float32. Every kernel takes them all,
-  whether or not its rules read them (the reactive rules read no pheromone), so that
-  a compiled loop calls any kernel alike.
+* ``readings``: the tuple of every sensor's reading array, in the order of the sensor
+  table (:data:`stigmergy.sensor_table.SENSORS`), rows in the order of the robots given
+  to ``reset``. The built-in sensors lead it, in the order of
+  :class:`stigmergy.kernels.SensorReadings` (:data:`OBSERVATION_KEYS`): ``laser,
+  colour, thermal, heading, carrying, blocked, stage, pheromone_own,
+  pheromone_others``; a custom sensor's reading follows them and is not read here.
 * ``actions_out``: (n,) int64, receives the Discrete action ids (with the deposit
   level, 0 for the reactive robot); ``codes_out``: (n,) int64, receives indices into
   :attr:`ReactiveBatch.behaviours`.
@@ -47,9 +46,10 @@ import numpy as np
 from numba import njit
 
 from agents.batch import BatchPolicy
-from agents.compiled import layout, memory, pcg64, reactive_rules, stigmergic_rules
+from agents.compiled import layout, memory, reactive_rules, stigmergic_rules
 from agents.compiled.layout import BOX_COL_MAX, BOX_ROW_MIN, COL, LAST_MOTION, ROW
 from agents.reactive import ReactivePolicy
+from stigmergy import draws
 from stigmergy.constants import N_MOTIONS
 from stigmergy.kernels import SensorReadings
 
@@ -148,7 +148,7 @@ class ReactiveBatch(BatchPolicy):
         store, origin, counts = memory.new_memory(n)
         # Cells within heat_radius + 4 of a robot: the most known type B near it.
         reach_cells = (2 * (reference.heat_radius + 4) + 1) ** 2
-        self.rng_states = pcg64.pack(self.rngs)
+        self.rng_states = draws.pack(self.rngs)
         self.state = (
             params, thresholds, b_heat, layout.initial_ints(n),
             np.zeros((n, layout.QUEUE_CAPACITY), dtype=np.int64), store, origin, counts,
@@ -167,16 +167,14 @@ class ReactiveBatch(BatchPolicy):
 
     def act_batch(self, observations: Mapping[str, np.ndarray]) -> np.ndarray:
         """(n,) int64 action ids, one per robot; sets :attr:`behaviour_codes`."""
-        act_all(
-            *self.state, *(observations[key] for key in OBSERVATION_KEYS),
-            self.actions, self.behaviour_codes,
-        )  # fmt: skip
+        readings = tuple(observations[key] for key in OBSERVATION_KEYS)
+        act_all(self.state, readings, self.actions, self.behaviour_codes)
         return self.actions.copy()
 
     def sync_generators(self) -> None:
         """Advance the robots' generators to where the compiled draws have taken their
         copies (as the per-robot policies would have advanced them)."""
-        pcg64.unpack(self.rng_states, self.rngs)
+        draws.unpack(self.rng_states, self.rngs)
 
     @property
     def watchdog_detections(self) -> np.ndarray:
@@ -185,13 +183,12 @@ class ReactiveBatch(BatchPolicy):
 
 
 @njit(cache=True, nogil=True)
-def act_all(
-    params, thresholds, b_heat, ints, queue, store, origin, counts,
-    wd_keys, wd_visits, wd_slots, wd_meta, rng, work, near,
-    laser, colour, thermal, heading, carrying, blocked, stage, pheromone_own, pheromone_others,
-    actions_out, codes_out,
-) -> None:  # fmt: skip
+def act_all(state, readings, actions_out, codes_out) -> None:
     """Every robot's decision this step (see the module docstring for the arguments)."""
+    (params, thresholds, b_heat, ints, queue, store, origin, counts,
+     wd_keys, wd_visits, wd_slots, wd_meta, rng, work, near) = state  # fmt: skip
+    laser, colour, thermal, heading, carrying, blocked, stage = readings[:7]
+    pheromone_own, pheromone_others = readings[7], readings[8]
     grids, cells = store[0], store[1]
     for i in range(ints.shape[0]):
         if not memory.has_room(grids, cells, origin, counts, i, ints[i, ROW], ints[i, COL]):

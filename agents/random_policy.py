@@ -3,7 +3,7 @@
 :class:`RandomPolicy` drives one robot; :class:`RandomBatch`, its batched form, draws
 every robot's action in one compiled call and gives each robot exactly the actions
 its own ``RandomPolicy`` would: it advances copies of the robots' own PCG64
-generators (:mod:`agents.compiled.pcg64`) through the same bounded draws, in the
+generators (:mod:`stigmergy.draws`) through the same bounded draws, in the
 same order. A whole-episode test holds the two equal.
 """
 
@@ -16,7 +16,7 @@ from numba import njit
 
 from agents.base import Policy
 from agents.batch import BatchPolicy
-from agents.compiled import pcg64
+from stigmergy import draws
 from stigmergy.constants import N_MOTIONS, encode_action
 
 
@@ -50,7 +50,7 @@ class RandomBatch(BatchPolicy):
     def on_reset(self) -> None:
         self._levels = self.knowledge[0].n_deposit_levels if self.n_robots else 1
         try:
-            self._states = pcg64.pack(self.rngs)
+            self._states = draws.pack(self.rngs)
         except ValueError:
             self._states = None
 
@@ -66,9 +66,9 @@ class RandomBatch(BatchPolicy):
         return actions
 
     def kernel(self) -> tuple[object, tuple] | None:
-        """``(act, state)``: the compiled step, called as ``act(*state, *readings,
+        """``(act, state)``: the compiled step, called as ``act(state, readings,
         actions_out, codes_out)`` (the convention of :mod:`agents.compiled_reactive`: every
-        array of the observation batch, none of which it reads), and its state."""
+        sensor's reading array, none of which it reads), and its state."""
         if self._states is None:
             return None
         return _random_kernel, (self._states, np.int64(self._levels))
@@ -76,7 +76,7 @@ class RandomBatch(BatchPolicy):
     def sync_generators(self) -> None:
         """Bring the robots' generators up to the compiled draws (after :meth:`kernel` use)."""
         if self._states is not None:
-            pcg64.unpack(self._states, self.rngs)
+            draws.unpack(self._states, self.rngs)
 
     def _act_in_python(self, mask: np.ndarray | None, out: np.ndarray) -> np.ndarray:
         for i, rng in enumerate(self.rngs):
@@ -98,16 +98,14 @@ def _draw_actions(states, n_levels, masks, actions):
     for i in range(states.shape[0]):
         if masks.shape[0] > 0:
             allowed = np.flatnonzero(masks[i])
-            actions[i] = allowed[pcg64.integer_below(states, i, 0, allowed.size)]
+            actions[i] = allowed[draws.integers(states[i], 0, allowed.size)]
         else:
-            motion = pcg64.integer_below(states, i, 0, N_MOTIONS)
-            level = pcg64.integer_below(states, i, 0, n_levels)
+            motion = draws.integers(states[i], 0, N_MOTIONS)
+            level = draws.integers(states[i], 0, n_levels)
             actions[i] = motion + N_MOTIONS * level
 
 
 @njit(cache=True, nogil=True)
-def _random_kernel(
-    states, n_levels, laser, colour, thermal, heading, carrying, blocked, stage, pheromone_own,
-    pheromone_others, actions, codes,
-):  # fmt: skip
+def _random_kernel(state, readings, actions, codes):
+    states, n_levels = state
     _draw_actions(states, n_levels, _NO_MASK, actions)

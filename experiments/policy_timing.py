@@ -103,8 +103,9 @@ def _decide_all_steps(function, state, laser, colour, thermal, heading, carrying
                       stage, own, others, actions, codes) -> None:  # fmt: skip
     """Every recorded step's decisions in one compiled loop: (steps, n, ...) arrays."""
     for t in range(laser.shape[0]):
-        function(*state, laser[t], colour[t], thermal[t], heading[t], carrying[t], blocked[t],
-                 stage[t], own[t], others[t], actions[t], codes[t])  # fmt: skip
+        readings = (laser[t], colour[t], thermal[t], heading[t], carrying[t], blocked[t],
+                    stage[t], own[t], others[t])  # fmt: skip
+        function(state, readings, actions[t], codes[t])
 
 
 def time_decisions(

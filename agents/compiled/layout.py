@@ -28,7 +28,7 @@ index                   shape, dtype         what
 ``S_COUNTS``            (n, 3) int64         lengths of every robot's cell lists
 ``S_WD_KEYS`` …         see memory           the loop watchdogs: ``keys``, ``visits``,
 ``S_WD_META``                                ``slots``, ``meta``
-``S_RNG``               (n, 6) uint64        each robot's PCG64 state (``pcg64``)
+``S_RNG``               (n, 6) uint64        each robot's PCG64 state (``draws``)
 ``S_WORK``              (9,) float64         scratch: the thermal reading, flat
 ``S_NEAR``              (m, 2) int64         scratch: known type B near the robot
 ======================  ===================  ==============================================

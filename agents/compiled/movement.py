@@ -11,7 +11,7 @@ from __future__ import annotations
 from numba import njit
 
 from agents.compiled import memory as mem
-from agents.compiled import pcg64
+from stigmergy import draws
 from agents.compiled.layout import (
     AVOID_SIDE,
     AVOID_STREAK,
@@ -81,7 +81,7 @@ def progress(s, i: int) -> None:
 @njit(nogil=True, inline="always", _nrt=False)
 def coin_side(s, i: int) -> int:
     """``TURN_LEFT if self.rng.random() < 0.5 else TURN_RIGHT``."""
-    return TURN_LEFT if pcg64.uniform(s[S_RNG], i) < 0.5 else TURN_RIGHT
+    return TURN_LEFT if draws.uniform(s[S_RNG][i]) < 0.5 else TURN_RIGHT
 
 
 @njit(nogil=True, _nrt=False)

@@ -7,7 +7,7 @@ the reactive robot's parameters make a no-op: one decision serves both robots.
 Every function in this package is the compiled twin of the ``ReactivePolicy`` method
 (or :mod:`agents.odometry`, :mod:`agents.sweep`, :mod:`agents.watchdog` function) of the
 same name less its underscore, and computes exactly what it computes for robot ``i`` —
-the same decisions, the same random draws (:mod:`agents.compiled.pcg64`), the same
+the same decisions, the same random draws (:mod:`stigmergy.draws`), the same
 floating-point sums in the same order; a whole-episode test holds the two equal, step
 by step. The Python policy stays the readable reference: change a rule there first,
 then here.
@@ -22,7 +22,7 @@ from __future__ import annotations
 from numba import njit
 
 from agents.compiled import memory as mem
-from agents.compiled import pcg64
+from stigmergy import draws
 from agents.compiled import stigmergic_rules as stig
 from agents.compiled.layout import (
     BOX_COL_MAX,
@@ -330,7 +330,7 @@ def perturb(s, i: int) -> None:
     if ints[i, H_SWEEP] and not ints[i, SW_DONE]:
         sweep_advance(params, ints, i)
     side = coin_side(s, i)
-    quarters = pcg64.integer_below(s[S_RNG], i, 1, 4)
+    quarters = draws.integers(s[S_RNG][i], 1, 4)
     set_queue(s, i, 3 + 2 * min(ints[i, ESCALATION], 5), side, 2 * quarters)
     ints[i, PERTURBING] = 1
 

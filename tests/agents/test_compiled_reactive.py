@@ -14,10 +14,11 @@ from numba import njit
 import agents
 import stigmergy
 from agents import compiled_reactive
-from agents.compiled import pcg64, rules_digest
+from agents.compiled import rules_digest
 from agents.compiled_reactive import OBSERVATION_KEYS, ReactiveBatch, act_all
 from agents.reactive import ReactivePolicy
 from experiments.seeds import policy_rng
+from stigmergy import draws
 from stigmergy.config import ForagingConfig
 from stigmergy.knowledge import Knowledge
 
@@ -80,7 +81,7 @@ def test_the_compared_episodes_reach_the_rare_rules_and_the_random_draws():
         "detect object: sharp turn", "detect object: forward, then turn",
         "detect avoid: leave type B", "follow walls", "find goal",
     } <= result.labels  # fmt: skip
-    fresh = pcg64.pack([policy_rng(1, i) for i in range(16)])
+    fresh = draws.pack([policy_rng(1, i) for i in range(16)])
     drew = (result.batch.rng_states != fresh).any(axis=1)
     assert drew.sum() >= 8, "most robots should have drawn random numbers"
     assert (result.batch.watchdog_detections > 0).any()
@@ -91,26 +92,6 @@ def test_the_compared_episodes_reach_the_rare_rules_and_the_random_draws():
 def test_staged_episodes_collect_type_b_as_the_python_policy():
     result = compare("staged", 1, 2, {})
     assert "collect type B" in result.labels
-
-
-def test_pcg64_draws_what_numpy_draws():
-    numpy_rng, order = np.random.default_rng(42), np.random.default_rng(7)
-    rows = pcg64.pack([np.random.default_rng(42)])
-    for choice in order.integers(0, 3, size=2000).tolist():
-        if choice == 0:
-            assert pcg64.uniform(rows, 0) == numpy_rng.random()
-        elif choice == 1:
-            assert pcg64.integer_below(rows, 0, 1, 4) == numpy_rng.integers(1, 4)
-        else:
-            assert pcg64.integer_below(rows, 0, -3, 1000) == numpy_rng.integers(-3, 1000)
-    copy = np.random.default_rng(0)
-    pcg64.unpack(rows, [copy])
-    assert copy.random() == numpy_rng.random()
-
-
-def test_a_generator_other_than_pcg64_is_refused():
-    with pytest.raises(ValueError, match="MT19937"):
-        pcg64.pack([np.random.Generator(np.random.MT19937(0))])
 
 
 def test_parameters_are_checked_as_the_python_policy_checks_them():
@@ -142,7 +123,7 @@ def test_the_reactive_policies_name_their_batched_form():
 
 @njit
 def _steps_in_compiled_code(state, observations, actions, codes):
-    act_all(*state, *observations, actions, codes)
+    act_all(state, observations, actions, codes)
 
 
 def test_the_kernel_runs_inside_another_compiled_function():
