@@ -38,11 +38,16 @@ class StepEvents(NamedTuple):
         floor_changed: whether a resource left or reached the floor (the heat
             field must be recomputed).
         deliveries: targets delivered in the step.
+        delivered: (n,) int64 — the item type each robot delivered (0: none).
+        floor_events: (n,) int64 — -1 where a robot took a resource off the floor, +1
+            where it left one there, 0 elsewhere.
     """
 
     rewards: np.ndarray
     floor_changed: bool
     deliveries: int
+    delivered: np.ndarray
+    floor_events: np.ndarray
 
 
 def initial_state(layout: WorldLayout) -> WorldState:
@@ -93,14 +98,19 @@ def apply_motions(
         motion: (n,) int64 — a :class:`~stigmergy.constants.Motion` per robot.
         rng: The tie-break stream; drawn from only when two robots aim at one cell.
     """
+    n = len(state.robot_pos)
+    delivered, floor_events = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
     _turn(state, motion)
     _move_forward(state, motion == Motion.FORWARD, rng)
-    floor_changed = _grab(state, motion == Motion.GRAB)
-    rewards, dropped = _drop(state, config, motion == Motion.DROP)
+    _grab(state, motion == Motion.GRAB, floor_events)
+    rewards = _drop(state, config, motion == Motion.DROP, delivered, floor_events)
     state.step += 1
-    deliveries = int(np.count_nonzero(rewards))
     return StepEvents(
-        rewards=rewards, floor_changed=floor_changed or dropped, deliveries=deliveries
+        rewards=rewards,
+        floor_changed=bool(floor_events.any()),
+        deliveries=int(np.count_nonzero(delivered)),
+        delivered=delivered,
+        floor_events=floor_events,
     )
 
 
@@ -136,25 +146,31 @@ def _move_forward(state: WorldState, forward: np.ndarray, rng: np.random.Generat
     state.counters[:, Counter.BLOCKED_MOVES] += state.blocked
 
 
-def _grab(state: WorldState, grab: np.ndarray) -> bool:
+def _grab(state: WorldState, grab: np.ndarray, floor_events: np.ndarray) -> None:
     rows, cols = state.robot_pos[:, 0], state.robot_pos[:, 1]
     lying = state.resource_at[rows, cols]
     takers = np.flatnonzero(grab & (state.robot_load < 0) & (lying >= 0))
     if len(takers) == 0:
-        return False
+        return
     taken = lying[takers]
     state.robot_load[takers] = taken
     state.resource_status[taken] = ResourceStatus.CARRIED
     state.resource_at[rows[takers], cols[takers]] = -1
     state.counters[takers, Counter.GRABS] += 1
-    return True
+    floor_events[takers] = -1
 
 
-def _drop(state: WorldState, config: ForagingConfig, drop: np.ndarray) -> tuple[np.ndarray, bool]:
+def _drop(
+    state: WorldState,
+    config: ForagingConfig,
+    drop: np.ndarray,
+    delivered: np.ndarray,
+    floor_events: np.ndarray,
+) -> np.ndarray:
     rewards = np.zeros(len(state.robot_pos), dtype=np.float32)
     droppers = np.flatnonzero(drop & (state.robot_load >= 0))
     if len(droppers) == 0:
-        return rewards, False
+        return rewards
     load = state.robot_load[droppers]
     kind = state.resource_type[load].astype(np.int64)
     rows, cols = state.robot_pos[droppers, 0], state.robot_pos[droppers, 1]
@@ -172,7 +188,9 @@ def _drop(state: WorldState, config: ForagingConfig, drop: np.ndarray) -> tuple[
     column = Counter.DELIVERIES_A + kind[deliver] - Item.TYPE_A
     np.add.at(state.counters, (droppers[deliver], column), 1)
     rewards[droppers[deliver]] = 1.0
-    return rewards, bool(leave.any())
+    delivered[droppers[deliver]] = kind[deliver]
+    floor_events[droppers[leave]] = 1
+    return rewards
 
 
 def near_goal_mask(goal: np.ndarray, radius: int = GOAL_CROWD_RADIUS) -> np.ndarray:

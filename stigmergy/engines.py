@@ -4,39 +4,40 @@ An engine is chosen by name (:data:`ENGINES`) and built once per world, holding
 its own buffers. Both compute the same thing: ``"reference"`` runs the numpy
 functions of :mod:`stigmergy.dynamics`, :mod:`stigmergy.pheromone` and the
 references of :mod:`stigmergy.sensor_table`, which define the world; ``"fast"``
-runs the compiled kernels of :mod:`stigmergy.kernels`, which tests hold equal to
-them. Both draw their random numbers at the same points, in the same order.
+runs the compiled step of :mod:`stigmergy.stepping` over the kernels of
+:mod:`stigmergy.kernels`, which tests hold equal to them. Both draw their random
+numbers at the same points, in the same order: the reference from the world's numpy
+Generators, the fast engine from their packed copies
+(:meth:`~stigmergy.world.World.packed_streams`). Only the fast engine runs whole
+episodes compiled (:meth:`FastEngine.run`).
+
+The ``world`` the methods take is the :class:`~stigmergy.world.World` that built the
+engine (typed ``Any``: :mod:`stigmergy.world` imports this module, not the reverse).
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Protocol
+from collections.abc import Mapping
+from typing import Any, Protocol
 
 import numpy as np
 
-from stigmergy import kernels, sensors
-from stigmergy.constants import COLOUR_SIGNATURES
+from stigmergy import jit_cache, kernels, sensors, stepping
+from stigmergy.constants import COLOUR_FULL_SCALE, COLOUR_SIGNATURES
 from stigmergy.dynamics import (
     StepEvents,
     apply_motions,
     count_interference,
     targets_left,
-    type_b_is_target,
 )
 from stigmergy.pheromone import deposit
 from stigmergy.sensor_table import SENSORS, Sensor, draw_noise, reading_layouts
 from stigmergy.tiles import TiledFields, read_windows
 
-if TYPE_CHECKING:
-    from stigmergy.world import World
-
-_NO_PRIORITY = np.empty(0, dtype=np.int64)
 #: The "no second stack" marker of :func:`stigmergy.kernels.deposit_and_diffuse`.
 IN_PLACE = np.zeros((0, 0, 0), dtype=np.float32)
 #: Pheromone stacks up to this size are double-buffered (32 MiB).
 DOUBLE_BUFFER_BYTES = 32 * 2**20
-_NO_NOISE = np.empty((0, 9), dtype=np.float64)
-_NO_KERNEL_NOISE = np.empty((0, 0), dtype=np.float64)
 _FUSED = kernels.SensorReadings._fields
 #: The "windows read elsewhere" marker of :func:`stigmergy.kernels.read_sensors`.
 _NO_STACK = np.zeros((0, 1, 1), dtype=np.float32)
@@ -48,12 +49,16 @@ class Engine(Protocol):
 
     name: str
 
-    def step(self, world: World, motion: np.ndarray, deposit_level: np.ndarray) -> StepEvents:
+    def step(self, world: Any, motion: np.ndarray, deposit_level: np.ndarray) -> StepEvents:
         """Advance ``world`` one step: motions, heat, deposits, pheromone physics."""
         ...
 
-    def observe(self, world: World) -> dict[str, np.ndarray]:
+    def observe(self, world: Any) -> dict[str, np.ndarray]:
         """Every robot's readings of every sensor, one row per robot, in fresh arrays."""
+        ...
+
+    def run_unavailable(self, world: Any) -> str | None:
+        """Why the engine cannot run ``world``'s episode compiled, or None if it can."""
         ...
 
 
@@ -62,10 +67,10 @@ class ReferenceEngine:
 
     name = "reference"
 
-    def __init__(self, world: World, table: tuple[Sensor, ...] = SENSORS) -> None:
+    def __init__(self, world: Any, table: tuple[Sensor, ...] = SENSORS) -> None:
         self.table = table
 
-    def step(self, world: World, motion: np.ndarray, deposit_level: np.ndarray) -> StepEvents:
+    def step(self, world: Any, motion: np.ndarray, deposit_level: np.ndarray) -> StepEvents:
         state, config = world.state, world.config
         events = apply_motions(state, config, motion, world.streams.tie_break)
         count_interference(state, config, motion, world.near_goal)
@@ -77,18 +82,22 @@ class ReferenceEngine:
         world.physics.step(state.pheromone)
         return events
 
-    def observe(self, world: World) -> dict[str, np.ndarray]:
+    def observe(self, world: Any) -> dict[str, np.ndarray]:
         state, config = world.state, world.config
         noise = draw_noise(self.table, config, world.streams.sensors, state.n_robots)
         return {s.name: s.reference(state, config, noise.get(s.name)) for s in self.table}
 
+    def run_unavailable(self, world: Any) -> str | None:
+        return "engine='reference' steps the world in numpy; the compiled loop is the fast engine's"
+
 
 class FastEngine:
-    """The compiled kernels, with the buffers and lookup tables they need."""
+    """The compiled kernels, orchestrated by :mod:`stigmergy.stepping`, with the buffers
+    and lookup tables they need."""
 
     name = "fast"
 
-    def __init__(self, world: World, table: tuple[Sensor, ...] = SENSORS) -> None:
+    def __init__(self, world: Any, table: tuple[Sensor, ...] = SENSORS) -> None:
         config, state = world.config, world.state
         self.table = table
         self.arrays = kernels.WorldArrays(
@@ -102,6 +111,7 @@ class FastEngine:
             floor_events=np.zeros(n, dtype=np.int64),
             target=np.empty(n, dtype=np.int64),
             heading=np.empty(n, dtype=np.int64),
+            delivered=np.zeros(n, dtype=np.int64),
         )
         #: Whether the fields are kept in tiles (:mod:`stigmergy.tiles`), not a stack.
         self.tiled = isinstance(state.pheromone, TiledFields)
@@ -140,57 +150,75 @@ class FastEngine:
         self._fused_outputs = [outputs[name] for name in _FUSED]
         self._separate = [(s, *outputs[s.name]) for s in table if not s.fused]
         self._order = tuple(s.name for s in table)
-        # The built-in table is read whole by read_sensors, already in its order.
+        # The built-in table is read whole by the fused kernel, already in its order.
         self._in_kernel_order = self._order == _FUSED
         self._noisy = tuple(s for s in table if s.noise is not None)
-        # Flattened once: the kernels take their named tuples as trailing arrays.
-        self._step_arrays = (*self.arrays, *self.buffers)
-        self._sensor_arrays = (*self.arrays, *self.tables)
-
-    def step(self, world: World, motion: np.ndarray, deposit_level: np.ndarray) -> StepEvents:
-        state, config, buffers = world.state, world.config, self.buffers
-        rewards = np.empty(state.n_robots, dtype=np.float32)
-        type_b = config.collect_type_b and type_b_is_target(state, config)
-        tables = (world.near_goal, self.tables.laser)
-        needs_priority, floor_changed, deliveries = kernels.step_robots(
-            motion, _NO_PRIORITY, type_b, rewards, *tables, *self._step_arrays
+        # The built-in noise is drawn in compiled code; a sensor that draws its own in
+        # Python takes every draw to numpy, in table order.
+        self._compiled_noise = tuple(s.name for s in self._noisy) == _COMPILED_NOISE and all(
+            s.fused for s in self._noisy
         )
-        if needs_priority:
-            # Drawn exactly when the reference draws it, so both engines agree.
-            priority = world.streams.tie_break.permutation(state.n_robots)
-            _, floor_changed, deliveries = kernels.step_robots(
-                motion, priority, type_b, rewards, *tables, *self._step_arrays
-            )
+        self._step, self._observe = step_entry_points()
+        streams, physics, heat = world.packed_streams(), world.physics, world.heat_model
+        noise = config.thermal_noise
+        self._colour = np.zeros((n, 2))
+        self._thermal = np.zeros((n if noise > 0 else 0, sensors.THERMAL_DEPTH * 3))
+        # Flattened once: the compiled step takes its named tuples as trailing arrays.
+        self._step_arrays = (
+            *stepping.Physics(
+                self.live_fields, self.total, physics.keep, physics.share,
+                physics.flush_below, self.deposit_unit,
+            ),
+            *stepping.Rules(
+                world.near_goal, self.tables.laser, heat.offsets, heat.gradient, heat.shifts,
+                np.empty(n, dtype=np.int64), streams, config.collect_type_b, config.n_type_a,
+            ),
+            *self.arrays, *self.buffers,
+        )  # fmt: skip
+        self._observe_arrays = (
+            *stepping.Noise(
+                self._compiled_noise, streams, config.colour_noise * COLOUR_FULL_SCALE,
+                # numpy's uniform(low, high) is low + (high - low) · random(): this sum
+                1.0 - noise, (1.0 + noise) - (1.0 - noise), self._colour, self._thermal,
+                config.collect_type_b, config.n_type_a,
+            ),
+            *self.arrays, *self.tables,
+        )  # fmt: skip
+
+    def step(self, world: Any, motion: np.ndarray, deposit_level: np.ndarray) -> StepEvents:
+        state, buffers = world.state, self.buffers
+        rewards = np.empty(state.n_robots, dtype=np.float32)
+        world.packed_streams()  # up to date with any draw Python made
+        floor_changed, deliveries = self._step(
+            motion, deposit_level, rewards, IN_PLACE if self.tiled else state.pheromone,
+            self.spare_pheromone, *self._step_arrays,
+        )  # fmt: skip
         state.step += 1
-        if floor_changed:
-            # Exact updates of the stamps that changed (see stigmergy.heat).
-            events = buffers.floor_events
-            changed = np.flatnonzero(events)
-            world.heat_model.add_many(state.heat, state.robot_pos[changed], events[changed])
         world.targets_left -= deliveries
-        physics = world.physics
         if self.tiled:
             state.pheromone.advance(state.robot_pos, deposit_level, self.deposit_unit, self.total)
-            return StepEvents(rewards=rewards, floor_changed=floor_changed, deliveries=deliveries)
-        kernels.deposit_and_diffuse(
-            state.pheromone, self.spare_pheromone, self.live_fields, state.robot_pos,
-            deposit_level, self.deposit_unit, physics.keep, physics.share, physics.flush_below,
-            self.total,
-        )  # fmt: skip
-        if self.spare_pheromone is not IN_PLACE:
+        elif self.spare_pheromone is not IN_PLACE:
             # Double buffering: the new fields were written into the spare stack.
             state.pheromone, self.spare_pheromone = self.spare_pheromone, state.pheromone
-        return StepEvents(rewards=rewards, floor_changed=floor_changed, deliveries=deliveries)
+        return StepEvents(
+            rewards, floor_changed, deliveries, buffers.delivered.copy(),
+            buffers.floor_events.copy(),
+        )  # fmt: skip
 
-    def observe(self, world: World) -> dict[str, np.ndarray]:
+    def observe(self, world: Any) -> dict[str, np.ndarray]:
         state, config = world.state, world.config
         n = state.n_robots
-        noise = draw_noise(self._noisy, config, world.streams.sensors, n)
+        noise: dict[str, np.ndarray] = {}
+        if self._compiled_noise:
+            world.packed_streams()
+        else:
+            noise = draw_noise(self._noisy, config, world.streams.sensors, n)
+            self._colour[:] = noise["colour"]
+            self._thermal[:] = noise.get("thermal", self._thermal)
         fused = [np.empty(shape, dtype=dtype) for shape, dtype in self._fused_outputs]
-        kernels.read_sensors(
-            _NO_STACK if self.tiled else state.pheromone, self.total, noise["colour"],
-            noise.get("thermal", _NO_NOISE), int(type_b_is_target(state, config)),
-            *self._sensor_arrays, *fused,
+        self._observe(
+            _NO_STACK if self.tiled else state.pheromone, self.total, *self._observe_arrays,
+            *fused,
         )  # fmt: skip
         if self.tiled:
             tiles = state.pheromone
@@ -208,10 +236,120 @@ class FastEngine:
             else:
                 out = np.empty(shape, dtype=dtype)
                 sensor.kernel(
-                    self.arrays, noise.get(sensor.name, _NO_KERNEL_NOISE), out.reshape(n, -1)
+                    self.arrays, noise.get(sensor.name, stepping.NO_NOISE), out.reshape(n, -1)
                 )
                 readings[sensor.name] = out
         return {name: readings[name] for name in self._order}
+
+    def run_unavailable(self, world: Any) -> str | None:
+        """Why :meth:`run` cannot run this world's episodes, or None when it can."""
+        if self.tiled:
+            return "the pheromone fields are kept in tiles (the compiled loop steps a dense stack)"
+        for sensor in self.table:
+            if sensor.fused:
+                continue
+            if sensor.kernel is None:
+                return f"sensor {sensor.name!r} has no kernel (its reading is computed in Python)"
+            if sensor.noise is not None:
+                return f"sensor {sensor.name!r} draws its noise in Python"
+        return None
+
+    def run(
+        self, world: Any, act: Any, policy_state: tuple, readings: Mapping[str, np.ndarray],
+        behaviour_counts: np.ndarray,
+    ) -> tuple[int, dict[str, np.ndarray]]:  # fmt: skip
+        """The episode's remaining steps in one compiled call; see
+        :meth:`stigmergy.world.World.run`.
+
+        Returns:
+            The outcome (``stepping.COMPLETED`` or ``stepping.TRUNCATED``) and the last
+            observation, key by key in table order.
+        """
+        state, config = world.state, world.config
+        loop = loop_entry_point(act, self.table)
+        buffers = tuple(
+            np.array(readings[name], dtype=dtype, order="C", copy=True)
+            for name, _, dtype in reading_layouts(self.table, config)
+        )
+        status = np.zeros(4, dtype=np.int64)
+        status[stepping.STEP], status[stepping.LEFT] = state.step, world.targets_left
+        # Every resource is delivered at most once: room for every delivery there can be.
+        log = np.zeros((max(len(state.resource_type), 1), 3), dtype=np.int64)
+        world.packed_streams()
+        state.pheromone, self.spare_pheromone = loop(
+            (
+                state.pheromone, self.spare_pheromone, self._step_arrays,
+                (self.total, *self._observe_arrays), policy_state, buffers,
+                behaviour_counts, log, status, config.max_cycles,
+            )
+        )  # fmt: skip
+        state.step, world.targets_left = int(status[stepping.STEP]), int(status[stepping.LEFT])
+        logged = log[: status[stepping.LOGGED]].tolist()
+        world.delivery_log.extend(tuple(row) for row in logged)
+        last = dict(zip(self._order, buffers, strict=True))
+        return int(status[stepping.OUTCOME]), last
+
+
+#: The noisy sensors whose draws the compiled observation makes, in table order.
+_COMPILED_NOISE = ("colour", "thermal")
+
+_STEP_ENTRY_POINTS = """@njit(cache=CACHE, nogil=True)
+def step(motion, level, rewards, fields, spare, *arrays):
+    return step_world(motion, level, rewards, fields, spare, *arrays)
+
+
+@njit(cache=CACHE, nogil=True)
+def observe(fields, total, *arrays):
+    observe_world(fields, total, *arrays)
+"""
+
+_LOOP_ENTRY_POINT = """from stigmergy.stepping import NO_NOISE
+
+
+@njit(nogil=True, inline="always")
+def fused(readings):
+    return ({fused},)
+
+
+@njit(nogil=True, inline="always")
+def extra(world, readings):
+    {extra}
+
+
+@njit(cache=CACHE, nogil=True)
+def run(args):
+    return episode_loop(act, fused, extra, args)
+"""
+
+
+def step_entry_points() -> tuple[Any, Any]:
+    """The compiled ``step`` and ``observe`` of :mod:`stigmergy.stepping`, cached on
+    disk under the sources they compile (:mod:`stigmergy.jit_cache`)."""
+    names = {"step_world": stepping.step_world, "observe_world": stepping.observe_world}
+    module = jit_cache.compile_module("world_step", _STEP_ENTRY_POINTS, names)
+    return module.step, module.observe
+
+
+def loop_entry_point(act: Any, table: tuple[Sensor, ...]) -> Any:
+    """The compiled ``run(args)`` of :func:`stigmergy.stepping.episode_loop` with the
+    policy step ``act`` and the sensors of ``table``.
+
+    Raises:
+        TypeError: ``act`` (or a sensor's kernel) is not a numba function.
+    """
+    position = {sensor.name: k for k, sensor in enumerate(table)}
+    fused = ", ".join(f"readings[{position[name]}]" for name in _FUSED)
+    names = {"act": act, "episode_loop": stepping.episode_loop}
+    calls = []
+    for k, sensor in enumerate(table):
+        if not sensor.fused:
+            names[f"sensor_{k}"] = sensor.kernel
+            out = f"readings[{k}].reshape((readings[{k}].shape[0], -1))"
+            calls.append(f"sensor_{k}(world, NO_NOISE, {out})")
+    body = _LOOP_ENTRY_POINT.format(fused=fused, extra="\n    ".join(calls) or "pass")
+    function = getattr(act, "py_func", act)
+    stem = f"loop_{getattr(function, '__module__', '')}_{getattr(function, '__name__', '')}"
+    return jit_cache.compile_module(stem.replace(".", "_"), body, names).run
 
 
 #: The engines by name.

@@ -106,24 +106,29 @@ def add_stamps(heat, solid, sources, signs, offsets, gradient, shifts):
         offsets: (K, 2) int64 and gradient: (K,) float64, from :func:`gradient_offsets`.
         shifts: (K, S, 2) float64 sample points, from :func:`sight_shifts`.
     """
-    height, width = solid.shape
     for m in range(sources.shape[0]):
-        row, col = sources[m, 0], sources[m, 1]
-        for k in range(offsets.shape[0]):
-            target_row, target_col = row + offsets[k, 0], col + offsets[k, 1]
-            if target_row < 0 or target_row >= height or target_col < 0 or target_col >= width:
-                continue
-            if solid[target_row, target_col]:
-                continue
-            visible = True
-            for i in range(shifts.shape[1]):
-                r = min(max(int(np.rint(row + shifts[k, i, 0])), 0), height - 1)
-                c = min(max(int(np.rint(col + shifts[k, i, 1])), 0), width - 1)
-                if solid[r, c]:
-                    visible = False
-                    break
-            if visible:
-                heat[target_row, target_col] += signs[m] * gradient[k]
+        add_stamp(heat, solid, sources[m, 0], sources[m, 1], signs[m], offsets, gradient, shifts)
+
+
+@njit(cache=True, nogil=True)
+def add_stamp(heat, solid, row, col, sign, offsets, gradient, shifts):
+    """:func:`add_stamps` of the one source at ``(row, col)`` with ``sign`` ±1."""
+    height, width = solid.shape
+    for k in range(offsets.shape[0]):
+        target_row, target_col = row + offsets[k, 0], col + offsets[k, 1]
+        if target_row < 0 or target_row >= height or target_col < 0 or target_col >= width:
+            continue
+        if solid[target_row, target_col]:
+            continue
+        visible = True
+        for i in range(shifts.shape[1]):
+            r = min(max(int(np.rint(row + shifts[k, i, 0])), 0), height - 1)
+            c = min(max(int(np.rint(col + shifts[k, i, 1])), 0), width - 1)
+            if solid[r, c]:
+                visible = False
+                break
+        if visible:
+            heat[target_row, target_col] += sign * gradient[k]
 
 
 class HeatModel:

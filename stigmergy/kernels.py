@@ -8,8 +8,9 @@ them equal. Random draws stay outside the kernels, in the same order as the
 reference, so both engines consume the episode's streams identically.
 
 The kernels work on the world's arrays as one :class:`WorldArrays`, built once per
-world from the same array objects as its :class:`~stigmergy.types.WorldState`.
-The two entry points :func:`step_robots` and :func:`read_sensors` take their named
+world from the same array objects as its :class:`~stigmergy.types.WorldState`;
+:mod:`stigmergy.stepping` orchestrates them into a step. The two kernels
+:func:`step_robots` and :func:`read_sensors` take their named
 tuples flattened into trailing ``*arrays`` and rebuild them on entry: numba types
 plain array arguments in C, but a named tuple argument in Python, which costs
 several microseconds per call — more than a one-robot step's motions.
@@ -61,6 +62,7 @@ class StepBuffers(NamedTuple):
     floor_events: np.ndarray  # (n,) int64: -1 took a resource off the floor, +1 left one
     target: np.ndarray  # (n,) int64: flat cell a robot moves into, -1 if it does not
     heading: np.ndarray  # (n,) int64: heading after this step's turn
+    delivered: np.ndarray  # (n,) int64: item type a robot delivered this step, 0 if none
 
 
 class SensorTables(NamedTuple):
@@ -223,10 +225,11 @@ def _grab_and_drop(world, motion, type_b_target, rewards, buffers):
         world.robot_load,
         world.counters,
     )
-    events = buffers.floor_events
+    events, delivered = buffers.floor_events, buffers.delivered
     for i in range(world.robot_pos.shape[0]):
         rewards[i] = 0.0
         events[i] = 0
+        delivered[i] = 0
         r, c = world.robot_pos[i, 0], world.robot_pos[i, 1]
         if motion[i] == _GRAB and load[i] < 0 and resource_at[r, c] >= 0:
             k = resource_at[r, c]
@@ -244,6 +247,7 @@ def _grab_and_drop(world, motion, type_b_target, rewards, buffers):
                 status[k] = _DELIVERED
                 counters[i, _DELIVERIES_A + kind - _TYPE_A] += 1
                 rewards[i] = 1.0
+                delivered[i] = kind
                 deliveries += 1
             elif resource_at[r, c] < 0:
                 status[k] = _ON_FLOOR

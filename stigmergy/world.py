@@ -8,24 +8,41 @@ and :meth:`World.observe` reads every sensor of every robot at once afterwards
 (the paper's "centralised sensor updates"), so no robot acts on stale readings.
 Both are delegated to the world's engine (:mod:`stigmergy.engines`): ``"fast"``
 runs compiled kernels, ``"reference"`` the numpy functions that define the world.
+:meth:`World.run` runs the rest of an episode in one compiled call, with a compiled
+policy step deciding between the steps (fast engine).
+
+Every step reports its events (:class:`~stigmergy.dynamics.StepEvents`: who delivered
+which item, what left or reached the floor), and the world keeps the episode's
+deliveries in :attr:`World.delivery_log`, whichever way it was stepped.
+
+The random streams: the fast engine draws its noise and tie-breaks from packed copies
+of the PCG64 states of ``streams.sensors`` and ``streams.tie_break``
+(:meth:`World.packed_streams`). Reading :attr:`World.streams` brings the Generators up
+to the compiled draws, and the next compiled draw starts from wherever Python's draws
+left them, so either side may draw; hold the world, not its ``Streams``, to see them
+current.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any, NamedTuple
 
 import numpy as np
 
+from stigmergy import draws
 from stigmergy.config import ForagingConfig
 from stigmergy.dynamics import StepEvents, initial_state, near_goal_mask
 from stigmergy.engines import DOUBLE_BUFFER_BYTES, ENGINES, Engine, check_engine
 from stigmergy.generator import generate_layout
 from stigmergy.heat import HeatModel
 from stigmergy.pheromone import PheromonePhysics
+from stigmergy.stepping import COMPLETED, TRUNCATED
 from stigmergy.tiles import TiledFields, choose_storage
 from stigmergy.types import WorldLayout, WorldState
 
-__all__ = ["DOUBLE_BUFFER_BYTES", "ENGINES", "Streams", "World", "check_engine"]
+__all__ = ["DOUBLE_BUFFER_BYTES", "ENGINES", "EpisodeRun", "Streams", "World", "check_engine"]
 
 
 @dataclass(frozen=True)
@@ -40,6 +57,14 @@ class Streams:
     def from_seed_sequence(cls, seed: np.random.SeedSequence) -> Streams:
         layout, noise, tie_break = (np.random.default_rng(s) for s in seed.spawn(3))
         return cls(layout=layout, sensors=noise, tie_break=tie_break)
+
+
+class EpisodeRun(NamedTuple):
+    """How :meth:`World.run` left the episode."""
+
+    completed: bool  # every target delivered
+    truncated: bool  # max_cycles reached first
+    readings: dict[str, np.ndarray]  # the last observation, (n, ...) per key, table order
 
 
 class World:
@@ -61,8 +86,12 @@ class World:
     ) -> None:
         check_engine(engine)
         self.config = config
-        self.streams = streams
+        self._streams = streams
         self.layout = layout if layout is not None else generate_layout(config, streams.layout)
+        # (2, 6) uint64 — the sensor and tie-break streams for compiled draws, and
+        # whether the Generators are current (Python may draw from them).
+        self._packed = np.zeros((2, draws.STATE_COLUMNS), dtype=np.uint64)
+        self._generators_current = True
         self.state: WorldState = initial_state(self.layout)
         # The reference engine keeps the numpy stamps that define the shadows.
         self.heat_model = HeatModel(
@@ -89,7 +118,27 @@ class World:
         self.near_goal = near_goal_mask(self.layout.goal)
         #: Targets not yet delivered; the episode ends when it reaches 0.
         self.targets_left = config.n_targets
+        #: ``(step, robot, item type)`` of every delivery so far, in order; the step is
+        #: 1-based (the step whose action delivered), robots in index order within it.
+        self.delivery_log: list[tuple[int, int, int]] = []
         self.engine: Engine = ENGINES[engine](self)
+
+    @property
+    def streams(self) -> Streams:
+        """The episode's random streams, brought up to every compiled draw."""
+        if not self._generators_current:
+            draws.unpack(self._packed, [self._streams.sensors, self._streams.tie_break])
+            self._generators_current = True
+        return self._streams
+
+    def packed_streams(self) -> np.ndarray:
+        """(2, 6) uint64 — the states of ``streams.sensors`` and ``streams.tie_break``
+        (rows ``stepping.SENSOR_STREAM``, ``TIE_STREAM``) for compiled draws, brought up
+        to every draw Python made; the same array object every call."""
+        if self._generators_current:
+            self._packed[:] = draws.pack([self._streams.sensors, self._streams.tie_break])
+            self._generators_current = False
+        return self._packed
 
     def step(self, motion: np.ndarray, deposit_level: np.ndarray) -> StepEvents:
         """Advance one step.
@@ -98,7 +147,53 @@ class World:
             motion: (n,) int64 motions.
             deposit_level: (n,) int64 deposit levels, 0 … n_deposit_levels − 1.
         """
-        return self.engine.step(self, motion, deposit_level)
+        events = self.engine.step(self, motion, deposit_level)
+        if events.deliveries:
+            step = self.state.step
+            for robot in np.flatnonzero(events.delivered).tolist():
+                self.delivery_log.append((step, robot, int(events.delivered[robot])))
+        return events
+
+    def run_unavailable(self) -> str | None:
+        """Why :meth:`run` cannot run this world, or None when it can: it needs the fast
+        engine, dense pheromone fields and sensors that all read in compiled code
+        (fused, or a ``kernel`` without a Python noise draw)."""
+        return self.engine.run_unavailable(self)
+
+    def run(
+        self,
+        act: Any,
+        policy_state: tuple,
+        readings: Mapping[str, np.ndarray],
+        behaviour_counts: np.ndarray,
+    ) -> EpisodeRun:
+        """Run the rest of the episode in one compiled call: each step, the policy step
+        decides every robot's action, then the world steps and observes.
+
+        Args:
+            act: The policy step, an ``@njit`` function called as ``act(policy_state,
+                readings, actions_out, codes_out)``: ``readings`` is the tuple of every
+                sensor's ``(n, ...)`` reading, in the order of the sensor table
+                (:data:`~stigmergy.sensor_table.SENSORS`); it writes ``actions_out``
+                (n,) int64 Discrete action ids and ``codes_out`` (n,) int64 behaviour
+                codes.
+            policy_state: The policy's tuple of arrays, updated in place.
+            readings: The world's last observation (``observe()`` after the reset or
+                the last step), which the first decision reads.
+            behaviour_counts: (n, k) int64, incremented at ``[i, code]`` each step.
+
+        Raises:
+            ValueError: the world cannot run compiled (:meth:`run_unavailable`), or
+                its episode is over.
+            TypeError: ``act`` is not a numba function.
+        """
+        reason = self.run_unavailable()
+        if reason is not None:
+            raise ValueError(f"World.run: {reason}")
+        if self.targets_left == 0 or self.state.step >= self.config.max_cycles:
+            raise ValueError("World.run: the episode is over")
+        outcome, last = self.engine.run(self, act, policy_state, readings, behaviour_counts)
+        return EpisodeRun(outcome == COMPLETED, outcome == TRUNCATED, last)
 
     def observe(self) -> dict[str, np.ndarray]:
         """Every robot's sensor readings, one row per robot, in fresh arrays, in the
