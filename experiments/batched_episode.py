@@ -5,9 +5,13 @@ a batched form (:func:`agents.batched`) is driven by one
 :class:`~agents.batch.BatchPolicy`, and every other robot by one
 :class:`~agents.batch.PerRobot` around its own per-robot policy. Each step the
 groups read their rows of the world's observation batch and write their rows of
-one ``(n,)`` action array, which the batched env (:mod:`stigmergy.batched`, the one
-behind the PettingZoo view) steps whole: no per-robot Python remains between the
-policies and the world.
+one ``(n,)`` action array, which the batched env (:mod:`stigmergy.batched`) steps
+whole: no per-robot Python remains between the policies and the world.
+
+When one batch policy drives every robot and offers a compiled step (``kernel()``
+returning ``(act, state)``, the contract of :meth:`stigmergy.world.World.run`), the
+whole episode runs in one compiled call of the world instead (:func:`compiled_step`
+says whether it can, and why not).
 
 Policies get the same generators (``policy_rng(seed, index)``), the same knowledge
 and the same observations as on the per-robot path, and the world the same actions,
@@ -16,24 +20,25 @@ so the two paths leave equal records (a test holds them equal over whole episode
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from experiments import compiled_episode
 from experiments.canonical import stable_hash
+from experiments.policy_errors import PolicyError
 from experiments.seeds import policy_rng
 from stigmergy.constants import N_MOTIONS
-from stigmergy.counters import COUNTERS, Counter
-from stigmergy.knowledge import Knowledge
+from stigmergy.counters import COUNTERS
 
 #: How :func:`experiments.episode.simulate` runs an episode: ``"auto"`` takes the
-#: compiled loop (:mod:`experiments.compiled_episode`) when the team offers one, else
-#: the batched path when every robot's policy has a batched form, else the per-robot one.
+#: compiled loop (:meth:`stigmergy.world.World.run`) when the team offers one and the
+#: world can run it, else the batched path when every robot's policy has a batched
+#: form, else the per-robot one.
 PATHS = ("auto", "compiled", "batched", "per_robot")
-_DELIVERY_COLUMNS = np.array([int(Counter.DELIVERIES_A), int(Counter.DELIVERIES_B)])
+_log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -100,19 +105,46 @@ def _group(indices: list[int], policy: Any) -> Group:
     return Group(np.asarray(indices, dtype=np.int64), policy, np.zeros((len(indices), 0), np.int64))
 
 
-def reset_groups(groups: Sequence[Group], env: Any, seed: int, infos: Mapping) -> None:
-    """Reset every group's policy for its robots, as the per-robot path resets each."""
+def reset_groups(groups: Sequence[Group], env: Any, seed: int, info: Mapping) -> None:
+    """Reset every group's policy for its robots, as the per-robot path resets each.
+
+    Args:
+        env: The batched env, just reset; ``info`` its reset info.
+    """
     robots = env.possible_agents
     for group in groups:
-        ids = [robots[i] for i in group.indices.tolist()]
+        indices = group.indices.tolist()
         group.policy.reset(
-            ids,
-            env.observation_space(ids[0]),
-            env.action_space(ids[0]),
-            [policy_rng(seed, i) for i in group.indices.tolist()],
-            [Knowledge.from_mapping(infos[robot]) for robot in ids],
+            [robots[i] for i in indices],
+            env.observation_space,
+            env.action_space,
+            [policy_rng(seed, i) for i in indices],
+            [info["knowledge"][i] for i in indices],
         )
-        group.counts = np.zeros((len(ids), len(group.policy.behaviours)), dtype=np.int64)
+        group.counts = np.zeros((len(indices), len(group.policy.behaviours)), dtype=np.int64)
+
+
+def compiled_step(groups: Sequence[Group], env: Any) -> tuple[tuple[Any, tuple] | None, str]:
+    """The team's compiled step ``(act, state)`` if the episode can run compiled, else
+    None, and why not (empty when it can).
+
+    It can when one batch policy, not privileged, drives every robot and offers
+    ``kernel()``, and the world can run compiled
+    (:meth:`stigmergy.world.World.run_unavailable`).
+    """
+    if len(groups) != 1:
+        return None, "the team has no compiled step (one batch policy must drive every robot)"
+    policy = groups[0].policy
+    if getattr(policy, "privileged", False):
+        return None, f"the team has no compiled step ({policy.name!r} reads the world's state)"
+    offer = getattr(policy, "kernel", None)
+    step = offer() if callable(offer) else None
+    if step is None:
+        return None, f"the team has no compiled step ({policy.name!r} offers no kernel())"
+    reason = env.world.run_unavailable()
+    if reason is not None:
+        return None, f"the world cannot run compiled: {reason}"
+    return step, ""
 
 
 @dataclass
@@ -129,55 +161,54 @@ class BatchedRun:
 
 
 def run_batched(
-    env: Any, groups: Sequence[Group], observations: Mapping, compiled: bool = False
+    env: Any, groups: Sequence[Group], observations: Mapping, path: str = "batched"
 ) -> BatchedRun:
-    """Run the episode of ``env`` (just reset, with its first ``observations``) to its end.
+    """Run the episode of the batched ``env`` (just reset, with its first
+    ``observations``) to its end.
 
     Args:
-        compiled: Run the whole loop compiled; the team must offer it
-            (:func:`~experiments.compiled_episode.kernel_of`).
+        path: ``"compiled"`` runs the whole loop compiled (the team and the world must
+            offer it: :func:`compiled_step`), ``"auto"`` does when they can, and
+            ``"batched"`` steps the env from Python with each group's ``act_batch``.
 
     Raises:
         PolicyError: a policy raised, or returned actions outside the action space.
-        ValueError: ``compiled`` for a team that has no compiled step.
+        ValueError: ``"compiled"`` for a team or world that cannot run compiled.
     """
-    if compiled:
-        offer = compiled_episode.kernel_of(groups, env)
-        if offer is None:
-            raise ValueError(
-                "path='compiled': the team has no compiled step (one batch policy for every "
-                "robot, with kernel(), on the fast engine)"
-            )
-        run = compiled_episode.run_compiled(env, groups[0], *offer, observations)
-        env.agents, env.batched.episode_over = [], True
-        return _summary(env, groups, run["steps"], run["completed"], run["truncated"],
-                        run["deliveries"])  # fmt: skip
-    config, robots = env.config, env.possible_agents
-    batch = {
-        key: np.stack([observations[r][key] for r in robots]) for key in observations[robots[0]]
-    }
-    n_actions = N_MOTIONS * config.n_deposit_levels
+    if path in ("compiled", "auto"):
+        step, reason = compiled_step(groups, env)
+        if step is not None:
+            return _run_compiled(env, groups[0], *step, observations)
+        if path == "compiled":
+            raise ValueError(f"path='compiled': {reason}")
+        _log.info("the batched path, not the compiled loop: %s", reason)
+    robots = env.possible_agents
+    n_actions = N_MOTIONS * env.config.n_deposit_levels
     actions = np.empty(len(robots), dtype=np.int64)
     privileged = any(group.policy.privileged for group in groups)
-    delivered = np.zeros((len(robots), 2), dtype=np.int64)
-    deliveries: list[tuple[int, int, int]] = []
-    steps, completed, truncated = 0, False, False
+    batch, steps, completed, truncated = observations, 0, False, False
     while not (completed or truncated):
         steps += 1
         state = env.state() if privileged else None
         for group in groups:
             _decide(group, batch, state, actions, n_actions, robots, steps)
         level, motion = np.divmod(actions, N_MOTIONS)
-        batch, _, terminated, cut_short, info = env.batched.advance(motion, level)
-        now = info["counters"][:, _DELIVERY_COLUMNS]
-        if (now != delivered).any():
-            for robot, column in np.argwhere(now != delivered).tolist():
-                count = int(now[robot, column] - delivered[robot, column])
-                deliveries.extend((steps, robot, column + 1) for _ in range(count))
-            delivered = now
+        batch, _, terminated, cut_short, _ = env.advance(motion, level)
         completed, truncated = bool(terminated[0]), bool(cut_short[0])
-    env.agents = []  # as the per-robot path leaves it: the episode is over
-    return _summary(env, groups, steps, completed, truncated, deliveries)
+    return _summary(env, groups, steps, completed, truncated)
+
+
+def _run_compiled(
+    env: Any, group: Group, act: Any, state: tuple, observations: Mapping
+) -> BatchedRun:
+    """The episode in one compiled call of the world, the group's kernel deciding."""
+    start = env.world.state.step
+    policy = group.policy
+    run = env.run(act, state, observations, group.counts, policy.behaviour_codes)
+    sync = getattr(policy, "sync_generators", None)
+    if callable(sync):
+        sync()  # the robots' generators, advanced as the kernel's copies were
+    return _summary(env, [group], env.world.state.step - start, run.completed, run.truncated)
 
 
 def _decide(
@@ -185,8 +216,6 @@ def _decide(
     robots: Sequence[str], step: int,
 ) -> None:  # fmt: skip
     """Write ``group``'s actions into ``actions``, naming the robot of any failure."""
-    from experiments.episode import PolicyError
-
     policy, indices = group.policy, group.indices
     rows = batch if len(indices) == len(robots) else {k: v[indices] for k, v in batch.items()}
     try:
@@ -229,9 +258,8 @@ def _named(policy: Any, robot: str) -> Any:
 
 
 def _summary(
-    env: Any, groups: Sequence[Group], steps: int, completed: bool, truncated: bool,
-    deliveries: list[tuple[int, int, int]],
-) -> BatchedRun:  # fmt: skip
+    env: Any, groups: Sequence[Group], steps: int, completed: bool, truncated: bool
+) -> BatchedRun:
     robots = env.possible_agents
     counters = {
         robot: dict(zip(COUNTERS, row, strict=True))
@@ -244,6 +272,6 @@ def _summary(
         behaviours.update(zip(ids, group.histograms(), strict=True))
         labels.update(zip(ids, group.policy.labels(), strict=True))
     return BatchedRun(
-        steps, bool(completed), bool(truncated), deliveries, counters,
+        steps, bool(completed), bool(truncated), list(env.world.delivery_log), counters,
         {robot: behaviours[robot] for robot in robots}, {robot: labels[robot] for robot in robots},
     )  # fmt: skip

@@ -9,16 +9,15 @@ team and seed. Seeding: ``env.reset(seed=seed)`` seeds the world; policy ``i`` g
 from __future__ import annotations
 
 import time
-import traceback
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import metadata
-from pathlib import Path
 from typing import Any
 
-from experiments import interference
+from experiments import batched_episode, interference
 from experiments.canonical import stable_hash
 from experiments.fingerprint import team_fingerprints
+from experiments.policy_errors import PolicyError
 from experiments.seeds import policy_rng
 from experiments.team import PolicySpec, canonical_team
 from stigmergy.counters import COUNTERS, Counter
@@ -218,25 +217,6 @@ class EpisodeRecord:
         )
 
 
-class PolicyError(RuntimeError):
-    """A policy raised, or returned an action the env refused, mid-episode.
-
-    Attributes:
-        policy: The policy's name.
-        robot_id: The robot it drives.
-        step: The step (1-based) whose action failed.
-    """
-
-    def __init__(self, policy: Any, robot_id: str, step: int | None, error: BaseException) -> None:
-        name = getattr(policy, "name", "") or type(policy).__name__
-        frames = traceback.extract_tb(error.__traceback__)
-        where = f" ({Path(frames[-1].filename).name}:{frames[-1].lineno})" if frames else ""
-        detail = f"{type(error).__name__}: {error}".splitlines()[0]
-        when = f" at step {step}" if step is not None else ""
-        super().__init__(f"policy {name!r} of {robot_id}{when}: {detail}{where}")
-        self.policy, self.robot_id, self.step = name, robot_id, step
-
-
 def _refusing_robot(env: Any, actions: Mapping[str, Any]) -> str | None:
     """The first robot whose action the env refuses on its own, if one is."""
     from stigmergy.env import decode_actions
@@ -350,7 +330,6 @@ class EpisodeTally:
         self.robot_ids = list(robot_ids)
         self.steps = 0
         self.behaviours: dict[str, dict[str, int]] = {rid: {} for rid in self.robot_ids}
-        self.deliveries: list[tuple[int, int, int]] = []
         # Every counter starts at zero; the step infos carry the running totals.
         self.counters = {rid: dict.fromkeys(COUNTERS, 0) for rid in self.robot_ids}
 
@@ -361,16 +340,12 @@ class EpisodeTally:
             histogram[label] = histogram.get(label, 0) + 1
 
     def count_step(self, infos: Mapping[str, Mapping]) -> None:
-        """Take in a step's ``infos``: the counters, and the deliveries they reveal."""
+        """Take in a step's ``infos``: the counters."""
         self.steps += 1
-        for index, robot_id in enumerate(self.robot_ids):
-            if robot_id not in infos:
-                continue
-            info, before = infos[robot_id], self.counters[robot_id]
-            for item, counter in DELIVERY_COUNTERS.items():
-                new = int(info[counter]) - before[counter]
-                self.deliveries.extend((self.steps, index, item) for _ in range(new))
-            self.counters[robot_id] = {name: int(info[name]) for name in COUNTERS}
+        for robot_id in self.robot_ids:
+            if robot_id in infos:
+                info = infos[robot_id]
+                self.counters[robot_id] = {name: int(info[name]) for name in COUNTERS}
 
     def robot_records(self, specs: Sequence[PolicySpec]) -> tuple[RobotRecord, ...]:
         """Each robot's record, with its counters as the last step's ``infos`` gave them."""
@@ -389,37 +364,40 @@ def simulate(world: Any, team: Any, seed: int, *, path: str = "auto") -> tuple[E
     """Like :func:`run_episode`, but also return the env, left in its final state
     (for snapshots of the pheromone fields). The caller closes it.
 
+    The env is the batched one (:class:`~stigmergy.batched.BatchedForagingEnv`) on the
+    compiled and batched paths, the PettingZoo one on the per-robot path; both render,
+    give ``state()`` and ``pheromone_fields()`` of the final state, and hold the
+    ``world``. The record's deliveries are the world's log
+    (:attr:`stigmergy.world.World.delivery_log`) on every path.
+
     Args:
-        path: ``"auto"`` runs the whole loop compiled when the team offers it
-            (:mod:`experiments.compiled_episode`), else the batched path
+        path: ``"auto"`` runs the whole loop compiled when the team offers it and the
+            world can (:meth:`stigmergy.world.World.run`), else the batched path
             (:mod:`experiments.batched_episode`) when every robot's policy has a batched
             form, else the per-robot one; ``"compiled"``, ``"batched"`` and
             ``"per_robot"`` force one. All leave the same record.
     """
     import stigmergy
-    from experiments import batched_episode, compiled_episode
 
     if path not in batched_episode.PATHS:
         raise ValueError(f"path={path!r}: must be one of {batched_episode.PATHS}")
     started = time.perf_counter()
     config = resolve_world(world)
     specs = canonical_team(team, config.n_robots)
-    env = stigmergy.parallel_env(config=config)
-    observations, infos = env.reset(seed=seed)
     groups, every_robot_batched = (
         batched_episode.team_groups(specs) if path != "per_robot" else ([], False)
     )
     if path in ("batched", "compiled") or (path == "auto" and every_robot_batched):
-        batched_episode.reset_groups(groups, env, seed, infos)
-        compiled = path == "compiled" or (
-            path == "auto" and compiled_episode.kernel_of(groups, env) is not None
-        )
-        run = batched_episode.run_batched(env, groups, observations, compiled)
+        env = stigmergy.BatchedForagingEnv(config)
+        observations, info = env.reset(seed=seed)
+        batched_episode.reset_groups(groups, env, seed, info)
+        run = batched_episode.run_batched(env, groups, observations, path)
         tally = EpisodeTally(env.possible_agents)
-        tally.steps, tally.deliveries = run.steps, run.deliveries
-        tally.counters, tally.behaviours = run.counters, run.behaviours
+        tally.steps, tally.counters, tally.behaviours = run.steps, run.counters, run.behaviours
         completed, truncated, labels = run.completed, run.truncated, run.labels
     else:
+        env = stigmergy.parallel_env(config=config)
+        observations, infos = env.reset(seed=seed)
         tally, completed, truncated, labels = _run_per_robot(env, specs, seed, observations, infos)
     # The last behaviours, for the status panel of a picture of the final state.
     env.annotate(labels)
@@ -433,7 +411,7 @@ def simulate(world: Any, team: Any, seed: int, *, path: str = "auto") -> tuple[E
         truncated=truncated,
         steps=tally.steps,
         n_targets=config.n_targets,
-        deliveries=tuple(tally.deliveries),
+        deliveries=tuple(env.world.delivery_log),
         robots=tally.robot_records(specs),
         wall_time_s=time.perf_counter() - started,
     )

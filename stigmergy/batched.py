@@ -66,7 +66,7 @@ from stigmergy.knowledge import Knowledge
 from stigmergy.pheromone import dense_stack
 from stigmergy.spaces import action_space, observation_space
 from stigmergy.types import WorldLayout
-from stigmergy.world import Streams, World, check_engine
+from stigmergy.world import EpisodeRun, Streams, World, check_engine
 
 if TYPE_CHECKING:
     from stigmergy.ui.viewer import Viewer
@@ -239,6 +239,36 @@ class BatchedForagingEnv:
             (np.ones if truncated else np.zeros)(n, dtype=bool),
             info,
         )
+
+    def run(
+        self,
+        act: Any,
+        policy_state: tuple,
+        observations: dict[str, np.ndarray],
+        behaviour_counts: np.ndarray,
+        behaviour_codes: np.ndarray,
+    ) -> EpisodeRun:
+        """Run the rest of the episode in one compiled call, a compiled policy step
+        deciding every robot's action (:meth:`stigmergy.world.World.run`, which documents
+        the arguments); the episode is over afterwards.
+
+        Args:
+            observations: The last observations this env returned (dict form).
+
+        Raises:
+            ValueError: the world cannot run compiled (the reason is named), or the
+                observations are not in the dict form.
+        """
+        world = self._require_running()
+        if self.observation_form != "dict":
+            raise ValueError(
+                f"run() needs observation_form='dict', not {self.observation_form!r}"
+            )
+        run = world.run(act, policy_state, observations, behaviour_counts, behaviour_codes)
+        self.episode_over = True
+        if self.render_mode == "human":
+            self.render()
+        return run
 
     def action_mask(self) -> np.ndarray:
         """(n_robots, 6 · n_deposit_levels) int8 — which actions can change the world

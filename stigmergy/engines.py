@@ -256,7 +256,7 @@ class FastEngine:
 
     def run(
         self, world: Any, act: Any, policy_state: tuple, readings: Mapping[str, np.ndarray],
-        behaviour_counts: np.ndarray,
+        behaviour_counts: np.ndarray, behaviour_codes: np.ndarray,
     ) -> tuple[int, dict[str, np.ndarray]]:  # fmt: skip
         """The episode's remaining steps in one compiled call; see
         :meth:`stigmergy.world.World.run`.
@@ -280,7 +280,7 @@ class FastEngine:
             (
                 state.pheromone, self.spare_pheromone, self._step_arrays,
                 (self.total, *self._observe_arrays), policy_state, buffers,
-                behaviour_counts, log, status, config.max_cycles,
+                behaviour_counts, behaviour_codes, log, status, config.max_cycles,
             )
         )  # fmt: skip
         state.step, world.targets_left = int(status[stepping.STEP]), int(status[stepping.LEFT])

@@ -202,10 +202,11 @@ def episode_loop(act, fused, extra, args):
         extra: ``extra(world, readings)`` — the sensors read outside
             ``read_sensors``, each by its kernel.
         args: ``(fields, spare, step_arrays, observe_arrays, policy_state, readings,
-            counts, log, status, max_cycles)``: the arrays of :func:`step_world` and
-            :func:`observe_world` after their ``fields`` (and ``total``), the
-            readings in table order (the last observation, written each step),
-            ``counts`` (n, k) int64 steps per behaviour code, ``log`` (N, 3) int64
+            counts, codes, log, status, max_cycles)``: the arrays of :func:`step_world`
+            and :func:`observe_world` after their ``fields`` (``observe_arrays`` starts
+            with ``total``), the readings in table order (the last observation,
+            written each step), ``counts`` (n, k) int64 steps per behaviour code,
+            ``codes`` (n,) int64 this step's codes, ``log`` (N, 3) int64
             room for ``(step, robot, item)`` of every delivery, ``status`` (4,) int64
             (``STEP``, ``LEFT``, ``LOGGED``, ``OUTCOME``).
 
@@ -213,12 +214,12 @@ def episode_loop(act, fused, extra, args):
         The pheromone stack and its spare, swapped as the engine swaps them.
     """
     fields, spare, step_arrays, observe_arrays, policy_state, readings = args[:6]
-    counts, log, status, max_cycles = args[6:]
+    counts, codes, log, status, max_cycles = args[6:]
     world = kernels.WorldArrays(*step_arrays[_RULES_END:_WORLD_END])
     delivered = step_arrays[-1]  # StepBuffers.delivered
     rewards = np.empty(world.robot_pos.shape[0], dtype=np.float32)
     n = rewards.shape[0]
-    actions, codes = np.zeros(n, np.int64), np.zeros(n, np.int64)
+    actions = np.zeros(n, np.int64)
     motion, level = np.zeros(n, np.int64), np.zeros(n, np.int64)
     total = observe_arrays[0]
     while True:

@@ -166,6 +166,7 @@ class World:
         policy_state: tuple,
         readings: Mapping[str, np.ndarray],
         behaviour_counts: np.ndarray,
+        behaviour_codes: np.ndarray,
     ) -> EpisodeRun:
         """Run the rest of the episode in one compiled call: each step, the policy step
         decides every robot's action, then the world steps and observes.
@@ -181,6 +182,8 @@ class World:
             readings: The world's last observation (``observe()`` after the reset or
                 the last step), which the first decision reads.
             behaviour_counts: (n, k) int64, incremented at ``[i, code]`` each step.
+            behaviour_codes: (n,) int64, the codes of each step (the last step's at
+                the end).
 
         Raises:
             ValueError: the world cannot run compiled (:meth:`run_unavailable`), or
@@ -192,7 +195,9 @@ class World:
             raise ValueError(f"World.run: {reason}")
         if self.targets_left == 0 or self.state.step >= self.config.max_cycles:
             raise ValueError("World.run: the episode is over")
-        outcome, last = self.engine.run(self, act, policy_state, readings, behaviour_counts)
+        outcome, last = self.engine.run(
+            self, act, policy_state, readings, behaviour_counts, behaviour_codes
+        )
         return EpisodeRun(outcome == COMPLETED, outcome == TRUNCATED, last)
 
     def observe(self) -> dict[str, np.ndarray]:

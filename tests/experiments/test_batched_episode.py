@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import agents
-from experiments import compiled_episode
+from experiments import batched_episode
 from experiments.batched_episode import team_groups
 from experiments.episode import PolicyError, run_episode, simulate
 
@@ -117,9 +117,9 @@ def test_the_compiled_loop_leaves_the_per_robot_record(world, team):
 ])  # fmt: skip
 def test_auto_runs_stigmergic_teams_compiled_on_dense_fields(monkeypatch, team, storage, compiled):
     calls = []
-    run_compiled = compiled_episode.run_compiled
+    run_compiled = batched_episode._run_compiled
     monkeypatch.setattr(
-        compiled_episode, "run_compiled", lambda *args: calls.append(1) or run_compiled(*args)
+        batched_episode, "_run_compiled", lambda *args: calls.append(1) or run_compiled(*args)
     )
     config = dict(SMALL, n_robots=3, max_cycles=50, pheromone_storage=storage)
     record, _ = simulate(config, team, 2, path="auto")

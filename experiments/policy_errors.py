@@ -1,0 +1,26 @@
+"""The error an episode raises when a policy fails mid-episode, on every path."""
+
+from __future__ import annotations
+
+import traceback
+from pathlib import Path
+from typing import Any
+
+
+class PolicyError(RuntimeError):
+    """A policy raised, or returned an action the env refused, mid-episode.
+
+    Attributes:
+        policy: The policy's name.
+        robot_id: The robot it drives.
+        step: The step (1-based) whose action failed.
+    """
+
+    def __init__(self, policy: Any, robot_id: str, step: int | None, error: BaseException) -> None:
+        name = getattr(policy, "name", "") or type(policy).__name__
+        frames = traceback.extract_tb(error.__traceback__)
+        where = f" ({Path(frames[-1].filename).name}:{frames[-1].lineno})" if frames else ""
+        detail = f"{type(error).__name__}: {error}".splitlines()[0]
+        when = f" at step {step}" if step is not None else ""
+        super().__init__(f"policy {name!r} of {robot_id}{when}: {detail}{where}")
+        self.policy, self.robot_id, self.step = name, robot_id, step
