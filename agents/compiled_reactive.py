@@ -56,7 +56,7 @@ from stigmergy.kernels import SensorReadings
 #: ``agents.compiled.rules_digest()`` of the rules this entry point was compiled from: an
 #: edit of a rule must change this file too, or numba would load the stale compiled entry
 #: point from its cache (a test holds the two equal).
-RULES_DIGEST = "975c0cd17160b5b0"
+RULES_DIGEST = "29a0076c61a79a26"
 
 #: Parameters of ReactivePolicy that the compiled rules implement.
 _COMPILED_PARAMS = frozenset(

@@ -11,7 +11,6 @@ from __future__ import annotations
 from numba import njit
 
 from agents.compiled import memory as mem
-from stigmergy import draws
 from agents.compiled.layout import (
     AVOID_SIDE,
     AVOID_STREAK,
@@ -60,6 +59,7 @@ from agents.odometry import (
     TURN_LEFT,
     TURN_RIGHT,
 )
+from stigmergy import draws
 
 
 @njit(nogil=True, inline="always", _nrt=False)

@@ -22,7 +22,6 @@ from __future__ import annotations
 from numba import njit
 
 from agents.compiled import memory as mem
-from stigmergy import draws
 from agents.compiled import stigmergic_rules as stig
 from agents.compiled.layout import (
     BOX_COL_MAX,
@@ -137,6 +136,7 @@ from agents.odometry import (
     TYPE_A,
     TYPE_B,
 )
+from stigmergy import draws
 
 
 @njit(nogil=True, _nrt=False)
