@@ -159,12 +159,17 @@ class FastEngine:
             s.fused for s in self._noisy
         )
         self._step, self._observe = step_entry_points()
+        self._colour = np.zeros((n, 2))
+        self._thermal = np.zeros((n if config.thermal_noise > 0 else 0, sensors.THERMAL_DEPTH * 3))
+        self._step_arrays, self._observe_arrays = self._compiled_arguments(world)
+
+    def _compiled_arguments(self, world: Any) -> tuple[tuple, tuple]:
+        """The trailing arguments of the compiled step and observation, flattened once
+        (:mod:`stigmergy.stepping`: they take their named tuples as trailing arrays)."""
+        config, n = world.config, world.state.n_robots
         streams, physics, heat = world.packed_streams(), world.physics, world.heat_model
         noise = config.thermal_noise
-        self._colour = np.zeros((n, 2))
-        self._thermal = np.zeros((n if noise > 0 else 0, sensors.THERMAL_DEPTH * 3))
-        # Flattened once: the compiled step takes its named tuples as trailing arrays.
-        self._step_arrays = (
+        step_arrays = (
             *stepping.Physics(
                 self.live_fields, self.total, physics.keep, physics.share,
                 physics.flush_below, self.deposit_unit,
@@ -175,7 +180,7 @@ class FastEngine:
             ),
             *self.arrays, *self.buffers,
         )  # fmt: skip
-        self._observe_arrays = (
+        observe_arrays = (
             *stepping.Noise(
                 self._compiled_noise, streams, config.colour_noise * COLOUR_FULL_SCALE,
                 # numpy's uniform(low, high) is low + (high - low) · random(): this sum
@@ -184,6 +189,7 @@ class FastEngine:
             ),
             *self.arrays, *self.tables,
         )  # fmt: skip
+        return step_arrays, observe_arrays
 
     def step(self, world: Any, motion: np.ndarray, deposit_level: np.ndarray) -> StepEvents:
         state, buffers = world.state, self.buffers

@@ -33,13 +33,25 @@ almost whole. :func:`choose_storage` picks one for a config.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 from numba import njit
 
-if TYPE_CHECKING:
-    from stigmergy.config import ForagingConfig
+
+class StorageParams(Protocol):
+    """The fields of a :class:`stigmergy.config.ForagingConfig` the choice of storage
+    reads (a protocol: the config module imports this one to validate its storage)."""
+
+    height: int
+    width: int
+    n_robots: int
+    n_deposit_levels: int
+    deposit_unit: float
+    evaporation_rate: float
+    pheromone_floor: float
+    max_cycles: int
+
 
 #: The storages a config may ask for; ``"auto"`` picks one by :func:`choose_storage`.
 STORAGES = ("auto", "dense", "tiled")
@@ -60,7 +72,7 @@ MIN_TILED_CELLS = 200 * 200
 _START_SLOTS = 4
 
 
-def trail_lifetime(config: ForagingConfig) -> float:
+def trail_lifetime(config: StorageParams) -> float:
     """Steps a deposit at the highest level stays above the floor (at most an episode)."""
     top = max(config.n_deposit_levels - 1, 1) * config.deposit_unit
     decay = 1.0 - config.evaporation_rate
@@ -69,7 +81,7 @@ def trail_lifetime(config: ForagingConfig) -> float:
     return min(math.log(config.pheromone_floor / top) / math.log(decay), config.max_cycles)
 
 
-def expected_cover(config: ForagingConfig) -> float:
+def expected_cover(config: StorageParams) -> float:
     """Share of the arena's tiles one robot's trail is expected to keep open.
 
     A trail is at most one cell per step of :func:`trail_lifetime`; diffusion widens
@@ -81,7 +93,7 @@ def expected_cover(config: ForagingConfig) -> float:
     return min(3 * along / tiles, 1.0)
 
 
-def choose_storage(config: ForagingConfig) -> str:
+def choose_storage(config: StorageParams) -> str:
     """``"dense"`` or ``"tiled"``: the config's choice, or the faster one for ``"auto"``."""
     storage = getattr(config, "pheromone_storage", "auto")
     if storage != "auto":
@@ -91,7 +103,7 @@ def choose_storage(config: ForagingConfig) -> str:
     return "tiled" if expected_cover(config) <= CROSSOVER_COVER else "dense"
 
 
-def tiled_bytes(config: ForagingConfig) -> int:
+def tiled_bytes(config: StorageParams) -> int:
     """Expected bytes of a :class:`TiledFields` of ``config``: the tile map, and two pools
     of the expected open tiles with room to grow by half."""
     rows, cols = math.ceil((config.height + 2) / TILE), math.ceil((config.width + 2) / TILE)

@@ -57,3 +57,40 @@ def test_the_world_package_imports_neither_policies_nor_experiments():
         if imported(path) & {"agents", "experiments"}
     ]
     assert offenders == []
+
+
+#: Two-module cycles known and left for their own change. ``report ↔ density_report``:
+#: the density section is being moved out of the report separately.
+KNOWN_CYCLES = {("experiments.density_report", "experiments.report")}
+
+
+def module_name(path: Path) -> str:
+    parts = path.relative_to(ROOT).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def project_imports(path: Path, known: set[str]) -> set[str]:
+    """The project modules ``path`` imports, at its top, in a function or for type
+    checking alike: ``from package import module`` names the module, not the package."""
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            found |= {alias.name for alias in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
+            for alias in node.names:
+                child = f"{node.module}.{alias.name}"
+                found.add(child if child in known else node.module)
+    return found & known
+
+
+def test_no_two_project_modules_import_each_other():
+    paths = [path for package in PACKAGES for path in modules(package)]
+    known = {module_name(path) for path in paths}
+    imports = {module_name(path): project_imports(path, known) for path in paths}
+    cycles = {
+        tuple(sorted((a, b)))
+        for a, targets in imports.items()
+        for b in targets
+        if a != b and a in imports.get(b, set())
+    }
+    assert cycles - KNOWN_CYCLES == set()
