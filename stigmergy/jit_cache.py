@@ -86,13 +86,11 @@ def reachable_sources(roots: Iterable[Any]) -> list[Path]:
 
 def _used_values(function: types.FunctionType) -> Iterable[tuple[Any, list[Path]]]:
     """What ``function``'s code reads by name, with the files of the modules read."""
-    namespace = function.__globals__
-    cells = [cell.cell_contents for cell in function.__closure__ or () if _filled(cell)]
-    for value in cells:
-        yield value, []
+    namespace = dict(function.__globals__)
+    cells = zip(function.__code__.co_freevars, function.__closure__ or (), strict=True)
+    namespace.update((name, cell.cell_contents) for name, cell in cells if _filled(cell))
     for code in _code_objects(function.__code__):
-        names = set(code.co_names)
-        for name in names:
+        for name in set(code.co_names) | set(code.co_freevars):
             if name not in namespace:
                 continue
             value = namespace[name]
@@ -125,7 +123,7 @@ def _attribute_reads(code: types.CodeType, module_name: str) -> set[str]:
     reads: set[str] = set()
     instructions = list(dis.get_instructions(code))
     for load, attribute in zip(instructions, instructions[1:], strict=False):
-        if load.opname == "LOAD_GLOBAL" and load.argval == module_name:
+        if load.opname in ("LOAD_GLOBAL", "LOAD_DEREF") and load.argval == module_name:
             if attribute.opname in ("LOAD_ATTR", "LOAD_METHOD"):
                 reads.add(attribute.argval)
     return reads

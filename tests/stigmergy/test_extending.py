@@ -86,6 +86,57 @@ CHECK = textwrap.dedent(
 )
 
 
+#: The new sensor in the compiled loop: a policy step that reads it, run whole by the
+#: world and step by step from Python, and the guide's reactive team on the "auto" path.
+CHECK_LOOP = textwrap.dedent(
+    """
+    import numpy as np
+    from numba import njit
+
+    import stigmergy
+    from experiments import batched_episode
+    from experiments.episode import simulate
+    from stigmergy.sensor_table import OBSERVATION_KEYS
+
+    NEIGHBOURS = OBSERVATION_KEYS.index("neighbours")
+
+    @njit
+    def shy(state, readings, actions, codes):
+        for i in range(actions.shape[0]):
+            crowded = readings[NEIGHBOURS][i, 0] > 0
+            actions[i] = 2 if crowded else 1  # turn away from company, else forward
+            codes[i] = 1 if crowded else 0
+            state[0][i] += readings[NEIGHBOURS][i, 0]
+
+    world = dict(width=10, height=10, n_type_a=2, n_type_b=1, n_obstacles=0, goal_length=3,
+                 n_robots=8, max_cycles=150)
+    by_loop, by_step = stigmergy.BatchedForagingEnv(**world), stigmergy.BatchedForagingEnv(**world)
+    first, _ = by_loop.reset(seed=4)
+    observations, _ = by_step.reset(seed=4)
+    met, counts, codes = np.zeros(8, np.int64), np.zeros((8, 2), np.int64), np.zeros(8, np.int64)
+    run = by_loop.run(shy, (met,), first, counts, codes)
+    by_hand = np.zeros(8, np.int64)
+    while True:
+        near = observations["neighbours"][:, 0]
+        by_hand += near
+        observations, _, done, cut, _ = by_step.step(np.where(near > 0, 2, 1))
+        if done[0] or cut[0]:
+            break
+    assert run.truncated and met.sum() > 0 and met.tolist() == by_hand.tolist()
+    assert np.array_equal(run.readings["neighbours"], observations["neighbours"])
+    assert np.array_equal(by_loop.state(), by_step.state())
+
+    calls = []
+    compiled_run = batched_episode._run_compiled
+    batched_episode._run_compiled = lambda *args: calls.append(1) or compiled_run(*args)
+    world = dict(world, n_robots=3, max_cycles=300)
+    record, _ = simulate(world, "reactive", 3, path="auto")
+    assert calls and record == simulate(world, "reactive", 3, path="per_robot")[0]
+    print("ok")
+    """
+)
+
+
 @pytest.fixture(scope="module")
 def extended_package(tmp_path_factory):
     root = tmp_path_factory.mktemp("extended")
@@ -112,20 +163,34 @@ def test_a_new_counter_is_one_definition_plus_its_rule_in_both_engines():
     assert set(files) == {"stigmergy/counters.py", "stigmergy/dynamics.py", "stigmergy/kernels.py"}
 
 
-def test_the_worked_examples_run_on_both_engines(extended_package):
-    apply(doc_patches("A new sensor") + doc_patches("A new per-robot counter"), extended_package)
+def run_check(script: str, root: Path) -> None:
     environment = dict(
         os.environ,
-        PYTHONPATH=str(extended_package),
-        NUMBA_CACHE_DIR=str(extended_package / "numba-cache"),
+        PYTHONPATH=str(root),
+        NUMBA_CACHE_DIR=str(root / "numba-cache"),
+        STIGMERGY_CACHE=str(root / "stigmergy-cache"),
     )
     result = subprocess.run(
-        [sys.executable, "-c", CHECK, str(extended_package)],
+        [sys.executable, "-c", script, str(root)],
         capture_output=True,
         text=True,
         env=environment,
-        cwd=extended_package,
+        cwd=root,
         timeout=300,
     )
     assert result.returncode == 0, result.stderr[-3000:]
     assert result.stdout.strip() == "ok"
+
+
+@pytest.fixture(scope="module")
+def extended(extended_package):
+    apply(doc_patches("A new sensor") + doc_patches("A new per-robot counter"), extended_package)
+    return extended_package
+
+
+def test_the_worked_examples_run_on_both_engines(extended):
+    run_check(CHECK, extended)
+
+
+def test_the_new_sensor_reads_in_the_compiled_loop(extended):
+    run_check(CHECK_LOOP, extended)

@@ -1,0 +1,132 @@
+"""Compiled entry points are cached under the sources they compile, and only those."""
+
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+from numba import njit
+
+from stigmergy import jit_cache, stepping
+
+#: A project of three files: the entry point's root calls a callee through its module;
+#: the plot is compiled by nobody.
+FILES = {
+    "demo/__init__.py": "",
+    "demo/callee.py": "from numba import njit\n\n\n@njit\ndef bump(x):\n    return x + 1\n",
+    "demo/root.py": textwrap.dedent(
+        """
+        from numba import njit
+
+        from demo import callee
+
+        PAIR = (callee.bump,)
+
+
+        @njit
+        def twice(x):
+            return callee.bump(x) * 2
+        """
+    ),
+    "demo/plot.py": "def draw():\n    return 'a figure'\n",
+}
+RUN = textwrap.dedent(
+    """
+    import warnings
+    warnings.simplefilter("always")
+    from demo.root import twice
+    from stigmergy.jit_cache import compile_module
+
+    body = "@njit(cache=CACHE)\\ndef run(x):\\n    return twice(x) + 1\\n"
+    print(compile_module("demo_entry", body, {"twice": twice}).run(3))
+    """
+)
+
+
+def run(root: Path, cache: Path) -> subprocess.CompletedProcess:
+    environment = dict(
+        os.environ, PYTHONPATH=str(root), STIGMERGY_CACHE=str(cache),
+        NUMBA_CACHE_DIR=str(root / "numba-cache"),
+    )  # fmt: skip
+    result = subprocess.run(
+        [sys.executable, "-c", RUN], capture_output=True, text=True, env=environment, timeout=120
+    )
+    assert result.returncode == 0, result.stderr[-2000:]
+    return result
+
+
+def entries(cache: Path) -> list[str]:
+    return sorted(p.name for p in (cache / "compiled").glob("*.py"))
+
+
+@pytest.fixture
+def project(tmp_path):
+    for name, text in FILES.items():
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text(text)
+    return tmp_path
+
+
+def test_an_edit_of_a_callee_makes_a_new_entry_and_an_unrelated_edit_none(project):
+    cache = project / "cache"
+    assert run(project, cache).stdout.split() == ["9"]
+    [first] = entries(cache)
+    (project / "demo/plot.py").write_text("def draw():\n    return 'another figure'\n")
+    assert run(project, cache).stdout.split() == ["9"]
+    assert entries(cache) == [first]  # nothing recompiled
+    (project / "demo/callee.py").write_text(FILES["demo/callee.py"].replace("x + 1", "x + 2"))
+    assert run(project, cache).stdout.split() == ["11"]  # the edit took effect
+    assert len(entries(cache)) == 2 and first in entries(cache)
+
+
+def test_a_damaged_entry_is_rewritten_with_a_warning(project):
+    cache = project / "cache"
+    run(project, cache)
+    [name] = entries(cache)
+    path = cache / "compiled" / name
+    text = path.read_text()
+    path.write_text(text[: len(text) // 2])  # truncated
+    result = run(project, cache)
+    assert result.stdout.split() == ["9"] and path.read_text() == text
+    assert "not the generated text; rewritten" in result.stderr
+    assert len(result.stderr.strip().splitlines()) <= 2  # one warning (and its source line)
+
+
+def test_without_a_writable_folder_the_entry_compiles_in_memory(project):
+    blocker = project / "a file"
+    blocker.write_text("")
+    assert run(project, blocker / "cache").stdout.split() == ["9"]
+    assert blocker.is_file()
+
+
+def test_a_root_that_is_not_a_numba_function_is_named():
+    def plain(x):
+        return x
+
+    with pytest.raises(TypeError, match=r"^act=.*plain' is not a numba function"):
+        jit_cache.compile_module("plain", "def run(x):\n    return act(x)\n", {"act": plain})
+
+
+def test_the_sources_of_the_world_step_are_its_callees_and_not_the_rest():
+    names = {path.name for path in jit_cache.reachable_sources([stepping.step_world])}
+    assert {"stepping.py", "kernels.py", "heat.py", "draws.py"} <= names
+    assert not names & {"sensor_table.py", "world.py", "engines.py", "config.py"}
+
+
+def test_tuples_of_numba_functions_are_followed(project):
+    sys.path.insert(0, str(project))
+    try:
+        from demo import root  # noqa: PLC0415
+
+        @njit
+        def through_tuple(x):
+            return root.PAIR[0](x)
+
+        names = {path.name for path in jit_cache.reachable_sources([through_tuple])}
+        assert "callee.py" in names and "plot.py" not in names
+    finally:
+        sys.path.remove(str(project))
+        for name in [m for m in sys.modules if m == "demo" or m.startswith("demo.")]:
+            del sys.modules[name]
