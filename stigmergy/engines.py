@@ -159,37 +159,37 @@ class FastEngine:
             s.fused for s in self._noisy
         )
         self._step, self._observe = step_entry_points()
+        self._tables = tuple(self.tables)
         self._colour = np.zeros((n, 2))
         self._thermal = np.zeros((n if config.thermal_noise > 0 else 0, sensors.THERMAL_DEPTH * 3))
-        self._step_arrays, self._observe_arrays = self._compiled_arguments(world)
+        self._step_args, self._noise = self._compiled_arguments(world)
 
     def _compiled_arguments(self, world: Any) -> tuple[tuple, tuple]:
-        """The trailing arguments of the compiled step and observation, flattened once
-        (:mod:`stigmergy.stepping`: they take their named tuples as trailing arrays)."""
+        """The arguments of the compiled step after its fields, and the noise of the
+        compiled observation: plain tuples (:mod:`stigmergy.stepping`)."""
         config, n = world.config, world.state.n_robots
         streams, physics, heat = world.packed_streams(), world.physics, world.heat_model
         noise = config.thermal_noise
-        step_arrays = (
-            *stepping.Physics(
+        step_args = (
+            tuple(stepping.Physics(
                 self.live_fields, self.total, physics.keep, physics.share,
                 physics.flush_below, self.deposit_unit,
-            ),
-            *stepping.Rules(
+            )),
+            tuple(stepping.Rules(
                 world.near_goal, self.tables.laser, heat.offsets, heat.gradient, heat.shifts,
                 np.empty(n, dtype=np.int64), streams, config.collect_type_b, config.n_type_a,
-            ),
-            *self.arrays, *self.buffers,
+            )),
+            tuple(self.arrays), tuple(self.buffers),
         )  # fmt: skip
-        observe_arrays = (
-            *stepping.Noise(
+        noise_args = tuple(
+            stepping.Noise(
                 self._compiled_noise, streams, config.colour_noise * COLOUR_FULL_SCALE,
                 # numpy's uniform(low, high) is low + (high - low) · random(): this sum
                 1.0 - noise, (1.0 + noise) - (1.0 - noise), self._colour, self._thermal,
                 config.collect_type_b, config.n_type_a,
-            ),
-            *self.arrays, *self.tables,
+            )
         )  # fmt: skip
-        return step_arrays, observe_arrays
+        return step_args, noise_args
 
     def step(self, world: Any, motion: np.ndarray, deposit_level: np.ndarray) -> StepEvents:
         state, buffers = world.state, self.buffers
@@ -197,7 +197,7 @@ class FastEngine:
         world.packed_streams()  # up to date with any draw Python made
         floor_changed, deliveries = self._step(
             motion, deposit_level, rewards, IN_PLACE if self.tiled else state.pheromone,
-            self.spare_pheromone, *self._step_arrays,
+            self.spare_pheromone, *self._step_args,
         )  # fmt: skip
         state.step += 1
         world.targets_left -= deliveries
@@ -223,8 +223,8 @@ class FastEngine:
             self._thermal[:] = noise.get("thermal", self._thermal)
         fused = [np.empty(shape, dtype=dtype) for shape, dtype in self._fused_outputs]
         self._observe(
-            _NO_STACK if self.tiled else state.pheromone, self.total, *self._observe_arrays,
-            *fused,
+            _NO_STACK if self.tiled else state.pheromone, self.total, self._noise,
+            self._step_args[2], self._tables, tuple(fused),
         )  # fmt: skip
         if self.tiled:
             tiles = state.pheromone
@@ -284,8 +284,9 @@ class FastEngine:
         world.packed_streams()
         state.pheromone, self.spare_pheromone = loop(
             (
-                state.pheromone, self.spare_pheromone, self._step_arrays,
-                (self.total, *self._observe_arrays), policy_state, buffers,
+                state.pheromone, self.spare_pheromone, self._step_args,
+                (self.total, self._noise, self._step_args[2], self._tables), policy_state,
+                buffers,
                 behaviour_counts, behaviour_codes, log, status, config.max_cycles,
             )
         )  # fmt: skip
@@ -300,16 +301,17 @@ class FastEngine:
 _COMPILED_NOISE = ("colour", "thermal")
 
 _STEP_ENTRY_POINTS = """@njit(cache=CACHE, nogil=True)
-def step(motion, level, rewards, fields, spare, *arrays):
-    return step_world(motion, level, rewards, fields, spare, *arrays)
+def step(motion, level, rewards, fields, spare, physics, rules, world, buffers):
+    return step_world(motion, level, rewards, fields, spare, physics, rules, world, buffers)
 
 
 @njit(cache=CACHE, nogil=True)
-def observe(fields, total, *arrays):
-    observe_world(fields, total, *arrays)
+def observe(fields, total, noise, world, tables, readings):
+    observe_world(fields, total, noise, world, tables, readings)
 """
 
-_LOOP_ENTRY_POINT = """from stigmergy.stepping import NO_NOISE
+_LOOP_ENTRY_POINT = """from stigmergy.kernels import WorldArrays
+from stigmergy.stepping import NO_NOISE
 
 
 @njit(nogil=True, inline="always")
@@ -351,7 +353,9 @@ def loop_entry_point(act: Any, table: tuple[Sensor, ...]) -> Any:
         if not sensor.fused:
             names[f"sensor_{k}"] = sensor.kernel
             out = f"readings[{k}].reshape((readings[{k}].shape[0], -1))"
-            calls.append(f"sensor_{k}(world, NO_NOISE, {out})")
+            calls.append(f"sensor_{k}(arrays, NO_NOISE, {out})")
+    if calls:
+        calls.insert(0, "arrays = WorldArrays(*world)")
     body = _LOOP_ENTRY_POINT.format(fused=fused, extra="\n    ".join(calls) or "pass")
     function = getattr(act, "py_func", act)
     stem = f"loop_{getattr(function, '__module__', '')}_{getattr(function, '__name__', '')}"

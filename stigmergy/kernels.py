@@ -367,15 +367,23 @@ def _diffuse_in_place(fields, live, deposit_level, keep, share, flush_below):
         field = fields[k]
         check = deposit_level[k] == 0
         written = False
-        above[:] = field[0]
+        _copy_row(field[0], above)
         for i in range(1, fields.shape[1] - 1):
-            here[:] = field[i]
+            _copy_row(field[i], here)
             written |= _diffuse_row(
                 above, here, field[i + 1], keep[i - 1], share[i - 1], flush_below, field[i],
                 check and not written,
             )  # fmt: skip
-            above[:] = here
+            _copy_row(here, above)
         live[k] = written or not check
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _copy_row(source, out):
+    """``out[:] = source`` for two rows of one length (a loop: the slice assignment's
+    broadcasting checks cost seconds of compilation)."""
+    for j in range(out.shape[0]):
+        out[j] = source[j]
 
 
 # -- sensors -------------------------------------------------------------------------

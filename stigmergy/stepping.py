@@ -20,12 +20,12 @@ returning to Python until the episode ends (:meth:`~stigmergy.world.World.run`).
 reach them through entry points that :mod:`stigmergy.jit_cache` caches under the
 sources they compile.
 
-The arguments are named tuples flattened into trailing ``*arrays`` (numba types plain
-array arguments in C, a named tuple in Python): :class:`Physics`, :class:`Rules`, then
-the world's :class:`~stigmergy.kernels.WorldArrays` and
-:class:`~stigmergy.kernels.StepBuffers` for a step; :class:`Noise`, the world's arrays,
-the :class:`~stigmergy.kernels.SensorTables` and the
-:class:`~stigmergy.kernels.SensorReadings` for an observation.
+The arguments are plain tuples in the field order of the named tuples below and of
+:mod:`stigmergy.kernels` (:class:`~stigmergy.kernels.WorldArrays`,
+:class:`~stigmergy.kernels.StepBuffers`, :class:`~stigmergy.kernels.SensorTables`,
+:class:`~stigmergy.kernels.SensorReadings`): numba types a tuple of arrays from Python
+as fast as plain arguments, a named tuple several times slower, and star arguments cost
+seconds of compilation.
 """
 
 from __future__ import annotations
@@ -88,13 +88,6 @@ class Noise(NamedTuple):
     n_type_a: int
 
 
-_N_PHYSICS, _N_RULES, _N_NOISE = len(Physics._fields), len(Rules._fields), len(Noise._fields)
-_N_WORLD = len(kernels.WorldArrays._fields)
-# Static slice bounds (numba slices a tuple only by constants, not by expressions).
-_RULES_END = _N_PHYSICS + _N_RULES
-_WORLD_END = _RULES_END + _N_WORLD
-
-
 @njit(nogil=True, inline="always")
 def type_b_is_target(resource_type, resource_status, collect_b, n_type_a):
     """:func:`stigmergy.dynamics.type_b_is_target` on the world's arrays."""
@@ -107,8 +100,8 @@ def type_b_is_target(resource_type, resource_status, collect_b, n_type_a):
     return delivered == n_type_a
 
 
-@njit(nogil=True)
-def step_world(motion, level, rewards, fields, spare, *arrays):
+@njit(nogil=True, inline="always")
+def step_world(motion, level, rewards, fields, spare, physics, rules, world, buffers):
     """One step of every robot; see the module docstring.
 
     Args:
@@ -118,78 +111,70 @@ def step_world(motion, level, rewards, fields, spare, *arrays):
             in tiles and stepped by the caller.
         spare: Its second stack, written with the new fields, or an empty one: the
             physics runs in place.
-        *arrays: The fields of :class:`Physics`, :class:`Rules`, the world's
-            ``WorldArrays`` and ``StepBuffers``.
+        physics, rules, world, buffers: :class:`Physics`, :class:`Rules`, the world's
+            ``WorldArrays`` and ``StepBuffers``, as tuples.
 
     Returns:
         ``(floor_changed, deliveries)``; the buffers' ``floor_events`` and
         ``delivered`` say which robot did what.
     """
-    physics = Physics(*arrays[:_N_PHYSICS])
-    rules = Rules(*arrays[_N_PHYSICS:_RULES_END])
-    state = arrays[_RULES_END:]
-    world = kernels.WorldArrays(*state[:_N_WORLD])
-    buffers = kernels.StepBuffers(*state[_N_WORLD:])
-    type_b = type_b_is_target(
-        world.resource_type, world.resource_status, rules.collect_b, rules.n_type_a
-    )
-    tables = (rules.near_goal, rules.laser)
-    none = rules.priority[:0]  # no priority yet: the kernel asks for one on a conflict
+    live, total, keep, share, flush_below, deposit_unit = physics
+    near_goal, laser, heat_offsets, heat_gradient, heat_shifts = rules[:5]
+    priority, streams, collect_b, n_type_a = rules[5:]
+    resource_type, resource_status, robot_pos = world[4], world[5], world[6]
+    type_b = type_b_is_target(resource_type, resource_status, collect_b, n_type_a)
+    none = priority[:0]  # no priority yet: the kernel asks for one on a conflict
     needs_priority, floor_changed, deliveries = kernels.step_robots(
-        motion, none, type_b, rewards, *tables, *state
+        motion, none, type_b, rewards, near_goal, laser, *world, *buffers
     )
     if needs_priority:
         # Drawn exactly when the reference draws it, so both engines agree.
-        draws.permutation(rules.streams[TIE_STREAM], rules.priority)
+        draws.permutation(streams[TIE_STREAM], priority)
         _, floor_changed, deliveries = kernels.step_robots(
-            motion, rules.priority, type_b, rewards, *tables, *state
+            motion, priority, type_b, rewards, near_goal, laser, *world, *buffers
         )
     if floor_changed:
         # Exact updates of the stamps that changed (see stigmergy.heat).
-        events, pos = buffers.floor_events, world.robot_pos
+        events, solid, field = buffers[1], world[0], world[11]  # floor_events, solid, heat
         for i in range(events.shape[0]):
             if events[i] != 0:
                 heat.add_stamp(
-                    world.heat, world.solid, pos[i, 0], pos[i, 1], float(events[i]),
-                    rules.heat_offsets, rules.heat_gradient, rules.heat_shifts,
+                    field, solid, robot_pos[i, 0], robot_pos[i, 1], float(events[i]),
+                    heat_offsets, heat_gradient, heat_shifts,
                 )  # fmt: skip
     if fields.shape[0] > 0:
         kernels.deposit_and_diffuse(
-            fields, spare, physics.live, world.robot_pos, level, physics.deposit_unit,
-            physics.keep, physics.share, physics.flush_below, physics.total,
+            fields, spare, live, robot_pos, level, deposit_unit, keep, share, flush_below,
+            total,
         )  # fmt: skip
     return floor_changed, deliveries
 
 
-@njit(nogil=True)
-def observe_world(fields, total, *arrays):
+@njit(nogil=True, inline="always")
+def observe_world(fields, total, noise, world, tables, readings):
     """Every fused sensor of every robot, after this step's noise.
 
     Args:
         fields: (n, H, W) float32 stack, or an empty (0, 1, 1) one: the pheromone
             windows are left to the caller (fields kept in tiles).
         total: (H, W) float64 sum of the fields, or (1, 1).
-        *arrays: The fields of :class:`Noise`, the world's ``WorldArrays``, its
-            ``SensorTables`` and the ``SensorReadings`` to write.
+        noise, world, tables, readings: :class:`Noise`, the world's ``WorldArrays``,
+            its ``SensorTables`` and the ``SensorReadings`` to write, as tuples.
     """
-    noise = Noise(*arrays[:_N_NOISE])
-    rest = arrays[_N_NOISE:]
-    world = kernels.WorldArrays(*rest[:_N_WORLD])
-    if noise.draw:
+    draw, streams, colour_scale, thermal_low, thermal_span = noise[:5]
+    colour, thermal, collect_b, n_type_a = noise[5:]
+    if draw:
         # In the order of sensor_table.draw_noise: every colour value, then every
         # thermal factor (numpy's normal(0, s) is 0 + s·z, uniform(a, b) a + (b-a)·u).
-        stream = noise.streams[SENSOR_STREAM]
-        colour, thermal = noise.colour, noise.thermal
+        stream = streams[SENSOR_STREAM]
         for i in range(colour.shape[0]):
             for c in range(colour.shape[1]):
-                colour[i, c] = 0.0 + noise.colour_scale * draws.standard_normal(stream)
+                colour[i, c] = 0.0 + colour_scale * draws.standard_normal(stream)
         for i in range(thermal.shape[0]):
             for c in range(thermal.shape[1]):
-                thermal[i, c] = noise.thermal_low + noise.thermal_span * draws.uniform(stream)
-    stage = type_b_is_target(
-        world.resource_type, world.resource_status, noise.collect_b, noise.n_type_a
-    )
-    kernels.read_sensors(fields, total, noise.colour, noise.thermal, int(stage), *rest)
+                thermal[i, c] = thermal_low + thermal_span * draws.uniform(stream)
+    stage = 1 if type_b_is_target(world[4], world[5], collect_b, n_type_a) else 0
+    kernels.read_sensors(fields, total, colour, thermal, stage, *world, *tables, *readings)
 
 
 @njit(nogil=True, inline="always")
@@ -201,10 +186,10 @@ def episode_loop(act, fused, extra, args):
         fused: ``fused(readings)`` — the ``SensorReadings`` among the readings.
         extra: ``extra(world, readings)`` — the sensors read outside
             ``read_sensors``, each by its kernel.
-        args: ``(fields, spare, step_arrays, observe_arrays, policy_state, readings,
-            counts, codes, log, status, max_cycles)``: the arrays of :func:`step_world`
-            and :func:`observe_world` after their ``fields`` (``observe_arrays`` starts
-            with ``total``), the readings in table order (the last observation,
+        args: ``(fields, spare, step_args, observe_args, policy_state, readings, counts,
+            codes, log, status, max_cycles)``: the arguments of :func:`step_world` and
+            :func:`observe_world` after their ``fields`` (and ``spare``; the readings
+            are the loop's), the readings in table order (the last observation,
             written each step), ``counts`` (n, k) int64 steps per behaviour code,
             ``codes`` (n,) int64 this step's codes, ``log`` (N, 3) int64
             room for ``(step, robot, item)`` of every delivery, ``status`` (4,) int64
@@ -213,21 +198,23 @@ def episode_loop(act, fused, extra, args):
     Returns:
         The pheromone stack and its spare, swapped as the engine swaps them.
     """
-    fields, spare, step_arrays, observe_arrays, policy_state, readings = args[:6]
+    fields, spare, step_args, observe_args, policy_state, readings = args[:6]
     counts, codes, log, status, max_cycles = args[6:]
-    world = kernels.WorldArrays(*step_arrays[_RULES_END:_WORLD_END])
-    delivered = step_arrays[-1]  # StepBuffers.delivered
-    rewards = np.empty(world.robot_pos.shape[0], dtype=np.float32)
-    n = rewards.shape[0]
+    physics, rules, world, buffers = step_args
+    total, noise, _, tables = observe_args
+    delivered = buffers[4]  # StepBuffers.delivered
+    n = delivered.shape[0]
+    rewards = np.empty(n, dtype=np.float32)
     actions = np.zeros(n, np.int64)
     motion, level = np.zeros(n, np.int64), np.zeros(n, np.int64)
-    total = observe_arrays[0]
     while True:
         act(policy_state, readings, actions, codes)
         for i in range(n):
             counts[i, codes[i]] += 1
             level[i], motion[i] = divmod(actions[i], N_MOTIONS)
-        _, deliveries = step_world(motion, level, rewards, fields, spare, *step_arrays)
+        _, deliveries = step_world(
+            motion, level, rewards, fields, spare, physics, rules, world, buffers
+        )
         if spare.shape[0] > 0:
             fields, spare = spare, fields
         status[STEP] += 1
@@ -237,7 +224,7 @@ def episode_loop(act, fused, extra, args):
                 if delivered[i]:
                     log[status[LOGGED]] = (status[STEP], i, delivered[i])
                     status[LOGGED] += 1
-        observe_world(fields, total, *observe_arrays[1:], *fused(readings))
+        observe_world(fields, total, noise, world, tables, fused(readings))
         extra(world, readings)
         if status[LEFT] == 0:
             status[OUTCOME] = COMPLETED
