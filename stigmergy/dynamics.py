@@ -38,9 +38,9 @@ class StepEvents(NamedTuple):
         floor_changed: whether a resource left or reached the floor (the heat
             field must be recomputed).
         deliveries: targets delivered in the step.
-        delivered: (n,) int64 — the item type each robot delivered (0: none).
+        delivered: (n,) int64 — the item type each robot delivered (0: none); read-only.
         floor_events: (n,) int64 — -1 where a robot took a resource off the floor, +1
-            where it left one there, 0 elsewhere.
+            where it left one there, 0 elsewhere; read-only.
     """
 
     rewards: np.ndarray
@@ -105,6 +105,7 @@ def apply_motions(
     _grab(state, motion == Motion.GRAB, floor_events)
     rewards = _drop(state, config, motion == Motion.DROP, delivered, floor_events)
     state.step += 1
+    delivered.flags.writeable = floor_events.flags.writeable = False
     return StepEvents(
         rewards=rewards,
         floor_changed=bool(floor_events.any()),

@@ -129,6 +129,8 @@ class FastEngine:
         #: Code that writes into a field between steps (a test laying a trail) sets its
         #: flag, or the step would skip what it wrote.
         self.live_fields = np.ones(n, dtype=bool)
+        # The events of a step in which nothing was delivered and no resource moved.
+        self._no_events = _frozen(np.zeros(n, dtype=np.int64))
         self.deposit_unit = np.float32(config.deposit_unit)
         self.tables = kernels.SensorTables(
             sensors.laser_offsets(config.laser_range),
@@ -163,6 +165,9 @@ class FastEngine:
         self._colour = np.zeros((n, 2))
         self._thermal = np.zeros((n if config.thermal_noise > 0 else 0, sensors.THERMAL_DEPTH * 3))
         self._step_args, self._noise = self._compiled_arguments(world)
+        # The same, flattened for the calls from Python (see _flat_entry_point).
+        self._step_flat = tuple(value for group in self._step_args for value in group)
+        self._observe_flat = (*self._noise, *self.arrays, *self.tables)
 
     def _compiled_arguments(self, world: Any) -> tuple[tuple, tuple]:
         """The arguments of the compiled step after its fields, and the noise of the
@@ -197,7 +202,7 @@ class FastEngine:
         world.packed_streams()  # up to date with any draw Python made
         floor_changed, deliveries = self._step(
             motion, deposit_level, rewards, IN_PLACE if self.tiled else state.pheromone,
-            self.spare_pheromone, *self._step_args,
+            self.spare_pheromone, *self._step_flat,
         )  # fmt: skip
         state.step += 1
         world.targets_left -= deliveries
@@ -206,9 +211,11 @@ class FastEngine:
         elif self.spare_pheromone is not IN_PLACE:
             # Double buffering: the new fields were written into the spare stack.
             state.pheromone, self.spare_pheromone = self.spare_pheromone, state.pheromone
+        if not (floor_changed or deliveries):
+            return StepEvents(rewards, False, 0, self._no_events, self._no_events)
         return StepEvents(
-            rewards, floor_changed, deliveries, buffers.delivered.copy(),
-            buffers.floor_events.copy(),
+            rewards, floor_changed, deliveries, _frozen(buffers.delivered),
+            _frozen(buffers.floor_events),
         )  # fmt: skip
 
     def observe(self, world: Any) -> dict[str, np.ndarray]:
@@ -223,8 +230,8 @@ class FastEngine:
             self._thermal[:] = noise.get("thermal", self._thermal)
         fused = [np.empty(shape, dtype=dtype) for shape, dtype in self._fused_outputs]
         self._observe(
-            _NO_STACK if self.tiled else state.pheromone, self.total, self._noise,
-            self._step_args[2], self._tables, tuple(fused),
+            _NO_STACK if self.tiled else state.pheromone, self.total, *self._observe_flat,
+            *fused,
         )  # fmt: skip
         if self.tiled:
             tiles = state.pheromone
@@ -297,18 +304,39 @@ class FastEngine:
         return int(status[stepping.OUTCOME]), last
 
 
+def _frozen(values: np.ndarray) -> np.ndarray:
+    """A read-only copy of ``values``."""
+    copy = values.copy()
+    copy.flags.writeable = False
+    return copy
+
+
 #: The noisy sensors whose draws the compiled observation makes, in table order.
 _COMPILED_NOISE = ("colour", "thermal")
 
-_STEP_ENTRY_POINTS = """@njit(cache=CACHE, nogil=True)
-def step(motion, level, rewards, fields, spare, physics, rules, world, buffers):
-    return step_world(motion, level, rewards, fields, spare, physics, rules, world, buffers)
+#: The arguments of the compiled step and observation after their leading ones, in
+#: groups that :mod:`stigmergy.stepping` takes as tuples.
+_STEP_GROUPS = (
+    ("physics", len(stepping.Physics._fields)), ("rules", len(stepping.Rules._fields)),
+    ("world", len(kernels.WorldArrays._fields)), ("buffers", len(kernels.StepBuffers._fields)),
+)  # fmt: skip
+_OBSERVE_GROUPS = (
+    ("noise", len(stepping.Noise._fields)), ("world", len(kernels.WorldArrays._fields)),
+    ("tables", len(kernels.SensorTables._fields)), ("readings", len(_FUSED)),
+)  # fmt: skip
 
 
-@njit(cache=CACHE, nogil=True)
-def observe(fields, total, noise, world, tables, readings):
-    observe_world(fields, total, noise, world, tables, readings)
-"""
+def _flat_entry_point(name: str, callee: str, leading: str, groups: tuple) -> str:
+    """The text of ``name(leading, g_0, g_1, …)``, which calls ``callee(leading, (g_0,
+    …), …)``: one parameter per array, which numba types from Python faster than tuples."""
+    tuples = [[f"{group}_{k}" for k in range(size)] for group, size in groups]
+    parameters = ", ".join([leading, *(p for group in tuples for p in group)])
+    arguments = ", ".join([leading, *(f"({', '.join(group)},)" for group in tuples)])
+    return (
+        f"@njit(cache=CACHE, nogil=True)\ndef {name}({parameters}):\n"
+        f"    return {callee}({arguments})\n"
+    )
+
 
 _LOOP_ENTRY_POINT = """from stigmergy.kernels import WorldArrays
 from stigmergy.stepping import NO_NOISE
@@ -334,7 +362,12 @@ def step_entry_points() -> tuple[Any, Any]:
     """The compiled ``step`` and ``observe`` of :mod:`stigmergy.stepping`, cached on
     disk under the sources they compile (:mod:`stigmergy.jit_cache`)."""
     names = {"step_world": stepping.step_world, "observe_world": stepping.observe_world}
-    module = jit_cache.compile_module("world_step", _STEP_ENTRY_POINTS, names)
+    leading = "motion, level, rewards, fields, spare"
+    body = "\n\n".join([
+        _flat_entry_point("step", "step_world", leading, _STEP_GROUPS),
+        _flat_entry_point("observe", "observe_world", "fields, total", _OBSERVE_GROUPS),
+    ])  # fmt: skip
+    module = jit_cache.compile_module("world_step", body, names)
     return module.step, module.observe
 
 
