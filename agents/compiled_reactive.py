@@ -167,8 +167,8 @@ class ReactiveBatch(BatchPolicy):
 
     def act_batch(self, observations: Mapping[str, np.ndarray]) -> np.ndarray:
         """(n,) int64 action ids, one per robot; sets :attr:`behaviour_codes`."""
-        readings = tuple(observations[key] for key in OBSERVATION_KEYS)
-        act_all(self.state, readings, self.actions, self.behaviour_codes)
+        readings = (observations[key] for key in OBSERVATION_KEYS)
+        _act_all_flat(*self.state, *readings, self.actions, self.behaviour_codes)
         return self.actions.copy()
 
     def sync_generators(self) -> None:
@@ -200,6 +200,21 @@ def act_all(state, readings, actions_out, codes_out) -> None:
             heading, carrying, blocked, stage, pheromone_own, pheromone_others, actions_out,
             codes_out, i,
         )  # fmt: skip
+
+
+@njit(cache=True, nogil=True)
+def _act_all_flat(
+    params, thresholds, b_heat, ints, queue, store, origin, counts,
+    wd_keys, wd_visits, wd_slots, wd_meta, rng, work, near, *arrays,
+) -> None:  # fmt: skip
+    """:func:`act_all` from flat arguments, the readings and outputs last: numba types a
+    typed List (the memory ``store``) slowly from Python in a tuple or among star
+    arguments, fast as a named argument."""
+    state = (
+        params, thresholds, b_heat, ints, queue, store, origin, counts,
+        wd_keys, wd_visits, wd_slots, wd_meta, rng, work, near,
+    )  # fmt: skip
+    act_all(state, arrays[:9], arrays[9], arrays[10])
 
 
 @njit(nogil=True, _nrt=False)

@@ -18,6 +18,7 @@ engine (typed ``Any``: :mod:`stigmergy.world` imports this module, not the rever
 from __future__ import annotations
 
 from collections.abc import Mapping
+from functools import cache
 from typing import Any, Protocol
 
 import numpy as np
@@ -358,6 +359,7 @@ def run(args):
 """
 
 
+@cache
 def step_entry_points() -> tuple[Any, Any]:
     """The compiled ``step`` and ``observe`` of :mod:`stigmergy.stepping`, cached on
     disk under the sources they compile (:mod:`stigmergy.jit_cache`)."""

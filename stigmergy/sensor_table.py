@@ -8,8 +8,11 @@ it. The spaces (:mod:`stigmergy.spaces`), both engines of
 :data:`SENSORS`; a new sensor is one entry here, its reference in
 :mod:`stigmergy.sensors` and its kernel in :mod:`stigmergy.kernels`.
 
-The noise of every sensor is drawn by :func:`draw_noise` alone, in table order,
-for both engines, so that they consume the sensor stream identically.
+The noise of every sensor is drawn in table order, so that both engines consume the
+sensor stream identically: by :func:`draw_noise` from the numpy Generator on the
+reference engine, and on the fast engine when a sensor draws its own noise in Python;
+otherwise the fast engine draws the built-in colour and thermal noise in compiled code
+(:mod:`stigmergy.stepping`), the same values from a packed copy of the same stream.
 """
 
 from __future__ import annotations
@@ -202,10 +205,8 @@ def reading_layouts(
 def draw_noise(
     table: tuple[Sensor, ...], config: ForagingConfig, rng: np.random.Generator, n_robots: int
 ) -> dict[str, np.ndarray]:
-    """This step's noise of every noisy sensor, drawn in table order from ``rng``.
-
-    Both engines call this, so they draw the same numbers in the same order.
-    """
+    """This step's noise of every noisy sensor, drawn in table order from ``rng``: the
+    numbers the compiled draws of the fast engine make too (module docstring)."""
     drawn = {}
     for sensor in table:
         if sensor.noise is not None:
