@@ -261,9 +261,7 @@ class BatchedForagingEnv:
         """
         world = self._require_running()
         if self.observation_form != "dict":
-            raise ValueError(
-                f"run() needs observation_form='dict', not {self.observation_form!r}"
-            )
+            raise ValueError(f"run() needs observation_form='dict', not {self.observation_form!r}")
         run = world.run(act, policy_state, observations, behaviour_counts, behaviour_codes)
         self.episode_over = True
         if self.render_mode == "human":
