@@ -411,7 +411,7 @@ def read_sensors(fields, total, colour_noise, thermal_noise, stage, *arrays):
     height, width = world.solid.shape
     # A large team reads the sum of all fields (from the physics step) minus its own.
     use_total = total.shape[0] == height and total.shape[1] == width
-    full_scale = tables.colour_signatures.max()
+    full_scale = _largest(tables.colour_signatures)
     dense = fields.shape[0] > 0
     # Flat views made once per call: a view per robot or cell costs reference counting.
     thermal = out.thermal.reshape(n, -1)
@@ -435,6 +435,16 @@ def read_sensors(fields, total, colour_noise, thermal_noise, stage, *arrays):
         )  # fmt: skip
         if dense:
             _pheromone(fields, total, use_total, i, r0, c0, tables.window[h], own[i], others[i])
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _largest(values):
+    """The largest of a 2-D array's values (``values.max()``, seconds cheaper to compile)."""
+    largest = values[0, 0]
+    for i in range(values.shape[0]):
+        for j in range(values.shape[1]):
+            largest = max(largest, values[i, j])
+    return largest
 
 
 @njit(cache=True, nogil=True, inline="always")
