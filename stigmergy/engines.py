@@ -199,7 +199,7 @@ class FastEngine:
 
     def step(self, world: Any, motion: np.ndarray, deposit_level: np.ndarray) -> StepEvents:
         state, buffers = world.state, self.buffers
-        rewards = np.empty(state.n_robots, dtype=np.float32)
+        rewards = np.empty(len(buffers.delivered), dtype=np.float32)
         world.packed_streams()  # up to date with any draw Python made
         floor_changed, deliveries = self._step(
             motion, deposit_level, rewards, IN_PLACE if self.tiled else state.pheromone,
