@@ -10,6 +10,10 @@ batched tensors). The PettingZoo env (:class:`~stigmergy.env.ForagingParallelEnv
 a per-robot view built on this one: for the same seed and actions the two give the
 same trajectories.
 
+A batch policy with a compiled step can hand the rest of an episode to the world:
+:meth:`BatchedForagingEnv.run` runs it in one compiled call
+(:meth:`stigmergy.world.World.run`), and the env is left in the final state.
+
 ## Action Space
 ``actions`` is an ``(n_robots,)`` integer array of ids of ``Discrete(6 ·
 n_deposit_levels)``, ``motion + 6 · deposit_level`` (see :mod:`stigmergy.env`); a
