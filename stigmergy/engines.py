@@ -355,7 +355,7 @@ def extra(world, readings):
 
 @njit(cache=CACHE, nogil=True)
 def run(args):
-    return episode_loop(act, step, observe, fused, extra, args)
+    return episode_loop(act, fused, extra, args)
 """
 
 
@@ -382,8 +382,7 @@ def loop_entry_point(act: Any, table: tuple[Sensor, ...]) -> Any:
     """
     position = {sensor.name: k for k, sensor in enumerate(table)}
     fused = ", ".join(f"readings[{position[name]}]" for name in _FUSED)
-    step, observe = step_entry_points()
-    names = {"act": act, "episode_loop": stepping.episode_loop, "step": step, "observe": observe}
+    names = {"act": act, "episode_loop": stepping.episode_loop}
     calls = []
     for k, sensor in enumerate(table):
         if not sensor.fused:

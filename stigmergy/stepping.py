@@ -178,15 +178,11 @@ def observe_world(fields, total, noise, world, tables, readings):
 
 
 @njit(nogil=True, inline="always")
-def episode_loop(act, step, observe, fused, extra, args):
+def episode_loop(act, fused, extra, args):
     """Decide, step and observe until the episode ends.
 
     Args:
         act: The policy step, ``act(policy_state, readings, actions, codes)``.
-        step, observe: The compiled entry points of :func:`step_world` and
-            :func:`observe_world`, which take their tuples' arrays one by one
-            (:func:`stigmergy.engines.step_entry_points`: compiled once for the engine
-            and every loop).
         fused: ``fused(readings)`` — the ``SensorReadings`` among the readings.
         extra: ``extra(world, readings)`` — the sensors read outside
             ``read_sensors``, each by its kernel.
@@ -216,8 +212,8 @@ def episode_loop(act, step, observe, fused, extra, args):
         for i in range(n):
             counts[i, codes[i]] += 1
             level[i], motion[i] = divmod(actions[i], N_MOTIONS)
-        _, deliveries = step(
-            motion, level, rewards, fields, spare, *physics, *rules, *world, *buffers
+        _, deliveries = step_world(
+            motion, level, rewards, fields, spare, physics, rules, world, buffers
         )
         if spare.shape[0] > 0:
             fields, spare = spare, fields
@@ -230,7 +226,7 @@ def episode_loop(act, step, observe, fused, extra, args):
                     row = status[LOGGED]
                     log[row, 0], log[row, 1], log[row, 2] = status[STEP], i, delivered[i]
                     status[LOGGED] += 1
-        observe(fields, total, *noise, *world, *tables, *fused(readings))
+        observe_world(fields, total, noise, world, tables, fused(readings))
         extra(world, readings)
         if status[LEFT] == 0:
             status[OUTCOME] = COMPLETED
