@@ -280,7 +280,7 @@ class FastEngine:
             observation, key by key in table order.
         """
         state, config = world.state, world.config
-        loop = loop_entry_point(act, self.table)
+        loop = loop_entry_point(act, self.table, len(policy_state))
         buffers = tuple(
             np.array(readings[name], dtype=dtype, order="C", copy=True)
             for name, _, dtype in reading_layouts(self.table, config)
@@ -291,12 +291,9 @@ class FastEngine:
         log = np.zeros((max(len(state.resource_type), 1), 3), dtype=np.int64)
         world.packed_streams()
         state.pheromone, self.spare_pheromone = loop(
-            (
-                state.pheromone, self.spare_pheromone, self._step_args,
-                (self.total, self._noise, self._step_args[2], self._tables), policy_state,
-                buffers,
-                behaviour_counts, behaviour_codes, log, status, config.max_cycles,
-            )
+            state.pheromone, self.spare_pheromone, self._step_args,
+            (self.total, self._noise, self._step_args[2], self._tables), buffers,
+            behaviour_counts, behaviour_codes, log, status, config.max_cycles, *policy_state,
         )  # fmt: skip
         state.step, world.targets_left = int(status[stepping.STEP]), int(status[stepping.LEFT])
         logged = log[: status[stepping.LOGGED]].tolist()
@@ -354,8 +351,11 @@ def extra(world, readings):
 
 
 @njit(cache=CACHE, nogil=True)
-def run(args):
-    return episode_loop(act, fused, extra, args)
+def run(fields, spare, step_args, observe_args, readings, counts, codes, log, status,
+        max_cycles{parameters}):
+    policy_state = {state}
+    return episode_loop(act, fused, extra, (fields, spare, step_args, observe_args,
+                        policy_state, readings, counts, codes, log, status, max_cycles))
 """
 
 
@@ -373,9 +373,13 @@ def step_entry_points() -> tuple[Any, Any]:
     return module.step, module.observe
 
 
-def loop_entry_point(act: Any, table: tuple[Sensor, ...]) -> Any:
-    """The compiled ``run(args)`` of :func:`stigmergy.stepping.episode_loop` with the
-    policy step ``act`` and the sensors of ``table``.
+def loop_entry_point(act: Any, table: tuple[Sensor, ...], state_size: int) -> Any:
+    """The compiled ``run`` of :func:`stigmergy.stepping.episode_loop` with the policy
+    step ``act`` (whose state has ``state_size`` members) and the sensors of ``table``.
+
+    ``run`` takes the loop's arguments (see ``episode_loop``) with the policy's state
+    last, one member per parameter: numba types a typed List inside a tuple from Python
+    in about a millisecond, as an argument of its own at once.
 
     Raises:
         TypeError: ``act`` (or a sensor's kernel) is not a numba function.
@@ -391,7 +395,12 @@ def loop_entry_point(act: Any, table: tuple[Sensor, ...]) -> Any:
             calls.append(f"sensor_{k}(arrays, NO_NOISE, {out})")
     if calls:
         calls.insert(0, "arrays = WorldArrays(*world)")
-    body = _LOOP_ENTRY_POINT.format(fused=fused, extra="\n    ".join(calls) or "pass")
+    members = [f"state_{k}" for k in range(state_size)]
+    body = _LOOP_ENTRY_POINT.format(
+        fused=fused, extra="\n    ".join(calls) or "pass",
+        parameters="".join(f", {m}" for m in members),
+        state="(" + "".join(f"{m}, " for m in members) + ")",
+    )  # fmt: skip
     function = getattr(act, "py_func", act)
     stem = f"loop_{getattr(function, '__module__', '')}_{getattr(function, '__name__', '')}"
     return jit_cache.compile_module(stem.replace(".", "_"), body, names).run
