@@ -11,7 +11,6 @@ from __future__ import annotations
 from numba import njit
 
 from agents.compiled import memory as mem
-from agents.compiled import pcg64
 from agents.compiled.layout import (
     AVOID_SIDE,
     AVOID_STREAK,
@@ -60,6 +59,7 @@ from agents.odometry import (
     TURN_LEFT,
     TURN_RIGHT,
 )
+from stigmergy import draws
 
 
 @njit(nogil=True, inline="always", _nrt=False)
@@ -81,7 +81,7 @@ def progress(s, i: int) -> None:
 @njit(nogil=True, inline="always", _nrt=False)
 def coin_side(s, i: int) -> int:
     """``TURN_LEFT if self.rng.random() < 0.5 else TURN_RIGHT``."""
-    return TURN_LEFT if pcg64.uniform(s[S_RNG], i) < 0.5 else TURN_RIGHT
+    return TURN_LEFT if draws.uniform(s[S_RNG][i]) < 0.5 else TURN_RIGHT
 
 
 @njit(nogil=True, _nrt=False)

@@ -1,0 +1,236 @@
+"""A world step in compiled code, orchestrated once: the fast engine's step and
+observation, and whole episodes with a compiled policy step.
+
+:func:`step_world` is the outline of :meth:`~stigmergy.world.World.step` for the
+compiled kernels::
+
+    motions (+ a tie-break permutation when robots contest a cell) and interference
+    → exact heat updates of the floor events → deposits and pheromone physics
+
+and :func:`observe_world` that of :meth:`~stigmergy.world.World.observe`: the sensor
+noise, then every fused sensor (:func:`stigmergy.kernels.read_sensors`). The noise and
+the tie-breaks are drawn from the world's packed PCG64 streams (:mod:`stigmergy.draws`:
+row :data:`SENSOR_STREAM` and :data:`TIE_STREAM`), at the points and in the order in
+which the reference engine draws them from its numpy Generators, so both engines
+consume the streams identically.
+
+:class:`~stigmergy.engines.FastEngine` calls the two from Python each step;
+:func:`episode_loop` calls them in a loop with a compiled policy step between, without
+returning to Python until the episode ends (:meth:`~stigmergy.world.World.run`). Both
+reach them through entry points that :mod:`stigmergy.jit_cache` caches under the
+sources they compile.
+
+The arguments are plain tuples in the field order of the named tuples below and of
+:mod:`stigmergy.kernels` (:class:`~stigmergy.kernels.WorldArrays`,
+:class:`~stigmergy.kernels.StepBuffers`, :class:`~stigmergy.kernels.SensorTables`,
+:class:`~stigmergy.kernels.SensorReadings`): numba types a tuple of arrays from Python
+as fast as plain arguments, a named tuple several times slower, and star arguments cost
+seconds of compilation.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from stigmergy import draws, heat, kernels
+from stigmergy.constants import N_MOTIONS, Item, ResourceStatus
+
+#: Rows of the world's packed streams (:meth:`stigmergy.world.World.packed_streams`).
+SENSOR_STREAM, TIE_STREAM = 0, 1
+#: The ``noise`` a sensor kernel gets when it has none.
+NO_NOISE = np.empty((0, 0), dtype=np.float64)
+#: ``status`` of :func:`episode_loop`: steps, targets left, deliveries logged, outcome.
+STEP, LEFT, LOGGED, OUTCOME = range(4)
+RUNNING, COMPLETED, TRUNCATED = range(3)
+_TYPE_A, _DELIVERED = int(Item.TYPE_A), int(ResourceStatus.DELIVERED)
+
+
+class Physics(NamedTuple):
+    """The pheromone physics of a dense stack (:func:`~stigmergy.kernels.deposit_and_diffuse`)."""
+
+    live: np.ndarray  # (n,) bool, updated in place
+    total: np.ndarray  # (H, W) float64 sum of the fields, or (1, 1): none kept
+    keep: np.ndarray  # (H-2, W-2) float32
+    share: np.ndarray  # (H-2, W-2) float32
+    flush_below: np.float32
+    deposit_unit: np.float32
+
+
+class Rules(NamedTuple):
+    """What a step needs beyond the world's arrays: its tables and its streams."""
+
+    near_goal: np.ndarray  # (H, W) bool
+    laser: np.ndarray  # (8, laser_range, 2) int64
+    heat_offsets: np.ndarray  # (K, 2) int64, stigmergy.heat.gradient_offsets
+    heat_gradient: np.ndarray  # (K,) float64
+    heat_shifts: np.ndarray  # (K, S, 2) float64, stigmergy.heat.sight_shifts
+    priority: np.ndarray  # (n,) int64 scratch of the tie-break permutation
+    streams: np.ndarray  # (2, 6) uint64 packed sensor and tie-break streams
+    collect_b: bool
+    n_type_a: int
+
+
+class Noise(NamedTuple):
+    """The sensor noise of an observation: drawn into ``colour`` and ``thermal`` from
+    the sensor stream when ``draw``, else given there by the caller."""
+
+    draw: bool
+    streams: np.ndarray  # (2, 6) uint64
+    colour_scale: float  # colour_noise · full scale: normal(0, scale)
+    thermal_low: float  # uniform(low, low + span) factors of the heat
+    thermal_span: float
+    colour: np.ndarray  # (n, 2) float64
+    thermal: np.ndarray  # (n, 9) float64, or (0, 9): no thermal noise
+    collect_b: bool
+    n_type_a: int
+
+
+@njit(nogil=True, inline="always")
+def type_b_is_target(resource_type, resource_status, collect_b, n_type_a):
+    """:func:`stigmergy.dynamics.type_b_is_target` on the world's arrays."""
+    if not collect_b:
+        return False
+    delivered = 0
+    for k in range(resource_type.shape[0]):
+        if resource_type[k] == _TYPE_A and resource_status[k] == _DELIVERED:
+            delivered += 1
+    return delivered == n_type_a
+
+
+@njit(nogil=True, inline="always")
+def step_world(motion, level, rewards, fields, spare, physics, rules, world, buffers):
+    """One step of every robot; see the module docstring.
+
+    Args:
+        motion, level: (n,) int64 motions and deposit levels.
+        rewards: (n,) float32 output.
+        fields: (n, H, W) float32 pheromone stack, or an empty one: the fields are kept
+            in tiles and stepped by the caller.
+        spare: Its second stack, written with the new fields, or an empty one: the
+            physics runs in place.
+        physics, rules, world, buffers: :class:`Physics`, :class:`Rules`, the world's
+            ``WorldArrays`` and ``StepBuffers``, as tuples.
+
+    Returns:
+        ``(floor_changed, deliveries)``; the buffers' ``floor_events`` and
+        ``delivered`` say which robot did what.
+    """
+    live, total, keep, share, flush_below, deposit_unit = physics
+    near_goal, laser, heat_offsets, heat_gradient, heat_shifts = rules[:5]
+    priority, streams, collect_b, n_type_a = rules[5:]
+    resource_type, resource_status, robot_pos = world[4], world[5], world[6]
+    type_b = type_b_is_target(resource_type, resource_status, collect_b, n_type_a)
+    none = priority[:0]  # no priority yet: the kernel asks for one on a conflict
+    needs_priority, floor_changed, deliveries = kernels.step_robots(
+        motion, none, type_b, rewards, near_goal, laser, *world, *buffers
+    )
+    if needs_priority:
+        # Drawn exactly when the reference draws it, so both engines agree.
+        draws.permutation(streams[TIE_STREAM], priority)
+        _, floor_changed, deliveries = kernels.step_robots(
+            motion, priority, type_b, rewards, near_goal, laser, *world, *buffers
+        )
+    if floor_changed:
+        # Exact updates of the stamps that changed (see stigmergy.heat).
+        events, solid, field = buffers[1], world[0], world[11]  # floor_events, solid, heat
+        for i in range(events.shape[0]):
+            if events[i] != 0:
+                heat.add_stamp(
+                    field, solid, robot_pos[i, 0], robot_pos[i, 1], float(events[i]),
+                    heat_offsets, heat_gradient, heat_shifts,
+                )  # fmt: skip
+    if fields.shape[0] > 0:
+        kernels.deposit_and_diffuse(
+            fields, spare, live, robot_pos, level, deposit_unit, keep, share, flush_below,
+            total,
+        )  # fmt: skip
+    return floor_changed, deliveries
+
+
+@njit(nogil=True, inline="always")
+def observe_world(fields, total, noise, world, tables, readings):
+    """Every fused sensor of every robot, after this step's noise.
+
+    Args:
+        fields: (n, H, W) float32 stack, or an empty (0, 1, 1) one: the pheromone
+            windows are left to the caller (fields kept in tiles).
+        total: (H, W) float64 sum of the fields, or (1, 1).
+        noise, world, tables, readings: :class:`Noise`, the world's ``WorldArrays``,
+            its ``SensorTables`` and the ``SensorReadings`` to write, as tuples.
+    """
+    draw, streams, colour_scale, thermal_low, thermal_span = noise[:5]
+    colour, thermal, collect_b, n_type_a = noise[5:]
+    if draw:
+        # In the order of sensor_table.draw_noise: every colour value, then every
+        # thermal factor (numpy's normal(0, s) is 0 + s·z, uniform(a, b) a + (b-a)·u).
+        stream = streams[SENSOR_STREAM]
+        for i in range(colour.shape[0]):
+            for c in range(colour.shape[1]):
+                colour[i, c] = 0.0 + colour_scale * draws.standard_normal(stream)
+        for i in range(thermal.shape[0]):
+            for c in range(thermal.shape[1]):
+                thermal[i, c] = thermal_low + thermal_span * draws.uniform(stream)
+    stage = 1 if type_b_is_target(world[4], world[5], collect_b, n_type_a) else 0
+    kernels.read_sensors(fields, total, colour, thermal, stage, *world, *tables, *readings)
+
+
+@njit(nogil=True, inline="always")
+def episode_loop(act, fused, extra, args):
+    """Decide, step and observe until the episode ends.
+
+    Args:
+        act: The policy step, ``act(policy_state, readings, actions, codes)``.
+        fused: ``fused(readings)`` — the ``SensorReadings`` among the readings.
+        extra: ``extra(world, readings)`` — the sensors read outside
+            ``read_sensors``, each by its kernel.
+        args: ``(fields, spare, step_args, observe_args, policy_state, readings, counts,
+            codes, log, status, max_cycles)``: the arguments of :func:`step_world` and
+            :func:`observe_world` after their ``fields`` (and ``spare``; the readings
+            are the loop's), the readings in table order (the last observation,
+            written each step), ``counts`` (n, k) int64 steps per behaviour code,
+            ``codes`` (n,) int64 this step's codes, ``log`` (N, 3) int64
+            room for ``(step, robot, item)`` of every delivery, ``status`` (4,) int64
+            (``STEP``, ``LEFT``, ``LOGGED``, ``OUTCOME``).
+
+    Returns:
+        The pheromone stack and its spare, swapped as the engine swaps them.
+    """
+    fields, spare, step_args, observe_args, policy_state, readings = args[:6]
+    counts, codes, log, status, max_cycles = args[6:]
+    physics, rules, world, buffers = step_args
+    total, noise, _, tables = observe_args
+    delivered = buffers[4]  # StepBuffers.delivered
+    n = delivered.shape[0]
+    rewards = np.empty(n, dtype=np.float32)
+    actions = np.zeros(n, np.int64)
+    motion, level = np.zeros(n, np.int64), np.zeros(n, np.int64)
+    while True:
+        act(policy_state, readings, actions, codes)
+        for i in range(n):
+            counts[i, codes[i]] += 1
+            level[i], motion[i] = divmod(actions[i], N_MOTIONS)
+        _, deliveries = step_world(
+            motion, level, rewards, fields, spare, physics, rules, world, buffers
+        )
+        if spare.shape[0] > 0:
+            fields, spare = spare, fields
+        status[STEP] += 1
+        status[LEFT] -= deliveries
+        if deliveries:
+            for i in range(n):
+                if delivered[i]:
+                    # Element by element: a row assignment costs seconds of compilation.
+                    row = status[LOGGED]
+                    log[row, 0], log[row, 1], log[row, 2] = status[STEP], i, delivered[i]
+                    status[LOGGED] += 1
+        observe_world(fields, total, noise, world, tables, fused(readings))
+        extra(world, readings)
+        if status[LEFT] == 0:
+            status[OUTCOME] = COMPLETED
+            return fields, spare
+        if status[STEP] >= max_cycles:
+            status[OUTCOME] = TRUNCATED
+            return fields, spare
