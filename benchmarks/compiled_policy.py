@@ -1,4 +1,4 @@
-"""µs per robot-step of the reactive robot's decisions: per-robot Python against compiled.
+"""µs per robot-step of the reactive robot's decisions: one robot at a time against a team.
 
 Records the first ``--steps`` steps of a seeded episode of the paper's world for each
 team size, then makes the same decisions again three ways and prints their cost per
@@ -24,15 +24,15 @@ def main() -> None:
     args = parser.parse_args()
     print(f"reactive on the paper's world scaled to {args.side}×{args.side}, seed {args.seed}; "
           "µs per robot-step")  # fmt: skip
-    print("| robots | steps | env step (PettingZoo) | Python policy | act_batch | "
-          "compiled loop | Python ÷ act_batch | Python ÷ compiled loop |")  # fmt: skip
+    print("| robots | steps | env step (PettingZoo) | one robot at a time | act_batch | "
+          "compiled loop | one ÷ act_batch | one ÷ compiled loop |")  # fmt: skip
     print("|---:|---:|---:|---:|---:|---:|---:|---:|")
     for robots in args.robots:
         t = time_decisions(robots, args.side, args.steps, args.seed)
         print(
-            f"| {robots} | {t.steps} | {t.env:.2f} | {t.python:.2f} | {t.batch:.3f} | "
-            f"{t.compiled_loop:.3f} | {t.python / t.batch:.0f}× | "
-            f"{t.python / t.compiled_loop:.0f}× |"
+            f"| {robots} | {t.steps} | {t.env:.2f} | {t.per_robot:.2f} | {t.batch:.3f} | "
+            f"{t.compiled_loop:.3f} | {t.per_robot / t.batch:.0f}× | "
+            f"{t.per_robot / t.compiled_loop:.0f}× |"
         )
 
 

@@ -205,6 +205,9 @@ def _run_compiled(
     start = env.world.state.step
     policy = group.policy
     run = env.run(act, state, observations, group.counts, policy.behaviour_codes)
+    take = getattr(policy, "take_state", None)
+    if callable(take):
+        take(run.policy_state)  # the state the kernel's last step returned
     sync = getattr(policy, "sync_generators", None)
     if callable(sync):
         sync()  # the robots' generators, advanced as the kernel's copies were

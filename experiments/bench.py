@@ -557,16 +557,17 @@ def bench_swarm_step(result: BenchResult, n: int = 64, side: int = 50, steps: in
 
 
 def bench_batched_policies(result: BenchResult, robots: list[int], steps: int) -> None:
-    """The reactive robot's decisions alone, per-robot Python against compiled, on the
-    same recorded observations (:func:`experiments.policy_timing.time_decisions`)."""
+    """The reactive robot's decisions alone, one robot at a time against a team at once,
+    on the same recorded observations (:func:`experiments.policy_timing.time_decisions`)."""
     from experiments.policy_timing import time_decisions
 
     for n in robots:
         times = time_decisions(n, 50, steps)
         label = "50×50"
-        for name, us in (("Python per robot", times.python), ("act_batch", times.batch),
+        for name, us in (("one robot at a time", times.per_robot), ("act_batch", times.batch),
                          ("compiled loop", times.compiled_loop)):  # fmt: skip
-            note = f"{times.python / us:.1f}× the Python policy" if us != times.python else ""
+            slower = times.per_robot / us
+            note = f"{slower:.1f}× one robot at a time" if us != times.per_robot else ""
             result.rows.append(Row(f"reactive decisions, {name}", label, n, us * n, note=note))
 
 

@@ -1,15 +1,17 @@
-"""What a policy's decisions cost, per robot-step, per-robot Python against compiled.
+"""What a policy's decisions cost, per robot-step: for one robot at a time, for a team
+in one call, and inside a compiled loop.
 
 :func:`time_decisions` records the observations of one seeded episode of the paper's
-world driven by the per-robot ``reactive`` policy, then times three ways of making the
-same decisions on them (each starting from a fresh reset with the same generators, so
-each makes exactly the recorded decisions, which it checks):
+world driven by the ``reactive`` policy, one robot at a time, then times three ways of
+making the same decisions on them (each starting from a fresh reset with the same
+generators, so each makes exactly the recorded decisions, which it checks):
 
-* ``python`` — one :class:`~agents.reactive.ReactivePolicy` per robot, ``act`` per robot;
-* ``batch`` — :class:`~agents.compiled_reactive.ReactiveBatch`, one ``act_batch`` call a
-  step from Python;
-* ``compiled loop`` — the kernel (``ReactiveBatch.kernel()``) called for every step from
-  one compiled loop, as a whole episode run in compiled code calls it.
+* ``per robot`` — one policy per robot (:class:`~agents.batch.OneRobot` around the
+  compiled policy), ``act`` per robot, as the per-robot path and the play window call it;
+* ``batch`` — :class:`~agents.reactive.ReactivePolicy` for the team, one ``act_batch``
+  call a step from Python;
+* ``compiled loop`` — its compiled step (``kernel()``) called for every step from one
+  compiled loop, as a whole episode run in compiled code calls it.
 
 The env's own step (the PettingZoo path) is timed while recording, for scale. Times are
 CPU times of this process, which a shared machine inflates less than wall-clock times.
@@ -24,14 +26,15 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+import agents
 import stigmergy
-from agents.compiled_reactive import OBSERVATION_KEYS, ReactiveBatch
 from agents.reactive import ReactivePolicy
 from experiments.seeds import policy_rng
 from stigmergy.knowledge import Knowledge
+from stigmergy.sensor_table import SENSORS
 
-#: The observation keys a kernel takes, in its argument order.
-READ_KEYS = OBSERVATION_KEYS
+#: The observation keys a compiled step reads, in its order (the sensor table's).
+READ_KEYS = tuple(sensor.name for sensor in SENSORS)
 
 
 @dataclass(frozen=True)
@@ -41,7 +44,7 @@ class DecisionTimes:
     robots: int
     steps: int
     env: float
-    python: float
+    per_robot: float
     batch: float
     compiled_loop: float
 
@@ -63,7 +66,7 @@ def _record(world: dict[str, Any], params: dict[str, Any], seed: int, steps: int
     ids = tuple(env.possible_agents)
     knowledge = [Knowledge.from_mapping(infos[rid]) for rid in ids]
     spaces = (env.observation_space(ids[0]), env.action_space(ids[0]))
-    policies = _python_team(ids, spaces, knowledge, params, seed)
+    policies = _per_robot_team(ids, spaces, knowledge, params, seed)
     per_robot, stacked, actions, env_seconds = [], [], [], 0.0
     for _ in range(steps):
         rows = [{key: observations[rid][key] for key in READ_KEYS} for rid in ids]
@@ -82,17 +85,18 @@ def _record(world: dict[str, Any], params: dict[str, Any], seed: int, steps: int
     )
 
 
-def _python_team(ids, spaces, knowledge, params, seed) -> list[ReactivePolicy]:
+def _per_robot_team(ids, spaces, knowledge, params, seed) -> list[Any]:
+    """One policy per robot: each the compiled policy driving its robot alone."""
     team = []
     for index, robot_id in enumerate(ids):
-        policy = ReactivePolicy(**params)
+        policy = agents.make("reactive", **params)
         policy.reset(robot_id, *spaces, policy_rng(seed, index), knowledge[index])
         team.append(policy)
     return team
 
 
-def _batch(recording: _Recording, params: dict[str, Any], seed: int) -> ReactiveBatch:
-    batch = ReactiveBatch(**params)
+def _batch(recording: _Recording, params: dict[str, Any], seed: int) -> ReactivePolicy:
+    batch = ReactivePolicy(**params)
     rngs = [policy_rng(seed, index) for index in range(len(recording.ids))]
     batch.reset(recording.ids, *recording.spaces, rngs, recording.knowledge)
     return batch
@@ -100,12 +104,14 @@ def _batch(recording: _Recording, params: dict[str, Any], seed: int) -> Reactive
 
 @njit
 def _decide_all_steps(function, state, laser, colour, thermal, heading, carrying, blocked,
-                      stage, own, others, actions, codes) -> None:  # fmt: skip
-    """Every recorded step's decisions in one compiled loop: (steps, n, ...) arrays."""
+                      stage, own, others, actions, codes):  # fmt: skip
+    """Every recorded step's decisions in one compiled loop, on (steps, n, ...) arrays of
+    the built-in sensors' readings; returns the policy's last state."""
     for t in range(laser.shape[0]):
         readings = (laser[t], colour[t], thermal[t], heading[t], carrying[t], blocked[t],
                     stage[t], own[t], others[t])  # fmt: skip
-        function(state, readings, actions[t], codes[t])
+        state = function(state, readings, actions[t], codes[t])
+    return state
 
 
 def time_decisions(
@@ -115,7 +121,7 @@ def time_decisions(
     scaled to ``side × side`` with ``robots`` robots, over the first ``steps`` steps.
 
     Raises:
-        AssertionError: if a compiled way decides differently from the Python policy.
+        AssertionError: if a way decides differently from the per-robot policies.
     """
     params = params or {}
     world = {"n_robots": robots, "width": side, "height": side, "max_cycles": 10**9}
@@ -123,12 +129,12 @@ def time_decisions(
     done = len(recording.stacked)
     robot_steps = done * robots
 
-    team = _python_team(recording.ids, recording.spaces, recording.knowledge, params, seed)
+    team = _per_robot_team(recording.ids, recording.spaces, recording.knowledge, params, seed)
     started = time.process_time()
     for rows in recording.per_robot:
         for policy, row in zip(team, rows, strict=True):
             policy.act(row)
-    python = time.process_time() - started
+    per_robot = time.process_time() - started
 
     batch = _batch(recording, params, seed)
     batch.act_batch(recording.stacked[0])  # compile (or load) before timing
@@ -152,5 +158,5 @@ def time_decisions(
 
     per = 1e6 / robot_steps
     return DecisionTimes(
-        robots, done, recording.env_seconds * per, python * per, batched * per, looped * per
+        robots, done, recording.env_seconds * per, per_robot * per, batched * per, looped * per
     )

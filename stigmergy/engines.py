@@ -271,13 +271,13 @@ class FastEngine:
     def run(
         self, world: Any, act: Any, policy_state: tuple, readings: Mapping[str, np.ndarray],
         behaviour_counts: np.ndarray, behaviour_codes: np.ndarray,
-    ) -> tuple[int, dict[str, np.ndarray]]:  # fmt: skip
+    ) -> tuple[int, dict[str, np.ndarray], tuple]:  # fmt: skip
         """The episode's remaining steps in one compiled call; see
         :meth:`stigmergy.world.World.run`.
 
         Returns:
-            The outcome (``stepping.COMPLETED`` or ``stepping.TRUNCATED``) and the last
-            observation, key by key in table order.
+            The outcome (``stepping.COMPLETED`` or ``stepping.TRUNCATED``), the last
+            observation, key by key in table order, and the policy's last state.
         """
         state, config = world.state, world.config
         loop = loop_entry_point(act, self.table, len(policy_state))
@@ -290,7 +290,7 @@ class FastEngine:
         # Every resource is delivered at most once: room for every delivery there can be.
         log = np.zeros((max(len(state.resource_type), 1), 3), dtype=np.int64)
         world.packed_streams()
-        state.pheromone, self.spare_pheromone = loop(
+        state.pheromone, self.spare_pheromone, policy_state = loop(
             state.pheromone, self.spare_pheromone, self._step_args,
             (self.total, self._noise, self._step_args[2], self._tables), buffers,
             behaviour_counts, behaviour_codes, log, status, config.max_cycles, *policy_state,
@@ -299,7 +299,7 @@ class FastEngine:
         logged = log[: status[stepping.LOGGED]].tolist()
         world.delivery_log.extend(tuple(row) for row in logged)
         last = dict(zip(self._order, buffers, strict=True))
-        return int(status[stepping.OUTCOME]), last
+        return int(status[stepping.OUTCOME]), last, policy_state
 
 
 def _frozen(values: np.ndarray) -> np.ndarray:

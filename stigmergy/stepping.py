@@ -182,7 +182,8 @@ def episode_loop(act, fused, extra, args):
     """Decide, step and observe until the episode ends.
 
     Args:
-        act: The policy step, ``act(policy_state, readings, actions, codes)``.
+        act: The policy step, ``policy_state = act(policy_state, readings, actions,
+            codes)``: it returns its state (the same arrays, or grown ones).
         fused: ``fused(readings)`` — the ``SensorReadings`` among the readings.
         extra: ``extra(world, readings)`` — the sensors read outside
             ``read_sensors``, each by its kernel.
@@ -196,7 +197,8 @@ def episode_loop(act, fused, extra, args):
             (``STEP``, ``LEFT``, ``LOGGED``, ``OUTCOME``).
 
     Returns:
-        The pheromone stack and its spare, swapped as the engine swaps them.
+        The pheromone stack and its spare, swapped as the engine swaps them, and the
+        policy's last state.
     """
     fields, spare, step_args, observe_args, policy_state, readings = args[:6]
     counts, codes, log, status, max_cycles = args[6:]
@@ -208,7 +210,7 @@ def episode_loop(act, fused, extra, args):
     actions = np.zeros(n, np.int64)
     motion, level = np.zeros(n, np.int64), np.zeros(n, np.int64)
     while True:
-        act(policy_state, readings, actions, codes)
+        policy_state = act(policy_state, readings, actions, codes)
         for i in range(n):
             counts[i, codes[i]] += 1
             level[i], motion[i] = divmod(actions[i], N_MOTIONS)
@@ -230,7 +232,7 @@ def episode_loop(act, fused, extra, args):
         extra(world, readings)
         if status[LEFT] == 0:
             status[OUTCOME] = COMPLETED
-            return fields, spare
+            return fields, spare, policy_state
         if status[STEP] >= max_cycles:
             status[OUTCOME] = TRUNCATED
-            return fields, spare
+            return fields, spare, policy_state

@@ -65,6 +65,7 @@ class EpisodeRun(NamedTuple):
     completed: bool  # every target delivered
     truncated: bool  # max_cycles reached first
     readings: dict[str, np.ndarray]  # the last observation, (n, ...) per key, table order
+    policy_state: tuple  # the policy's state after its last step
 
 
 class World:
@@ -172,13 +173,15 @@ class World:
         decides every robot's action, then the world steps and observes.
 
         Args:
-            act: The policy step, an ``@njit`` function called as ``act(policy_state,
-                readings, actions_out, codes_out)``: ``readings`` is the tuple of every
+            act: The policy step, an ``@njit`` function called as ``policy_state =
+                act(policy_state, readings, actions_out, codes_out)`` (it returns its
+                state: the same arrays, or grown ones): ``readings`` is the tuple of every
                 sensor's ``(n, ...)`` reading, in the order of the sensor table
                 (:data:`~stigmergy.sensor_table.SENSORS`); it writes ``actions_out``
                 (n,) int64 Discrete action ids and ``codes_out`` (n,) int64 behaviour
                 codes.
-            policy_state: The policy's tuple of arrays, updated in place.
+            policy_state: The policy's tuple of arrays, handed from step to step
+                (:attr:`EpisodeRun.policy_state` is the last).
             readings: The world's last observation (``observe()`` after the reset or
                 the last step), which the first decision reads.
             behaviour_counts: (n, k) int64, incremented at ``[i, code]`` each step.
@@ -195,10 +198,10 @@ class World:
             raise ValueError(f"World.run: {reason}")
         if self.targets_left == 0 or self.state.step >= self.config.max_cycles:
             raise ValueError("World.run: the episode is over")
-        outcome, last = self.engine.run(
+        outcome, last, policy_state = self.engine.run(
             self, act, policy_state, readings, behaviour_counts, behaviour_codes
         )
-        return EpisodeRun(outcome == COMPLETED, outcome == TRUNCATED, last)
+        return EpisodeRun(outcome == COMPLETED, outcome == TRUNCATED, last, policy_state)
 
     def observe(self) -> dict[str, np.ndarray]:
         """Every robot's sensor readings, one row per robot, in fresh arrays, in the

@@ -113,9 +113,12 @@ def test_the_compiled_loop_leaves_the_per_robot_record(world, team):
 
 @pytest.mark.parametrize(("team", "storage", "compiled"), [
     ("stigmergic", "dense", True), ("no_return_trail", "dense", True),
-    ("stigmergic", "tiled", False), ({"policy": "stigmergic", "diagonal": True}, "dense", False),
+    ("stigmergic", "tiled", False), ({"policy": "stigmergic", "diagonal": True}, "dense", True),
+    ("paper_faithful", "dense", True),
 ])  # fmt: skip
 def test_auto_runs_stigmergic_teams_compiled_on_dense_fields(monkeypatch, team, storage, compiled):
+    """Every built-in robot runs compiled, the paper's readings of it included; tiled fields
+    take the batched path."""
     calls = []
     run_compiled = batched_episode._run_compiled
     monkeypatch.setattr(

@@ -107,6 +107,7 @@ CHECK_LOOP = textwrap.dedent(
             actions[i] = 2 if crowded else 1  # turn away from company, else forward
             codes[i] = 1 if crowded else 0
             state[0][i] += readings[NEIGHBOURS][i, 0]
+        return state
 
     world = dict(width=10, height=10, n_type_a=2, n_type_b=1, n_obstacles=0, goal_length=3,
                  n_robots=8, max_cycles=150)
