@@ -14,7 +14,7 @@ def test_quick_bench_measures_every_group():
         "env, random actions",
         "pheromone update, compiled kernel",
         "copy of the same arrays",
-        "reactive decisions, Python per robot",
+        "reactive decisions, one robot at a time",
         "reactive decisions, compiled loop",
         "stand-in swarm step, dense fields",
         "stand-in swarm step, tiled fields",
