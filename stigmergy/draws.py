@@ -15,7 +15,7 @@ Each draw computes what numpy computes (tests hold them bit-equal to ``Generator
   (the ``has_uint32`` / ``uinteger`` buffer of its state).
 * :func:`standard_normal` — ``rng.standard_normal()`` (``normal(0, s)`` is
   ``0 + s · z``): the 256-layer ziggurat on 64-bit outputs, with numpy's tables
-  (:mod:`stigmergy.ziggurat`).
+  (``stigmergy/ziggurat.npz``, copied from numpy's sources by ``tools/ziggurat_tables.py``).
 * :func:`permutation` — ``rng.permutation(n)``: a Fisher-Yates shuffle of ``arange(n)``
   from the top, each index drawn by masked rejection on 32-bit outputs.
 
@@ -26,11 +26,18 @@ uinteger]``.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 from numba import njit
 
-from stigmergy.ziggurat import FI, INV_R, KI, WI, R
+
+with np.load(Path(__file__).with_name("ziggurat.npz")) as _tables:
+    #: numpy's ziggurat: layer bounds of the 52-bit magnitude (accept without the density
+    #: test), layer widths, the density exp(-x²/2) at each layer's edge, the start of the
+    #: tail beyond the base layer and its inverse.
+    KI, WI, FI = _tables["ki"], _tables["wi"], _tables["fi"]
+    R, INV_R = float(_tables["r"]), float(_tables["inv_r"])
 
 _MULTIPLIER_HIGH = np.uint64(0x2360ED051FC65DA4)
 _MULTIPLIER_LOW = np.uint64(0x4385DF649FCCF645)

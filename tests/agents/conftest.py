@@ -24,7 +24,7 @@ from stigmergy.constants import N_MOTIONS
 from stigmergy.fixtures import world_from_ascii
 from stigmergy.sensor_table import SENSORS
 
-# Tests import the helpers of this folder (compiled_twins).
+# Tests import the helpers of this folder.
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 

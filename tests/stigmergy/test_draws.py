@@ -45,7 +45,7 @@ def _normals(state, out):
 
 def test_the_ziggurat_tables_are_numpys():
     """Four million normals reach every layer, its rejection branch and the tail: one
-    wrong entry of stigmergy.ziggurat would make some draw differ."""
+    wrong entry of stigmergy/ziggurat.npz would make some draw differ."""
     rows = draws.pack([np.random.default_rng(2026)])
     out = np.empty(4_000_000)
     _normals(rows[0], out)
