@@ -43,15 +43,8 @@ compiled episode loop.
 
 from __future__ import annotations
 
-import ast
-import hashlib
-import importlib.util
-import inspect
-import os
-import sys
 import types
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from typing import Any, ClassVar
 
 import numba
@@ -61,8 +54,7 @@ from numba.core.registry import CPUDispatcher
 from agents import params as schema
 from agents.batch import BatchPolicy
 from agents.params import Param
-from agents.rules.compiler import Hooks
-from stigmergy import draws
+from stigmergy import draws, jit_cache
 from stigmergy.knowledge import Knowledge
 from stigmergy.sensor_table import SENSORS
 
@@ -236,26 +228,21 @@ class TeamStep(types.SimpleNamespace):
 
 _STEPS: dict[type, TeamStep] = {}
 
-_TEMPLATE = '''"""The compiled team step of {owner}; generated, do not edit."""
+_TEMPLATE = '''from collections import namedtuple
 
-from collections import namedtuple
-
-from numba import njit
-
-{policy_import}{memory_import}
-decide = _policy.__dict__.get("decide") or _policy.decide
+decide = _policy.decide
 hooks = _policy.hooks
 override_rule = getattr(_policy, "override_rule", None)
 Sensed = namedtuple("Sensed", {names!r})
 
 
-@njit(nogil=True, cache={cache}{one_flags})
+@njit(nogil=True, cache=CACHE{one_flags})
 def one(robots, params, rngs, store, readings, actions, codes, i):
     sensed = Sensed({sensed})
     actions[i], codes[i] = decide({call})
 
 
-@njit(nogil=True, cache={cache})
+@njit(nogil=True, cache=CACHE)
 def act(state, readings, actions, codes):
     robots, params, rngs, store = state
     for i in range(robots.shape[0]):
@@ -263,7 +250,7 @@ def act(state, readings, actions, codes):
     return robots, params, rngs, store
 
 
-@njit(nogil=True, cache={cache})
+@njit(nogil=True, cache=CACHE)
 def act_store(state, readings, actions, codes):
     # From Python: only the memory store comes back (the records cost microseconds to box).
     return act(state, readings, actions, codes)[3]
@@ -271,13 +258,13 @@ def act_store(state, readings, actions, codes):
 
 _OVERRIDE = '''
 
-@njit(nogil=True, cache={cache}{one_flags})
+@njit(nogil=True, cache=CACHE{one_flags})
 def override_one(robots, params, rngs, store, readings, actions, i):
     sensed = Sensed({sensed})
     override_rule({call}, actions[i])
 
 
-@njit(nogil=True, cache={cache})
+@njit(nogil=True, cache=CACHE)
 def override(state, readings, actions):
     robots, params, rngs, store = state
     for i in range(robots.shape[0]):
@@ -287,7 +274,9 @@ def override(state, readings, actions):
 
 
 def team_step(cls: type[CompiledPolicy]) -> TeamStep:
-    """The compiled team step of ``cls``, generated and loaded once per process."""
+    """The compiled team step of ``cls``, generated and loaded once per process
+    (:func:`stigmergy.jit_cache.compile_module`: cached on disk under the sources it
+    compiles, the class's module included)."""
     found = _STEPS.get(cls)
     if found is None:
         found = _STEPS[cls] = _generate(cls)
@@ -295,8 +284,7 @@ def team_step(cls: type[CompiledPolicy]) -> TeamStep:
 
 
 def _generate(cls: type[CompiledPolicy]) -> TeamStep:
-    """Write, load (cached when the class is importable) and return the team step."""
-    decide = cls.__dict__.get("decide") or cls.decide
+    decide = cls.decide
     if not (isinstance(decide, CPUDispatcher) or jit_disabled() and callable(decide)):
         raise TypeError(
             f"{cls.__name__}.decide must be a numba @njit function, not "
@@ -306,20 +294,7 @@ def _generate(cls: type[CompiledPolicy]) -> TeamStep:
     scalar = {name for name, shape in _reading_shapes().items() if shape == (1,)}
     args = (["hooks"] if cls.hooks is not None else []) + ["robots[i]", "params[0]"]
     args += (["memory_of(store, i)"] if cls.memory else []) + ["sensed", "rngs[i]"]
-    module, qualname = cls.__module__, cls.__qualname__
-    importable = bool(
-        "." not in qualname
-        and getattr(sys.modules.get(module), qualname, None) is cls
-        and getattr(sys.modules.get(module), "__file__", None)
-    )
     fields = dict(
-        owner=f"{module}:{qualname}",
-        policy_import=f"from {module} import {qualname} as _policy\n" if importable else "",
-        memory_import=(
-            "from agents.rules.memory import ensure_room, memory_of\n"
-            if cls.memory
-            else ""
-        ),
         names=names,
         sensed=", ".join(
             f"readings[{k}][i, 0]" if name in scalar else f"readings[{k}][i]"
@@ -329,21 +304,34 @@ def _generate(cls: type[CompiledPolicy]) -> TeamStep:
         room="        store = ensure_room(store, robots[i], i)\n" if cls.memory else "",
         one_flags="" if cls.refcounting else ", _nrt=False",
     )
-    has_override = getattr(cls, "override_rule", None) is not None
-    text = _TEMPLATE.format(cache=importable, **fields)
-    if has_override:
-        text += _OVERRIDE.format(cache=importable, **fields)
-    if importable:
-        try:
-            loaded = _load_cached(cls, text)
-            return TeamStep(act=loaded.act, act_store=loaded.act_store,
-                            override=getattr(loaded, "override", None))  # fmt: skip
-        except OSError:  # no cache folder: compiled in this process
-            text = text.replace("cache=True", "cache=False")
-    namespace: dict[str, Any] = {"_policy": cls}
-    exec(compile(text, f"<team step of {qualname}>", "exec"), namespace)
-    return TeamStep(act=namespace["act"], act_store=namespace["act_store"],
-                    override=namespace.get("override"))  # fmt: skip
+    body = _TEMPLATE.format(**fields)
+    if getattr(cls, "override_rule", None) is not None:
+        body += _OVERRIDE.format(**fields)
+    bound: dict[str, Any] = {"_policy": cls}
+    if cls.memory:
+        from agents.rules import memory
+
+        bound |= {"ensure_room": memory.ensure_room, "memory_of": memory.memory_of}
+    stem = f"team_{cls.__module__}_{cls.__qualname__}".replace(".", "_").replace("<", "_")
+    module = jit_cache.compile_module(stem.replace(">", "_"), body, bound, _roots(cls))
+    return TeamStep(act=module.act, act_store=module.act_store,
+                    override=getattr(module, "override", None))  # fmt: skip
+
+
+def _roots(cls: type[CompiledPolicy]) -> list[Any]:
+    """The compiled functions a class's team step reaches: its decision, hooks, override."""
+    roots: list[Any] = [cls.decide]
+    if cls.hooks is not None:
+        roots.append(cls.hooks)
+    if getattr(cls, "override_rule", None) is not None:
+        roots.append(cls.override_rule)
+    return roots
+
+
+def compiled_sources(cls: type[CompiledPolicy]) -> set[str]:
+    """The source files that key the class's cached team step: those its compiled
+    functions are written in or import constants from (:mod:`stigmergy.jit_cache`)."""
+    return {str(path) for path in jit_cache.reachable_sources(_roots(cls))}
 
 
 def _reading_shapes() -> dict[str, tuple[int, ...]]:
@@ -353,138 +341,6 @@ def _reading_shapes() -> dict[str, tuple[int, ...]]:
 
     config = ForagingConfig()
     return {s.name: tuple(s.space(config).shape) for s in SENSORS}
-
-
-def _load_cached(cls: type, text: str) -> Any:
-    """Import the generated module ``text``, written under a name that hashes it, the
-    class's module and every source file its functions compile."""
-    digest = hashlib.sha256(text.encode())
-    for path in sorted({inspect.getsourcefile(cls), *compiled_sources(cls)}):
-        digest.update(path.encode() + b"\0" + Path(path).read_bytes())
-    stem = f"team_{cls.__module__.replace('.', '_')}_{cls.__qualname__}_{digest.hexdigest()[:16]}"
-    folder = Path(os.environ.get("STIGMERGY_CACHE") or Path.home() / ".cache" / "stigmergy")
-    path = folder / "team_steps" / f"{stem}.py"
-    if not path.is_file() or path.read_text() != text:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        temporary = path.with_suffix(f".{os.getpid()}.tmp")
-        temporary.write_text(text)
-        temporary.replace(path)
-    name = f"_stigmergy_{stem}"
-    loaded = sys.modules.get(name)
-    if loaded is not None:
-        return loaded
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-def compiled_sources(cls: type) -> set[str]:
-    """The source files the class's team step may compile or take values from: the file
-    of every compiled function it may call, and of every module those files import from
-    (their constants are compiled in too), outside the installed libraries."""
-    roots: list[Any] = [cls.__dict__.get("decide") or cls.decide]
-    if cls.hooks is not None:
-        roots.extend(cls.hooks.functions())
-    override = getattr(cls, "override_rule", None)
-    if override is not None:
-        roots.append(override)
-    if cls.memory:
-        from agents.rules import memory
-
-        roots.extend((memory.ensure_room, memory.memory_of))
-    roots.append(draws.uniform)
-    modules: set[str] = set()
-    seen: set[int] = set()
-    while roots:
-        function = roots.pop()
-        if id(function) in seen or not isinstance(function, CPUDispatcher):
-            continue
-        seen.add(id(function))
-        python = function.py_func
-        modules.add(python.__module__)
-        roots.extend(_callees(python.__code__, python.__globals__))
-    return {path for name in _imported_closure(modules) if (path := _source_of(name))}
-
-
-def _callees(code: types.CodeType, namespace: Mapping[str, Any]) -> list[Any]:
-    """Compiled functions a code object names: globals, attributes of module globals,
-    members of global hooks, in nested code objects too."""
-    found: list[Any] = []
-    names = set(code.co_names)
-    for name in names:
-        value = namespace.get(name)
-        if isinstance(value, CPUDispatcher):
-            found.append(value)
-        elif isinstance(value, Hooks):
-            found.extend(value.functions())
-        elif isinstance(value, types.ModuleType):
-            for attribute in names:
-                member = getattr(value, attribute, None)
-                if isinstance(member, CPUDispatcher):
-                    found.append(member)
-    for constant in code.co_consts:
-        if isinstance(constant, types.CodeType):
-            found.extend(_callees(constant, namespace))
-    return found
-
-
-def _imported_closure(names: set[str]) -> set[str]:
-    """``names`` and every module they import from (read from their ``import``
-    statements), transitively, leaving out modules outside the project and the user's
-    code (the standard library, site-packages)."""
-    found: set[str] = set()
-    pending = list(names)
-    while pending:
-        name = pending.pop()
-        path = _source_of(name)
-        if name in found or path is None:
-            continue
-        found.add(name)
-        pending.extend(_imports_of(name, Path(path)))
-    return found
-
-
-def _imports_of(name: str, path: Path) -> list[str]:
-    """The modules the source of module ``name`` imports from (absolute names)."""
-    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
-    imported: list[str] = []
-    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-        if isinstance(node, ast.Import):
-            imported.extend(alias.name for alias in node.names)
-        elif isinstance(node, ast.ImportFrom):
-            base = node.module or ""
-            if node.level:
-                parent = package.rsplit(".", node.level - 1)[0] if node.level > 1 else package
-                base = f"{parent}.{base}" if base else parent
-            for alias in node.names:
-                # ``from package import module`` needs the module, not the package
-                module = f"{base}.{alias.name}"
-                imported.append(module if module in sys.modules else base)
-    return [module for module in imported if module in sys.modules]
-
-
-def _source_of(name: str) -> str | None:
-    """The source file of module ``name`` when it is the project's or a user's (not the
-    standard library's or an installed library's), else None."""
-    module = sys.modules.get(name)
-    path = getattr(module, "__file__", None)
-    if not path or not path.endswith(".py"):
-        return None
-    resolved = Path(path).resolve()
-    if any(resolved.is_relative_to(folder) for folder in _library_folders()):
-        return None
-    return str(resolved)
-
-
-def _library_folders() -> list[Path]:
-    import site
-    import sysconfig
-
-    folders = {sysconfig.get_paths()[key] for key in ("stdlib", "platstdlib", "purelib", "platlib")}
-    folders.update(getattr(site, "getsitepackages", list)())
-    return [Path(folder).resolve() for folder in folders]
 
 
 def call(function: Any, *args: Any) -> Any:

@@ -8,8 +8,10 @@ calls by name (``names``), and
 
 1. collects the source files of every numba function reachable from those
    (:func:`reachable_sources`: the names their code uses, its nested functions, the
-   globals that are numba functions, the attributes of modules it reads, and tuples of
-   numba functions);
+   globals that are numba functions, the attributes of modules it reads, tuples of
+   numba functions and objects that list theirs in ``compiled_functions()``), and of
+   every module those files import from outside the installed libraries (a constant
+   imported from there is compiled in);
 2. writes the module into the cache folder (``$STIGMERGY_CACHE``, else
    ``~/.cache/stigmergy``), in ``compiled/`` under a file name that carries a hash of
    the text and of those sources' contents, so that numba's own cache of the module's
@@ -36,18 +38,23 @@ Example::
 
 from __future__ import annotations
 
+import ast
 import dis
 import hashlib
 import importlib.util
 import inspect
 import os
+import site
 import sys
+import sysconfig
 import types
 import warnings
 from collections.abc import Iterable, Mapping
+from functools import cache
 from pathlib import Path
 from typing import Any
 
+import numba
 from numba import njit
 from numba.core.registry import CPUDispatcher
 
@@ -67,10 +74,12 @@ def cache_folder() -> Path:
 
 
 def reachable_sources(roots: Iterable[Any]) -> list[Path]:
-    """The source files of every numba function reachable from ``roots``, sorted."""
+    """The source files of every numba function reachable from ``roots``, and of the
+    modules they import from (module docstring), sorted."""
     seen: set[int] = set()
+    modules: set[str] = set()
     files: set[Path] = set()
-    pending = [root for root in roots]
+    pending = [item for root in roots for item in _dispatchers_in(root)]
     while pending:
         dispatcher = pending.pop()
         if id(dispatcher) in seen:
@@ -78,10 +87,67 @@ def reachable_sources(roots: Iterable[Any]) -> list[Path]:
         seen.add(id(dispatcher))
         function = dispatcher.py_func
         files.add(Path(inspect.getsourcefile(function) or function.__code__.co_filename))
+        modules.add(function.__module__)
         for value, module_files in _used_values(function):
             files.update(module_files)
             pending.extend(_dispatchers_in(value))
-    return sorted(files)
+    files.update(_source_file(name) for name in _imported_closure(modules))
+    return sorted(path for path in files if path is not None)
+
+
+def _imported_closure(names: set[str]) -> set[str]:
+    """``names`` and every module they import from (read from their ``import``
+    statements), transitively, but for modules outside the project and the user's code
+    (the standard library, site-packages)."""
+    found: set[str] = set()
+    pending = list(names)
+    while pending:
+        name = pending.pop()
+        path = _source_file(name)
+        if name in found or path is None:
+            continue
+        found.add(name)
+        pending.extend(_imports_of(name, path))
+    return found
+
+
+def _imports_of(name: str, path: Path) -> list[str]:
+    """The loaded modules the source of module ``name`` imports from (absolute names);
+    ``from package import module`` needs the module, not the package."""
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    imported: list[str] = []
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            imported.extend(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                parent = package.rsplit(".", node.level - 1)[0] if node.level > 1 else package
+                base = f"{parent}.{base}" if base else parent
+            for alias in node.names:
+                module = f"{base}.{alias.name}"
+                imported.append(module if module in sys.modules else base)
+    return [module for module in imported if module in sys.modules]
+
+
+def _source_file(name: str) -> Path | None:
+    """The source file of the loaded module ``name`` when it is the project's or a
+    user's, None for the standard library's and installed libraries'."""
+    path = getattr(sys.modules.get(name), "__file__", None)
+    if not path or not path.endswith(".py"):
+        return None
+    resolved = Path(path).resolve()
+    if any(resolved.is_relative_to(folder) for folder in _library_folders()):
+        return None
+    return resolved
+
+
+@cache
+def _library_folders() -> tuple[Path, ...]:
+    keys = ("stdlib", "platstdlib", "purelib", "platlib")
+    folders = {sysconfig.get_paths()[key] for key in keys}
+    folders.update(getattr(site, "getsitepackages", list)())
+    return tuple(Path(folder).resolve() for folder in folders)
 
 
 def _used_values(function: types.FunctionType) -> Iterable[tuple[Any, list[Path]]]:
@@ -130,40 +196,68 @@ def _attribute_reads(code: types.CodeType, module_name: str) -> set[str]:
 
 
 def _dispatchers_in(value: Any) -> list[Any]:
-    """The numba functions ``value`` is or holds (a tuple or named tuple of them)."""
+    """The numba functions ``value`` is or holds (a tuple of them, or an object that lists
+    its own in ``compiled_functions()``, a set of hooks)."""
     if is_dispatcher(value):
         return [value]
     if isinstance(value, tuple | list):
         return [item for element in value for item in _dispatchers_in(element)]
+    listed = getattr(value, "compiled_functions", None)
+    if callable(listed) and not isinstance(value, type):
+        return [item for element in listed() for item in _dispatchers_in(element)]
     return []
 
 
-def compile_module(stem: str, body: str, names: Mapping[str, Any]) -> types.ModuleType:
+def compile_module(
+    stem: str, body: str, names: Mapping[str, Any], roots: Iterable[Any] = ()
+) -> types.ModuleType:
     """The module of ``body`` with ``names`` bound, cached on disk (see the module).
 
     Args:
         stem: The start of the file name (letters, digits, ``_``).
         body: Module text: its functions, decorated ``@njit(cache=CACHE, ...)``.
-        names: ``name → numba function`` the body calls; each must be importable as
-            ``from module import name`` for the module to be cached on disk.
+        names: ``name → value`` the body uses: numba functions, or classes whose compiled
+            functions the body reads from them (their module's file keys the module
+            too); each must be importable as ``from module import name`` for the
+            module to be cached on disk.
+        roots: More numba functions (or sets of them) the body reaches through
+            ``names``, whose sources key the module (a class's compiled rules).
 
     Raises:
-        TypeError: for a value of ``names`` that is not a numba function, naming it.
+        TypeError: for a value of ``names`` that is neither a numba function nor a class,
+            naming it.
     """
     for name, value in names.items():
-        if not is_dispatcher(value):
+        plain = numba.config.DISABLE_JIT and callable(value)  # njit returns the function
+        if not (is_dispatcher(value) or isinstance(value, type) or plain):
             raise TypeError(
                 f"{name}={getattr(value, '__qualname__', value)!r} is not a numba function: "
                 "decorate it with @numba.njit"
             )
-    key = (stem, body, tuple((name, id(value)) for name, value in names.items()))
+    roots = tuple(roots)
+    key = (stem, body, tuple((name, id(value)) for name, value in names.items()),
+           tuple(id(root) for root in roots))  # fmt: skip
     module = _LOADED.get(key)
     if module is None:
-        module = _on_disk(stem, body, names)
+        module = _on_disk(stem, body, names, roots)
         if module is None:
             module = _in_memory(stem, body, names)
         _LOADED[key] = module
     return module
+
+
+def _importable(value: Any) -> tuple[str, str] | None:
+    """``(module, name)`` to import ``value`` by, or None when it cannot be (a function
+    of ``__main__``, a class defined inside a function)."""
+    target = value if isinstance(value, type) else getattr(value, "py_func", value)
+    module = sys.modules.get(target.__module__)
+    name = target.__qualname__ if isinstance(value, type) else target.__name__
+    if "." in name or not getattr(module, "__file__", None):
+        return None
+    found = getattr(module, name, None)
+    if found is not value:
+        return None
+    return target.__module__, name
 
 
 def _imports(names: Mapping[str, Any]) -> str | None:
@@ -171,17 +265,16 @@ def _imports(names: Mapping[str, Any]) -> str | None:
     importable so."""
     lines = []
     for alias, value in names.items():
-        function = value.py_func
-        module = sys.modules.get(function.__module__)
-        if getattr(module, function.__name__, None) is not value or not getattr(
-            module, "__file__", None
-        ):
+        where = _importable(value)
+        if where is None:
             return None
-        lines.append(f"from {function.__module__} import {function.__name__} as {alias}")
+        lines.append(f"from {where[0]} import {where[1]} as {alias}")
     return "\n".join(sorted(lines))
 
 
-def _on_disk(stem: str, body: str, names: Mapping[str, Any]) -> types.ModuleType | None:
+def _on_disk(
+    stem: str, body: str, names: Mapping[str, Any], roots: tuple
+) -> types.ModuleType | None:
     imports = _imports(names)
     if imports is None:
         return None
@@ -190,7 +283,9 @@ def _on_disk(stem: str, body: str, names: Mapping[str, Any]) -> types.ModuleType
         f"from numba import njit\n\n{imports}\n\nCACHE = True\n\n\n{body}"
     )
     digest = hashlib.sha256(text.encode())
-    for path in reachable_sources(names.values()):
+    classes = [Path(inspect.getsourcefile(v)) for v in names.values() if isinstance(v, type)]
+    functions = [v for v in names.values() if is_dispatcher(v)]
+    for path in sorted({*reachable_sources([*functions, *roots]), *classes}):
         digest.update(path.name.encode())
         digest.update(path.read_bytes())
     path = cache_folder() / "compiled" / f"{stem}_{digest.hexdigest()[:16]}.py"

@@ -87,6 +87,8 @@ class Hooks:
         """The hooks' functions, in order."""
         return tuple(self._functions.values())
 
+    compiled_functions = functions  # what stigmergy.jit_cache follows
+
     def replace(self, **changes: Any) -> Hooks:
         """A copy with the hooks ``changes`` names replaced (each must exist)."""
         unknown = sorted(set(changes) - set(self._functions))
