@@ -4,24 +4,11 @@ from __future__ import annotations
 
 import re
 
-import pytest
-from numba.core.registry import CPUDispatcher
-
 import agents
 import agents.base
 import agents.planner
 
 from .conftest import compiled, run
-
-#: The planner turns with the compiled rule turn_towards, called from Python: a rule has
-#: no CPython entry, and the call crashes the interpreter (the whole test session with
-#: it). Not run until the planner turns with a Python function again.
-planner_crashes = pytest.mark.xfail(
-    isinstance(getattr(agents.planner, "turn_towards", None), CPUDispatcher),
-    reason="agents/planner.py calls the compiled rule turn_towards from Python (a crash)",
-    run=False,
-    strict=True,
-)
 
 
 def _documented_example() -> type:
@@ -40,7 +27,6 @@ def _documented_example() -> type:
     return custom[0]
 
 
-@planner_crashes
 def test_the_documented_custom_policy_runs_in_a_mixed_team():
     custom = _documented_example()
     team = [custom, "reactive", "stigmergic", "random", "privileged_planner"]
@@ -76,7 +62,6 @@ def test_make_team_takes_classes_names_tables_and_import_specs():
     assert all(isinstance(policy, agents.Policy) for policy in team.values())
 
 
-@planner_crashes
 def test_every_built_in_policy_acts_with_one_action_type_a_plain_int():
     import stigmergy
     from experiments.episode import make_policies, team_actions
