@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from agents.batch import PerRobot
 from experiments.canonical import stable_hash
 from experiments.policy_errors import PolicyError
 from experiments.seeds import policy_rng
@@ -83,22 +84,41 @@ def team_groups(specs: Sequence[Mapping[str, Any]]) -> tuple[list[Group], bool]:
     Robots with the same spec share one batch policy when it has a batched form;
     all the others share one :class:`~agents.batch.PerRobot` of their own policies.
     """
+    groups, _ = _groups(specs)
+    return groups, not any(isinstance(g.policy, PerRobot) for g in groups)
+
+
+def per_robot_reason(specs: Sequence[Mapping[str, Any]]) -> str:
+    """Why a team runs one robot at a time ("" when every robot has a batched form): the
+    policies that have none."""
+    _, alone = _groups(specs)
+    if not alone:
+        return ""
+    return (
+        f"one robot at a time: {', '.join(sorted(alone))} has no batched or compiled form "
+        "(a per-robot Policy; a CompiledPolicy runs compiled)"
+    )
+
+
+def _groups(specs: Sequence[Mapping[str, Any]]) -> tuple[list[Group], set[str]]:
+    """The groups, and the names of the policies that have no batched form."""
     import agents
 
     by_spec: dict[str, list[int]] = {}
     for index, spec in enumerate(specs):
         by_spec.setdefault(stable_hash(spec), []).append(index)
-    groups, rest = [], []
+    groups, rest, alone = [], [], set()
     for indices in by_spec.values():
         batch = agents.batched(specs[indices[0]])
         if batch is None:
             rest.extend(indices)
+            alone.add(repr(specs[indices[0]]["policy"]))
         else:
             groups.append(_group(indices, batch))
     if rest:
         rest.sort()
         groups.append(_group(rest, agents.PerRobot([agents.make(specs[i]) for i in rest])))
-    return groups, not rest
+    return groups, alone
 
 
 def _group(indices: list[int], policy: Any) -> Group:
@@ -158,6 +178,8 @@ class BatchedRun:
     counters: dict[str, dict[str, int]]
     behaviours: dict[str, dict[str, int]]
     labels: dict[str, str]
+    path: str = "batched"  # "compiled" or "batched"
+    note: str = ""  # why not compiled
 
 
 def run_batched(
@@ -182,6 +204,8 @@ def run_batched(
         if path == "compiled":
             raise ValueError(f"path='compiled': {reason}")
         _log.info("the batched path, not the compiled loop: %s", reason)
+    else:
+        reason = "the batched path was asked for"
     robots = env.possible_agents
     n_actions = N_MOTIONS * env.config.n_deposit_levels
     actions = np.empty(len(robots), dtype=np.int64)
@@ -195,7 +219,9 @@ def run_batched(
         level, motion = np.divmod(actions, N_MOTIONS)
         batch, _, terminated, cut_short, _ = env.advance(motion, level)
         completed, truncated = bool(terminated[0]), bool(cut_short[0])
-    return _summary(env, groups, steps, completed, truncated)
+    run = _summary(env, groups, steps, completed, truncated)
+    run.note = reason
+    return run
 
 
 def _run_compiled(
@@ -211,7 +237,9 @@ def _run_compiled(
     sync = getattr(policy, "sync_generators", None)
     if callable(sync):
         sync()  # the robots' generators, advanced as the kernel's copies were
-    return _summary(env, [group], env.world.state.step - start, run.completed, run.truncated)
+    summary = _summary(env, [group], env.world.state.step - start, run.completed, run.truncated)
+    summary.path = "compiled"
+    return summary
 
 
 def _decide(

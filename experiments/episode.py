@@ -151,6 +151,10 @@ class EpisodeRecord:
             step is 1-based (the step whose action delivered).
         robots: Per-robot figures, in robot order.
         wall_time_s: Seconds the episode took; left out of equality (it is not a result).
+        path: How it ran: ``"compiled"`` (the whole loop in compiled code), ``"batched"``
+            (each group of robots in one call a step) or ``"per_robot"``; left out of
+            equality (every path gives the same record).
+        path_note: Why it did not run compiled ("" when it did).
     """
 
     key: str
@@ -164,6 +168,8 @@ class EpisodeRecord:
     deliveries: tuple[tuple[int, int, int], ...]
     robots: tuple[RobotRecord, ...]
     wall_time_s: float = field(default=0.0, compare=False)
+    path: str = field(default="", compare=False)
+    path_note: str = field(default="", compare=False)
 
     @property
     def n_robots(self) -> int:
@@ -215,6 +221,8 @@ class EpisodeRecord:
             "deliveries": [list(event) for event in self.deliveries],
             "robots": [robot.to_dict() for robot in self.robots],
             "wall_time_s": self.wall_time_s,
+            "path": self.path,
+            "path_note": self.path_note,
         }
 
     @classmethod
@@ -231,6 +239,8 @@ class EpisodeRecord:
             deliveries=tuple(tuple(int(x) for x in event) for event in data["deliveries"]),
             robots=tuple(RobotRecord.from_dict(robot) for robot in data["robots"]),
             wall_time_s=float(data.get("wall_time_s", 0.0)),
+            path=str(data.get("path", "")),
+            path_note=str(data.get("path_note", "")),
         )
 
 
@@ -412,10 +422,15 @@ def simulate(world: Any, team: Any, seed: int, *, path: str = "auto") -> tuple[E
         tally = EpisodeTally(env.possible_agents)
         tally.steps, tally.counters, tally.behaviours = run.steps, run.counters, run.behaviours
         completed, truncated, labels = run.completed, run.truncated, run.labels
+        taken, note = run.path, run.note
     else:
         env = stigmergy.parallel_env(config=config)
         observations, infos = env.reset(seed=seed)
         tally, completed, truncated, labels = _run_per_robot(env, specs, seed, observations, infos)
+        taken = "per_robot"
+        note = "the per-robot path was asked for" if path == "per_robot" else (
+            batched_episode.per_robot_reason(specs)
+        )
     # The last behaviours, for the status panel of a picture of the final state.
     env.annotate(labels)
     config_dict = config.to_dict()
@@ -431,6 +446,8 @@ def simulate(world: Any, team: Any, seed: int, *, path: str = "auto") -> tuple[E
         deliveries=tuple(env.world.delivery_log),
         robots=tally.robot_records(specs),
         wall_time_s=time.perf_counter() - started,
+        path=taken,
+        path_note=note,
     )
     return record, env
 

@@ -502,9 +502,9 @@ def write_report(
         "max_cycles. CIs are bootstrap 95 % intervals of the mean.",
         "",
     ]
-    absent = absent_counters_text(results)
-    if absent:
-        lines += [absent, ""]
+    for note in (paths_text(results), absent_counters_text(results)):
+        if note:
+            lines += [note, ""]
     lines += [
         "## Results",
         "",
@@ -531,6 +531,30 @@ def write_report(
     path = folder / "report.md"
     path.write_text("\n".join(lines), encoding="utf-8")
     return path
+
+
+def paths_text(results: Results) -> str:
+    """How the episodes ran — all compiled, or how many took which path and why — in a
+    sentence ("" for no episodes)."""
+    taken: dict[str, int] = {}
+    notes: dict[str, int] = {}
+    for record in results.records.values():
+        path = record.path or "unrecorded"
+        taken[path] = taken.get(path, 0) + 1
+        if record.path_note:
+            notes[record.path_note] = notes.get(record.path_note, 0) + 1
+    if not taken:
+        return ""
+    total = sum(taken.values())
+    if taken == {"compiled": total}:
+        return f"Every episode ran in the compiled loop ({total})."
+    names = {"compiled": "in the compiled loop", "batched": "on the batched path",
+             "per_robot": "one robot at a time", "unrecorded": "on a path not recorded"}
+    counts = "; ".join(f"{count} {names.get(path, path)}" for path, count in taken.items())
+    why = "; ".join(f"{note} ({count})" for note, count in notes.items())
+    return f"Episodes by path: {counts}. Why not compiled: {why}." if why else (
+        f"Episodes by path: {counts}."
+    )
 
 
 def absent_counters_text(results: Results) -> str:

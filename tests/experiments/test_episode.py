@@ -109,3 +109,22 @@ def test_privileged_policies_get_the_world_state():
 def test_a_team_of_the_wrong_size_fails_before_running():
     with pytest.raises(ValueError, match="2 policies for 3 robots"):
         run_episode(TINY_WORLD | {"n_robots": 3}, [WANDER, WANDER], 0)
+
+
+def test_the_record_and_the_report_name_the_path_each_episode_took(tmp_path):
+    from experiments.episode import simulate
+    from experiments.report import paths_text
+
+    compiled, _ = simulate(TINY_WORLD | {"n_robots": 2}, "reactive", 1)
+    alone, _ = simulate(TINY_WORLD | {"n_robots": 2}, "privileged_planner", 1)
+    assert (compiled.path, compiled.path_note) == ("compiled", "")
+    assert alone.path == "per_robot" and "'privileged_planner' has no batched" in alone.path_note
+    assert alone.to_dict()["path"] == "per_robot"
+    assert type(alone).from_dict(alone.to_dict()).path_note == alone.path_note
+
+    class Stored:  # the two records as a study's results hold them
+        records = {"a": compiled, "b": alone}
+
+    text = paths_text(Stored)
+    assert "1 in the compiled loop; 1 one robot at a time" in text
+    assert "'privileged_planner' has no batched or compiled form" in text

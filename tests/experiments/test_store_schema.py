@@ -66,3 +66,4 @@ def test_an_old_store_resumes(tmp_path):
     assert summary.ran == len(grown.trials()) - stored > 0
     new = [r for r in records.values() if not r.absent_counters]
     assert len(new) == summary.ran and all(not math.isnan(r.total(DROPPED)) for r in new)
+
