@@ -206,7 +206,7 @@ def follow(robot, params, m, sensed):
         if value > best:
             found, best, best_turn = True, value, turn
     if not found or best < params.follow_threshold or best < params.follow_ratio * here:
-        end_trail(robot, key)
+        end_trail(robot, params, key)
         return NONE, 0
     label = L_FOLLOW_TRAIL if key == OWN_TRAIL else L_RECRUITED
     if best_turn == 0:
@@ -225,7 +225,7 @@ def follow(robot, params, m, sensed):
 
 
 @rule(inline=True)
-def end_trail(robot, key: int) -> None:
+def end_trail(robot, params, key: int) -> None:
     """At a trail's end: look round where it led somewhere (the cluster)."""
     robot.following = NO_TRAIL
     if key == OWN_TRAIL or robot.trail_visited >= RECRUIT_LOOK_AFTER:
