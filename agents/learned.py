@@ -42,7 +42,7 @@ import numpy as np
 from gymnasium import spaces
 
 from agents.base import Policy
-from agents.validation import check_bool
+from agents.params import Param
 from stigmergy.forms import VECTOR_FORMS, encode, vector_space
 from stigmergy.spaces import OBSERVATION_KEYS
 
@@ -73,6 +73,9 @@ class Actor:
 _ACTORS: dict[str, Actor] = {}
 
 
+_DETERMINISTIC = Param("deterministic", bool, False, "Take the model's most likely action.")
+
+
 class LearnedPolicy(Policy):
     """A robot driven by a Stable-Baselines3 actor-critic model (see the module docstring).
 
@@ -94,7 +97,7 @@ class LearnedPolicy(Policy):
         if not isinstance(model, str | os.PathLike):
             raise ValueError(f"learned: model={model!r}: must be the path of a .zip file")
         self.model_path = Path(model)
-        self.deterministic = check_bool("deterministic", deterministic)
+        self.deterministic = _DETERMINISTIC.check(deterministic)
         content = _read_model(self.model_path)
         self._sha256 = hashlib.sha256(content).hexdigest()
         if self._sha256 not in _ACTORS:

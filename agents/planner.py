@@ -20,14 +20,18 @@ from collections.abc import Mapping
 import numpy as np
 
 from agents.base import PrivilegedPolicy
+from agents.params import Param
 from agents.rules.navigation import turn_towards
 from agents.rules.state import DROP, FORWARD, GRAB, STAY, TURN_LEFT
-from agents.validation import check_int
 from stigmergy.constants import HEADINGS, StateChannel
 
 # Plain ints: state[channel] runs every robot-step.
 SOLID, GOAL = int(StateChannel.SOLID), int(StateChannel.GOAL)
 RESOURCE, ROBOT = int(StateChannel.RESOURCE), int(StateChannel.ROBOT)
+
+
+_PATIENCE = Param("patience", int, 2, "Steps to wait behind a robot before planning around it.",
+                  low=0)  # fmt: skip
 
 
 class PrivilegedPlanner(PrivilegedPolicy):
@@ -41,7 +45,7 @@ class PrivilegedPlanner(PrivilegedPolicy):
 
     def __init__(self, *, patience: int = 2) -> None:
         super().__init__()
-        self.patience = check_int("patience", patience, 0)
+        self.patience = _PATIENCE.check(patience)
 
     def on_reset(self) -> None:
         self.index = int(self.robot_id.rsplit("_", 1)[1])
