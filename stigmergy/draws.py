@@ -31,7 +31,6 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-
 with np.load(Path(__file__).with_name("ziggurat.npz")) as _tables:
     #: numpy's ziggurat: layer bounds of the 52-bit magnitude (accept without the density
     #: test), layer widths, the density exp(-x²/2) at each layer's edge, the start of the
