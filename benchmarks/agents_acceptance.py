@@ -12,7 +12,7 @@
 3. Clustered layout: ``stigmergic`` against ``reactive`` on total moves, 1 and 4
    robots, 50 seeds (common seeds: the same worlds for both); the stigmergic mean
    must be lower. Both policies run on the same seeds, so they are compared on
-   seed-matched pairs (``experiments.stats.compare``: Wilcoxon signed-rank, two-sided,
+   seed-matched pairs (``experiments.analysis.stats.compare``: Wilcoxon signed-rank, two-sided,
    the median per-seed ratio with its bootstrap CI), and so is the control that lacks
    the pheromone (the reactive robot resuming its sweep). The uniform layout is
    reported the same way, without a pass/fail line.
@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from experiments import stats
+from experiments.analysis import stats
 
 PAPER_MOVES, PAPER_TURNS = 3041, 1232
 

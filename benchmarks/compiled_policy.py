@@ -2,7 +2,7 @@
 
 Records the first ``--steps`` steps of a seeded episode of the paper's world for each
 team size, then makes the same decisions again three ways and prints their cost per
-robot-step (see :mod:`experiments.policy_timing`), with the PettingZoo env's own step
+robot-step (see :mod:`experiments.bench.policy_timing`), with the PettingZoo env's own step
 for scale::
 
     python benchmarks/compiled_policy.py --robots 1 16 64 128 --steps 500
@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import argparse
 
-from experiments.policy_timing import time_decisions
+from experiments.bench.policy_timing import time_decisions
 
 
 def main() -> None:

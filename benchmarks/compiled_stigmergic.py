@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import argparse
 
-from experiments.episode import simulate
+from experiments.episodes.episode import simulate
 
 #: The world of experiments/specs/ablation.toml.
 ABLATION_WORLD = {"max_cycles": 20000, "diffusion_rate": 0.0, "evaporation_rate": 0.005}

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import argparse
 
-from experiments.bench import (
+from experiments.bench.bench import (
     BenchResult,
     Row,
     _fastest_path_episode,

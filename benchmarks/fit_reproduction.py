@@ -23,10 +23,10 @@ import json
 import sys
 from pathlib import Path
 
-from experiments.execute import run_study
-from experiments.spec import build_study, load_study
-from experiments.store import ResultStore
-from experiments.tables import load
+from experiments.analysis.tables import load
+from experiments.studies.execute import run_study
+from experiments.studies.spec import build_study, load_study
+from experiments.studies.store import ResultStore
 
 PAPER = {"moves": 3041.0, "turns": 1232.0}
 FIT_ROOT_SEED = 20_261_213

@@ -39,7 +39,7 @@ def run_sweep(results: Path, workers: int) -> tuple[float, float]:
 
 def episode_seconds(results: Path) -> dict[tuple[str, int], tuple[int, float, int]]:
     """(policy, robots) → (episodes, seconds, completed) of the stored records."""
-    from experiments.store import ResultStore
+    from experiments.studies.store import ResultStore
 
     table: dict[tuple[str, int], list[float]] = defaultdict(lambda: [0, 0.0, 0])
     with ResultStore(results) as store:

@@ -3,7 +3,7 @@
 Each storage runs in a fresh process, so that its peak resident memory (VmHWM) is its
 own: the tiled world a whole episode, the dense world as many steps as it takes to
 time it (its step costs robots × cells whatever the trails, so a few steps measure
-it). The robots are :class:`experiments.bench.StraightMover`, a vectorised stand-in
+it). The robots are :class:`experiments.bench.bench.StraightMover`, a vectorised stand-in
 for stigmergic robots with their deposit levels (straight runs: the longest trails).
 Times are CPU time per step (world step and every robot's sensors)::
 
@@ -29,7 +29,7 @@ import numpy as np
 RUN = r"""
 import json, sys
 import numpy as np
-from experiments.bench import swarm_step_times, swarm_world
+from experiments.bench.bench import swarm_step_times, swarm_world
 
 def status(key):
     line = [l for l in open('/proc/self/status') if l.startswith(key)]
@@ -113,7 +113,7 @@ def main() -> None:
 
 def scaling(team_sizes: list[int], side: int, steps: int, every: int) -> dict:
     """Steady-state tiled step time per team size, and the exponent of its growth."""
-    from experiments.bench import fitted_exponent
+    from experiments.bench.bench import fitted_exponent
 
     steady = []
     for robots in team_sizes:

@@ -5,15 +5,15 @@ The entry points for code are :func:`run_episode` (one episode → a frozen
 :class:`ResultStore`) and :func:`load_results` (stored episodes as a pandas DataFrame).
 """
 
-from experiments.episode import EpisodeRecord, RobotRecord, run_episode
-from experiments.execute import run_study
-from experiments.spec import Study, build_study, load_study
-from experiments.store import ResultStore
+from experiments.episodes.episode import EpisodeRecord, RobotRecord, run_episode
+from experiments.studies.execute import run_study
+from experiments.studies.spec import Study, build_study, load_study
+from experiments.studies.store import ResultStore
 
 
 def load_results(results, study=None):  # noqa: ANN001, ANN201 - pandas imported lazily
     """Stored episodes of a study (the latest by default) as a DataFrame, one row each."""
-    from experiments.tables import load_results as _load
+    from experiments.analysis.tables import load_results as _load
 
     return _load(results, study)
 

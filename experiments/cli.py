@@ -14,7 +14,7 @@ import sys
 from collections.abc import Sequence
 from typing import NoReturn
 
-from experiments.episode import code_version
+from experiments.episodes.episode import code_version
 
 COMMANDS = (
     "experiments.commands.run",
@@ -66,9 +66,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def user_errors() -> tuple[type[BaseException], ...]:
     """What a user's mistake (or a fault of their machine) raises: shown in one line."""
-    from experiments.backends import BackendLost
-    from experiments.episode import PolicyError
-    from experiments.store import StoreError
+    from experiments.episodes.episode import PolicyError
+    from experiments.studies.backends import BackendLost
+    from experiments.studies.store import StoreError
 
     return (ValueError, TypeError, KeyError, OSError, StoreError, BackendLost, PolicyError)
 

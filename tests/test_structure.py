@@ -61,7 +61,7 @@ def test_the_world_package_imports_neither_policies_nor_experiments():
 
 #: Two-module cycles known and left for their own change. ``report ↔ density_report``:
 #: the density section is being moved out of the report separately.
-KNOWN_CYCLES = {("experiments.density_report", "experiments.report")}
+KNOWN_CYCLES = {("experiments.reports.density_report", "experiments.reports.report")}
 
 
 def module_name(path: Path) -> str:

@@ -7,7 +7,7 @@ import datetime
 import re
 from pathlib import Path
 
-from experiments.bench import format_table, run_bench, to_json
+from experiments.bench.bench import format_table, run_bench, to_json
 
 BEGIN, END = "<!-- bench:begin -->", "<!-- bench:end -->"
 

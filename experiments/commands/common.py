@@ -10,7 +10,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from experiments.spec import MAX_EPISODES, Study, parse_toml, with_line
+from experiments.studies.spec import MAX_EPISODES, Study, parse_toml, with_line
 
 EXIT_FAILED = 1
 EXIT_INTERRUPTED = 130
@@ -165,13 +165,13 @@ def execute_and_report(study: Study, args: argparse.Namespace, results: Path) ->
     """Run what the study lacks, print its tables, write figures and report."""
     # Imported here: pandas and matplotlib are slow to import, and `stigmergy --version`
     # or `stigmergy run` need neither.
-    from experiments.precision import run_replicated
-    from experiments.report import results_text, write_report
-    from experiments.store import ResultStore
-    from experiments.tables import load
+    from experiments.analysis.tables import load
+    from experiments.reports.report import results_text, write_report
+    from experiments.studies.precision import run_replicated
+    from experiments.studies.store import ResultStore
 
     if args.scheduler:
-        from experiments.backends import check_scheduler
+        from experiments.studies.backends import check_scheduler
 
         check_scheduler(args.scheduler)  # a dead address leaves no results folder behind
     started = time.perf_counter()
@@ -217,7 +217,7 @@ def write_failures(failures: list[Any], results: Path) -> Path:
 
 
 def _summary_line(study: Study, summary: Any, elapsed: float, results: Path) -> str:
-    from experiments.precision import replication_text
+    from experiments.studies.precision import replication_text
 
     others = f"{summary.by_others} run by another process, " if summary.by_others else ""
     return (

@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from experiments.commands.common import add_episode_options, world_and_team
-from experiments.session import Session
+from experiments.episodes.session import Session
 from stigmergy.ui.controls import DEFAULT_SPEED, KEYS, keys_help, watch
 from stigmergy.ui.recording import DEFAULT_MAX_FRAMES, record
 

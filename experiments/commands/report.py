@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from experiments.store import ResultStore
+from experiments.studies.store import ResultStore
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -31,8 +31,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def handle(args: argparse.Namespace) -> int:
-    from experiments.report import results_text, write_report  # pandas, matplotlib: slow
-    from experiments.tables import load
+    from experiments.analysis.tables import load
+    from experiments.reports.report import results_text, write_report  # pandas, matplotlib: slow
 
     if args.list:
         with ResultStore(args.results, read_only=True) as store:

@@ -6,8 +6,8 @@ import argparse
 import json
 
 from experiments.commands.common import add_episode_options, world_and_team
-from experiments.episode import run_episode
-from experiments.team import team_label
+from experiments.episodes.episode import run_episode
+from experiments.episodes.team import team_label
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -19,7 +19,7 @@ from experiments.commands.common import (
     execute_and_report,
     world_params,
 )
-from experiments.spec import MAX_EPISODES, Study, build_study
+from experiments.studies.spec import MAX_EPISODES, Study, build_study
 
 DEFAULT_TEAMS = (1, 2, 4, 8, 16, 32, 64)
 DEFAULT_POLICIES = ("reactive", "memory_only", "stigmergic")

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from experiments.commands.common import add_run_options, counting_number, execute_and_report
-from experiments.spec import load_study, safe_name
+from experiments.studies.spec import load_study, safe_name
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -30,7 +30,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def handle(args: argparse.Namespace) -> int:
     study = load_study(args.spec, replicates=args.replicates, max_episodes=args.max_episodes)
     if args.dry_run:
-        from experiments.precision import replication_text
+        from experiments.studies.precision import replication_text
 
         seeds = replication_text(study)
         print(f"{study.name}: {len(study.points)} configurations × {seeds} seeds")

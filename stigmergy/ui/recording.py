@@ -250,7 +250,7 @@ def save_still(env: Any, path: Path, *, overlay: str = "all", selected: int = 0)
 
     Args:
         env: A reset parallel env (any render mode); e.g. the one
-            :func:`experiments.episode.simulate` leaves at the end of its episode.
+            :func:`experiments.episodes.episode.simulate` leaves at the end of its episode.
         path: The ``.png`` to write.
         overlay: Pheromone overlay; every robot's by default.
         selected: Index of the robot whose compass and own field are shown.

@@ -1,7 +1,7 @@
 """What the recorder and the keys need of an episode: :class:`PlaySession`.
 
 The UI never runs policies itself: it is handed an object that advances the episode
-one step at a time and lets robots be driven by hand (``experiments.session.Session``
+one step at a time and lets robots be driven by hand (``experiments.episodes.session.Session``
 is one). Any object with these members will do.
 """
 

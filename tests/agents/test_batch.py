@@ -10,7 +10,7 @@ import agents
 import stigmergy
 from agents.batch import OneRobot, PerRobot, as_batch
 from agents.random_policy import RandomPolicy
-from experiments.seeds import policy_rng
+from experiments.episodes.seeds import policy_rng
 
 
 def _reset_both(n: int, seed: int, **world):

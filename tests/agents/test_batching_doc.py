@@ -6,8 +6,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from experiments.episode import simulate
-from experiments.session import Session
+from experiments.episodes.episode import simulate
+from experiments.episodes.session import Session
 
 from .conftest import python_blocks
 

@@ -122,4 +122,5 @@ def test_the_team_step_is_cached_under_the_constants_it_freezes():
     hashed = {Path(path) for path in compiled_sources(StigmergicPolicy)}
     assert ROOT / "agents" / "rules" / "state.py" in hashed
     assert ROOT / "stigmergy" / "constants.py" in hashed
-    assert not hashed & {ROOT / "stigmergy" / "env.py", ROOT / "experiments" / "plots.py"}
+    elsewhere = {ROOT / "stigmergy" / "env.py", ROOT / "experiments" / "reports" / "plots.py"}
+    assert not hashed & elsewhere

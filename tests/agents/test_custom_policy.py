@@ -64,7 +64,7 @@ def test_make_team_takes_classes_names_tables_and_import_specs():
 
 def test_every_built_in_policy_acts_with_one_action_type_a_plain_int():
     import stigmergy
-    from experiments.episode import make_policies, team_actions
+    from experiments.episodes.episode import make_policies, team_actions
 
     team = ["reactive", "stigmergic", "random", "privileged_planner"]
     env = stigmergy.parallel_env(n_robots=len(team), max_cycles=50)

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from experiments.episode import simulate
-from experiments.session import Session
+from experiments.episodes.episode import simulate
+from experiments.episodes.session import Session
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "extending.md"
 WORLD = dict(width=16, height=16, n_type_a=3, n_type_b=0, n_obstacles=0, goal_length=4,

@@ -10,7 +10,7 @@ import json
 
 import pytest
 
-from experiments.episode import run_episode
+from experiments.episodes.episode import run_episode
 
 PLAIN = dict(width=20, height=20, n_type_a=3, n_type_b=2, n_obstacles=1, goal_length=4,
              max_cycles=600)  # fmt: skip

@@ -117,7 +117,7 @@ class InterruptingRunner:
         self.calls = 0
 
     def __call__(self, payload):
-        from experiments.execute import run_trial
+        from experiments.studies.execute import run_trial
 
         self.calls += 1
         if self.calls > self.before:
@@ -229,7 +229,7 @@ class KillingRunner:
         self.key, self.folder, self.times = key, str(folder), times
 
     def __call__(self, payload):
-        from experiments.execute import run_trial
+        from experiments.studies.execute import run_trial
 
         if payload["key"] == self.key:
             runs = len(list(Path(self.folder).glob("run-*")))

@@ -12,12 +12,12 @@ import pytest
 from experiment_helpers import TINY_WORLD, WANDER, tiny_study_table
 
 import stigmergy
-from experiments.canonical import canonical_json
 from experiments.cli import main
-from experiments.episode import run_episode
-from experiments.execute import run_study
-from experiments.spec import build_study
-from experiments.store import ResultStore, StoreError
+from experiments.episodes.canonical import canonical_json
+from experiments.episodes.episode import run_episode
+from experiments.studies.execute import run_study
+from experiments.studies.spec import build_study
+from experiments.studies.store import ResultStore, StoreError
 from stigmergy import ForagingConfig
 
 TINY = "\n".join(f"{key} = {value}" for key, value in TINY_WORLD.items())

@@ -9,8 +9,8 @@ import pytest
 from experiment_helpers import TINY_WORLD, WANDER
 
 from experiments.cli import main
-from experiments.episode import run_episode
-from experiments.store import ResultStore
+from experiments.episodes.episode import run_episode
+from experiments.studies.store import ResultStore
 
 TINY_SETS = [f"--set={key}={value}" for key, value in TINY_WORLD.items()]
 SITTER = "experiment_helpers:Sitter"

@@ -7,8 +7,8 @@ import subprocess
 import sys
 import textwrap
 
-import experiments.episode as episode
-import experiments.spec as spec
+import experiments.episodes.episode as episode
+import experiments.studies.spec as spec
 from stigmergy.counters import COUNTERS
 
 EXTENDED = textwrap.dedent(
@@ -21,8 +21,12 @@ EXTENDED = textwrap.dedent(
     counters.COUNTERS = (*counters.COUNTERS, extra.name)
     counters.N_COUNTERS = len(counters.COUNTERS)
 
-    from experiments import plots, report, spec, tables
-    from experiments.episode import METRICS, EpisodeRecord, EpisodeTally, RobotRecord
+    from experiments.analysis import tables
+
+    from experiments.reports import plots, report
+
+    from experiments.studies import spec
+    from experiments.episodes.episode import METRICS, EpisodeRecord, EpisodeTally, RobotRecord
 
     tally = EpisodeTally(["robot_0"])
     tally.count_step({"robot_0": dict.fromkeys(counters.COUNTERS, 0) | {"recharges": 3}})

@@ -94,8 +94,8 @@ CHECK_LOOP = textwrap.dedent(
     from numba import njit
 
     import stigmergy
-    from experiments import batched_episode
-    from experiments.episode import simulate
+    from experiments.episodes import paths
+    from experiments.episodes.episode import simulate
     from stigmergy.sensor_table import OBSERVATION_KEYS
 
     NEIGHBOURS = OBSERVATION_KEYS.index("neighbours")
@@ -128,8 +128,8 @@ CHECK_LOOP = textwrap.dedent(
     assert np.array_equal(by_loop.state(), by_step.state())
 
     calls = []
-    compiled_run = batched_episode._run_compiled
-    batched_episode._run_compiled = lambda *args: calls.append(1) or compiled_run(*args)
+    compiled_run = paths._run_compiled
+    paths._run_compiled = lambda *args: calls.append(1) or compiled_run(*args)
     world = dict(world, n_robots=3, max_cycles=300)
     record, _ = simulate(world, "reactive", 3, path="auto")
     assert calls and record == simulate(world, "reactive", 3, path="per_robot")[0]

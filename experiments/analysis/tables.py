@@ -1,0 +1,313 @@
+"""Stored results as pandas tables: per-episode rows, per-configuration summaries,
+comparisons with the baseline, and tidy long exports (CSV, and Parquet with pyarrow)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from experiments.analysis import stats
+from experiments.episodes.episode import EpisodeRecord
+from experiments.episodes.team import team_label
+from experiments.studies.spec import Study, coordinate_text
+from experiments.studies.store import ResultStore
+from stigmergy.counters import COUNTERS, Counter
+
+#: Counters a summary shows beside the study's metric: the paper's moves and turns.
+SUMMARY_COUNTERS = (COUNTERS[Counter.MOVES], COUNTERS[Counter.TURNS])
+
+
+@dataclass
+class Results:
+    """A study with its stored episodes.
+
+    Attributes:
+        study: The study.
+        episodes: One row per stored episode of the study (see :func:`episode_frame`).
+        records: Those episodes' records by key.
+        missing: Episodes of the study not stored yet.
+    """
+
+    study: Study
+    episodes: pd.DataFrame
+    records: dict[str, EpisodeRecord]
+    missing: int
+
+
+def load(results: str | Path, study: str | None = None) -> Results:
+    """Read a study (the latest by default) and its stored episodes from a results folder."""
+    with ResultStore(results, read_only=True) as store:
+        chosen = store.study(study)
+        members = store.members(chosen)
+        records = store.records(m["key"] for m in members if m["stored"])
+    frame = episode_frame(chosen, members, records)
+    missing = sum(not m["stored"] for m in members)
+    return Results(chosen, frame, records, missing)
+
+
+def load_results(results: str | Path, study: str | None = None) -> pd.DataFrame:
+    """One row per stored episode of a study: coordinates, parameters and figures."""
+    return load(results, study).episodes
+
+
+def episode_frame(
+    study: Study, members: list[dict[str, Any]], records: dict[str, EpisodeRecord]
+) -> pd.DataFrame:
+    rows = []
+    for member in members:
+        record = records.get(member["key"])
+        if record is None:
+            continue
+        point = study.point(member["label"])
+        rows.append(
+            {"study": study.name, "label": member["label"]}
+            | _coordinate_cells(point.coords)
+            | {
+                "replicate": member["replicate"],
+                "seed": record.seed,
+                "key": record.key,
+                "n_robots": record.n_robots,
+                "team": team_label(record.team),
+                "truncated": record.truncated,
+            }
+            | record.metrics()
+            | {"wall_time_s": record.wall_time_s}
+        )
+    frame = pd.DataFrame(rows)
+    if not frame.empty:
+        order = {p.label: i for i, p in enumerate(study.points)}
+        frame = frame.sort_values(["label", "replicate"], key=_by(order)).reset_index(drop=True)
+    return frame
+
+
+def _coordinate_cells(coords: dict[str, Any]) -> dict[str, Any]:
+    """``coord.<dim>`` columns; a table-valued coordinate (a policy with parameters) as
+    text, so that every column holds one type (Parquet needs it)."""
+    return {
+        f"coord.{k}": coordinate_text(v) if isinstance(v, dict | list) else v
+        for k, v in coords.items()
+    }
+
+
+def _by(order: dict[str, int]) -> Any:
+    return lambda column: column.map(order) if column.name == "label" else column
+
+
+def summary_table(results: Results, metrics: tuple[str, ...] | None = None) -> pd.DataFrame:
+    """Per configuration: episodes, completion rate, and median, IQR, mean and 95 % CI
+    of each metric (the study's metric first, then efficiency, moves and turns)."""
+    study, frame = results.study, results.episodes
+    metrics = metrics or tuple(
+        dict.fromkeys((study.metric, "steps", "efficiency", *SUMMARY_COUNTERS))
+    )
+    rows = []
+    for point in study.points:
+        episodes = frame[frame["label"] == point.label] if not frame.empty else frame
+        row: dict[str, Any] = {"label": point.label} | _coordinate_cells(point.coords)
+        row["episodes"] = len(episodes)
+        row["completion_rate"] = stats.completion_rate(
+            episodes["completed"].astype(bool) if len(episodes) else []
+        )
+        for metric in metrics:
+            summary = stats.summarise(episodes[metric] if len(episodes) else [])
+            row |= {
+                f"{metric}_median": summary.median,
+                f"{metric}_iqr": summary.iqr,
+                f"{metric}_mean": summary.mean,
+                f"{metric}_ci_low": summary.ci_low,
+                f"{metric}_ci_high": summary.ci_high,
+            }
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def comparison_table(results: Results) -> pd.DataFrame:
+    """Every non-baseline configuration against its baseline on the study's metric, paired
+    on seeds where they share them (:func:`experiments.analysis.stats.compare`): the test, its
+    p-value and the Holm-adjusted one over the family, the ratio effect with its CI, A12
+    with its CI and magnitude, the n a test needs to detect the effect shown, and
+    ``underpowered`` where the difference is not significant and n is below that."""
+    study, frame = results.study, results.episodes
+    pairs = []
+    for point in study.points:
+        baseline = study.baseline_of(point)
+        if baseline is not None and baseline.label != point.label and not frame.empty:
+            pairs.append((point.label, baseline.label))
+    return _comparisons(frame, pairs, study.metric)
+
+
+def pairwise_table(results: Results, dim: str) -> pd.DataFrame:
+    """Each value of ``dim`` against each earlier value, every other coordinate equal,
+    leaving out the pairs :func:`comparison_table` already makes (one Holm family).
+
+    For a scaling study of ``reactive, memory_only, stigmergic`` against ``reactive``,
+    this is ``stigmergic`` against ``memory_only`` at every team size.
+    """
+    study, frame = results.study, results.episodes
+    if frame.empty or dim not in study.dims:
+        return pd.DataFrame()
+    groups: dict[str, list] = {}
+    for point in study.points:
+        rest = {k: v for k, v in point.coords.items() if k != dim}
+        groups.setdefault(repr(sorted(rest.items())), []).append(point)
+    pairs = []
+    for members in groups.values():
+        for index, later in enumerate(members):
+            for earlier in members[:index]:
+                baseline = study.baseline_of(later)
+                if baseline is None or baseline.label != earlier.label:
+                    pairs.append((later.label, earlier.label))
+    return _comparisons(frame, pairs, study.metric)
+
+
+def control_table(results: Results) -> pd.DataFrame:
+    """Each control of :data:`agents.CONTROLS` against the policy it removes one mechanism
+    from, every other coordinate equal (one Holm family): an ablation study's answer to
+    "what does each component add". For ``no_recruitment`` and ``stigmergic`` at the same
+    team size and layout, ``no_recruitment`` against ``stigmergic``."""
+    import agents
+
+    study, frame = results.study, results.episodes
+    if frame.empty or "policy" not in study.dims:
+        return pd.DataFrame()
+
+    def where(coords: dict[str, Any]) -> str:
+        return repr(sorted(coords.items()))
+
+    labels = {where(point.coords): point.label for point in study.points}
+    pairs = []
+    for point in study.points:
+        policy = point.coords["policy"]
+        if isinstance(policy, str) and policy in agents.CONTROLS:
+            base = labels.get(where({**point.coords, "policy": agents.CONTROLS[policy][0]}))
+            if base is not None:
+                pairs.append((point.label, base))
+    return _comparisons(frame, pairs, study.metric)
+
+
+def _comparisons(frame: pd.DataFrame, pairs: list[tuple[str, str]], metric: str) -> pd.DataFrame:
+    rows = []
+    for label, baseline in pairs:
+        ours = frame[frame["label"] == label]
+        theirs = frame[frame["label"] == baseline]
+        x, y = ours[metric].to_numpy(dtype=float), theirs[metric].to_numpy(dtype=float)
+        result = stats.compare(x, y, ours["seed"].to_numpy(), theirs["seed"].to_numpy())
+        rows.append(
+            {
+                "label": label,
+                "baseline": baseline,
+                "metric": metric,
+                "test": result.test,
+                "method": result.method,
+                "n": result.n,
+                "median": float(np.median(x)) if len(x) else float("nan"),
+                "median_baseline": float(np.median(y)) if len(y) else float("nan"),
+                "statistic": result.statistic,
+                "p": result.p,
+                "ratio": result.ratio,
+                "ratio_ci_low": result.ratio_low,
+                "ratio_ci_high": result.ratio_high,
+                "a12": result.a12,
+                "a12_ci_low": result.a12_low,
+                "a12_ci_high": result.a12_high,
+                "effect": stats.effect_magnitude(result.a12),
+                "n_needed": result.n_needed,
+                "underpowered": result.underpowered,
+            }
+        )
+    table = pd.DataFrame(rows)
+    if not table.empty:
+        table.insert(table.columns.get_loc("p") + 1, "p_holm", stats.holm(table["p"].tolist()))
+        # A significant difference was detected, whatever the power estimate says.
+        table["underpowered"] &= ~(table["p_holm"] < stats.ALPHA)
+    return table
+
+
+def interference_table(results: Results) -> pd.DataFrame:
+    """Per configuration, the mean over its episodes of every figure of
+    :mod:`experiments.episodes.interference` (shares of robot-steps, goal crowding, delivery
+    times)."""
+    from experiments.episodes import interference
+
+    frame = results.episodes
+    rows = []
+    for point in results.study.points:
+        episodes = frame[frame["label"] == point.label] if not frame.empty else frame
+        row: dict[str, Any] = {"label": point.label, "episodes": len(episodes)}
+        for name in interference.FIGURES:
+            present = len(episodes) and name in episodes
+            row[name] = float(episodes[name].mean()) if present else float("nan")
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def long_frame(results: Results) -> pd.DataFrame:
+    """Tidy long form: one row per (episode, robot, figure); ``robot`` is ``"team"`` for
+    the team's totals and ``robot_i`` for one robot's counters."""
+    rows = []
+    coords = [c for c in results.episodes.columns if c.startswith("coord.")]
+    for episode in results.episodes.to_dict("records"):
+        base = {c: episode[c] for c in ("label", *coords, "replicate", "seed", "key")}
+        record = results.records[episode["key"]]
+        for name, value in record.metrics().items():
+            rows.append(base | {"robot": "team", "metric": name, "value": value})
+        for robot in record.robots:
+            for name in (*COUNTERS, "deliveries"):
+                value = float(getattr(robot, name))
+                rows.append(base | {"robot": robot.robot_id, "metric": name, "value": value})
+    return pd.DataFrame(rows)
+
+
+def deliveries_frame(results: Results) -> pd.DataFrame:
+    """One row per delivery: label, replicate, step, robot index and item type (1 A, 2 B)."""
+    rows = [
+        {
+            "label": e.label,
+            "replicate": e.replicate,
+            "key": e.key,
+            "step": step,
+            "robot": robot,
+            "item": item,
+        }  # fmt: skip
+        for e in results.episodes.itertuples(index=False)
+        for step, robot, item in results.records[e.key].deliveries
+    ]
+    return pd.DataFrame(rows, columns=["label", "replicate", "key", "step", "robot", "item"])
+
+
+def export(results: Results, folder: str | Path) -> list[Path]:
+    """Write the episodes, tidy long records, deliveries, summary and comparison tables as
+    CSV (and Parquet when pyarrow is installed). Returns the files written."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    tables = {
+        "episodes": results.episodes,
+        "records_long": long_frame(results),
+        "deliveries": deliveries_frame(results),
+        "summary": summary_table(results),
+        "comparison": comparison_table(results),
+        "pairwise_policies": pairwise_table(results, "policy"),
+        "controls": control_table(results),
+        "interference": interference_table(results),
+    }
+    written = []
+    parquet = _has_pyarrow()
+    for name, table in tables.items():
+        written.append(folder / f"{name}.csv")
+        table.to_csv(written[-1], index=False)
+        if parquet and name in ("episodes", "records_long", "deliveries"):
+            written.append(folder / f"{name}.parquet")
+            table.to_parquet(written[-1], index=False)
+    return written
+
+
+def _has_pyarrow() -> bool:
+    try:
+        import pyarrow  # noqa: F401
+    except ImportError:
+        return False
+    return True

@@ -1,0 +1,351 @@
+"""Where episodes run: in this process, on local worker processes, or on Dask.
+
+A backend takes trial payloads (:func:`experiments.studies.execute.trial_payload`) with
+:meth:`submit` while :meth:`free` says it has room, and hands back what finished with
+:meth:`results`, waiting at most a given time so that the coordinator stays in charge:
+a result is ``{"key", "record"}``, ``{"key", "error", "message"}`` for an episode that
+raised, or ``{"key", "lost", "charge"}`` for one whose worker died under it (``charge``
+is false when the worker died before it could start anything, so the episode is not to
+blame). A backend that cannot go on at all — no worker left, the scheduler gone,
+workers that cannot import the project — raises :class:`BackendLost`, whose message is
+the one line to show.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import multiprocessing
+import queue
+import signal
+import time
+import traceback
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from multiprocessing.connection import Connection, wait
+from typing import Any
+
+Runner = Callable[[dict[str, Any]], dict[str, Any]]
+
+#: Worker processes in a row that may die before they start; then the pool gives up.
+STARTUP_DEATHS = 3
+#: Seconds to wait for a Dask scheduler to answer.
+CONNECT_TIMEOUT_S = 5.0
+#: Seconds a Dask cluster may have no worker (or the client no scheduler) before the run
+#: stops; long enough for a worker to be restarted.
+NO_WORKER_TIMEOUT_S = 30.0
+SCHEDULER_GRACE_S = 10.0
+
+
+class BackendLost(Exception):
+    """The backend cannot run anything more; the message says why, in one line."""
+
+
+class SerialBackend:
+    """Each episode in this process, one at a time (``workers=1``)."""
+
+    def __init__(self, runner: Runner) -> None:
+        self._runner = runner
+        self._pending: list[dict[str, Any]] = []
+
+    def free(self) -> int:
+        return 0 if self._pending else 1
+
+    def busy(self) -> int:
+        return len(self._pending)
+
+    def submit(self, payload: dict[str, Any]) -> None:
+        self._pending.append(payload)
+
+    def results(self, timeout: float) -> list[dict[str, Any]]:
+        payload = self._pending.pop()
+        return [self._runner(payload)]
+
+    def close(self) -> None:
+        self._pending.clear()
+
+
+@dataclass
+class _Worker:
+    process: Any  # multiprocessing.Process of the spawn context
+    connection: Connection
+    key: str | None = None  # the episode it runs
+    ready: bool = False  # it has started and said so
+
+
+class PoolBackend:
+    """Worker processes of our own, one pipe each, watched through their sentinels.
+
+    A worker killed under its episode (SIGKILL, out of memory) is noticed at once: its
+    episode comes back as lost and a new worker takes its place.
+
+    Args:
+        workers: Worker processes.
+        runner: Picklable function run per payload.
+    """
+
+    def __init__(self, workers: int, runner: Runner) -> None:
+        # A spawn context of our own: no global set_start_method, and no fork of a
+        # process that may hold threads (tqdm, Dask) or an open SQLite handle.
+        self._context = multiprocessing.get_context("spawn")
+        self._runner = runner
+        self._startup_deaths = 0
+        self._workers = [self._start() for _ in range(workers)]
+
+    def _start(self) -> _Worker:
+        mine, theirs = self._context.Pipe()
+        process = self._context.Process(
+            target=_serve, args=(theirs, self._runner), daemon=True, name="stigmergy-worker"
+        )
+        process.start()
+        theirs.close()
+        return _Worker(process, mine)
+
+    def free(self) -> int:
+        return sum(worker.key is None for worker in self._workers)
+
+    def busy(self) -> int:
+        return len(self._workers) - self.free()
+
+    def submit(self, payload: dict[str, Any]) -> None:
+        index = next(i for i, worker in enumerate(self._workers) if worker.key is None)
+        worker = self._workers[index]
+        try:
+            worker.connection.send(payload)
+        except OSError:  # it died idle; a new one takes the episode
+            self._replace(index)
+            worker = self._workers[index]
+            worker.connection.send(payload)
+        worker.key = payload["key"]
+
+    def results(self, timeout: float) -> list[dict[str, Any]]:
+        busy = [w for w in self._workers if w.key is not None]
+        waitables = [w.connection for w in busy] + [w.process.sentinel for w in busy]
+        wait(waitables, timeout)
+        finished = []
+        for index, worker in enumerate(self._workers):
+            if worker.key is None:
+                continue
+            message = self._receive(worker)
+            if message is not None:
+                finished.append(message)
+                worker.key = None
+            elif not worker.process.is_alive():
+                finished.append(self._lost(index))
+        return finished
+
+    def _receive(self, worker: _Worker) -> dict[str, Any] | None:
+        """The worker's result, if it sent one (its 'ready' note is read on the way)."""
+        with contextlib.suppress(EOFError, OSError):
+            while worker.connection.poll():
+                message = worker.connection.recv()
+                if "ready" in message:
+                    worker.ready = True
+                    self._startup_deaths = 0
+                    continue
+                return message
+        return None
+
+    def _lost(self, index: int) -> dict[str, Any]:
+        worker = self._workers[index]
+        worker.process.join()
+        reason = f"its worker process died ({exit_reason(worker.process.exitcode)})"
+        lost = {"key": worker.key, "lost": reason, "charge": worker.ready}
+        if not worker.ready:
+            self._startup_deaths += 1
+            if self._startup_deaths >= STARTUP_DEATHS:
+                raise BackendLost(
+                    f"no worker left: {self._startup_deaths} worker processes in a row died "
+                    f"as they started ({exit_reason(worker.process.exitcode)}); is the project "
+                    "importable (pip install -e .)?"
+                )
+        self._replace(index)
+        return lost
+
+    def _replace(self, index: int) -> None:
+        self._workers[index].connection.close()
+        self._workers[index] = self._start()
+
+    def close(self) -> None:
+        for worker in self._workers:
+            with contextlib.suppress(OSError):
+                if worker.key is None:
+                    worker.connection.send(None)  # an idle worker leaves by itself
+        deadline = time.monotonic() + 2.0
+        for worker in self._workers:
+            if worker.key is not None:
+                worker.process.terminate()  # a running episode is dropped, not waited on
+            worker.process.join(max(deadline - time.monotonic(), 0.0))
+            if worker.process.is_alive():
+                worker.process.kill()
+                worker.process.join()
+            worker.connection.close()
+
+
+def _serve(connection: Connection, runner: Runner) -> None:
+    """A pool worker: run each payload it is sent until told to stop (``None``)."""
+    # Ctrl-C reaches the whole process group; the coordinator alone decides what stops.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    connection.send({"ready": True})
+    while True:
+        try:
+            payload = connection.recv()
+        except EOFError:  # the coordinator is gone
+            return
+        if payload is None:
+            return
+        try:
+            result = runner(payload)
+        except Exception as error:  # noqa: BLE001 - reported like any failed episode
+            result = {
+                "key": payload["key"],
+                "error": traceback.format_exc(),
+                "message": f"{type(error).__name__}: {error}",
+            }
+        connection.send(result)
+
+
+def exit_reason(code: int | None) -> str:
+    """A process's exit code in words: ``"killed by SIGKILL"``, ``"exit code 1"``."""
+    if code is not None and code < 0:
+        with contextlib.suppress(ValueError):
+            name = signal.Signals(-code).name
+            hint = ", perhaps out of memory" if name == "SIGKILL" else ""
+            return f"killed by {name}{hint}"
+    return f"exit code {code}"
+
+
+class DaskBackend:
+    """Episodes as tasks of a Dask distributed scheduler.
+
+    Dask re-runs a task whose worker died (and fails it with ``KilledWorker`` after
+    repeated deaths). This backend adds what Dask leaves to its client: it stops, with
+    one line, when the scheduler cannot be reached or is lost, when no worker is left
+    for :data:`NO_WORKER_TIMEOUT_S`, and when workers cannot import the project.
+    """
+
+    def __init__(self, address: str, runner: Runner) -> None:
+        try:
+            from distributed import Client
+        except ImportError as error:
+            raise BackendLost("--scheduler needs Dask: pip install 'stigmergy[dask]'") from error
+        self.address = address
+        self._runner = runner
+        self._futures: dict[str, Any] = {}  # Dask key → future
+        self._done: queue.Queue[Any] = queue.Queue()  # futures as they finish
+        self._quiet = contextlib.ExitStack()
+        self._quiet.enter_context(_quiet_dask())
+        try:
+            self._client = Client(address, timeout=CONNECT_TIMEOUT_S, set_as_default=False)
+        except (OSError, TimeoutError, ValueError) as error:
+            self._quiet.close()
+            raise BackendLost(
+                f"cannot reach the Dask scheduler at {address} within {CONNECT_TIMEOUT_S:g} s "
+                f"({_first_line(error)}): is it running, and is the address right?"
+            ) from None
+        self._down_since: float | None = None
+
+    def free(self) -> int:
+        return 1 << 30  # the scheduler queues; claims are held by the heartbeat
+
+    def busy(self) -> int:
+        return len(self._futures)
+
+    def submit(self, payload: dict[str, Any]) -> None:
+        key = f"stigmergy-episode-{payload['key']}"
+        future = self._client.submit(self._runner, payload, key=key, pure=False)
+        self._futures[key] = future
+        future.add_done_callback(self._done.put)  # called in the client's thread
+
+    def results(self, timeout: float) -> list[dict[str, Any]]:
+        done = []
+        with contextlib.suppress(queue.Empty):
+            done.append(self._done.get(timeout=timeout))
+            while True:
+                done.append(self._done.get_nowait())
+        finished = [self._outcome(f) for f in done if self._futures.pop(f.key, None) is not None]
+        self._check_alive()
+        return finished
+
+    def _outcome(self, future: Any) -> dict[str, Any]:
+        from distributed import KilledWorker
+
+        key = str(future.key).removeprefix("stigmergy-episode-")
+        if future.status == "finished":
+            return future.result()
+        if future.status != "error":  # cancelled: the scheduler forgot it
+            raise BackendLost(self._lost_scheduler())
+        error = future.exception()
+        if isinstance(error, ImportError):
+            raise BackendLost(
+                f"the Dask workers at {self.address} cannot import the project "
+                f"({type(error).__name__}: {error}): install stigmergy on every worker"
+            )
+        if isinstance(error, KilledWorker):
+            message = "its Dask workers died each time they ran it (KilledWorker)"
+        else:
+            message = f"{type(error).__name__}: {error}"
+        trace = "".join(traceback.format_exception(error))
+        return {"key": key, "error": trace, "message": message}
+
+    def _check_alive(self) -> None:
+        now = time.monotonic()
+        if self._client.status != "running":
+            if self._down_since is None:
+                self._down_since = now
+            if now - self._down_since > SCHEDULER_GRACE_S:
+                raise BackendLost(self._lost_scheduler())
+            return
+        try:
+            identity = self._client.sync(
+                self._client.scheduler.identity, n_workers=-1, callback_timeout=CONNECT_TIMEOUT_S
+            )
+            workers = identity.get("workers", {})
+        except Exception:  # noqa: BLE001 - an unanswered query counts as no worker
+            workers = {}
+        if workers:
+            self._down_since = None
+            return
+        if self._down_since is None:
+            self._down_since = now
+        if now - self._down_since > NO_WORKER_TIMEOUT_S:
+            raise BackendLost(
+                f"no worker left: the Dask scheduler at {self.address} has had no worker for "
+                f"{NO_WORKER_TIMEOUT_S:g} s (a worker that cannot import the project leaves as "
+                "it is handed an episode: install stigmergy on every worker); run again then"
+            )
+
+    def _lost_scheduler(self) -> str:
+        return f"lost the Dask scheduler at {self.address}; start it again and run again"
+
+    def close(self) -> None:
+        with contextlib.suppress(Exception):
+            self._client.cancel(list(self._futures.values()))
+        with contextlib.suppress(Exception):
+            self._client.close(timeout=5)
+        self._quiet.close()
+
+
+def check_scheduler(address: str) -> None:
+    """Raise :class:`BackendLost` in one line unless a Dask scheduler answers at
+    ``address`` within :data:`CONNECT_TIMEOUT_S`; called before anything is created."""
+    DaskBackend(address, runner=None).close()  # type: ignore[arg-type]
+
+
+@contextlib.contextmanager
+def _quiet_dask() -> Iterator[None]:
+    """Silence Dask's logging of connection failures: the run reports them in one line."""
+    loggers = [logging.getLogger(name) for name in ("distributed", "tornado", "asyncio")]
+    levels = [logger.level for logger in loggers]
+    for logger in loggers:
+        logger.setLevel(logging.CRITICAL)
+    try:
+        yield
+    finally:
+        for logger, level in zip(loggers, levels, strict=True):
+            logger.setLevel(level)
+
+
+def _first_line(error: BaseException) -> str:
+    text = str(error).strip().splitlines()
+    return f"{type(error).__name__}: {text[0]}" if text else type(error).__name__

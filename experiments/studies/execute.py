@@ -1,0 +1,329 @@
+"""Running a study's missing episodes: in this process, on local worker processes, or on Dask.
+
+Whatever the backend (:mod:`experiments.studies.backends`), each worker calls :func:`run_trial`
+— which calls :func:`experiments.episodes.episode.run_episode` — and sends the record back; only
+coordinating processes write the store, one committed transaction per finished episode.
+Episodes already stored are skipped, so a study interrupted by Ctrl-C, SIGKILL or a lost
+worker finishes by running it again. Records do not depend on the backend, the number of
+workers or the order in which episodes finish.
+
+An episode is claimed in the store before it is handed to a worker, and the claim is
+kept alive by a heartbeat: two sweeps of one study into one folder compute each
+episode once, and the claims of a coordinator that was killed lapse after
+``claim_timeout`` seconds, when another runs its episodes. A worker that dies under its
+episode sends it back to be run again (:data:`MAX_ATTEMPTS` times in all, then it is
+reported failed); a backend with no worker left stops the run, keeping what is stored.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import socket
+import threading
+import time
+import traceback
+import uuid
+from collections import deque
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, NamedTuple
+
+from experiments.episodes.episode import EpisodeRecord, run_episode
+from experiments.studies.backends import (
+    BackendLost,
+    DaskBackend,
+    PoolBackend,
+    Runner,
+    SerialBackend,
+)
+from experiments.studies.spec import Study, Trial
+from experiments.studies.store import ResultStore, StoreError
+
+#: Runs of one episode whose worker died under it before it is reported failed.
+MAX_ATTEMPTS = 2
+#: Seconds without a heartbeat after which another coordinator's claim lapses.
+CLAIM_TIMEOUT_S = 60.0
+#: Seconds between looks at episodes another coordinator runs.
+POLL_S = 0.5
+
+
+class Failure(NamedTuple):
+    """An episode that did not finish: where, and why in one line and in full."""
+
+    label: str
+    seed: int
+    error: str  # the full traceback, for the log
+    message: str  # one line: the policy, robot and step when a policy failed
+
+
+@dataclass
+class RunSummary:
+    """What one call of :func:`run_study` did.
+
+    Attributes:
+        total: Distinct episodes the study needs.
+        skipped: Of those, already stored before this run.
+        ran: Finished and stored by this run.
+        by_others: Finished by another process sweeping into the same store meanwhile.
+        failures: One :class:`Failure` per episode that did not finish.
+        interrupted: The run was stopped by Ctrl-C (finished episodes are kept).
+        stopped: Why the backend stopped the run early (no worker left, …), or ``""``.
+    """
+
+    total: int = 0
+    skipped: int = 0
+    ran: int = 0
+    by_others: int = 0
+    failures: list[Failure] = field(default_factory=list)
+    interrupted: bool = False
+    stopped: str = ""
+
+    @property
+    def missing(self) -> int:
+        return self.total - self.skipped - self.ran - self.by_others
+
+
+def trial_payload(trial: Trial) -> dict[str, Any]:
+    """What a worker needs to run a trial: plain data, picklable and small."""
+    return {
+        "key": trial.key,
+        "label": trial.label,
+        "seed": trial.seed,
+        "config": trial.config,
+        "team": list(trial.team),
+    }
+
+
+def run_trial(payload: dict[str, Any]) -> dict[str, Any]:
+    """Worker entry point: run one episode; never raises, so one bad episode stops nothing.
+
+    Returns:
+        ``{"key", "record"}`` with the record as a dict, or ``{"key", "error",
+        "message"}`` with the traceback and a one-line account of it.
+    """
+    try:
+        record = run_episode(payload["config"], payload["team"], payload["seed"])
+        if record.key != payload["key"]:
+            raise RuntimeError(
+                f"the worker computed key {record.key} for {payload['key']}: "
+                "it runs another version of the code"
+            )
+        return {"key": payload["key"], "record": record.to_dict()}
+    except Exception as error:  # noqa: BLE001 - reported to the coordinator with its traceback
+        message = f"{type(error).__name__}: {error}".splitlines()[0]
+        return {"key": payload["key"], "error": traceback.format_exc(), "message": message}
+
+
+def pending_trials(study: Study, store: ResultStore) -> tuple[list[Trial], int]:
+    """The study's distinct episodes not yet stored, and how many distinct ones it has."""
+    distinct: dict[str, Trial] = {}
+    for trial in study.trials():
+        distinct.setdefault(trial.key, trial)
+    stored = store.stored_keys(distinct)
+    return [t for key, t in distinct.items() if key not in stored], len(distinct)
+
+
+def run_study(
+    study: Study,
+    store: ResultStore,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: bool | None = None,
+    runner: Runner = run_trial,
+    claim_timeout: float = CLAIM_TIMEOUT_S,
+) -> RunSummary:
+    """Run every episode of ``study`` that ``store`` lacks, committing each as it finishes.
+
+    Args:
+        study: The study; it is registered in the store first.
+        store: Where finished episodes go.
+        workers: Local worker processes (default: every core); 1 runs in this process.
+            Ignored with ``scheduler``.
+        scheduler: Address of a Dask distributed scheduler (``tcp://host:8786``).
+        progress: Show a progress bar; ``None`` shows one only on a terminal.
+        runner: Picklable function run per trial (tests substitute their own).
+        claim_timeout: Seconds after which the claim of a coordinator that stopped
+            beating lapses, and this run takes its episodes over.
+
+    Returns:
+        A :class:`RunSummary`; Ctrl-C ends the run early with ``interrupted=True``, a
+        backend with no worker left with ``stopped`` saying so.
+
+    Raises:
+        BackendLost: the Dask scheduler cannot be reached.
+        StoreError: the store cannot be written (read-only, full disk).
+    """
+    if workers is not None and workers < 1:
+        raise ValueError(f"workers={workers}: must be >= 1")
+    store.register(study)
+    pending, total = pending_trials(study, store)
+    summary = RunSummary(total=total, skipped=total - len(pending))
+    if not pending:
+        return summary
+    owner = f"{socket.gethostname()}:{os.getpid()}:{uuid.uuid4().hex[:8]}"
+    backend = _backend(workers, scheduler, runner, len(pending))
+    bar = _progress_bar(len(pending), study.name, progress)
+    sweep = _Sweep(store, backend, owner, claim_timeout, summary, bar)
+    try:
+        with _ctrl_c_enabled(), _Heartbeat(store.path, owner, claim_timeout / 4):
+            sweep.run(pending)
+    except KeyboardInterrupt:
+        summary.interrupted = True
+    except BackendLost as lost:
+        summary.stopped = str(lost)
+    finally:
+        backend.close()
+        bar.close()
+        with contextlib.suppress(StoreError):
+            store.release(owner)
+    return summary
+
+
+def _backend(workers: int | None, scheduler: str | None, runner: Runner, pending: int) -> Any:
+    if scheduler:
+        return DaskBackend(scheduler, runner)
+    count = min(workers or os.cpu_count() or 1, pending)
+    return SerialBackend(runner) if count == 1 else PoolBackend(count, runner)
+
+
+class _Sweep:
+    """The coordinator's loop: claim, hand out, collect, store — and wait for the
+    episodes another process holds, taking them over when its claims lapse."""
+
+    def __init__(
+        self, store: ResultStore, backend: Any, owner: str, claim_timeout: float,
+        summary: RunSummary, bar: Any,
+    ) -> None:  # fmt: skip
+        self.store, self.backend, self.owner = store, backend, owner
+        self.claim_timeout = claim_timeout
+        self.summary, self.bar = summary, bar
+        self.queue: deque[Trial] = deque()
+        self.waiting: dict[str, Trial] = {}  # held by another coordinator
+        self.attempts: dict[str, int] = {}
+        self.trials: dict[str, Trial] = {}
+        self._looked = 0.0
+
+    def run(self, pending: list[Trial]) -> None:
+        self.queue.extend(pending)
+        self.trials = {trial.key: trial for trial in pending}
+        while self.queue or self.backend.busy() or self.waiting:
+            if self.queue and self.backend.free():
+                self._hand_out()
+                continue
+            if self.backend.busy():
+                for result in self.backend.results(timeout=POLL_S):
+                    self._collect(result)
+            else:
+                time.sleep(POLL_S)
+            if self.waiting and time.monotonic() - self._looked >= POLL_S:
+                self._look_at_waiting()
+
+    def _hand_out(self) -> None:
+        batch = [self.queue.popleft() for _ in range(min(self.backend.free(), len(self.queue)))]
+        claimed, stored, taken = self.store.claim(
+            [t.key for t in batch], self.owner, self.claim_timeout
+        )
+        self._done_elsewhere(stored)
+        self.waiting.update({key: self.trials[key] for key in taken})
+        for key in claimed:
+            self.backend.submit(trial_payload(self.trials[key]))
+
+    def _look_at_waiting(self) -> None:
+        self._looked = time.monotonic()
+        claimed, stored, _ = self.store.claim(list(self.waiting), self.owner, self.claim_timeout)
+        self._done_elsewhere(stored)
+        for key in [*stored, *claimed]:
+            del self.waiting[key]
+        self.queue.extendleft(self.trials[key] for key in claimed)  # ours now: lapsed claims
+
+    def _done_elsewhere(self, keys: set[str]) -> None:
+        self.summary.by_others += len(keys)
+        self.bar.update(len(keys))
+
+    def _collect(self, result: dict[str, Any]) -> None:
+        trial = self.trials[result["key"]]
+        if "lost" in result:
+            tries = self.attempts.get(trial.key, 0) + bool(result.get("charge", True))
+            self.attempts[trial.key] = tries
+            if tries < MAX_ATTEMPTS:
+                self.queue.appendleft(trial)  # run again, by the next free worker
+                return
+            message = f"{result['lost']} each of the {tries} times it ran"
+            self.summary.failures.append(Failure(trial.label, trial.seed, message, message))
+        elif "error" in result:
+            message = result.get("message") or result["error"].strip().splitlines()[-1]
+            self.summary.failures.append(Failure(trial.label, trial.seed, result["error"], message))
+        else:
+            with _ctrl_c_deferred():
+                self.store.add(EpisodeRecord.from_dict(result["record"]), self.owner)
+            self.summary.ran += 1
+        self.bar.update(1)
+
+
+class _Heartbeat:
+    """A thread that keeps a coordinator's claims alive, through a connection of its own,
+    while its episodes run (an episode may well outlast the claim timeout)."""
+
+    def __init__(self, database: Path, owner: str, every: float) -> None:
+        self._database, self._owner, self._every = database, owner, every
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._beat, name="stigmergy-heartbeat", daemon=True)
+
+    def __enter__(self) -> _Heartbeat:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join()
+
+    def _beat(self) -> None:
+        with contextlib.suppress(StoreError), ResultStore(self._database) as store:
+            while not self._stop.wait(self._every):
+                with contextlib.suppress(StoreError):
+                    store.heartbeat(self._owner)
+
+
+@contextlib.contextmanager
+def _ctrl_c_enabled() -> Iterator[None]:
+    """Let Ctrl-C interrupt the run even in a process started with SIGINT ignored or
+    blocked: both are inherited from the parent across exec, and Python then installs
+    no KeyboardInterrupt handler, so the run would go on to its end."""
+    block = getattr(signal, "pthread_sigmask", None)  # POSIX only
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    handler = signal.signal(signal.SIGINT, signal.default_int_handler)
+    previous = block(signal.SIG_UNBLOCK, {signal.SIGINT}) if block is not None else None
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, handler)
+        if previous is not None:
+            block(signal.SIG_SETMASK, previous)
+
+
+@contextlib.contextmanager
+def _ctrl_c_deferred() -> Iterator[None]:
+    """Hold Ctrl-C back while an episode is committed, so it lands after the commit."""
+    block = getattr(signal, "pthread_sigmask", None)  # POSIX only
+    if block is None or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = block(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        block(signal.SIG_SETMASK, previous)
+
+
+def _progress_bar(total: int, name: str, progress: bool | None) -> Any:
+    from tqdm.auto import tqdm
+
+    return tqdm(
+        total=total, desc=name, unit="episode", disable=None if progress is None else not progress
+    )

@@ -1,0 +1,234 @@
+"""The same study on a real Dask LocalCluster (loopback only) gives the same records as a
+local run, also when a worker is killed mid-sweep."""
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+from experiment_helpers import GATE, SLOW_SPEC, WANDER, stored_count, within
+
+from experiments.cli import main
+from experiments.studies import backends
+from experiments.studies.execute import run_study
+from experiments.studies.spec import Study, load_study
+from experiments.studies.store import ResultStore
+
+GATED = "experiment_helpers:Gated"
+
+distributed = pytest.importorskip("distributed")
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    path = tmp_path_factory.mktemp("spec") / "resumable.toml"
+    path.write_text(SLOW_SPEC, encoding="utf-8")
+    return load_study(path)
+
+
+@pytest.fixture(scope="module")
+def local_records(study, tmp_path_factory):
+    with ResultStore(tmp_path_factory.mktemp("local")) as store:
+        run_study(study, store, workers=1, progress=False)
+        return store.records()
+
+
+@pytest.fixture
+def cluster():
+    with distributed.LocalCluster(
+        n_workers=2,
+        threads_per_worker=1,
+        processes=True,
+        host="127.0.0.1",
+        dashboard_address="127.0.0.1:0",  # the HTTP server listens even without a dashboard
+    ) as local_cluster:
+        yield local_cluster
+
+
+def test_dask_cluster_gives_the_local_records(study, local_records, cluster, tmp_path):
+    with ResultStore(tmp_path) as store:
+        summary = run_study(study, store, scheduler=cluster.scheduler_address, progress=False)
+        assert (summary.ran, summary.failures) == (len(study.trials()), [])
+        assert store.records() == local_records
+
+
+def test_a_worker_killed_mid_episode_loses_nothing(study, tmp_path, monkeypatch):
+    gated = Study(
+        **{
+            **study.__dict__,
+            "points": tuple(
+                replace(p, team=tuple(s | {"policy": GATED} for s in p.team)) for p in study.points
+            ),
+        }
+    )
+    with ResultStore(tmp_path / "local") as store:  # before the gate exists: never held
+        run_study(gated, store, workers=1, progress=False)
+        local_records = store.records()
+    # The gate holds the fifth episode to start on its worker: the kill lands mid-episode.
+    gate = tmp_path / "gate"
+    gate.mkdir()
+    (gate / "after").write_text("4")
+    monkeypatch.setenv(GATE, str(gate))  # inherited by the cluster's worker processes
+    killed = {}
+
+    def kill_the_held_worker():
+        deadline = time.monotonic() + 60
+        while not (gate / "held").exists() or not (gate / "held").read_text():
+            if time.monotonic() > deadline:
+                return
+            time.sleep(0.02)
+        pid = int((gate / "held").read_text())
+        killed["stored"] = stored_count(tmp_path / "results.sqlite")
+        os.kill(pid, signal.SIGKILL)  # a worker process of the cluster this test started
+        killed["pid"] = pid
+
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+        dashboard_address="127.0.0.1:0",
+    ) as gated_cluster, ResultStore(tmp_path) as store:  # fmt: skip
+        killer = threading.Thread(target=kill_the_held_worker)
+        killer.start()
+        summary = run_study(gated, store, scheduler=gated_cluster.scheduler_address,
+                            progress=False)  # fmt: skip
+        killer.join()
+        assert "pid" in killed and killed["stored"] < len(study.trials())
+        assert (summary.ran, summary.failures) == (len(study.trials()), [])
+        assert store.records() == local_records
+
+
+# --- faults: each ends within a stated bound, with one line, keeping what is stored -----
+
+#: Seconds within which each faulty run below must end (the backend's timeouts are set
+#: to 2 s for them; connecting to a dead address takes CONNECT_TIMEOUT_S, 5 s).
+BOUND_S = 60
+#: The folder of the experiments' test helpers.
+HELPERS = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture
+def short_timeouts(monkeypatch):
+    monkeypatch.setattr(backends, "NO_WORKER_TIMEOUT_S", 2.0)
+    monkeypatch.setattr(backends, "SCHEDULER_GRACE_S", 2.0)
+
+
+def stored_first_replicate(study, results):
+    """Store the study's first replicate locally; returns how many episodes that is."""
+    first = Study(**{**study.__dict__, "replicates": 1})
+    with ResultStore(results) as store:
+        run_study(first, store, workers=1, progress=False)
+        return len(store)
+
+
+def test_a_cluster_whose_workers_are_all_closed_stops_the_run(
+    study, cluster, tmp_path, short_timeouts
+):
+    kept = stored_first_replicate(study, tmp_path)
+    cluster.scale(0)
+    deadline = time.monotonic() + 30
+    while cluster.scheduler.workers and time.monotonic() < deadline:
+        time.sleep(0.05)
+    with ResultStore(tmp_path) as store:
+        summary = within(BOUND_S, lambda: run_study(
+            study, store, scheduler=cluster.scheduler_address, progress=False))  # fmt: skip
+        assert summary.stopped.startswith(
+            f"no worker left: the Dask scheduler at {cluster.scheduler_address} has had no "
+            "worker for 2 s"
+        )
+        assert (summary.skipped, summary.ran, len(store)) == (kept, 0, kept)
+
+
+def test_workers_that_cannot_import_the_project_stop_the_run(study, tmp_path, short_timeouts):
+    kept = stored_first_replicate(study, tmp_path)
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+        dashboard_address="127.0.0.1:0", preload=[str(HELPERS / "dask_without_project.py")],
+    ) as without_project, ResultStore(tmp_path) as store:  # fmt: skip
+        summary = within(BOUND_S, lambda: run_study(
+            study, store, scheduler=without_project.scheduler_address, progress=False))  # fmt: skip
+        assert "install stigmergy on every worker" in summary.stopped
+        assert (summary.ran, summary.failures, len(store)) == (0, [], kept)
+
+
+def free_port():
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+def test_a_dead_scheduler_address_is_one_line_quickly(tmp_path, capsys):
+    spec = tmp_path / "spec.toml"
+    spec.write_text(SLOW_SPEC, encoding="utf-8")
+    address = f"tcp://127.0.0.1:{free_port()}"
+    started = time.monotonic()
+    code = main(["sweep", str(spec), "--scheduler", address, "--results", str(tmp_path / "r")])
+    elapsed = time.monotonic() - started
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(lines) == 1, lines
+    assert lines[0].startswith(
+        f"stigmergy sweep: error: cannot reach the Dask scheduler at {address}"
+    )
+    assert elapsed < backends.CONNECT_TIMEOUT_S + 20
+    assert not (tmp_path / "r").exists()  # refused before the results folder is made
+
+
+@pytest.fixture
+def scheduler_process(tmp_path):
+    """A scheduler and one worker as processes of their own (the scheduler can be killed);
+    the worker's episodes pass the gate of experiment_helpers.Gated after two episodes."""
+    gate = tmp_path / "gate"
+    gate.mkdir()
+    (gate / "after").write_text("2")
+    port = free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    scheduler = subprocess.Popen(
+        [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+         "--port", str(port), "--dashboard-address", "127.0.0.1:0"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+    worker = subprocess.Popen(
+        [sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1",
+         "--nworkers", "1", "--dashboard-address", "127.0.0.1:0", "--host", "127.0.0.1"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=os.environ | {GATE: str(gate)},
+    )  # fmt: skip
+    try:
+        with distributed.Client(address, timeout=30, set_as_default=False) as client:
+            client.wait_for_workers(1, timeout=30)
+        yield address, scheduler, gate
+    finally:
+        (gate / "open").touch()
+        for process in (worker, scheduler):  # processes this fixture started
+            process.kill()
+            process.wait(timeout=30)
+
+
+def test_a_scheduler_killed_mid_sweep_is_one_line(
+    scheduler_process, tmp_path, capsys, short_timeouts
+):
+    address, scheduler, gate = scheduler_process
+    spec = tmp_path / "spec.toml"
+    spec.write_text(SLOW_SPEC.replace(WANDER, GATED), encoding="utf-8")
+    argv = ["sweep", str(spec), "--scheduler", address, "--results", str(tmp_path / "r"),
+            "--no-snapshot"]  # fmt: skip
+    outcome = {}
+    run = threading.Thread(target=lambda: outcome.update(code=main(argv)), daemon=True)
+    run.start()
+    deadline = time.monotonic() + BOUND_S
+    while not (gate / "held").exists() or stored_count(tmp_path / "r" / "results.sqlite") < 2:
+        assert time.monotonic() < deadline, "the sweep never reached its gate"
+        time.sleep(0.02)
+    scheduler.kill()  # the scheduler process this test started
+    run.join(BOUND_S)
+    assert not run.is_alive(), f"still running {BOUND_S} s after the scheduler died"
+    err = capsys.readouterr().err
+    assert outcome["code"] == 1
+    assert [line for line in err.splitlines() if line.strip()] == [
+        f"stopped: lost the Dask scheduler at {address}; start it again and run again; "
+        "finished episodes are stored"
+    ]
+    assert stored_count(tmp_path / "r" / "results.sqlite") == 2
