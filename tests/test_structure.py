@@ -59,9 +59,8 @@ def test_the_world_package_imports_neither_policies_nor_experiments():
     assert offenders == []
 
 
-#: Two-module cycles known and left for their own change. ``report ↔ density_report``:
-#: the density section is being moved out of the report separately.
-KNOWN_CYCLES = {("experiments.reports.density_report", "experiments.reports.report")}
+#: Two-module cycles known and left for their own change (none: keep it so).
+KNOWN_CYCLES: set[tuple[str, str]] = set()
 
 
 def module_name(path: Path) -> str:

@@ -4,7 +4,6 @@ interference shares against density (:mod:`experiments.analysis.density`)."""
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +14,7 @@ from matplotlib.ticker import LogLocator, NullFormatter
 from experiments.analysis import density
 from experiments.analysis.tables import Results
 from experiments.episodes import interference
+from experiments.reports.markdown import cell, markdown_table, percent
 from experiments.studies.precision import median_interval
 
 #: Share columns of the interference table, with their headings.
@@ -23,8 +23,6 @@ SHARE_HEADINGS = {name: what for name, (_, what) in interference.SHARES.items()}
 
 def density_text(results: Results) -> str:
     """The density section: empty for a study that does not sweep team size and policy."""
-    from experiments.reports.report import markdown_table
-
     series = density.density_series(results.study)
     if not series or results.episodes.empty:
         return ""
@@ -34,7 +32,7 @@ def density_text(results: Results) -> str:
         parts.append(reversal_text(table))
     shares = density.interference_table(results.episodes, series)
     for name in SHARE_HEADINGS:
-        shares[name] = [_percent(v) for v in shares[name]]
+        shares[name] = [percent(v) for v in shares[name]]
     columns = [("series", "world"), ("policy", "policy"), ("n_robots", "robots"),
                ("density", "robots per free cell")]  # fmt: skip
     columns += list(SHARE_HEADINGS.items())
@@ -51,8 +49,6 @@ def density_text(results: Results) -> str:
 
 
 def worlds_text(series: list[density.Series]) -> str:
-    from experiments.reports.report import markdown_table
-
     rows = [
         {
             "series": one.name,
@@ -74,11 +70,9 @@ def worlds_text(series: list[density.Series]) -> str:
 
 def reversal_text(table: pd.DataFrame) -> str:
     """The reversal table and, per world, the answer."""
-    from experiments.reports.report import _cell, markdown_table
-
     shown = table.copy()
     shown["ratio_text"] = [
-        f"{_cell(r)} ({_cell(lo)}–{_cell(hi)})"
+        f"{cell(r)} ({cell(lo)}–{cell(hi)})"
         for r, lo, hi in zip(shown.ratio, shown.ratio_ci_low, shown.ratio_ci_high, strict=True)
     ]
     shown["density"] = [f"{d:.3g}" for d in shown["density"]]
@@ -102,8 +96,6 @@ def reversal_text(table: pd.DataFrame) -> str:
 
 def interference_steps_text(steps: pd.DataFrame) -> str:
     """Each tested share, size step by size step: the median per-seed change and its Holm p."""
-    from experiments.reports.report import markdown_table
-
     rows, headings = [], {}
     for (series, policy, share), group in steps.groupby(["series", "policy", "share"], sort=False):
         row = {"series": series, "policy": policy, "share": SHARE_HEADINGS.get(share, share)}
@@ -120,10 +112,6 @@ def interference_steps_text(steps: pd.DataFrame) -> str:
     )
     columns = [("series", "world"), ("policy", "policy"), ("share", "share of robot-steps")]
     return intro + "\n\n" + markdown_table(pd.DataFrame(rows), columns + list(headings.items()))
-
-
-def _percent(value: float) -> str:
-    return "–" if math.isnan(value) else f"{100 * value:.1f} %"
 
 
 def density_plot(results: Results, path: Path) -> Path:

@@ -19,6 +19,7 @@ from experiments.analysis import design, scaling, stats, tables
 from experiments.analysis.tables import Results
 from experiments.episodes.episode import simulate
 from experiments.reports import density_report, plots
+from experiments.reports.markdown import cell, markdown_table, percent
 from experiments.studies import precision
 from experiments.studies.precision import replication_text
 from stigmergy.counters import GOAL_CROWD_RADIUS
@@ -49,26 +50,6 @@ COMPARISON_COLUMNS = (
 )
 
 
-def _cell(value: Any) -> str:
-    if isinstance(value, float):
-        if math.isnan(value):
-            return "–"
-        if value.is_integer() and abs(value) < 1e9:
-            return f"{value:.0f}"
-        return f"{value:.3g}" if abs(value) < 1 else f"{value:.1f}"
-    return str(value)
-
-
-def markdown_table(frame: pd.DataFrame, columns: Sequence[tuple[str, str]]) -> str:
-    """A Markdown table of ``frame``'s ``(column, heading)`` pairs that exist in it."""
-    present = [(c, h) for c, h in columns if c in frame.columns]
-    lines = ["| " + " | ".join(h for _, h in present) + " |"]
-    lines.append("|" + "|".join("---" for _ in present) + "|")
-    for row in frame.to_dict("records"):
-        lines.append("| " + " | ".join(_cell(row[c]) for c, _ in present) + " |")
-    return "\n".join(lines)
-
-
 def summary_for_display(results: Results) -> pd.DataFrame:
     table = tables.summary_table(results)
     table["completion_rate"] = [
@@ -76,7 +57,7 @@ def summary_for_display(results: Results) -> pd.DataFrame:
     ]
     if "steps_ci_low" in table.columns:
         table["steps_ci"] = [
-            f"{_cell(lo)}–{_cell(hi)}"
+            f"{cell(lo)}–{cell(hi)}"
             for lo, hi in zip(table.steps_ci_low, table.steps_ci_high, strict=True)
         ]
     return table
@@ -93,7 +74,7 @@ def comparison_for_display(comparison: pd.DataFrame) -> pd.DataFrame:
     """The comparison table with its intervals, tests and power as short texts."""
     table = comparison.copy()
     table["ratio_text"] = [
-        f"{_cell(r)} ({_cell(lo)}–{_cell(hi)})"
+        f"{cell(r)} ({cell(lo)}–{cell(hi)})"
         for r, lo, hi in zip(table.ratio, table.ratio_ci_low, table.ratio_ci_high, strict=True)
     ]
     table["a12_text"] = [
@@ -202,7 +183,7 @@ def team_size_text(analyses: Sequence[scaling.TeamSizeAnalysis]) -> str:
     rows, steps = [], []
     for a in analyses:
         slows = (
-            f"beyond {a.slows_after} (×{_cell(_ratio_after(a))})" if a.slows_after else "not seen"
+            f"beyond {a.slows_after} (×{cell(_ratio_after(a))})" if a.slows_after else "not seen"
         )
         rows.append(
             {
@@ -219,9 +200,9 @@ def team_size_text(analyses: Sequence[scaling.TeamSizeAnalysis]) -> str:
                 {
                     "series": a.series,
                     "step": f"{row['size']} → {row['next']}",
-                    "medians": f"{_cell(row['median'])} → {_cell(row['median_next'])}",
-                    "ratio": f"{_cell(row['ratio'])} ({_cell(row['ratio_ci_low'])}–"
-                    f"{_cell(row['ratio_ci_high'])})",
+                    "medians": f"{cell(row['median'])} → {cell(row['median_next'])}",
+                    "ratio": f"{cell(row['ratio'])} ({cell(row['ratio_ci_low'])}–"
+                    f"{cell(row['ratio_ci_high'])})",
                     "p": row["p"],
                     "p_holm": row["p_holm"],
                 }
@@ -290,7 +271,7 @@ def interference_text(results: Results) -> str:
 
     table = tables.interference_table(results)
     for name in interference.SHARES:
-        table[name] = [_percent(v) for v in table[name]]
+        table[name] = [percent(v) for v in table[name]]
     intro = (
         "Shares of the team's robot-steps: seeing a robot as an obstacle (the laser cut "
         "short by a robot ahead), waiting, moves refused by a robot and by a wall, finding "
@@ -305,10 +286,6 @@ def interference_text(results: Results) -> str:
     return intro + "\n\n" + markdown_table(table, columns)
 
 
-def _percent(value: float) -> str:
-    return "–" if math.isnan(value) else f"{100 * value:.1f} %"
-
-
 def precision_text(results: Results) -> str:
     """Where each point of a precision study stopped, and why."""
     rule = results.study.precision
@@ -317,7 +294,7 @@ def precision_text(results: Results) -> str:
             "label": status.label,
             "seeds": status.seeds,
             "median": status.median,
-            "ci": f"{_cell(status.ci_low)}–{_cell(status.ci_high)}",
+            "ci": f"{cell(status.ci_low)}–{cell(status.ci_high)}",
             "half_width": f"±{100 * status.half_width:.1f} %" if status.seeds else "–",
             "stopped": "precision reached"
             if status.reached
@@ -616,7 +593,7 @@ def _reference_text(results: Results) -> str:
                     "metric": metric,
                     "n": summary.n,
                     "ours": summary.mean,
-                    "ci": f"{_cell(summary.ci_low)}–{_cell(summary.ci_high)}" if summary.n else "–",
+                    "ci": f"{cell(summary.ci_low)}–{cell(summary.ci_high)}" if summary.n else "–",
                     "published": value,
                     "difference": (
                         f"{summary.mean / value - 1:+.1%}" if summary.n and value else "–"
