@@ -1,5 +1,6 @@
-"""The shape of the code: short functions, pygame only in the UI package, and the world
-package free of the policies and the experiments."""
+"""The shape of the code: short functions, pygame only in the UI package, the world
+package free of the policies and the experiments, no import cycles, and tests that
+mirror the packages."""
 
 import ast
 from pathlib import Path
@@ -93,3 +94,16 @@ def test_no_two_project_modules_import_each_other():
         if a != b and a in imports.get(b, set())
     }
     assert cycles - KNOWN_CYCLES == set()
+
+
+def test_every_folder_of_tests_mirrors_a_subpackage():
+    """``tests/experiments/studies/`` holds the tests of ``experiments/studies/``: a folder
+    of tests names a package of the project at the same path."""
+    folders = {
+        path.parent.relative_to(ROOT / "tests")
+        for package in PACKAGES
+        for path in (ROOT / "tests" / package).rglob("test_*.py")
+    }
+    assert len(folders) > len(PACKAGES)
+    strays = sorted(str(f) for f in folders if not (ROOT / f / "__init__.py").is_file())
+    assert strays == []
