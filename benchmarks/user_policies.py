@@ -25,7 +25,7 @@ from pathlib import Path
 
 from agents.rules import stigmergic as stigmergic_rules
 from agents.stigmergic import StigmergicPolicy
-from experiments.episode import simulate
+from experiments.episodes.episode import simulate
 
 #: The guide's example, as docs/extending.md writes it.
 WANDERER = Path(__file__).resolve().parents[1] / "docs" / "extending.md"

@@ -111,7 +111,7 @@ import json, sys
 import numpy as np
 import stigmergy
 import agents
-from experiments.episode import simulate
+from experiments.episodes.episode import simulate
 
 assert stigmergy.__file__.startswith(sys.argv[1]), stigmergy.__file__
 assert agents.__file__.startswith(sys.argv[1]), agents.__file__
