@@ -241,6 +241,11 @@ class OneRobot(Policy):
         )  # fmt: skip
 
     def act(self, observation: Mapping[str, np.ndarray] | np.ndarray, state: Any = None) -> int:
+        alone = getattr(self.batch, "act_one", None)
+        if alone is not None and isinstance(observation, Mapping) and not self.privileged:
+            action = alone(observation)  # no stacking: the batch policy reads one robot
+            self.behaviour = self.batch.behaviours[int(self.batch.behaviour_codes[0])]
+            return action
         if isinstance(observation, Mapping):
             batch = {key: np.asarray(value)[None] for key, value in observation.items()}
         else:

@@ -43,8 +43,10 @@ compiled episode loop.
 
 from __future__ import annotations
 
+import operator
 import types
 from collections.abc import Mapping, Sequence
+from functools import cache
 from typing import Any, ClassVar
 
 import numba
@@ -102,16 +104,14 @@ class CompiledPolicy(BatchPolicy):
 
     @classmethod
     def robot_dtype(cls) -> np.dtype:
-        """The structured dtype of one robot's record."""
-        fields = cls.robot
-        if isinstance(fields, np.dtype):
-            return fields
-        return np.dtype([tuple(field) for field in fields], align=True)
+        """The structured dtype of one robot's record (one object per class: numba types an
+        array from Python fast only when it has seen its dtype object before)."""
+        return _dtype_of(cls.robot)
 
     @classmethod
     def params_dtype(cls) -> np.dtype:
-        """The structured dtype of the parameter record."""
-        return schema.record_dtype(cls.params, cls.derived)
+        """The structured dtype of the parameter record (one object per declaration)."""
+        return _params_dtype_of(tuple(cls.params), tuple(cls.derived))
 
     # -- an episode ----------------------------------------------------------------------
 
@@ -122,7 +122,7 @@ class CompiledPolicy(BatchPolicy):
         knowledge = self.knowledge[0]
         if any(k != knowledge for k in self.knowledge):
             raise ValueError(f"{cls.__name__}: its robots must share one world's knowledge")
-        self._layout = _reading_names(self.observation_space)
+        self._read = operator.itemgetter(*_reading_names(self.observation_space))
         values = {**self.values, **self.derive(self.values, knowledge)}
         record = np.zeros(1, dtype=cls.params_dtype())
         schema.fill_record(record, values)
@@ -152,12 +152,22 @@ class CompiledPolicy(BatchPolicy):
 
     def act_batch(self, observations: Mapping[str, np.ndarray]) -> np.ndarray:
         """(n,) int64 action ids, one per robot; sets :attr:`behaviour_codes`."""
-        readings = tuple(observations[name] for name in self._layout)
-        store = call(self._steps.act_store, self.state, readings, self.actions,
+        store = call(self._steps.act_store, self.state, self._read(observations), self.actions,
                      self.behaviour_codes)  # fmt: skip
         if store is not self.state[3]:
             self.state = (*self.state[:3], store)
         return self.actions.copy()
+
+    def act_one(self, observation: Mapping[str, np.ndarray]) -> int:
+        """The action id of a policy reset for one robot, from that robot's observation
+        (its arrays as the env gives them, no row axis): what :class:`~agents.batch.
+        OneRobot` calls, without stacking the readings."""
+        robots, params, rngs, store = self.state
+        grown = call(self._steps.act_alone, robots, params, rngs, self.actions,
+                     self.behaviour_codes, *store, *self._read(observation))  # fmt: skip
+        if grown is not None:
+            self.state = (*self.state[:3], grown)
+        return int(self.actions[0])
 
     def take_state(self, state: tuple) -> None:
         """Keep ``state``, the one a compiled loop's last call of ``act`` returned."""
@@ -174,10 +184,21 @@ class CompiledPolicy(BatchPolicy):
         ``override_rule`` (``override_rule(..., action)``, the arguments of ``decide`` and
         the action taken); a class without one is left as it was."""
         if self._steps.override is not None:
-            readings = tuple(observations[name] for name in self._layout)
             actions = np.asarray(actions, dtype=np.int64)
-            self.state = (*self.state[:3], call(self._steps.override, self.state, readings,
-                                                actions))  # fmt: skip
+            self.state = (*self.state[:3], call(self._steps.override, self.state,
+                                                self._read(observations), actions))  # fmt: skip
+
+
+@cache
+def _dtype_of(fields: Any) -> np.dtype:
+    if isinstance(fields, np.dtype):
+        return fields
+    return np.dtype([tuple(field) for field in fields], align=True)
+
+
+@cache
+def _params_dtype_of(params: tuple, derived: tuple) -> np.dtype:
+    return schema.record_dtype(params, derived)
 
 
 class Records:
@@ -223,10 +244,13 @@ def _reading_names(observation_space: Any) -> tuple[str, ...]:
 
 class TeamStep(types.SimpleNamespace):
     """The compiled entries of one policy class: ``act``, ``act_store`` (``act`` for
-    Python callers, returning the memory store alone) and ``override`` (or None)."""
+    Python callers, returning the memory store alone), ``act_alone`` (for one robot, on
+    its own observation's arrays) and ``override`` (or None)."""
 
 
 _STEPS: dict[type, TeamStep] = {}
+#: Members of a memory store (:func:`agents.rules.memory.new_store`).
+STORE_PARTS = ("grids", "cells", "meta", "visits")
 
 _TEMPLATE = '''from collections import namedtuple
 
@@ -254,6 +278,24 @@ def act(state, readings, actions, codes):
 def act_store(state, readings, actions, codes):
     # From Python: only the memory store comes back (the records cost microseconds to box).
     return act(state, readings, actions, codes)[3]
+
+
+@njit(nogil=True, cache=CACHE{one_flags})
+def one_alone(robots, params, rngs, store, readings, actions, codes):
+    i = 0
+    sensed = Sensed({sensed_alone})
+    actions[0], codes[0] = decide({call})
+
+
+@njit(nogil=True, cache=CACHE)
+def act_alone(robots, params, rngs, actions, codes, {flat_store}{flat_readings}):
+    # One robot, its readings as its observation holds them (no row axis), every array an
+    # argument of its own (numba types them from Python faster than tuples); the store
+    # comes back only when it grew (None costs nothing to hand to Python).
+    store = ({flat_store})
+    readings = ({flat_readings})
+{room_alone}    one_alone(robots, params, rngs, {alone_store}, readings, actions, codes)
+    return {grown}
 '''
 
 _OVERRIDE = '''
@@ -302,6 +344,16 @@ def _generate(cls: type[CompiledPolicy]) -> TeamStep:
         ),
         call=", ".join(args),
         room="        store = ensure_room(store, robots[i], i)\n" if cls.memory else "",
+        room_alone="    grew = ensure_room(store, robots[0], 0)\n" if cls.memory else "",
+        alone_store="grew" if cls.memory else "store",
+        flat_store="".join(f"store_{k}, " for k in range(len(STORE_PARTS) if cls.memory else 0)),
+        flat_readings=", ".join(f"reading_{k}" for k in range(len(names))),
+        grown="grew if grew[0].shape != store[0].shape or grew[1].shape != store[1].shape "
+        "else None" if cls.memory else "None",
+        sensed_alone=", ".join(
+            f"readings[{k}][0]" if name in scalar else f"readings[{k}]"
+            for k, name in enumerate(names)
+        ),
         one_flags="" if cls.refcounting else ", _nrt=False",
     )
     body = _TEMPLATE.format(**fields)
@@ -314,7 +366,7 @@ def _generate(cls: type[CompiledPolicy]) -> TeamStep:
         bound |= {"ensure_room": memory.ensure_room, "memory_of": memory.memory_of}
     stem = f"team_{cls.__module__}_{cls.__qualname__}".replace(".", "_").replace("<", "_")
     module = jit_cache.compile_module(stem.replace(">", "_"), body, bound, _roots(cls))
-    return TeamStep(act=module.act, act_store=module.act_store,
+    return TeamStep(act=module.act, act_store=module.act_store, act_alone=module.act_alone,
                     override=getattr(module, "override", None))  # fmt: skip
 
 
@@ -347,7 +399,7 @@ def call(function: Any, *args: Any) -> Any:
     """``function(*args)``, a compiled team step called from Python; as plain Python
     (``NUMBA_DISABLE_JIT=1``) with integers wrapping as compiled code wraps them (the
     watchdog's hash, the generator's words)."""
-    if jit_disabled():
+    if _JIT_DISABLED:
         with np.errstate(over="ignore"):
             return function(*args)
     return function(*args)
@@ -355,4 +407,7 @@ def call(function: Any, *args: Any) -> Any:
 
 def jit_disabled() -> bool:
     """Whether numba runs the rules as plain Python (``NUMBA_DISABLE_JIT=1``)."""
-    return bool(numba.config.DISABLE_JIT)
+    return _JIT_DISABLED
+
+
+_JIT_DISABLED = bool(numba.config.DISABLE_JIT)  # read by numba once, at its import

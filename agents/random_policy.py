@@ -72,6 +72,12 @@ class RandomPolicy(CompiledPolicy):
         _masked(self.rng_states, np.ascontiguousarray(mask, dtype=np.int8), self.actions)
         return self.actions.copy()
 
+    def act_one(self, observation: Mapping[str, np.ndarray]) -> int:
+        if "action_mask" in observation or not self.compiled:
+            rows = {key: np.asarray(value)[None] for key, value in observation.items()}
+            return int(self.act_batch(rows)[0])
+        return super().act_one(observation)
+
     def sync_generators(self) -> None:
         if self.compiled:
             super().sync_generators()

@@ -124,3 +124,47 @@ def test_the_team_step_is_cached_under_the_constants_it_freezes():
     assert ROOT / "stigmergy" / "constants.py" in hashed
     elsewhere = {ROOT / "stigmergy" / "env.py", ROOT / "experiments" / "reports" / "plots.py"}
     assert not hashed & elsewhere
+
+
+_DECISIONS = """
+import json, sys
+import numpy as np
+import stigmergy
+from agents.stigmergic import StigmergicPolicy
+from experiments.episodes.seeds import policy_rng
+
+env = stigmergy.parallel_env(n_robots=2, max_cycles=250, layout="clustered")
+observations, infos = env.reset(seed=3)
+ids = env.possible_agents
+policy = StigmergicPolicy()
+policy.reset(ids, env.observation_space(ids[0]), env.action_space(ids[0]),
+             [policy_rng(3, i) for i in range(2)], [infos[r] for r in ids])
+decisions = []
+while env.agents:
+    batch = {k: np.stack([observations[r][k] for r in ids]) for k in observations[ids[0]]}
+    actions = policy.act_batch(batch)
+    decisions.append(actions.tolist() + policy.behaviour_codes.tolist())
+    observations, *_ = env.step(dict(zip(ids, actions.tolist())))
+print(json.dumps(decisions))
+"""
+
+
+def test_the_rules_run_as_plain_python_with_the_compiled_decisions():
+    """Under NUMBA_DISABLE_JIT=1 (a debugger's view) the same definition runs as Python and
+    decides exactly as compiled, draws included."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    def decisions(**environment):
+        result = subprocess.run(
+            [sys.executable, "-c", _DECISIONS], capture_output=True, text=True, timeout=600,
+            env=dict(os.environ, **environment),
+        )  # fmt: skip
+        assert result.returncode == 0, result.stderr[-2000:]
+        return json.loads(result.stdout)
+
+    compiled, python = decisions(), decisions(NUMBA_DISABLE_JIT="1")
+    assert len(compiled) == 250 and python == compiled
+    assert len({tuple(step) for step in compiled}) > 10  # the robots did many things
