@@ -117,6 +117,38 @@ def run_trial(payload: dict[str, Any]) -> dict[str, Any]:
         return {"key": payload["key"], "error": traceback.format_exc(), "message": message}
 
 
+def compile_first(trials: list[Trial]) -> tuple[list[Trial], list[Trial]]:
+    """The first trial of each set of policy classes the trials' teams are made of, and
+    the others, in order.
+
+    A cold cache compiles each class's team step once, in the process that first runs it;
+    running one trial of each on workers of their own before the rest compiles different
+    classes side by side instead of the same ones on every worker at once (a study of
+    ``reactive``, ``memory_only`` and ``stigmergic`` compiles two: the first two share
+    ``ReactivePolicy``).
+    """
+    firsts: dict[tuple[str, ...], Trial] = {}
+    for trial in trials:
+        firsts.setdefault(_classes(trial.team), trial)
+    chosen = {id(trial) for trial in firsts.values()}
+    return list(firsts.values()), [trial for trial in trials if id(trial) not in chosen]
+
+
+def _classes(team: tuple[dict[str, Any], ...]) -> tuple[str, ...]:
+    """The policy classes of a team, by qualified name (a spec that does not resolve
+    stands for itself: its trial fails with its own message later)."""
+    import agents
+
+    names = set()
+    for spec in team:
+        try:
+            cls = agents.resolve(spec["policy"])
+            names.add(f"{cls.__module__}:{cls.__qualname__}")
+        except (ValueError, TypeError):
+            names.add(repr(spec["policy"]))
+    return tuple(sorted(names))
+
+
 def pending_trials(study: Study, store: ResultStore) -> tuple[list[Trial], int]:
     """The study's distinct episodes not yet stored, and how many distinct ones it has."""
     distinct: dict[str, Trial] = {}
@@ -170,6 +202,10 @@ def run_study(
     sweep = _Sweep(store, backend, owner, claim_timeout, summary, bar)
     try:
         with _ctrl_c_enabled(), _Heartbeat(store.path, owner, claim_timeout / 4):
+            firsts, rest = compile_first(pending)
+            if len(firsts) > 1 and not isinstance(backend, SerialBackend):
+                sweep.run(firsts)  # each compiled on a worker of its own
+                pending = rest
             sweep.run(pending)
     except KeyboardInterrupt:
         summary.interrupted = True

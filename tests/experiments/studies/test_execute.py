@@ -103,3 +103,17 @@ def test_progress_bar_shows_on_request_and_stays_quiet_otherwise(tmp_path, tiny_
 def test_a_pool_of_no_workers_is_refused(tmp_path, tiny_table):
     with pytest.raises(ValueError, match="workers=0"):
         run(tmp_path, tiny_table, workers=0)
+
+
+def test_one_trial_of_each_set_of_policy_classes_runs_first():
+    """A cold cache compiles a class once: the first trial of each set of classes goes to a
+    worker of its own before the rest (memory_only is reactive's class: no second one)."""
+    from types import SimpleNamespace
+
+    from experiments.studies.execute import compile_first
+
+    names = ["reactive", "memory_only", "stigmergic", "reactive", "no_pheromone", "random"]
+    trials = [SimpleNamespace(team=({"policy": name}, {"policy": name})) for name in names]
+    firsts, rest = compile_first(trials)
+    assert [t.team[0]["policy"] for t in firsts] == ["reactive", "stigmergic", "random"]
+    assert [t.team[0]["policy"] for t in rest] == ["memory_only", "reactive", "no_pheromone"]
