@@ -22,7 +22,8 @@ calls by name (``names``), and
    is not importable from its module (defined in ``__main__``, say).
 
 Editing a plot, a spec or any module the entry point does not compile changes no hash,
-so recompiles nothing; editing a function it calls gives a new file, compiled afresh.
+so recompiles nothing, and neither does a comment or a docstring (the hash is of each
+file's syntax tree); editing a function it calls gives a new file, compiled afresh.
 
 Example::
 
@@ -287,7 +288,7 @@ def _on_disk(
     functions = [v for v in names.values() if is_dispatcher(v)]
     for path in sorted({*reachable_sources([*functions, *roots]), *classes}):
         digest.update(path.name.encode())
-        digest.update(path.read_bytes())
+        digest.update(code_of(path).encode())
     path = cache_folder() / "compiled" / f"{stem}_{digest.hexdigest()[:16]}.py"
     try:
         _write_checked(path, text)
@@ -298,6 +299,33 @@ def _on_disk(
     sys.modules[spec.name] = module  # numba's cache finds the module by name
     spec.loader.exec_module(module)
     return module
+
+
+def code_of(path: Path) -> str:
+    """What of a source file its compiled code depends on: its syntax tree without
+    docstrings (a comment or a docstring edited changes no compiled function)."""
+    return _code_of(str(path), *_stamp(path))
+
+
+@cache
+def _code_of(path: str, size: int, mtime_ns: int) -> str:
+    tree = ast.parse(Path(path).read_text(encoding="utf-8"))
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        if (
+            isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef | ast.AsyncFunctionDef)
+            and body
+            and isinstance(body[0], ast.Expr)
+            and isinstance(body[0].value, ast.Constant)
+            and isinstance(body[0].value.value, str)
+        ):
+            node.body = body[1:] or [ast.Pass()]
+    return ast.dump(tree)
+
+
+def _stamp(path: Path) -> tuple[int, int]:
+    status = path.stat()
+    return status.st_size, status.st_mtime_ns
 
 
 def _write_checked(path: Path, text: str) -> None:

@@ -81,6 +81,29 @@ def test_an_edit_of_a_callee_makes_a_new_entry_and_an_unrelated_edit_none(projec
     assert len(entries(cache)) == 2 and first in entries(cache)
 
 
+def test_a_comment_or_a_docstring_edited_recompiles_nothing_and_a_constant_does(project):
+    """The key is each file's syntax tree without docstrings; a constant the compiled code
+    takes in from an imported module keys it too."""
+    cache = project / "cache"
+    (project / "demo/callee.py").write_text(
+        "from numba import njit\n\nSTEP = 1\n\n\n@njit\ndef bump(x):\n    return x + STEP\n"
+    )
+    (project / "demo/root.py").write_text(
+        FILES["demo/root.py"].replace("from demo import callee", "from demo import callee\n"
+                                      "from demo.settings import FACTOR").replace(
+            "callee.bump(x) * 2", "callee.bump(x) * FACTOR")
+    )  # fmt: skip
+    (project / "demo/settings.py").write_text("FACTOR = 2\n")
+    assert run(project, cache).stdout.split() == ["9"]
+    [first] = entries(cache)
+    callee = (project / "demo/callee.py").read_text().replace("x + STEP", "x + STEP  # one")
+    (project / "demo/callee.py").write_text('"""The callee, documented."""\n# a comment\n' + callee)
+    assert run(project, cache).stdout.split() == ["9"] and entries(cache) == [first]
+    (project / "demo/settings.py").write_text("FACTOR = 3\n")
+    assert run(project, cache).stdout.split() == ["13"]  # the constant's edit took effect
+    assert len(entries(cache)) == 2
+
+
 def test_a_damaged_entry_is_rewritten_with_a_warning(project):
     cache = project / "cache"
     run(project, cache)
