@@ -176,7 +176,8 @@ class ReactivePolicy(CompiledPolicy):
         }
 
     def new_memory(self, n: int, params: np.ndarray, knowledge: Knowledge) -> tuple:
-        return memory.new_store(n, int(params[0]["watchdog_window"]))
+        arena = (knowledge.arena_height, knowledge.arena_width)
+        return memory.new_store(n, int(params[0]["watchdog_window"]), arena)
 
     def on_reset(self) -> None:
         self.robots[:] = new_robots(self.n_robots, self.robots.dtype)

@@ -6,6 +6,9 @@ constants everywhere, so most of them would be compiled several times over. A
 :func:`rule` is compiled for the plain types of its arguments only. Rules allocate
 nothing, so they run without reference counting (``_nrt=False``): counting the
 references of the array views they pass one another would cost more than the rules.
+So a rule returns no arrays (an uncounted view handed to counting code would be
+released by it): one that does is refused as it compiles, unless it is ``inline``,
+compiled into each caller under the caller's counting.
 Under ``NUMBA_DISABLE_JIT=1`` a rule is the plain Python function.
 """
 
@@ -34,6 +37,18 @@ class RuleDispatcher(CPUDispatcher):
 
     def __call__(self, *args: Any, **kwargs: Any) -> Any:
         return self.py_func(*args, **kwargs)
+
+    def add_overload(self, cres: Any) -> None:
+        # A rule runs without reference counting: an array it returned would reach its
+        # caller uncounted, and a counting caller would release it (the store's memory).
+        returned = cres.signature.return_type
+        if cres.target_context.data_model_manager[returned].contains_nrt_meminfo():
+            raise TypeError(
+                f"rule {self.py_func.__qualname__} returns {returned}, which holds arrays: "
+                "a rule runs without reference counting, so it returns no arrays; "
+                "give it @rule(inline=True) to compile it into its callers"
+            )
+        super().add_overload(cres)
 
 
 def rule(function: Callable[..., Any] | None = None, *, inline: bool = False) -> Any:

@@ -18,8 +18,8 @@ memories in one store (:func:`new_store`); a rule sees its own robot's as a
   ``cells[kind]`` are the cells of one flag that rules iterate over (kind 0 goal A, 1
   goal B, 2 known type B), in no particular order (the rules that iterate break ties by
   cell); ``cells[SCRATCH]`` is room for a rule's own list of at most as many cells.
-* ``meta`` — (9,) int64: the window's origin, the lists' lengths and the watchdog's
-  counters (the ``META_`` columns).
+* ``meta`` — (N_META,) int64: the window's origin and largest useful size, the lists'
+  lengths and the watchdog's counters (the columns named below).
 * ``visits`` — (3, S) int64, the loop watchdog: an open-addressing table of visit counts
   per ``(row, col, heading)`` (row 0 the keys, row 1 the counts) with ``S ≥ 2 · window``
   slots, which a window of visits never fills, and in row 2 the slots in use, to clear.
@@ -44,13 +44,15 @@ TRAIL_SHIFT = 8
 GOAL_A_CELLS, GOAL_B_CELLS, KNOWN_B_CELLS, SCRATCH = 0, 1, 2, 3
 LISTED_FLAG = (GOAL_A, GOAL_B, KNOWN_B)
 #: Columns of ``meta``: the window's origin, the lists' lengths (``COUNT + kind``), the
-#: watchdog's slots in use, age and detections, its hash shift (64 − log2 of S), and the
+#: watchdog's slots in use, age and detections, its hash shift (64 − log2 of S), the
 #: box of cells written from outside the rules (:class:`MemoryView`), which the window
-#: keeps in view (``PINNED`` 1 once there is one).
+#: keeps in view (``PINNED`` 1 once there is one), and the window's largest useful size.
 ORIGIN_ROW, ORIGIN_COL, COUNT = 0, 1, 2
 WD_IN_USE, WD_AGE, WD_DETECTIONS, WD_SHIFT = 5, 6, 7, 8
 PINNED, PIN_ROW_MIN, PIN_ROW_MAX, PIN_COL_MIN, PIN_COL_MAX = 9, 10, 11, 12, 13
-N_META = 14
+#: The window's largest useful size, rows and columns (:func:`new_store`).
+MOST_ROWS, MOST_COLS = 14, 15
+N_META = 16
 #: Cells a grid is made larger than needed by, on each side, when it grows.
 MARGIN = 16
 #: Cells around the robot that a step may write (4), and one more for its move.
@@ -69,15 +71,22 @@ class Memory(NamedTuple):
     visits: np.ndarray  # (3, S) int64
 
 
-def new_store(n: int, window: int) -> tuple:
+def new_store(n: int, window: int, arena: tuple[int, int] | None = None) -> tuple:
     """The memories of ``n`` robots that know nothing yet, whose watchdogs forget after
     ``window`` steps: ``(grids, cells, meta, visits)``, one row per robot. The first two
-    grow (:func:`ensure_room` returns the store with them replaced)."""
-    grids = np.zeros((n, 2, _FIRST_SIZE, _FIRST_SIZE), dtype=np.int64)
+    grow (:func:`ensure_room` returns the store with them replaced); ``arena``, its
+    ``(rows, cols)`` if known, bounds the window's growth at the cells a robot can reach
+    in it (and write around)."""
+    rows, cols = arena if arena is not None else (1 << 40, 1 << 40)
+    most_rows, most_cols = rows + 2 * REACH, cols + 2 * REACH
+    height, width = min(_FIRST_SIZE, most_rows), min(_FIRST_SIZE, most_cols)
+    grids = np.zeros((n, 2, height, width), dtype=np.int64)
     grids[:, 1] = -1
     cells = np.zeros((n, 4, _FIRST_CAPACITY, 2), dtype=np.int64)
     meta = np.zeros((n, N_META), dtype=np.int64)
-    meta[:, ORIGIN_ROW] = meta[:, ORIGIN_COL] = -(MARGIN + REACH)
+    # the robot's first cell, (0, 0), in the middle
+    meta[:, ORIGIN_ROW], meta[:, ORIGIN_COL] = -(height // 2), -(width // 2)
+    meta[:, MOST_ROWS], meta[:, MOST_COLS] = most_rows, most_cols
     bits = int(2 * window + 2).bit_length()
     meta[:, WD_SHIFT] = 64 - bits
     visits = np.zeros((n, 3, 1 << bits), dtype=np.int64)
@@ -85,9 +94,10 @@ def new_store(n: int, window: int) -> tuple:
     return grids, cells, meta, visits
 
 
-@rule
+@rule(inline=True)
 def memory_of(store, i: int) -> Memory:
-    """Robot ``i``'s :class:`Memory`: views into the team's store."""
+    """Robot ``i``'s :class:`Memory`: views into the team's store (inline: views that the
+    caller counts, if it counts references)."""
     grids, cells, meta, visits = store
     return Memory(grids[i], cells[i], meta[i], visits[i])
 
@@ -133,23 +143,27 @@ def make_room(grids, cells, meta, i, row_min, row_max, col_min, col_max) -> tupl
         col_min, col_max = min(col_min, meta[i, PIN_COL_MIN]), max(col_max, meta[i, PIN_COL_MAX])
     low_row, high_row = row_min - REACH, row_max + REACH
     low_col, high_col = col_min - REACH, col_max + REACH
-    n, height, width = grids.shape[0], grids.shape[2], grids.shape[3]
-    if high_row - low_row + 1 > height or high_col - low_col + 1 > width:
-        # wider for every robot, each keeping its origin
-        height = max(height, high_row - low_row + 1 + 2 * MARGIN)
-        width = max(width, high_col - low_col + 1 + 2 * MARGIN)
-        wider = _empty_grids(n, height, width)
-        for k in range(n):
-            _copy_window(grids[k], 0, 0, wider[k], 0, 0)
-        grids = wider
-    old_row, old_col = meta[i, ORIGIN_ROW], meta[i, ORIGIN_COL]
-    new_row = low_row - (height - (high_row - low_row + 1)) // 2
-    new_col = low_col - (width - (high_col - low_col + 1)) // 2
-    if new_row != old_row or new_col != old_col:
-        old = _empty_grids(1, height, width)[0]
-        _copy_window(grids[i], 0, 0, old, 0, 0)
-        _clear(grids[i])
-        _copy_window(old, old_row, old_col, grids[i], new_row, new_col)
+    height, width = grids.shape[2], grids.shape[3]
+    span_rows, span_cols = high_row - low_row + 1, high_col - low_col + 1
+    # the window is widened once the box leaves less than MARGIN on a side, by half again
+    # at least (a robot crossing a large arena widens it a few times, not every few
+    # cells), but not beyond the ground the robot can cover, unless the box needs it
+    most_rows, most_cols = max(meta[i, MOST_ROWS], span_rows), max(meta[i, MOST_COLS], span_cols)
+    rows, cols = height, width
+    if span_rows + 2 * MARGIN > height and height < most_rows:
+        rows = min(max(span_rows + 2 * MARGIN, height + height // 2), most_rows)
+    if span_cols + 2 * MARGIN > width and width < most_cols:
+        cols = min(max(span_cols + 2 * MARGIN, width + width // 2), most_cols)
+    if rows != height or cols != width:
+        # for every robot, each keeping its origin
+        grids = _widened(grids, rows, cols)
+        height, width = rows, cols
+    new_row = low_row - (height - span_rows) // 2
+    new_col = low_col - (width - span_cols) // 2
+    shift_row, shift_col = new_row - meta[i, ORIGIN_ROW], new_col - meta[i, ORIGIN_COL]
+    if shift_row != 0 or shift_col != 0:
+        _shift(grids[i], meta[i, ORIGIN_ROW], meta[i, ORIGIN_COL], new_row, new_col,
+               low_row, high_row, low_col, high_col)  # fmt: skip
         meta[i, ORIGIN_ROW], meta[i, ORIGIN_COL] = new_row, new_col
     capacity = cells.shape[2]
     if max(meta[i, COUNT], meta[i, COUNT + 1], meta[i, COUNT + 2]) >= capacity:
@@ -164,35 +178,50 @@ def make_room(grids, cells, meta, i, row_min, row_max, col_min, col_max) -> tupl
 
 
 @njit(nogil=True)
-def _empty_grids(n: int, height: int, width: int):
-    """(n, 2, height, width) grids that know nothing: flags 0, never ignored (-1)."""
-    grids = np.zeros((n, 2, height, width), dtype=np.int64)
+def _widened(grids, height: int, width: int):
+    """``grids`` in windows of ``height × width``, each with its origin: one pass over the
+    new cells, each the old one or as never written."""
+    n, old_height, old_width = grids.shape[0], grids.shape[2], grids.shape[3]
+    wider = np.empty((n, 2, height, width), dtype=np.int64)
     for k in range(n):
-        _clear(grids[k])
-    return grids
+        for layer in range(2):
+            default = 0 if layer == 0 else -1
+            for r in range(height):
+                for c in range(width):
+                    inside = r < old_height and c < old_width
+                    wider[k, layer, r, c] = grids[k, layer, r, c] if inside else default
+    return wider
 
 
 @njit(nogil=True, _nrt=False)
-def _clear(grid) -> None:
-    for r in range(grid.shape[1]):
-        for c in range(grid.shape[2]):
-            grid[0, r, c] = 0
-            grid[1, r, c] = -1
-
-
-@njit(nogil=True, _nrt=False)
-def _copy_window(source, source_row, source_col, target, target_row, target_col) -> None:
-    """Copy the cells both windows hold, in frame coordinates, from ``source`` (origin
-    ``(source_row, source_col)``) into ``target``."""
-    top, left = max(source_row, target_row), max(source_col, target_col)
-    bottom = min(source_row + source.shape[1], target_row + target.shape[1])
-    right = min(source_col + source.shape[2], target_col + target.shape[2])
-    for row in range(top, bottom):
-        for col in range(left, right):
-            for layer in range(2):
-                target[layer, row - target_row, col - target_col] = source[
-                    layer, row - source_row, col - source_col
-                ]
+def _shift(grid, old_row, old_col, new_row, new_col, low_row, high_row, low_col, high_col):
+    """Move the window's origin from ``(old_row, old_col)`` to ``(new_row, new_col)`` in
+    place, keeping the cells of the frame's box ``low_row … high_col``, outside which
+    none was written: each copied to its new place (rows and columns walked in the
+    direction that reads a cell before overwriting it), then the places they left that
+    no copy filled cleared. The cost is that of the box, not of the window."""
+    height, width = grid.shape[1], grid.shape[2]
+    # the box's cells in the old window and the new one: frame rows top … bottom - 1
+    top = max(low_row, old_row, new_row)
+    bottom = min(high_row + 1, old_row + height, new_row + height)
+    left = max(low_col, old_col, new_col)
+    right = min(high_col + 1, old_col + width, new_col + width)
+    down, across = new_row - old_row, new_col - old_col
+    for layer in range(2):
+        for step_r in range(bottom - top):
+            row = top + step_r if down > 0 else bottom - 1 - step_r
+            for step_c in range(right - left):
+                col = left + step_c if across > 0 else right - 1 - step_c
+                value = grid[layer, row - old_row, col - old_col]
+                grid[layer, row - new_row, col - new_col] = value
+    # the box's places in the old window not filled by the copy
+    for row in range(max(low_row, old_row), min(high_row + 1, old_row + height)):
+        for col in range(max(low_col, old_col), min(high_col + 1, old_col + width)):
+            r, c = row - old_row, col - old_col
+            filled_row = top - new_row <= r < bottom - new_row
+            if not (filled_row and left - new_col <= c < right - new_col):
+                grid[0, r, c] = 0
+                grid[1, r, c] = -1
 
 
 # -- cells -----------------------------------------------------------------------------

@@ -4,6 +4,8 @@ the built-ins compiled."""
 
 from __future__ import annotations
 
+import gc
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +16,7 @@ import agents
 import stigmergy
 from agents.compiled_policy import compiled_sources
 from agents.reactive import ReactivePolicy
+from agents.rules.compiler import rule
 from agents.stigmergic import StigmergicPolicy
 from stigmergy import draws
 from stigmergy.sensor_table import SENSORS
@@ -56,6 +59,65 @@ def test_the_team_step_runs_inside_another_compiled_function(policy_class):
         observations, *_ = env.step(dict(zip(ids, expected.tolist(), strict=True)))
     env.close()
     assert len(labels) >= 2  # the robots did more than one thing
+
+
+class _Counting(StigmergicPolicy):
+    refcounting = True  # its team step counts references, as a user's policy's does
+
+
+def test_a_counting_team_step_keeps_its_memory_views_counted():
+    """A policy whose step counts references (the default) gets its memory as views it
+    counts: hundreds of steps with the collector running leave the store intact and the
+    decisions those of the uncounted step."""
+    env = stigmergy.parallel_env(**PLAIN, n_robots=4)
+    observations, infos = env.reset(seed=5)
+    ids = env.possible_agents
+    counted, uncounted = _Counting(), StigmergicPolicy()
+    for policy in (counted, uncounted):
+        rngs = [
+            np.random.default_rng(np.random.SeedSequence(5, spawn_key=(1, i))) for i in range(4)
+        ]
+        policy.reset(ids, env.observation_space(ids[0]), env.action_space(ids[0]), rngs,
+                     [infos[robot_id] for robot_id in ids])  # fmt: skip
+    for _ in range(300):
+        stacked = {s.name: np.stack([observations[rid][s.name] for rid in ids]) for s in SENSORS}
+        actions = uncounted.act_batch(stacked)
+        assert counted.act_batch(stacked).tolist() == actions.tolist()
+        gc.collect()
+        np.zeros((64, 64)).sum()  # the allocator reuses what a wrong count freed
+        if not env.agents:
+            break
+        observations, *_ = env.step(dict(zip(ids, actions.tolist(), strict=True)))
+    env.close()
+    assert [sys.getrefcount(part) for part in counted.state[3]] == [
+        sys.getrefcount(part) for part in uncounted.state[3]
+    ]
+
+
+def test_a_rule_that_returns_an_array_is_refused_as_it_compiles():
+    # (numba itself refuses a bare array returned without counting; not one in a tuple)
+    @rule
+    def rows(grid):
+        return grid[0], grid[1]
+
+    @njit
+    def caller(grid):
+        top, bottom = rows(grid)
+        return top.sum() + bottom.sum()
+
+    with pytest.raises(Exception, match="rule .*rows returns UniTuple\\(array\\(int64"):
+        caller(np.zeros((2, 2), dtype=np.int64))
+
+    @rule(inline=True)
+    def inlined_rows(grid):
+        return grid[0], grid[1]
+
+    @njit
+    def inlined_caller(grid):
+        top, bottom = inlined_rows(grid)
+        return top.sum() + bottom.sum()
+
+    assert inlined_caller(np.ones((2, 2), dtype=np.int64)) == 4
 
 
 def test_the_rules_draw_what_each_robots_generator_draws():
