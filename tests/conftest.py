@@ -13,3 +13,12 @@ settings.register_profile(
 )
 settings.register_profile("dev", max_examples=10, deadline=None)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+
+#: Tests that take minutes (a cold compile of a copy of the packages): started first, so
+#: that the other worker runs the rest of the suite beside them instead of after.
+LONG = ("test_every_walk_runs_on_every_path_and_a_rule_edit_recompiles",)
+
+
+def pytest_collection_modifyitems(items):
+    items.sort(key=lambda item: item.name not in LONG)
