@@ -294,6 +294,14 @@ def reset_alone(policy: CompiledPolicy, seed: int = 0, **world_params: Any) -> C
     default), its readings to be given by hand."""
     env = stigmergy.parallel_env(**world_params)
     _, infos = env.reset(seed=seed)
+    reset_team(policy, env, infos, seed)
+    env.close()
+    return policy
+
+
+def reset_team(policy: CompiledPolicy, env: Any, infos: dict, seed: int) -> None:
+    """Reset ``policy`` for every robot of ``env`` (just reset, with ``infos``), robot
+    ``i`` with the generator :func:`run` gives it."""
     ids = list(env.possible_agents)
     rngs = [
         np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(1, i)))
@@ -306,8 +314,6 @@ def reset_alone(policy: CompiledPolicy, seed: int = 0, **world_params: Any) -> C
         rngs,
         [infos[robot_id] for robot_id in ids],
     )
-    env.close()
-    return policy
 
 
 def true_position(env: Any, index: int = 0) -> tuple[int, int]:
@@ -411,17 +417,7 @@ def run_team(
     env = stigmergy.parallel_env(config=config, world=world, **world_params)
     observations, infos = env.reset(seed=seed)
     ids = list(env.possible_agents)
-    rngs = [
-        np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(1, index)))
-        for index in range(len(ids))
-    ]
-    policy.reset(
-        ids,
-        env.observation_space(ids[0]),
-        env.action_space(ids[0]),
-        rngs,
-        [infos[robot_id] for robot_id in ids],
-    )
+    reset_team(policy, env, infos, seed)
     episode = TeamEpisode(policy=policy, env=env, infos=infos)
     limit = max_steps if max_steps is not None else env.config.max_cycles
     names = [s.name for s in SENSORS]
