@@ -21,6 +21,12 @@ calls by name (``names``), and
 4. compiles in memory, without a cache, when the folder cannot be written or a name
    is not importable from its module (defined in ``__main__``, say).
 
+numba's own cache files heal too: an index (``.nbi``) or an entry (``.nbc``) of a
+function of this project or of a generated module that cannot be read (truncated,
+emptied, overwritten) is removed with a one-line warning and the function compiled
+afresh, where numba itself would fail every run until the file is deleted by hand
+(:func:`_load_or_heal`).
+
 Editing a plot, a spec or any module the entry point does not compile changes no hash,
 so recompiles nothing, and neither does a comment or a docstring (the hash is of each
 file's syntax tree); editing a function it calls gives a new file, compiled afresh.
@@ -41,6 +47,7 @@ from __future__ import annotations
 
 import ast
 import dis
+import glob
 import hashlib
 import importlib.util
 import inspect
@@ -57,11 +64,15 @@ from typing import Any
 
 import numba
 from numba import njit
+from numba.core.caching import Cache
 from numba.core.registry import CPUDispatcher
 
 __all__ = ["cache_folder", "compile_module", "is_dispatcher", "reachable_sources"]
 
 _LOADED: dict[tuple, types.ModuleType] = {}
+#: The project's packages, whose functions' numba caches heal.
+_PACKAGES = tuple(str(Path(__file__).resolve().parents[1] / name) for name in
+                  ("stigmergy", "agents", "experiments"))  # fmt: skip
 
 
 def is_dispatcher(value: Any) -> bool:
@@ -349,3 +360,43 @@ def _in_memory(stem: str, body: str, names: Mapping[str, Any]) -> types.ModuleTy
     module.__dict__.update(names, njit=njit, CACHE=False)
     exec(compile(body, f"<compiled entry point {stem}>", "exec"), module.__dict__)
     return module
+
+
+# -- numba's cache files, healed -------------------------------------------------------
+
+_numba_load_overload = Cache.load_overload
+
+
+def _load_or_heal(cache: Cache, sig: Any, target_context: Any) -> Any:
+    """numba's ``Cache.load_overload``, but an unreadable index or entry of one of the
+    project's functions (or of a generated module's) is removed, with a one-line
+    warning, and None returned: numba then compiles the function and writes its cache
+    anew. numba has no hook for this (its loader raises ``UnpicklingError``,
+    ``EOFError`` or worse on a damaged file), so its method is wrapped; for every other
+    function it is left as it was."""
+    try:
+        return _numba_load_overload(cache, sig, target_context)
+    except Exception as error:
+        if not _heals(cache):
+            raise
+        index = Path(cache._cache_file._index_path)
+        warnings.warn(
+            f"{index.parent / index.stem}.*: unreadable numba cache "
+            f"({type(error).__name__}); removed, compiling afresh",
+            stacklevel=2,
+        )
+        for path in index.parent.glob(f"{glob.escape(index.stem)}.*.nbc"):
+            path.unlink(missing_ok=True)
+        index.unlink(missing_ok=True)
+        return None
+
+
+def _heals(cache: Cache) -> bool:
+    """Whether ``cache`` belongs to a function of the project or of a generated module."""
+    source = getattr(getattr(cache, "_py_func", None), "__code__", None)
+    filename = os.path.abspath(source.co_filename) if source else ""
+    folder = str(cache_folder().resolve())
+    return filename.startswith(_PACKAGES) or filename.startswith(folder)
+
+
+Cache.load_overload = _load_or_heal

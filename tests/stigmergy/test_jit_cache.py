@@ -153,3 +153,48 @@ def test_tuples_of_numba_functions_are_followed(project):
         sys.path.remove(str(project))
         for name in [m for m in sys.modules if m == "demo" or m.startswith("demo.")]:
             del sys.modules[name]
+
+
+DAMAGES = {
+    "truncated": lambda data: data[: len(data) // 2],
+    "emptied": lambda data: b"",
+    "overwritten": lambda data: os.urandom(len(data)),
+}
+
+
+@pytest.mark.parametrize("suffix", [".nbi", ".nbc"])
+@pytest.mark.parametrize("damage", sorted(DAMAGES))
+def test_a_damaged_numba_cache_file_is_removed_and_compiled_afresh(project, suffix, damage):
+    """numba alone fails every run on these files; here the run goes on, with one
+    warning, and the next run finds a sound cache (no warning)."""
+    cache, numba_cache = project / "cache", project / "numba-cache"
+    run(project, cache)
+    files = sorted(numba_cache.rglob(f"*{suffix}"))
+    assert files, "the entry point was not cached by numba"
+    for path in files:
+        path.write_bytes(DAMAGES[damage](path.read_bytes()))
+    healed = run(project, cache)
+    assert healed.stdout.split() == ["9"]
+    warnings = [line for line in healed.stderr.splitlines() if "unreadable numba cache" in line]
+    assert warnings and len(warnings) <= len(files), healed.stderr
+    assert "Traceback" not in healed.stderr
+    again = run(project, cache)
+    assert again.stdout.split() == ["9"] and "unreadable" not in again.stderr
+
+
+def test_a_damaged_cache_of_a_function_outside_the_project_still_raises(tmp_path):
+    """Only the project's and the generated modules' caches are healed: numba's loader
+    is left as it was for everybody else's functions."""
+    (tmp_path / "theirs.py").write_text(
+        "from numba import njit\n\n\n@njit(cache=True)\ndef f(x):\n    return x + 1\n"
+    )
+    script = "import stigmergy.jit_cache\nfrom theirs import f\nprint(f(1))\n"
+    environment = dict(os.environ, PYTHONPATH=str(tmp_path),
+                       NUMBA_CACHE_DIR=str(tmp_path / "numba-cache"))  # fmt: skip
+    command = [sys.executable, "-c", script]
+    first = subprocess.run(command, capture_output=True, text=True, env=environment, timeout=120)
+    assert first.stdout.split() == ["2"], first.stderr
+    for path in (tmp_path / "numba-cache").rglob("*.nbi"):
+        path.write_bytes(b"")
+    second = subprocess.run(command, capture_output=True, text=True, env=environment, timeout=120)
+    assert second.returncode != 0 and "EOFError" in second.stderr
