@@ -55,6 +55,7 @@ from gymnasium import spaces
 from agents.base import Policy
 from stigmergy.constants import N_MOTIONS
 from stigmergy.knowledge import Knowledge
+from stigmergy.stepping import RefusedDecision, code_refusal
 
 
 class BatchPolicy:
@@ -244,7 +245,7 @@ class OneRobot(Policy):
         alone = getattr(self.batch, "act_one", None)
         if alone is not None and isinstance(observation, Mapping) and not self.privileged:
             action = alone(observation)  # no stacking: the batch policy reads one robot
-            self.behaviour = self.batch.behaviours[int(self.batch.behaviour_codes[0])]
+            self.behaviour = self._label(action)
             return action
         if isinstance(observation, Mapping):
             batch = {key: np.asarray(value)[None] for key, value in observation.items()}
@@ -252,8 +253,17 @@ class OneRobot(Policy):
             batch = np.asarray(observation)[None]
         args = (batch, state) if self.privileged else (batch,)
         action = int(np.asarray(self.batch.act_batch(*args)).reshape(-1)[0])
-        self.behaviour = self.batch.labels()[0]
+        self.behaviour = self._label(action)
         return action
+
+    def _label(self, action: int) -> str:
+        """The label of the batch policy's code for this step, refused as on the other
+        paths when the code is not one of its behaviours."""
+        code, table = int(self.batch.behaviour_codes[0]), self.batch.behaviours
+        why = code_refusal(code, len(table))
+        if why is not None:
+            raise RefusedDecision(0, 0, why)
+        return table[code]
 
     def overridden(self, observation: Mapping[str, np.ndarray], action: int) -> None:
         """This step's action was chosen by hand (``stigmergy play``): the batch policy is

@@ -24,7 +24,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from stigmergy import jit_cache, kernels, sensors, stepping
-from stigmergy.constants import COLOUR_FULL_SCALE, COLOUR_SIGNATURES
+from stigmergy.constants import COLOUR_FULL_SCALE, COLOUR_SIGNATURES, N_MOTIONS
 from stigmergy.dynamics import (
     StepEvents,
     apply_motions,
@@ -278,6 +278,10 @@ class FastEngine:
         Returns:
             The outcome (``stepping.COMPLETED`` or ``stepping.TRUNCATED``), the last
             observation, key by key in table order, and the policy's last state.
+
+        Raises:
+            stepping.RefusedDecision: a decision was refused (the world is left at the
+                step before it).
         """
         state, config = world.state, world.config
         loop = loop_entry_point(act, self.table, len(policy_state))
@@ -285,8 +289,9 @@ class FastEngine:
             np.array(readings[name], dtype=dtype, order="C", copy=True)
             for name, _, dtype in reading_layouts(self.table, config)
         )
-        status = np.zeros(4, dtype=np.int64)
+        status = np.zeros(stepping.STATUS_SIZE, dtype=np.int64)
         status[stepping.STEP], status[stepping.LEFT] = state.step, world.targets_left
+        status[stepping.ACTIONS] = N_MOTIONS * config.n_deposit_levels
         # Every resource is delivered at most once: room for every delivery there can be.
         log = np.zeros((max(len(state.resource_type), 1), 3), dtype=np.int64)
         world.packed_streams()
@@ -299,6 +304,11 @@ class FastEngine:
         logged = log[: status[stepping.LOGGED]].tolist()
         world.delivery_log.extend(tuple(row) for row in logged)
         last = dict(zip(self._order, buffers, strict=True))
+        if status[stepping.OUTCOME] == stepping.REFUSED:
+            fields = (stepping.BAD_ROBOT, stepping.BAD_ACTION, stepping.BAD_CODE, stepping.ACTIONS)
+            robot, action, code, n_actions = (int(status[k]) for k in fields)
+            why = stepping.refusal(action, code, n_actions, behaviour_counts.shape[1])
+            raise stepping.RefusedDecision(robot, state.step + 1, str(why))
         return int(status[stepping.OUTCOME]), last, policy_state
 
 

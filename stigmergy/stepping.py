@@ -42,10 +42,52 @@ from stigmergy.constants import N_MOTIONS, Item, ResourceStatus
 SENSOR_STREAM, TIE_STREAM = 0, 1
 #: The ``noise`` a sensor kernel gets when it has none.
 NO_NOISE = np.empty((0, 0), dtype=np.float64)
-#: ``status`` of :func:`episode_loop`: steps, targets left, deliveries logged, outcome.
-STEP, LEFT, LOGGED, OUTCOME = range(4)
-RUNNING, COMPLETED, TRUNCATED = range(3)
+#: ``status`` of :func:`episode_loop`: steps, targets left, deliveries logged, outcome,
+#: the number of action ids (given), and the robot, action and code of a refused decision.
+STEP, LEFT, LOGGED, OUTCOME, ACTIONS, BAD_ROBOT, BAD_ACTION, BAD_CODE = range(8)
+STATUS_SIZE = 8
+#: Outcomes; REFUSED: a decision was outside the action space or the behaviour codes.
+RUNNING, COMPLETED, TRUNCATED, REFUSED = range(4)
+#: What the loop writes into ``actions`` and ``codes`` before each decision: a step whose
+#: policy leaves one unwritten is refused.
+UNWRITTEN = -1
 _TYPE_A, _DELIVERED = int(Item.TYPE_A), int(ResourceStatus.DELIVERED)
+
+
+class RefusedDecision(ValueError):
+    """A policy's decision refused before the world takes it (:func:`episode_loop`, and
+    the batched and per-robot paths alike, with the message of :func:`refusal`): an
+    action id outside the action space, a behaviour code outside the policy's, or
+    either left unwritten by a kernel. The message names the value; the caller names the
+    policy, the robot and the step.
+
+    Attributes:
+        robot: The robot's row among the policy's robots.
+        step: The step (1-based) the decision was for.
+    """
+
+    def __init__(self, robot: int, step: int, message: str) -> None:
+        super().__init__(message)
+        self.robot, self.step = robot, step
+
+
+def refusal(action: int, code: int, n_actions: int, n_codes: int) -> str | None:
+    """Why the decision ``(action, code)`` is refused, or None when it is sound."""
+    if action == UNWRITTEN or code == UNWRITTEN:
+        what = "action" if action == UNWRITTEN else "behaviour code"
+        return f"the kernel left the robot's {what} unwritten"
+    if not 0 <= action < n_actions:
+        last = n_actions - 1
+        return f"action {action} is outside Discrete({n_actions}): an action id is 0…{last}"
+    return code_refusal(code, n_codes)
+
+
+def code_refusal(code: int, n_codes: int) -> str | None:
+    """Why the behaviour code ``code`` of a policy of ``n_codes`` behaviours is refused."""
+    if 0 <= code < n_codes:
+        return None
+    last = n_codes - 1
+    return f"behaviour code {code} is outside the policy's {n_codes} behaviours (0…{last})"
 
 
 class Physics(NamedTuple):
@@ -193,8 +235,15 @@ def episode_loop(act, fused, extra, args):
             are the loop's), the readings in table order (the last observation,
             written each step), ``counts`` (n, k) int64 steps per behaviour code,
             ``codes`` (n,) int64 this step's codes, ``log`` (N, 3) int64
-            room for ``(step, robot, item)`` of every delivery, ``status`` (4,) int64
-            (``STEP``, ``LEFT``, ``LOGGED``, ``OUTCOME``).
+            room for ``(step, robot, item)`` of every delivery, ``status``
+            (``STATUS_SIZE``,) int64 (``STEP``, ``LEFT``, ``LOGGED``, ``OUTCOME``; the
+            number of action ids at ``ACTIONS``).
+
+    Every decision is checked before the world takes it: an action id outside
+    ``0 … status[ACTIONS] - 1`` or a behaviour code outside ``0 … k - 1`` (left
+    unwritten included: both are set to ``UNWRITTEN`` before each decision) ends the
+    loop with ``OUTCOME`` ``REFUSED`` and the robot, the action and the code at
+    ``BAD_ROBOT``, ``BAD_ACTION`` and ``BAD_CODE``; the world stays at the step before.
 
     Returns:
         The pheromone stack and its spare, swapped as the engine swaps them, and the
@@ -209,8 +258,16 @@ def episode_loop(act, fused, extra, args):
     rewards = np.empty(n, dtype=np.float32)
     actions = np.zeros(n, np.int64)
     motion, level = np.zeros(n, np.int64), np.zeros(n, np.int64)
+    n_actions, n_codes = status[ACTIONS], counts.shape[1]
     while True:
+        actions[:] = UNWRITTEN
+        codes[:] = UNWRITTEN
         policy_state = act(policy_state, readings, actions, codes)
+        for i in range(n):
+            if not (0 <= actions[i] < n_actions and 0 <= codes[i] < n_codes):
+                status[OUTCOME], status[BAD_ROBOT] = REFUSED, i
+                status[BAD_ACTION], status[BAD_CODE] = actions[i], codes[i]
+                return fields, spare, policy_state
         for i in range(n):
             counts[i, codes[i]] += 1
             level[i], motion[i] = divmod(actions[i], N_MOTIONS)

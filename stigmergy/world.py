@@ -191,6 +191,10 @@ class World:
         Raises:
             ValueError: the world cannot run compiled (:meth:`run_unavailable`), or
                 its episode is over.
+            stepping.RefusedDecision: the policy step wrote an action id outside the
+                action space or a code outside ``behaviour_counts``' columns, or left
+                one unwritten (both are set to -1 before each decision); the world is
+                left at the step before it.
             TypeError: ``act`` is not a numba function.
         """
         reason = self.run_unavailable()

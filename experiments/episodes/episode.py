@@ -14,14 +14,18 @@ from dataclasses import dataclass, field
 from importlib import metadata
 from typing import Any
 
+import numpy as np
+
 from experiments.episodes import interference, paths
 from experiments.episodes.canonical import stable_hash
 from experiments.episodes.fingerprint import team_fingerprints
 from experiments.episodes.policy_errors import PolicyError
 from experiments.episodes.seeds import policy_rng
 from experiments.episodes.team import PolicySpec, canonical_team
+from stigmergy.constants import N_MOTIONS
 from stigmergy.counters import COUNTERS, Counter
 from stigmergy.knowledge import Knowledge
+from stigmergy.stepping import RefusedDecision, refusal
 
 #: Bumped whenever a record's fields or their meaning change; part of every key.
 RECORD_SCHEMA = 2
@@ -469,7 +473,13 @@ def _run_per_robot(
             robot_id = _refusing_robot(env, actions)
             if robot_id is None:
                 raise
-            raise PolicyError(policies[robot_id], robot_id, step, error) from error
+            action, cause = actions[robot_id], error
+            if isinstance(action, int | np.integer) and not isinstance(action, bool):
+                # an action id out of range: refused as on the other paths
+                n_actions = N_MOTIONS * env.config.n_deposit_levels
+                robot = env.possible_agents.index(robot_id)
+                cause = RefusedDecision(robot, step, str(refusal(int(action), 0, n_actions, 1)))
+            raise PolicyError(policies[robot_id], robot_id, step, cause) from error
         tally.count_step(infos)
         completed = any(terminations.values())
         truncated = not completed and any(truncations.values())

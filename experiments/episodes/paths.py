@@ -21,11 +21,13 @@ so the two paths leave equal records (a test holds them equal over whole episode
 from __future__ import annotations
 
 import logging
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numba.core.errors import NumbaError
 
 from agents.batch import PerRobot
 from experiments.episodes.canonical import stable_hash
@@ -33,6 +35,8 @@ from experiments.episodes.policy_errors import PolicyError
 from experiments.episodes.seeds import policy_rng
 from stigmergy.constants import N_MOTIONS
 from stigmergy.counters import COUNTERS
+from stigmergy.jit_cache import is_dispatcher
+from stigmergy.stepping import RefusedDecision, refusal
 
 #: How :func:`experiments.episodes.episode.simulate` runs an episode: ``"auto"`` takes the
 #: compiled loop (:meth:`stigmergy.world.World.run`) when the team offers one and the
@@ -161,10 +165,51 @@ def compiled_step(groups: Sequence[Group], env: Any) -> tuple[tuple[Any, tuple] 
     step = offer() if callable(offer) else None
     if step is None:
         return None, f"the team has no compiled step ({policy.name!r} offers no kernel())"
+    check_kernel(policy, step)
     reason = env.world.run_unavailable()
     if reason is not None:
         return None, f"the world cannot run compiled: {reason}"
     return step, ""
+
+
+def check_kernel(policy: Any, offered: Any) -> None:
+    """Raise a one-line TypeError, naming the policy, unless ``offered`` meets the
+    contract of a compiled step (:meth:`stigmergy.world.World.run`): ``(act, state)``
+    with ``act`` a numba ``@njit`` function and ``state`` a tuple whose members are
+    numpy arrays, numbers or tuples of them."""
+    name = getattr(policy, "name", "") or type(policy).__name__
+    if not (isinstance(offered, tuple) and len(offered) == 2):
+        raise TypeError(f"policy {name!r}: kernel() must return (act, state), not "
+                        f"{type(offered).__name__} {offered!r:.60}")  # fmt: skip
+    act, state = offered
+    if not is_dispatcher(act):
+        what = getattr(act, "__qualname__", type(act).__name__)
+        raise TypeError(f"policy {name!r}: kernel()'s act {what!r} is not a numba function: "
+                        "decorate it with @numba.njit at module level")  # fmt: skip
+    if not isinstance(state, tuple):
+        raise TypeError(f"policy {name!r}: kernel()'s state must be a tuple of arrays, not "
+                        f"{type(state).__name__}")  # fmt: skip
+    bad = _unsupported_member(state)
+    if bad is not None:
+        raise TypeError(f"policy {name!r}: kernel()'s state holds {bad}; its members must be "
+                        "numpy arrays, numbers or tuples of them")  # fmt: skip
+
+
+def _unsupported_member(value: Any, where: str = "state") -> str | None:
+    """Where ``value`` holds something a compiled step cannot take, and what; or None."""
+    if isinstance(value, tuple):
+        for k, member in enumerate(value):
+            found = _unsupported_member(member, f"{where}[{k}]")
+            if found is not None:
+                return found
+        return None
+    if isinstance(value, np.ndarray):
+        if value.dtype.hasobject:
+            return f"an object array at {where}"
+        return None
+    if isinstance(value, bool | int | float | np.generic):
+        return None
+    return f"a {type(value).__name__} at {where}"
 
 
 @dataclass
@@ -230,7 +275,16 @@ def _run_compiled(
     """The episode in one compiled call of the world, the group's kernel deciding."""
     start = env.world.state.step
     policy = group.policy
-    run = env.run(act, state, observations, group.counts, policy.behaviour_codes)
+    try:
+        run = env.run(act, state, observations, group.counts, policy.behaviour_codes)
+    except RefusedDecision as error:
+        robot = env.possible_agents[int(group.indices[error.robot])]
+        raise PolicyError(policy, robot, error.step, error) from None
+    except NumbaError as error:
+        name = getattr(policy, "name", "") or type(policy).__name__
+        raise TypeError(f"policy {name!r}: its kernel does not compile in the episode loop "
+                        f"(state = act(state, readings, actions, codes)): "
+                        f"{_numba_reason(error)}") from error  # fmt: skip
     take = getattr(policy, "take_state", None)
     if callable(take):
         take(run.policy_state)  # the state the kernel's last step returned
@@ -240,6 +294,16 @@ def _run_compiled(
     summary = _summary(env, [group], env.world.state.step - start, run.completed, run.truncated)
     summary.path = "compiled"
     return summary
+
+
+def _numba_reason(error: BaseException) -> str:
+    """The line of a numba error that says what is wrong (its first lines name the
+    compiler's stage; colours stripped)."""
+    lines = [re.sub(r"\x1b\[[0-9;]*m", "", line).strip() for line in str(error).splitlines()]
+    for line in lines:
+        if line and not line.startswith(("Failed in", "During:", "File ", "^")):
+            return line
+    return lines[0] if lines else type(error).__name__
 
 
 def _decide(
@@ -256,10 +320,12 @@ def _decide(
             raise ValueError(
                 f"act_batch returned {chosen.dtype} {chosen.shape}; needs ({len(indices)},) ints"
             )
-        bad = (chosen < 0) | (chosen >= n_actions)
+        codes, n_codes = np.asarray(policy.behaviour_codes), len(policy.behaviours)
+        bad = (chosen < 0) | (chosen >= n_actions) | (codes < 0) | (codes >= n_codes)
         if bad.any():
-            first = int(np.argmax(bad))
-            raise _BadAction(first, f"action {chosen[first]} is outside Discrete({n_actions})")
+            row = int(np.argmax(bad))
+            why = refusal(int(chosen[row]), int(codes[row]), n_actions, n_codes)
+            raise RefusedDecision(row, step, str(why))
     except Exception as error:
         robot = _failing_robot(group, error, robots)
         raise PolicyError(_named(policy, robot), robot, step, error) from error
@@ -267,15 +333,9 @@ def _decide(
     group.count_behaviours()
 
 
-class _BadAction(ValueError):
-    def __init__(self, row: int, message: str) -> None:
-        super().__init__(message)
-        self.row = row
-
-
 def _failing_robot(group: Group, error: BaseException, robots: Sequence[str]) -> str:
-    if isinstance(error, _BadAction):
-        return robots[int(group.indices[error.row])]
+    if isinstance(error, RefusedDecision):
+        return robots[int(group.indices[error.robot])]
     current = getattr(group.policy, "current", "")
     return current or robots[int(group.indices[0])]
 

@@ -6,9 +6,13 @@ import traceback
 from pathlib import Path
 from typing import Any
 
+from stigmergy.stepping import RefusedDecision
+
 
 class PolicyError(RuntimeError):
-    """A policy raised, or returned an action the env refused, mid-episode.
+    """A policy raised, or returned an action the env refused, mid-episode (one line:
+    the policy, its robot, the step and what went wrong; a refused decision reads the
+    same on every path, :class:`stigmergy.stepping.RefusedDecision`).
 
     Attributes:
         policy: The policy's name.
@@ -21,6 +25,8 @@ class PolicyError(RuntimeError):
         frames = traceback.extract_tb(error.__traceback__)
         where = f" ({Path(frames[-1].filename).name}:{frames[-1].lineno})" if frames else ""
         detail = f"{type(error).__name__}: {error}".splitlines()[0]
+        if isinstance(error, RefusedDecision):  # the policy's output, not a crash in it
+            where, detail = "", str(error)
         when = f" at step {step}" if step is not None else ""
         super().__init__(f"policy {name!r} of {robot_id}{when}: {detail}{where}")
         self.policy, self.robot_id, self.step = name, robot_id, step

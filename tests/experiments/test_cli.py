@@ -202,7 +202,7 @@ def test_report_of_a_missing_folder_fails_clearly(tmp_path, capsys):
     ("policy", "error"),
     [
         ("Crasher", "RuntimeError: this policy always fails (experiment_helpers.py:"),
-        ("OutOfRange", "ValueError: action 999 of robot_0 is outside Discrete(24)"),
+        ("OutOfRange", "action 999 is outside Discrete(24): an action id is 0…23"),
     ],
 )
 def test_failed_episodes_are_one_line_each_with_tracebacks_in_a_log(tmp_path, capsys, policy,

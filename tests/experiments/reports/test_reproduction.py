@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import importlib.util
 import re
+from pathlib import Path
 
 import pytest
-from conftest import REPO
 from experiment_helpers import tiny_study_table
 
 from experiments.analysis import tables
@@ -16,6 +16,7 @@ from experiments.studies.execute import run_study
 from experiments.studies.spec import build_study, load_study
 from experiments.studies.store import ResultStore
 
+REPO = Path(__file__).resolve().parents[3]
 SPECS = REPO / "experiments" / "specs"
 FIDELITY_DOC = REPO / "docs" / "fidelity.md"
 
