@@ -62,6 +62,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except user_errors() as error:
         print(f"stigmergy {args.command}: error: {one_line(error)}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # Ctrl-C outside a sweep (a sweep stops by itself)
+        print(f"stigmergy {args.command}: interrupted", file=sys.stderr)
+        return 130
 
 
 def user_errors() -> tuple[type[BaseException], ...]:

@@ -270,7 +270,7 @@ class FastEngine:
 
     def run(
         self, world: Any, act: Any, policy_state: tuple, readings: Mapping[str, np.ndarray],
-        behaviour_counts: np.ndarray, behaviour_codes: np.ndarray,
+        behaviour_counts: np.ndarray, behaviour_codes: np.ndarray, checked: bool = True,
     ) -> tuple[int, dict[str, np.ndarray], tuple]:  # fmt: skip
         """The episode's remaining steps in one compiled call; see
         :meth:`stigmergy.world.World.run`.
@@ -298,7 +298,8 @@ class FastEngine:
         state.pheromone, self.spare_pheromone, policy_state = loop(
             state.pheromone, self.spare_pheromone, self._step_args,
             (self.total, self._noise, self._step_args[2], self._tables), buffers,
-            behaviour_counts, behaviour_codes, log, status, config.max_cycles, *policy_state,
+            behaviour_counts, behaviour_codes, log, status, config.max_cycles, checked,
+            *policy_state,
         )  # fmt: skip
         state.step, world.targets_left = int(status[stepping.STEP]), int(status[stepping.LEFT])
         logged = log[: status[stepping.LOGGED]].tolist()
@@ -362,10 +363,11 @@ def extra(world, readings):
 
 @njit(cache=CACHE, nogil=True)
 def run(fields, spare, step_args, observe_args, readings, counts, codes, log, status,
-        max_cycles{parameters}):
+        max_cycles, checked{parameters}):
     policy_state = {state}
     return episode_loop(act, fused, extra, (fields, spare, step_args, observe_args,
-                        policy_state, readings, counts, codes, log, status, max_cycles))
+                        policy_state, readings, counts, codes, log, status, max_cycles,
+                        checked))
 """
 
 

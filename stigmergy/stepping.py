@@ -230,7 +230,7 @@ def episode_loop(act, fused, extra, args):
         extra: ``extra(world, readings)`` — the sensors read outside
             ``read_sensors``, each by its kernel.
         args: ``(fields, spare, step_args, observe_args, policy_state, readings, counts,
-            codes, log, status, max_cycles)``: the arguments of :func:`step_world` and
+            codes, log, status, max_cycles, checked)``: the arguments of :func:`step_world` and
             :func:`observe_world` after their ``fields`` (and ``spare``; the readings
             are the loop's), the readings in table order (the last observation,
             written each step), ``counts`` (n, k) int64 steps per behaviour code,
@@ -239,7 +239,8 @@ def episode_loop(act, fused, extra, args):
             (``STATUS_SIZE``,) int64 (``STEP``, ``LEFT``, ``LOGGED``, ``OUTCOME``; the
             number of action ids at ``ACTIONS``).
 
-    Every decision is checked before the world takes it: an action id outside
+    Unless ``checked`` is False (the benchmark of what the check costs), every decision
+    is checked before the world takes it: an action id outside
     ``0 … status[ACTIONS] - 1`` or a behaviour code outside ``0 … k - 1`` (left
     unwritten included: both are set to ``UNWRITTEN`` before each decision) ends the
     loop with ``OUTCOME`` ``REFUSED`` and the robot, the action and the code at
@@ -250,7 +251,7 @@ def episode_loop(act, fused, extra, args):
         policy's last state.
     """
     fields, spare, step_args, observe_args, policy_state, readings = args[:6]
-    counts, codes, log, status, max_cycles = args[6:]
+    counts, codes, log, status, max_cycles, checked = args[6:]
     physics, rules, world, buffers = step_args
     total, noise, _, tables = observe_args
     delivered = buffers[4]  # StepBuffers.delivered
@@ -260,15 +261,15 @@ def episode_loop(act, fused, extra, args):
     motion, level = np.zeros(n, np.int64), np.zeros(n, np.int64)
     n_actions, n_codes = status[ACTIONS], counts.shape[1]
     while True:
-        actions[:] = UNWRITTEN
-        codes[:] = UNWRITTEN
+        if checked:
+            actions[:] = UNWRITTEN
+            codes[:] = UNWRITTEN
         policy_state = act(policy_state, readings, actions, codes)
         for i in range(n):
-            if not (0 <= actions[i] < n_actions and 0 <= codes[i] < n_codes):
+            if checked and not (0 <= actions[i] < n_actions and 0 <= codes[i] < n_codes):
                 status[OUTCOME], status[BAD_ROBOT] = REFUSED, i
                 status[BAD_ACTION], status[BAD_CODE] = actions[i], codes[i]
                 return fields, spare, policy_state
-        for i in range(n):
             counts[i, codes[i]] += 1
             level[i], motion[i] = divmod(actions[i], N_MOTIONS)
         _, deliveries = step_world(

@@ -168,6 +168,7 @@ class World:
         readings: Mapping[str, np.ndarray],
         behaviour_counts: np.ndarray,
         behaviour_codes: np.ndarray,
+        check_decisions: bool = True,
     ) -> EpisodeRun:
         """Run the rest of the episode in one compiled call: each step, the policy step
         decides every robot's action, then the world steps and observes.
@@ -187,6 +188,8 @@ class World:
             behaviour_counts: (n, k) int64, incremented at ``[i, code]`` each step.
             behaviour_codes: (n,) int64, the codes of each step (the last step's at
                 the end).
+            check_decisions: Check every decision before the world takes it (below);
+                False only to measure what the check costs (``stigmergy bench``).
 
         Raises:
             ValueError: the world cannot run compiled (:meth:`run_unavailable`), or
@@ -203,8 +206,9 @@ class World:
         if self.targets_left == 0 or self.state.step >= self.config.max_cycles:
             raise ValueError("World.run: the episode is over")
         outcome, last, policy_state = self.engine.run(
-            self, act, policy_state, readings, behaviour_counts, behaviour_codes
-        )
+            self, act, policy_state, readings, behaviour_counts, behaviour_codes,
+            check_decisions,
+        )  # fmt: skip
         return EpisodeRun(outcome == COMPLETED, outcome == TRUNCATED, last, policy_state)
 
     def observe(self) -> dict[str, np.ndarray]:

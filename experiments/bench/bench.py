@@ -554,6 +554,40 @@ def bench_swarm_step(result: BenchResult, n: int = 64, side: int = 50, steps: in
             note += f"; {ratio:.2f}× MAgent2 battle's env-only µs per agent-step"
             result.facts["swarm_vs_magent2"] = ratio
         result.rows.append(Row(f"env + {team} policy, {path} path", label, n, us, note=note))
+    for team in ("reactive", "stigmergic"):
+        checked, unchecked = _decision_check_us(world, team, 3)
+        cost = checked / unchecked - 1
+        result.rows.append(Row(f"env + {team} policy, compiled loop, decisions unchecked", label,
+                               n, unchecked, note=f"the check of every decision costs "
+                               f"{100 * cost:+.1f} % ({checked:.1f} µs checked)"))  # fmt: skip
+        result.facts[f"decision_check_cost_{team}"] = cost
+
+
+def _decision_check_us(world: dict[str, Any], team: str, repeats: int) -> tuple[float, float]:
+    """µs per step of the compiled loop with every decision checked, and unchecked
+    (:meth:`stigmergy.world.World.run`), episodes of the same seed in alternation, the
+    best of ``repeats`` each."""
+    from experiments.episodes import paths
+    from experiments.episodes.episode import resolve_world
+    from experiments.episodes.team import canonical_team
+
+    config = resolve_world(world)
+    best = {True: math.inf, False: math.inf}
+    for _ in range(repeats):
+        for checked in (True, False):
+            env = stigmergy.BatchedForagingEnv(config)
+            observations, info = env.reset(seed=0)
+            groups, _ = paths.team_groups(canonical_team(team, config.n_robots))
+            paths.reset_groups(groups, env, 0, info)
+            step, reason = paths.compiled_step(groups, env)
+            if step is None:
+                raise RuntimeError(f"{team} does not run compiled here: {reason}")
+            policy, start = groups[0].policy, time.perf_counter()
+            env.world.run(*step, observations, groups[0].counts, policy.behaviour_codes,
+                          check_decisions=checked)  # fmt: skip
+            seconds = time.perf_counter() - start
+            best[checked] = min(best[checked], seconds / env.world.state.step * 1e6)
+    return best[True], best[False]
 
 
 def bench_batched_policies(result: BenchResult, robots: list[int], steps: int) -> None:

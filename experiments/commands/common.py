@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 import time
 import tomllib
@@ -198,8 +199,10 @@ def execute_and_report(study: Study, args: argparse.Namespace, results: Path) ->
         print(f"stopped: {summary.stopped}; finished episodes are stored", file=sys.stderr)
         return EXIT_FAILED
     if summary.interrupted:
-        print("interrupted: finished episodes are stored; run again to finish", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        left = summary.missing
+        print(f"stopped by {summary.signal}: {summary.skipped + summary.ran + summary.by_others}"
+              f" stored, {left} left; run the same command to resume", file=sys.stderr)  # fmt: skip
+        return 128 + signal.Signals[summary.signal].value
     return EXIT_FAILED if summary.failures else 0
 
 

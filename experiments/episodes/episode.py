@@ -344,7 +344,7 @@ def team_actions(
                 actions[robot_id] = policy.act(observation, state)
             else:
                 actions[robot_id] = policy.act(observation)
-        except Exception as error:
+        except (Exception, SystemExit) as error:  # a policy that calls sys.exit() fails too
             raise PolicyError(policy, robot_id, step, error) from error
         labels[robot_id] = str(getattr(policy, "behaviour", ""))
     return actions, labels

@@ -326,7 +326,7 @@ def _decide(
             row = int(np.argmax(bad))
             why = refusal(int(chosen[row]), int(codes[row]), n_actions, n_codes)
             raise RefusedDecision(row, step, str(why))
-    except Exception as error:
+    except (Exception, SystemExit) as error:  # a policy that calls sys.exit() fails too
         robot = _failing_robot(group, error, robots)
         raise PolicyError(_named(policy, robot), robot, step, error) from error
     actions[indices] = chosen

@@ -69,7 +69,9 @@ class RunSummary:
         ran: Finished and stored by this run.
         by_others: Finished by another process sweeping into the same store meanwhile.
         failures: One :class:`Failure` per episode that did not finish.
-        interrupted: The run was stopped by Ctrl-C (finished episodes are kept).
+        interrupted: The run was stopped by Ctrl-C, SIGTERM or SIGHUP (finished
+            episodes are kept, claims released).
+        signal: The signal that stopped it (``"SIGINT"`` for Ctrl-C), or ``""``.
         stopped: Why the backend stopped the run early (no worker left, …), or ``""``.
     """
 
@@ -79,6 +81,7 @@ class RunSummary:
     by_others: int = 0
     failures: list[Failure] = field(default_factory=list)
     interrupted: bool = False
+    signal: str = ""
     stopped: str = ""
 
     @property
@@ -182,7 +185,8 @@ def run_study(
             beating lapses, and this run takes its episodes over.
 
     Returns:
-        A :class:`RunSummary`; Ctrl-C ends the run early with ``interrupted=True``, a
+        A :class:`RunSummary`; Ctrl-C, SIGTERM or SIGHUP end the run early with
+        ``interrupted=True`` and ``signal`` naming it, a
         backend with no worker left with ``stopped`` saying so.
 
     Raises:
@@ -201,14 +205,15 @@ def run_study(
     bar = _progress_bar(len(pending), study.name, progress)
     sweep = _Sweep(store, backend, owner, claim_timeout, summary, bar)
     try:
-        with _ctrl_c_enabled(), _Heartbeat(store.path, owner, claim_timeout / 4):
+        with _stops_enabled(), _Heartbeat(store.path, owner, claim_timeout / 4):
             firsts, rest = compile_first(pending)
             if len(firsts) > 1 and not isinstance(backend, SerialBackend):
                 sweep.run(firsts)  # each compiled on a worker of its own
                 pending = rest
             sweep.run(pending)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as stop:
         summary.interrupted = True
+        summary.signal = stop.signal if isinstance(stop, Stopped) else "SIGINT"
     except BackendLost as lost:
         summary.stopped = str(lost)
     finally:
@@ -294,7 +299,7 @@ class _Sweep:
             message = result.get("message") or result["error"].strip().splitlines()[-1]
             self.summary.failures.append(Failure(trial.label, trial.seed, result["error"], message))
         else:
-            with _ctrl_c_deferred():
+            with _stops_deferred():
                 self.store.add(EpisodeRecord.from_dict(result["record"]), self.owner)
             self.summary.ran += 1
         self.bar.update(1)
@@ -324,33 +329,59 @@ class _Heartbeat:
                     store.heartbeat(self._owner)
 
 
+#: The signals that stop a sweep cleanly: its finished episodes kept, its claims
+#: released, its workers ended (SIGQUIT is left to Python's default, a core dump).
+STOP_SIGNALS = tuple(
+    getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, name)
+)
+
+
+class Stopped(KeyboardInterrupt):
+    """A stop signal other than Ctrl-C arrived; ``signal`` names it."""
+
+    def __init__(self, number: int) -> None:
+        super().__init__(signal.Signals(number).name)
+        self.signal = signal.Signals(number).name
+
+
+def _raise_stopped(number: int, frame: Any) -> None:
+    raise Stopped(number)
+
+
 @contextlib.contextmanager
-def _ctrl_c_enabled() -> Iterator[None]:
-    """Let Ctrl-C interrupt the run even in a process started with SIGINT ignored or
-    blocked: both are inherited from the parent across exec, and Python then installs
-    no KeyboardInterrupt handler, so the run would go on to its end."""
+def _stops_enabled() -> Iterator[None]:
+    """Let Ctrl-C, SIGTERM and SIGHUP stop the run (:data:`STOP_SIGNALS`), even in a
+    process started with them ignored or blocked: both are inherited from the parent
+    across exec, and Python then installs no KeyboardInterrupt handler, so the run would
+    go on to its end (or, for SIGTERM, die without releasing its claims)."""
     block = getattr(signal, "pthread_sigmask", None)  # POSIX only
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    handler = signal.signal(signal.SIGINT, signal.default_int_handler)
-    previous = block(signal.SIG_UNBLOCK, {signal.SIGINT}) if block is not None else None
+    handlers = {
+        number: signal.signal(
+            number, signal.default_int_handler if number == signal.SIGINT else _raise_stopped
+        )
+        for number in STOP_SIGNALS
+    }
+    previous = block(signal.SIG_UNBLOCK, set(STOP_SIGNALS)) if block is not None else None
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, handler)
+        for number, handler in handlers.items():
+            signal.signal(number, handler)
         if previous is not None:
             block(signal.SIG_SETMASK, previous)
 
 
 @contextlib.contextmanager
-def _ctrl_c_deferred() -> Iterator[None]:
-    """Hold Ctrl-C back while an episode is committed, so it lands after the commit."""
+def _stops_deferred() -> Iterator[None]:
+    """Hold the stop signals back while an episode is committed, so they land after."""
     block = getattr(signal, "pthread_sigmask", None)  # POSIX only
     if block is None or threading.current_thread() is not threading.main_thread():
         yield
         return
-    previous = block(signal.SIG_BLOCK, {signal.SIGINT})
+    previous = block(signal.SIG_BLOCK, set(STOP_SIGNALS))
     try:
         yield
     finally:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import signal
+import sys
 import time
 import uuid
 from pathlib import Path
@@ -106,6 +107,15 @@ class Crasher(Policy):
 
     def act(self, observation):
         raise RuntimeError("this policy always fails")
+
+
+class Exiter(Policy):
+    """Calls ``sys.exit(3)`` on its first step, as a script's policy might."""
+
+    name = "exiter"
+
+    def act(self, observation):
+        sys.exit(3)
 
 
 class InterruptingRunner:

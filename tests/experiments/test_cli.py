@@ -203,6 +203,7 @@ def test_report_of_a_missing_folder_fails_clearly(tmp_path, capsys):
     [
         ("Crasher", "RuntimeError: this policy always fails (experiment_helpers.py:"),
         ("OutOfRange", "action 999 is outside Discrete(24): an action id is 0…23"),
+        ("Exiter", "SystemExit: 3 (experiment_helpers.py:"),
     ],
 )
 def test_failed_episodes_are_one_line_each_with_tracebacks_in_a_log(tmp_path, capsys, policy,
@@ -220,7 +221,7 @@ def test_failed_episodes_are_one_line_each_with_tracebacks_in_a_log(tmp_path, ca
     assert main(["sweep", str(spec), "--results", str(results), "--workers", "1"]) == 1
     err = capsys.readouterr().err
     lines = err.strip().splitlines()
-    name = {"Crasher": "crasher", "OutOfRange": "out_of_range"}[policy]
+    name = {"Crasher": "crasher", "OutOfRange": "out_of_range", "Exiter": "exiter"}[policy]
     assert len(lines) == 3 + 1 and "Traceback" not in err, err  # the bad variant × 3 seeds
     for line in lines[:-1]:
         assert re.fullmatch(r"episode 'bad' seed \d+ failed: PolicyError: .*", line), line

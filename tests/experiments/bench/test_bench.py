@@ -65,10 +65,14 @@ def test_the_batched_path_is_measured_beside_its_floor_and_the_per_robot_path():
         "env + random policy, compiled path",
         "env + reactive policy, compiled path",
         "env + stigmergic policy, compiled path",
+        "env + reactive policy, compiled loop, decisions unchecked",
+        "env + stigmergic policy, compiled loop, decisions unchecked",
         "whole episode, reactive, per-robot PettingZoo path",
         "whole episode, reactive, compiled path",
     ]
     assert all(row.us_per_step > 0 for row in result.rows)
     assert "× the world floor" in result.rows[2].note
     assert result.rows[-1].note.endswith("records equal")
+    assert "the check of every decision costs" in result.rows[4].note
+    assert abs(result.facts["decision_check_cost_reactive"]) < 1  # a ratio, not a guess
     assert result.facts["whole_episode_speedup_2"] > 0

@@ -1,5 +1,6 @@
-"""Killing a sweep — SIGKILL or Ctrl-C — loses no finished episode, and running it again
-finishes exactly the rest.
+"""Killing a sweep — SIGKILL, Ctrl-C, SIGTERM or SIGHUP — loses no finished episode, and
+running it again finishes exactly the rest; the stop signals end it with one line, its
+claims released and no worker left behind.
 
 The kill lands at a known point, whatever the machine's speed: the study's policy is
 experiment_helpers.Gated, whose gate holds one episode back once all others have started,
@@ -52,9 +53,10 @@ def sweep(spec_file, results, log, gate=None, inherit_ignored_ctrl_c=False):
     )  # fmt: skip
 
 
-def stop_at_the_gate(spec_file, results, log, sig, timeout=120.0, **options):
+def stop_at_the_gate(spec_file, results, log, sig, timeout=120.0, group=True, **options):
     """Run the sweep until TOTAL - 1 episodes are stored and the last is held at the
-    gate, then send ``sig`` to the sweep and its workers; returns the exit status."""
+    gate, then send ``sig`` to the sweep and its workers (to the sweep alone unless
+    ``group``); returns the exit status, once no process of the sweep is left."""
     gate = results / "gate"
     gate.mkdir()
     (gate / "after").write_text(str(TOTAL - 2))  # the (TOTAL-1)-th to start is held
@@ -64,11 +66,35 @@ def stop_at_the_gate(spec_file, results, log, sig, timeout=120.0, **options):
         assert process.poll() is None, "the sweep ended before it reached the gate"
         assert time.monotonic() < deadline, "the sweep did not reach the gate in time"
         time.sleep(0.02)
-    os.killpg(process.pid, sig)  # the sweep and its workers: a process group we started
+    if group:
+        os.killpg(process.pid, sig)  # the sweep and its workers: a process group we started
+    else:
+        os.kill(process.pid, sig)  # as `kill PID` does
     try:
-        return process.wait(timeout=60)
+        returncode = process.wait(timeout=60)
+        if sig != signal.SIGKILL:
+            deadline = time.monotonic() + 10
+            while _group_alive(process.pid):
+                assert time.monotonic() < deadline, "a worker of the sweep was left behind"
+                time.sleep(0.05)
+        return returncode
     finally:
         (gate / "open").touch()  # a worker that outlived the kill goes on, and ends
+
+
+def _group_alive(group: int) -> bool:
+    try:
+        os.killpg(group, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
+def claims_left(results) -> int:
+    import sqlite3
+
+    with sqlite3.connect(results / "results.sqlite") as connection:
+        return connection.execute("SELECT COUNT(*) FROM claims").fetchone()[0]
 
 
 def test_sigkill_then_restart_loses_nothing_and_repeats_nothing(spec_file, clean_records, tmp_path):
@@ -96,7 +122,8 @@ def test_ctrl_c_stops_cleanly_and_keeps_finished_episodes(spec_file, clean_recor
         returncode = stop_at_the_gate(spec_file, tmp_path, log, signal.SIGINT)
     output = (tmp_path / "log").read_text()
     assert returncode == 130, output
-    assert "interrupted: finished episodes are stored" in output
+    stopped = f"stopped by SIGINT: {TOTAL - 1} stored, 1 left; run the same command to resume"
+    assert stopped in output
     assert "Traceback" not in output
     assert f"{TOTAL - 1} run, 0 already stored, 0 failed, 1 missing" in output
     with ResultStore(tmp_path) as store:
@@ -113,4 +140,29 @@ def test_ctrl_c_stops_a_sweep_started_with_ctrl_c_ignored(spec_file, clean_recor
         )
     output = (tmp_path / "log").read_text()
     assert returncode == 130, output
-    assert "interrupted: finished episodes are stored" in output
+    assert "stopped by SIGINT: " in output
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP])
+def test_sigterm_or_sighup_stops_cleanly_releases_claims_and_ends_the_workers(
+    spec_file, clean_records, tmp_path, sig
+):
+    """Sent to the sweep alone, as ``kill`` and a closed terminal do: the sweep ends its
+    workers (one held mid-episode) itself."""
+    with open(tmp_path / "log", "w") as log:
+        returncode = stop_at_the_gate(spec_file, tmp_path, log, sig, group=False)
+    output = (tmp_path / "log").read_text()
+    assert returncode == 128 + sig, output
+    name = signal.Signals(sig).name
+    stopped = f"stopped by {name}: {TOTAL - 1} stored, 1 left; run the same command to resume"
+    assert stopped in output
+    assert "Traceback" not in output
+    assert claims_left(tmp_path) == 0
+    with ResultStore(tmp_path) as store:
+        kept = store.records()
+    assert len(kept) == TOTAL - 1
+    assert all(clean_records[key] == record for key, record in kept.items())
+    with open(tmp_path / "again.log", "w") as log:
+        assert sweep(spec_file, tmp_path, log).wait(timeout=120) == 0
+    with ResultStore(tmp_path) as store:
+        assert store.records() == clean_records
