@@ -11,7 +11,13 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from experiments.studies.spec import MAX_EPISODES, Study, parse_toml, with_line
+from experiments.studies.spec import (
+    DEFAULT_EPISODE_TIME_LIMIT_S,
+    MAX_EPISODES,
+    Study,
+    parse_toml,
+    with_line,
+)
 
 EXIT_FAILED = 1
 EXIT_INTERRUPTED = 130
@@ -134,6 +140,17 @@ def world_and_team(args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
     return world, specs if len(specs) > 1 else specs[0]
 
 
+def positive_seconds(text: str) -> float:
+    """A number of seconds ≥ 0 from the command line (0: no limit)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+    if not (value >= 0 and value != float("inf")):
+        raise argparse.ArgumentTypeError(f"{text}: must be a finite number of seconds >= 0")
+    return value
+
+
 def add_run_options(parser: argparse.ArgumentParser, default_results: str | None) -> None:
     group = parser.add_argument_group("execution")
     group.add_argument(
@@ -151,6 +168,12 @@ def add_run_options(parser: argparse.ArgumentParser, default_results: str | None
     group.add_argument(
         "--scheduler", default=os.environ.get("DASK_SCHEDULER_ADDRESS"), metavar="ADDRESS",
         help="run on this Dask scheduler (default: $DASK_SCHEDULER_ADDRESS, else locally)",
+    )  # fmt: skip
+    group.add_argument(
+        "--episode-time-limit", type=positive_seconds, default=None, metavar="SECONDS",
+        help="fail an episode that runs longer than this, naming its policy, robot and step "
+        "(default: the spec's episode_time_limit, else "
+        f"{DEFAULT_EPISODE_TIME_LIMIT_S:g}; 0: none)",
     )  # fmt: skip
     group.add_argument(
         "--progress", action=argparse.BooleanOptionalAction, default=None,
@@ -177,9 +200,13 @@ def execute_and_report(study: Study, args: argparse.Namespace, results: Path) ->
         check_scheduler(args.scheduler)  # a dead address leaves no results folder behind
     started = time.perf_counter()
     with ResultStore(results) as store:
+        limit = args.episode_time_limit
+        if limit is None:
+            limit = study.episode_time_limit or DEFAULT_EPISODE_TIME_LIMIT_S
         _, summary = run_replicated(
-            study, store, workers=args.workers, scheduler=args.scheduler, progress=args.progress
-        )
+            study, store, workers=args.workers, scheduler=args.scheduler,
+            progress=args.progress, episode_time_limit=limit or None,
+        )  # fmt: skip
     elapsed = time.perf_counter() - started
     print(_summary_line(study, summary, elapsed, results))
     loaded = load(results, study.study_id)

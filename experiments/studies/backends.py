@@ -65,12 +65,17 @@ class SerialBackend:
         self._pending.clear()
 
 
+#: Seconds past the time limit after which a worker whose episode did not stop is ended.
+HARD_LIMIT_GRACE = 5.0
+
+
 @dataclass
 class _Worker:
     process: Any  # multiprocessing.Process of the spawn context
     connection: Connection
     key: str | None = None  # the episode it runs
     ready: bool = False  # it has started and said so
+    since: float = 0.0  # time.monotonic() when its episode started (handed out, or ready)
 
 
 class PoolBackend:
@@ -79,12 +84,18 @@ class PoolBackend:
     A worker killed under its episode (SIGKILL, out of memory) is noticed at once: its
     episode comes back as lost and a new worker takes its place.
 
+    A worker whose episode runs :data:`HARD_LIMIT_GRACE` past ``time_limit`` (its own
+    alarm did not stop it: compiled code that never returns, a policy that swallows the
+    alarm) is ended and replaced, and its episode fails with one line.
+
     Args:
         workers: Worker processes.
         runner: Picklable function run per payload.
+        time_limit: Seconds an episode may run, or None.
     """
 
-    def __init__(self, workers: int, runner: Runner) -> None:
+    def __init__(self, workers: int, runner: Runner, time_limit: float | None = None) -> None:
+        self._time_limit = time_limit
         # A spawn context of our own: no global set_start_method, and no fork of a
         # process that may hold threads (tqdm, Dask) or an open SQLite handle.
         self._context = multiprocessing.get_context("spawn")
@@ -116,7 +127,7 @@ class PoolBackend:
             self._replace(index)
             worker = self._workers[index]
             worker.connection.send(payload)
-        worker.key = payload["key"]
+        worker.key, worker.since = payload["key"], time.monotonic()
 
     def results(self, timeout: float) -> list[dict[str, Any]]:
         busy = [w for w in self._workers if w.key is not None]
@@ -132,7 +143,25 @@ class PoolBackend:
                 worker.key = None
             elif not worker.process.is_alive():
                 finished.append(self._lost(index))
+            elif self._overdue(worker):
+                finished.append(self._stop_overdue(index))
         return finished
+
+    def _overdue(self, worker: _Worker) -> bool:
+        if self._time_limit is None or not worker.ready:  # a worker still starting up
+            return False
+        return time.monotonic() - worker.since > self._time_limit + HARD_LIMIT_GRACE
+
+    def _stop_overdue(self, index: int) -> dict[str, Any]:
+        worker = self._workers[index]
+        worker.process.kill()
+        worker.process.join()
+        message = (f"the episode ran past its time limit of {self._time_limit:g} s and did not "
+                   "stop (compiled code that never returns, or a policy that caught the "
+                   "alarm); its worker was ended and replaced")  # fmt: skip
+        result = {"key": worker.key, "error": message, "message": message}
+        self._replace(index)
+        return result
 
     def _receive(self, worker: _Worker) -> dict[str, Any] | None:
         """The worker's result, if it sent one (its 'ready' note is read on the way)."""
@@ -141,6 +170,7 @@ class PoolBackend:
                 message = worker.connection.recv()
                 if "ready" in message:
                     worker.ready = True
+                    worker.since = time.monotonic()  # its episode's clock starts now
                     self._startup_deaths = 0
                     continue
                 return message

@@ -89,7 +89,12 @@ class RunSummary:
         return self.total - self.skipped - self.ran - self.by_others
 
 
-def trial_payload(trial: Trial) -> dict[str, Any]:
+class EpisodeTimeLimit(Exception):
+    """An episode ran past its time limit (raised where its code was running: in a
+    policy, it is named with its robot and step)."""
+
+
+def trial_payload(trial: Trial, time_limit: float | None = None) -> dict[str, Any]:
     """What a worker needs to run a trial: plain data, picklable and small."""
     return {
         "key": trial.key,
@@ -97,7 +102,30 @@ def trial_payload(trial: Trial) -> dict[str, Any]:
         "seed": trial.seed,
         "config": trial.config,
         "team": list(trial.team),
+        "time_limit": time_limit,
     }
+
+
+@contextlib.contextmanager
+def _time_limit(seconds: float | None) -> Iterator[None]:
+    """Raise :class:`EpisodeTimeLimit` in this thread after ``seconds`` (the main thread
+    of a process only; elsewhere, as on a Dask worker's thread, nothing is armed and the
+    coordinator's own limit applies)."""
+    usable = seconds and hasattr(signal, "setitimer")
+    if not usable or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def expire(number: int, frame: Any) -> None:
+        raise EpisodeTimeLimit(f"the episode ran past its time limit of {seconds:g} s")
+
+    previous = signal.signal(signal.SIGALRM, expire)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
 
 
 def run_trial(payload: dict[str, Any]) -> dict[str, Any]:
@@ -108,7 +136,8 @@ def run_trial(payload: dict[str, Any]) -> dict[str, Any]:
         "message"}`` with the traceback and a one-line account of it.
     """
     try:
-        record = run_episode(payload["config"], payload["team"], payload["seed"])
+        with _time_limit(payload.get("time_limit")):
+            record = run_episode(payload["config"], payload["team"], payload["seed"])
         if record.key != payload["key"]:
             raise RuntimeError(
                 f"the worker computed key {record.key} for {payload['key']}: "
@@ -170,6 +199,7 @@ def run_study(
     progress: bool | None = None,
     runner: Runner = run_trial,
     claim_timeout: float = CLAIM_TIMEOUT_S,
+    episode_time_limit: float | None = None,
 ) -> RunSummary:
     """Run every episode of ``study`` that ``store`` lacks, committing each as it finishes.
 
@@ -183,6 +213,11 @@ def run_study(
         runner: Picklable function run per trial (tests substitute their own).
         claim_timeout: Seconds after which the claim of a coordinator that stopped
             beating lapses, and this run takes its episodes over.
+        episode_time_limit: Seconds after which an episode is failed, or None: the
+            worker raises :class:`EpisodeTimeLimit` where the episode's code runs (a
+            policy is named with its robot and step); one stuck in compiled code, where
+            no Python signal handler runs, is ended with its worker process a little
+            later (local workers; one worker in this process cannot be).
 
     Returns:
         A :class:`RunSummary`; Ctrl-C, SIGTERM or SIGHUP end the run early with
@@ -201,9 +236,11 @@ def run_study(
     if not pending:
         return summary
     owner = f"{socket.gethostname()}:{os.getpid()}:{uuid.uuid4().hex[:8]}"
-    backend = _backend(workers, scheduler, runner, len(pending))
+    if episode_time_limit is not None and not episode_time_limit > 0:
+        raise ValueError(f"episode_time_limit={episode_time_limit}: must be > 0 seconds or None")
+    backend = _backend(workers, scheduler, runner, len(pending), episode_time_limit)
     bar = _progress_bar(len(pending), study.name, progress)
-    sweep = _Sweep(store, backend, owner, claim_timeout, summary, bar)
+    sweep = _Sweep(store, backend, owner, claim_timeout, summary, bar, episode_time_limit)
     try:
         with _stops_enabled(), _Heartbeat(store.path, owner, claim_timeout / 4):
             firsts, rest = compile_first(pending)
@@ -224,11 +261,16 @@ def run_study(
     return summary
 
 
-def _backend(workers: int | None, scheduler: str | None, runner: Runner, pending: int) -> Any:
+def _backend(
+    workers: int | None, scheduler: str | None, runner: Runner, pending: int,
+    time_limit: float | None,
+) -> Any:  # fmt: skip
     if scheduler:
         return DaskBackend(scheduler, runner)
     count = min(workers or os.cpu_count() or 1, pending)
-    return SerialBackend(runner) if count == 1 else PoolBackend(count, runner)
+    if count == 1:
+        return SerialBackend(runner)
+    return PoolBackend(count, runner, time_limit)
 
 
 class _Sweep:
@@ -237,9 +279,10 @@ class _Sweep:
 
     def __init__(
         self, store: ResultStore, backend: Any, owner: str, claim_timeout: float,
-        summary: RunSummary, bar: Any,
+        summary: RunSummary, bar: Any, time_limit: float | None = None,
     ) -> None:  # fmt: skip
         self.store, self.backend, self.owner = store, backend, owner
+        self.time_limit = time_limit
         self.claim_timeout = claim_timeout
         self.summary, self.bar = summary, bar
         self.queue: deque[Trial] = deque()
@@ -271,7 +314,7 @@ class _Sweep:
         self._done_elsewhere(stored)
         self.waiting.update({key: self.trials[key] for key in taken})
         for key in claimed:
-            self.backend.submit(trial_payload(self.trials[key]))
+            self.backend.submit(trial_payload(self.trials[key], self.time_limit))
 
     def _look_at_waiting(self) -> None:
         self._looked = time.monotonic()

@@ -59,13 +59,18 @@ from experiments.episodes.team import PolicySpec, canonical_policy, canonical_te
 
 TOP_LEVEL_KEYS = (
     "name", "description", "root_seed", "replicates", "metric", "baseline",
-    "world", "team", "grid", "variants", "reference", "per_robot",
+    "world", "team", "grid", "variants", "reference", "per_robot", "episode_time_limit",
 )  # fmt: skip
 VARIANT_KEYS = ("name", "world", "team", "per_robot")
 #: World fields a spec may derive from the team size (``per_robot``): counts of things.
 PER_ROBOT_FIELDS = ("n_type_a", "n_type_b", "n_clusters", "n_obstacles")
 #: Most episodes a study may hold unless the caller raises the limit (``--max-episodes``).
 MAX_EPISODES = 100_000
+#: Seconds after which a sweep's episode is failed unless the spec
+#: (``episode_time_limit``) or the command line says otherwise: well beyond the longest
+#: shipped episode (a 1024-robot pheromone episode, about 9 minutes), well short of a
+#: hang's "for ever".
+DEFAULT_EPISODE_TIME_LIMIT_S = 1800.0
 #: Keys of which a spec must give one: a spec with none of them says nothing to run.
 CONTENT_KEYS = ("world", "team", "grid", "variants")
 
@@ -141,6 +146,9 @@ class Study:
     #: Seeds each point has so far under a precision rule (label → count; ``min`` when
     #: absent); state of a run, not part of the study's identity.
     progress: dict[str, int] = field(default_factory=dict, compare=False)
+    #: Seconds after which an episode is failed (``episode_time_limit``), or None: how
+    #: to run, not part of the study's identity.
+    episode_time_limit: float | None = field(default=None, compare=False)
 
     @property
     def study_id(self) -> str:
@@ -362,7 +370,14 @@ def build_study(
     _check_policies(points, source)
     baseline = _baseline(table.get("baseline"), dims, points, source)
     reference = _reference(_typed(table, "reference", dict, source, {}), source)
+    limit = table.get("episode_time_limit")
+    if limit is not None and not (
+        isinstance(limit, int | float) and not isinstance(limit, bool) and 0 < limit < 1e9
+    ):
+        raise ValueError(f"{source}: episode_time_limit={limit!r}: must be a number of "
+                         "seconds > 0")  # fmt: skip
     return Study(
+        episode_time_limit=None if limit is None else float(limit),
         name=name,
         points=tuple(points),
         dims=dims,

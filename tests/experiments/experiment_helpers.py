@@ -118,6 +118,31 @@ class Exiter(Policy):
         sys.exit(3)
 
 
+class Sleeper(Policy):
+    """Takes 0.2 s a step from its fifth on: an episode that outlasts a short limit."""
+
+    name = "sleeper"
+
+    def act(self, observation):
+        self.steps = getattr(self, "steps", 0) + 1
+        if self.steps >= 5:
+            time.sleep(0.2)
+        return 0
+
+
+class Stubborn(Policy):
+    """Hangs in its first step and swallows whatever interrupts it."""
+
+    name = "stubborn"
+
+    def act(self, observation):
+        while True:
+            try:
+                time.sleep(60)
+            except BaseException:  # noqa: BLE001, S110 - the point of this policy
+                pass
+
+
 class InterruptingRunner:
     """A trial runner that runs ``before`` trials, then raises KeyboardInterrupt as Ctrl-C
     would in the coordinating process."""
