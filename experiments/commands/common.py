@@ -176,6 +176,11 @@ def add_run_options(parser: argparse.ArgumentParser, default_results: str | None
         f"{DEFAULT_EPISODE_TIME_LIMIT_S:g}; 0: none)",
     )  # fmt: skip
     group.add_argument(
+        "--verify", type=counting_number(0), default=1, metavar="N",
+        help="run the first N episodes of each configuration twice and fail a policy whose "
+        "two records differ (default 1; 0: none)",
+    )  # fmt: skip
+    group.add_argument(
         "--progress", action=argparse.BooleanOptionalAction, default=None,
         help="show a progress bar (default: only on a terminal)",
     )  # fmt: skip
@@ -205,7 +210,7 @@ def execute_and_report(study: Study, args: argparse.Namespace, results: Path) ->
             limit = study.episode_time_limit or DEFAULT_EPISODE_TIME_LIMIT_S
         _, summary = run_replicated(
             study, store, workers=args.workers, scheduler=args.scheduler,
-            progress=args.progress, episode_time_limit=limit or None,
+            progress=args.progress, episode_time_limit=limit or None, verify=args.verify,
         )  # fmt: skip
     elapsed = time.perf_counter() - started
     print(_summary_line(study, summary, elapsed, results))

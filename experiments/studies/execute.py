@@ -31,6 +31,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, NamedTuple
 
+import numpy as np
+
 from experiments.episodes.episode import EpisodeRecord, run_episode
 from experiments.studies.backends import (
     BackendLost,
@@ -94,7 +96,9 @@ class EpisodeTimeLimit(Exception):
     policy, it is named with its robot and step)."""
 
 
-def trial_payload(trial: Trial, time_limit: float | None = None) -> dict[str, Any]:
+def trial_payload(
+    trial: Trial, time_limit: float | None = None, verify: bool = False
+) -> dict[str, Any]:
     """What a worker needs to run a trial: plain data, picklable and small."""
     return {
         "key": trial.key,
@@ -103,7 +107,47 @@ def trial_payload(trial: Trial, time_limit: float | None = None) -> dict[str, An
         "config": trial.config,
         "team": list(trial.team),
         "time_limit": time_limit,
+        "verify": verify,
     }
+
+
+class NotReproducible(RuntimeError):
+    """Two runs of one episode under one key gave different records."""
+
+
+def _global_random_state() -> tuple[int, int]:
+    """A digest of numpy's and Python's global random states."""
+    import random
+
+    _, key, *position = np.random.get_state()  # noqa: NPY002 - read, to find a policy using it
+    return hash((key.tobytes(), *position)), hash(random.getstate())
+
+
+def _reproduced(payload: dict[str, Any], record: Any) -> None:
+    """Run the episode of ``payload`` again and raise :class:`NotReproducible`, naming
+    its policies and why when that can be told, unless it gives ``record`` again."""
+    before = _global_random_state()
+    again = run_episode(payload["config"], payload["team"], payload["seed"])
+    if again == record:
+        return
+    names = sorted({str(spec.get("policy", spec)) if isinstance(spec, dict) else str(spec)
+                    for spec in payload["team"]})  # fmt: skip
+    differs = next(
+        (f"{name} {getattr(record, name)} then {getattr(again, name)}"
+         for name in ("steps", "delivered", "completed") if getattr(record, name) != getattr(
+             again, name)), "their robots' records differ",
+    )  # fmt: skip
+    why = (
+        "it draws from the global random state (np.random or random), not from the "
+        "generator each robot is given"
+        if _global_random_state() != before
+        else "it depends on something besides its seed and observations (time, files, "
+        "state kept between episodes)"
+    )
+    raise NotReproducible(
+        f"policy {', '.join(names)} is not reproducible: two runs of this episode under one "
+        f"key differ ({differs}); {why}; nothing was stored for it"
+    )
 
 
 @contextlib.contextmanager
@@ -138,6 +182,8 @@ def run_trial(payload: dict[str, Any]) -> dict[str, Any]:
     try:
         with _time_limit(payload.get("time_limit")):
             record = run_episode(payload["config"], payload["team"], payload["seed"])
+            if payload.get("verify"):
+                _reproduced(payload, record)
         if record.key != payload["key"]:
             raise RuntimeError(
                 f"the worker computed key {record.key} for {payload['key']}: "
@@ -200,6 +246,7 @@ def run_study(
     runner: Runner = run_trial,
     claim_timeout: float = CLAIM_TIMEOUT_S,
     episode_time_limit: float | None = None,
+    verify: int = 1,
 ) -> RunSummary:
     """Run every episode of ``study`` that ``store`` lacks, committing each as it finishes.
 
@@ -218,6 +265,9 @@ def run_study(
             policy is named with its robot and step); one stuck in compiled code, where
             no Python signal handler runs, is ended with its worker process a little
             later (local workers; one worker in this process cannot be).
+        verify: Episodes of each point (its first ones to run) run twice, their two
+            records compared: one that differs fails with one line naming the policy
+            (:class:`NotReproducible`) and nothing is stored under its key. 0: none.
 
     Returns:
         A :class:`RunSummary`; Ctrl-C, SIGTERM or SIGHUP end the run early with
@@ -238,9 +288,12 @@ def run_study(
     owner = f"{socket.gethostname()}:{os.getpid()}:{uuid.uuid4().hex[:8]}"
     if episode_time_limit is not None and not episode_time_limit > 0:
         raise ValueError(f"episode_time_limit={episode_time_limit}: must be > 0 seconds or None")
+    if verify < 0:
+        raise ValueError(f"verify={verify}: must be >= 0 episodes per point")
     backend = _backend(workers, scheduler, runner, len(pending), episode_time_limit)
     bar = _progress_bar(len(pending), study.name, progress)
     sweep = _Sweep(store, backend, owner, claim_timeout, summary, bar, episode_time_limit)
+    sweep.verified = _first_of_each_point(pending, verify)
     try:
         with _stops_enabled(), _Heartbeat(store.path, owner, claim_timeout / 4):
             firsts, rest = compile_first(pending)
@@ -259,6 +312,17 @@ def run_study(
         with contextlib.suppress(StoreError):
             store.release(owner)
     return summary
+
+
+def _first_of_each_point(trials: list[Trial], count: int) -> set[str]:
+    """The keys of the first ``count`` trials of each point among ``trials``."""
+    taken: dict[str, int] = {}
+    keys = set()
+    for trial in trials:
+        if taken.get(trial.label, 0) < count:
+            taken[trial.label] = taken.get(trial.label, 0) + 1
+            keys.add(trial.key)
+    return keys
 
 
 def _backend(
@@ -283,6 +347,7 @@ class _Sweep:
     ) -> None:  # fmt: skip
         self.store, self.backend, self.owner = store, backend, owner
         self.time_limit = time_limit
+        self.verified: set[str] = set()  # keys of the episodes to run twice
         self.claim_timeout = claim_timeout
         self.summary, self.bar = summary, bar
         self.queue: deque[Trial] = deque()
@@ -314,7 +379,9 @@ class _Sweep:
         self._done_elsewhere(stored)
         self.waiting.update({key: self.trials[key] for key in taken})
         for key in claimed:
-            self.backend.submit(trial_payload(self.trials[key], self.time_limit))
+            self.backend.submit(
+                trial_payload(self.trials[key], self.time_limit, key in self.verified)
+            )
 
     def _look_at_waiting(self) -> None:
         self._looked = time.monotonic()

@@ -143,6 +143,15 @@ class Stubborn(Policy):
                 pass
 
 
+class GlobalRandom(Policy):
+    """Draws its moves from numpy's global random state, not from its own generator."""
+
+    name = "global_random"
+
+    def act(self, observation):
+        return int(np.random.randint(3))  # noqa: NPY002 - the mistake this policy makes
+
+
 class InterruptingRunner:
     """A trial runner that runs ``before`` trials, then raises KeyboardInterrupt as Ctrl-C
     would in the coordinating process."""

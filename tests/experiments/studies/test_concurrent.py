@@ -93,8 +93,10 @@ def test_two_processes_sweeping_one_study_compute_each_episode_once(tmp_path):
     spec = tmp_path / "spec.toml"
     spec.write_text(SLOW_SPEC.replace(WANDER, "experiment_helpers:Counted"), encoding="utf-8")
     log = tmp_path / "episodes.log"
+    # every start of an episode counts here: no re-runs of the reproducibility check
     command = [sys.executable, "-m", "experiments.cli", "sweep", str(spec), "--results",
-               str(tmp_path / "out"), "--workers", "1", "--no-snapshot"]  # fmt: skip
+               str(tmp_path / "out"), "--workers", "1", "--no-snapshot",
+               "--verify", "0"]  # fmt: skip
     env = os.environ | {EPISODE_LOG: str(log)}
     sweeps = [
         subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=env)

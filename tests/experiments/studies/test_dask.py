@@ -213,8 +213,9 @@ def test_a_scheduler_killed_mid_sweep_is_one_line(
     address, scheduler, gate = scheduler_process
     spec = tmp_path / "spec.toml"
     spec.write_text(SLOW_SPEC.replace(WANDER, GATED), encoding="utf-8")
+    # the gate counts the episodes that start: no re-runs of the reproducibility check
     argv = ["sweep", str(spec), "--scheduler", address, "--results", str(tmp_path / "r"),
-            "--no-snapshot"]  # fmt: skip
+            "--no-snapshot", "--verify", "0"]  # fmt: skip
     outcome = {}
     run = threading.Thread(target=lambda: outcome.update(code=main(argv)), daemon=True)
     run.start()

@@ -44,8 +44,10 @@ def _ignore_ctrl_c():
 
 
 def sweep(spec_file, results, log, gate=None, inherit_ignored_ctrl_c=False):
+    # every start of an episode counts here: no re-runs of the reproducibility check
     command = [sys.executable, "-m", "experiments.cli", "sweep", str(spec_file),
-               "--results", str(results), "--workers", "2", "--no-snapshot"]  # fmt: skip
+               "--results", str(results), "--workers", "2", "--no-snapshot",
+               "--verify", "0"]  # fmt: skip
     env = os.environ | ({GATE: str(gate)} if gate else {})
     return subprocess.Popen(
         command, stdout=log, stderr=subprocess.STDOUT, start_new_session=True, env=env,
