@@ -202,7 +202,16 @@ def load_actor(content: bytes, path: Path) -> Actor:
     # several seconds per process: a stand-in takes its place.
     kwargs = {**data.get("policy_kwargs", {}), "optimizer_class": _NoOptimizer}
     policy = policy_class(observation_space, action_space, lambda _: 0.0, **kwargs)
-    policy.load_state_dict(parameters["policy"])
+    try:
+        policy.load_state_dict(parameters["policy"])
+    except (RuntimeError, KeyError) as error:  # torch lists every mismatched tensor
+        first = str(error).strip().splitlines()
+        detail = next((line.strip() for line in first[1:] if line.strip()), first[0] if first
+                      else type(error).__name__)  # fmt: skip
+        raise ValueError(
+            f"learned: {str(path)!r}: its weights do not fit the network its settings describe "
+            f"({detail})"
+        ) from None
     policy.set_training_mode(False)
     logits = _numpy_forward(policy, torch)
     engine = "numpy"

@@ -281,6 +281,8 @@ def parse_toml(data: bytes, source: str) -> dict[str, Any]:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise ValueError(f"{source}: not valid TOML: {error}") from None
+    except RecursionError:  # the parser recurses once per level of nesting
+        raise ValueError(f"{source}: its arrays or tables are nested too deeply to read") from None
 
 
 def with_line(message: str, source: str, data: bytes) -> str:
@@ -357,7 +359,7 @@ def build_study(
     team = table.get("team", "random")
     grid = _typed(table, "grid", dict, source, {})
     _check_grid(grid, source)
-    variants = _variants(table.get("variants", []), source)
+    variants = _variants(table["variants"], source) if "variants" in table else []
     per_robot = per_robot_rates(table.get("per_robot", {}), f"{source}: per_robot")
     dims = (("variant",) if variants else ()) + tuple(grid)
     points = []
@@ -444,11 +446,19 @@ def _check_grid(grid: Mapping[str, Any], source: str) -> None:
         if not isinstance(values, list) or not values:
             raise ValueError(f"{source}: [grid] {key}={values!r}: must be a non-empty list")
         try:
-            hashes = {stable_hash(v) for v in values}
-        except (TypeError, ValueError) as error:
+            # 2 and 2.0 are one value: a world field takes either as the same number
+            hashes = {_number(v) if _number(v) is not None else stable_hash(v) for v in values}
+        except (TypeError, ValueError, RecursionError) as error:
             raise ValueError(f"{source}: [grid] {key}: {error}") from None
         if len(hashes) != len(values):
             raise ValueError(f"{source}: [grid] {key}={values!r}: repeats a value")
+
+
+def _number(value: Any) -> float | None:
+    """``value`` as a float if it is a number (not a boolean), else None."""
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        return float(value)
+    return None
 
 
 def _variants(variants: Any, source: str) -> list[dict[str, Any]]:
@@ -456,6 +466,9 @@ def _variants(variants: Any, source: str) -> list[dict[str, Any]]:
 
     if not isinstance(variants, list):
         raise ValueError(f"{source}: variants must be an array of tables ([[variants]])")
+    if not variants:
+        raise ValueError(f"{source}: variants = []: give one [[variants]] table per variant, "
+                         "or no variants key")  # fmt: skip
     names = set()
     for index, variant in enumerate(variants):
         where = f"{source}: variants[{index}]"

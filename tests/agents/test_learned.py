@@ -267,3 +267,27 @@ def test_a_changed_model_file_reruns_the_sweeps_learned_episodes(
     # The reactive points are unchanged and reused; the learned ones are keyed by the
     # new file's hash and run again.
     assert "2 run, 2 already stored" in out, out
+
+
+def test_a_model_whose_weights_do_not_fit_its_network_is_one_line(trained, tmp_path):
+    """torch's own message lists every mismatched tensor over many lines."""
+    import io
+    import zipfile
+
+    damaged = tmp_path / "damaged.zip"
+    with zipfile.ZipFile(trained) as source, zipfile.ZipFile(damaged, "w") as target:
+        for item in source.infolist():
+            content = source.read(item.filename)
+            if item.filename == "policy.pth":
+                weights = torch.load(io.BytesIO(content), map_location="cpu")
+                name = next(key for key in weights if key.endswith("weight"))
+                weights[name] = torch.zeros(3, 3)
+                buffer = io.BytesIO()
+                torch.save(weights, buffer)
+                content = buffer.getvalue()
+            target.writestr(item, content)
+    with pytest.raises(ValueError) as caught:
+        agents.make("learned", model=str(damaged)).actor  # noqa: B018 - loads the model
+    message = str(caught.value)
+    assert message.startswith(f"learned: {str(damaged)!r}: its weights do not fit the network")
+    assert "size mismatch" in message and "\n" not in message

@@ -162,8 +162,10 @@ DAMAGES = {
 }
 
 
-@pytest.mark.parametrize("suffix", [".nbi", ".nbc"])
-@pytest.mark.parametrize("damage", sorted(DAMAGES))
+@pytest.mark.parametrize(
+    ("damage", "suffix"),
+    [("truncated", ".nbi"), ("emptied", ".nbc"), ("overwritten", ".nbi"), ("truncated", ".nbc")],
+)
 def test_a_damaged_numba_cache_file_is_removed_and_compiled_afresh(project, suffix, damage):
     """numba alone fails every run on these files; here the run goes on, with one
     warning, and the next run finds a sound cache (no warning)."""

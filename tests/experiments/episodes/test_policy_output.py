@@ -17,12 +17,12 @@ from experiments.episodes.policy_errors import PolicyError
 #: the batched path (act_batch) and in its kernel alike.
 SCRIPTED = textwrap.dedent(
     """
+    import os
+
     import numpy as np
     from numba import njit
 
     from agents import BatchPolicy
-
-    PLAN = {plan}  # robot, step, action, code, unwritten (0 none, 1 action, 2 code)
 
 
     @njit
@@ -43,7 +43,9 @@ SCRIPTED = textwrap.dedent(
         behaviours = ("go", "other")
 
         def on_reset(self):
-            self.state = (np.zeros(1, np.int64), np.array(PLAN, np.int64))
+            # robot, step, action, code, unwritten (0 none, 1 action, 2 code)
+            plan = [int(v) for v in os.environ["SCRIPTED_PLAN"].split(",")]
+            self.state = (np.zeros(1, np.int64), np.array(plan, np.int64))
 
         def act_batch(self, observations):
             counter, plan = self.state
@@ -69,17 +71,22 @@ WORLD = {"n_robots": 3, "width": 16, "height": 16, "n_type_a": 3, "n_type_b": 1,
 N_ACTIONS = 6 * 4  # six motions × the default four deposit levels
 
 
+@pytest.fixture(scope="module")
+def scripted_module(tmp_path_factory):
+    """A folder holding ``scripted.py``: one module, so its kernel compiles once."""
+    folder = tmp_path_factory.mktemp("scripted")
+    (folder / "scripted_policy.py").write_text(SCRIPTED)
+    return folder
+
+
 @pytest.fixture
-def scripted(tmp_path, monkeypatch):
+def scripted(scripted_module, monkeypatch):
     """``scripted(plan)``: the team spec of a Scripted policy following ``plan``."""
-    monkeypatch.syspath_prepend(str(tmp_path))
-    made = []
+    monkeypatch.syspath_prepend(str(scripted_module))
 
     def make(plan) -> str:
-        name = f"scripted_{len(made)}_{abs(hash(tuple(plan)))}"
-        (tmp_path / f"{name}.py").write_text(SCRIPTED.format(plan=list(plan)))
-        made.append(name)
-        return f"{name}:Scripted"
+        monkeypatch.setenv("SCRIPTED_PLAN", ",".join(str(v) for v in plan))
+        return "scripted_policy:Scripted"
 
     return make
 

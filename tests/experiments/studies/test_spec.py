@@ -146,6 +146,10 @@ def test_changing_anything_changes_the_study_id(tmp_path):
         (("{ evaporation_rate = 0.01 }", "{ evaporation_rate = 0.5 }"), "not one of the swept"),
         (("replicates = 2", "replicates = 0"), "replicates"),
         (("[grid]", "[grid\n"), "not valid TOML"),
+        (("[0.0, 0.01]", "[0, 0.0, 0.01]"), "evaporation_rate=[0, 0.0, 0.01]: repeats a value"),
+        (("root_seed = 3", "root_seed = 3\nvariants = []"), "variants = []: give one [[vari"),
+        (("root_seed = 3", "root_seed = 3\nreference = { x = " + "[" * 2000 + "]" * 2000 + " }"),
+         "nested too deeply to read"),
     ],
 )
 def test_errors_name_the_file_and_the_key(tmp_path, change, message):
