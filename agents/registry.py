@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import importlib
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 from agents.base import Policy
@@ -107,11 +108,23 @@ def resolve(spec: str | type) -> type:
             f"or an import spec 'package.module:ClassName'"
         )
     module_name, _, attribute = target.partition(":")
+    if not module_name or not attribute:
+        raise ValueError(
+            f"policy {spec!r}: an import spec names a module and a class, 'package.module:Class'"
+        )
     try:
         module = importlib.import_module(module_name)
     except ImportError as error:
         raise ValueError(
             f"policy {spec!r}: cannot import module {module_name!r}: {error}"
+        ) from None
+    except Exception as error:  # noqa: BLE001 - the user's module fails as it is imported
+        where = ""
+        if isinstance(error, SyntaxError) and error.filename:
+            where = f" ({Path(error.filename).name}:{error.lineno})"
+        detail = f"{type(error).__name__}: {error}".splitlines()[0]
+        raise ValueError(
+            f"policy {spec!r}: importing module {module_name!r} failed: {detail}{where}"
         ) from None
     try:
         cls = getattr(module, attribute)

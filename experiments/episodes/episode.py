@@ -296,13 +296,18 @@ def make_policies(env: Any, specs: Sequence[PolicySpec], seed: int, infos: Mappi
     for index, (robot_id, spec) in enumerate(zip(env.possible_agents, specs, strict=True)):
         params = {k: v for k, v in spec.items() if k != "policy"}
         policy = agents.make(spec["policy"], **params)
-        policy.reset(
-            robot_id,
-            env.observation_space(robot_id),
-            env.action_space(robot_id),
-            policy_rng(seed, index),
-            Knowledge.from_mapping(infos[robot_id]),
-        )
+        try:
+            policy.reset(
+                robot_id,
+                env.observation_space(robot_id),
+                env.action_space(robot_id),
+                policy_rng(seed, index),
+                Knowledge.from_mapping(infos[robot_id]),
+            )
+        except (ValueError, TypeError):
+            raise  # a policy's own refusal of its world or parameters, already one line
+        except (Exception, SystemExit) as error:  # a crash in the user's reset
+            raise PolicyError(policy, robot_id, None, error) from error
         policies[robot_id] = policy
     return policies
 

@@ -138,13 +138,19 @@ def reset_groups(groups: Sequence[Group], env: Any, seed: int, info: Mapping) ->
     robots = env.possible_agents
     for group in groups:
         indices = group.indices.tolist()
-        group.policy.reset(
-            [robots[i] for i in indices],
-            env.observation_space,
-            env.action_space,
-            [policy_rng(seed, i) for i in indices],
-            [info["knowledge"][i] for i in indices],
-        )
+        try:
+            group.policy.reset(
+                [robots[i] for i in indices],
+                env.observation_space,
+                env.action_space,
+                [policy_rng(seed, i) for i in indices],
+                [info["knowledge"][i] for i in indices],
+            )
+        except (ValueError, TypeError):
+            raise  # a policy's own refusal of its world or parameters, already one line
+        except (Exception, SystemExit) as error:  # a crash in the user's reset
+            robot = _failing_robot(group, error, robots)
+            raise PolicyError(_named(group.policy, robot), robot, None, error) from error
         group.counts = np.zeros((len(indices), len(group.policy.behaviours)), dtype=np.int64)
 
 
