@@ -455,8 +455,8 @@ def _check_grid(grid: Mapping[str, Any], source: str) -> None:
 
 
 def _number(value: Any) -> float | None:
-    """``value`` as a float if it is a number (not a boolean), else None."""
-    if isinstance(value, int | float) and not isinstance(value, bool):
+    """``value`` as a float if it is a finite number (not a boolean), else None."""
+    if isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value):
         return float(value)
     return None
 

@@ -10,7 +10,7 @@ import tomllib
 import pytest
 from experiment_helpers import TINY_WORLD, WANDER
 
-from experiments.studies.backends import HARD_LIMIT_GRACE
+from experiments.studies import backends
 from experiments.studies.execute import run_study
 from experiments.studies.spec import build_study
 from experiments.studies.store import ResultStore
@@ -42,13 +42,14 @@ def test_a_slow_policy_is_stopped_at_the_limit_and_named(tmp_path, workers):
         assert "\n" not in failure.message
 
 
-def test_a_policy_that_swallows_the_alarm_loses_its_worker_not_the_sweep(tmp_path):
+def test_a_policy_that_swallows_the_alarm_loses_its_worker_not_the_sweep(tmp_path, monkeypatch):
+    monkeypatch.setattr(backends, "HARD_LIMIT_GRACE", 1.0)  # read by the coordinator
     started = time.monotonic()
     with ResultStore(tmp_path) as store:
         summary = run_study(study("Stubborn"), store, workers=2, progress=False,
                             episode_time_limit=3.0)  # fmt: skip
     elapsed = time.monotonic() - started
-    assert elapsed < 2 * (3.0 + HARD_LIMIT_GRACE) + 30, elapsed
+    assert elapsed < 2 * (3.0 + 1.0) + 30, elapsed
     assert summary.ran == 2 and len(summary.failures) == 2
     assert all(
         f.message.startswith("the episode ran past its time limit of 3 s and did not stop")
