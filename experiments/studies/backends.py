@@ -20,6 +20,7 @@ import queue
 import signal
 import time
 import traceback
+import warnings
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from multiprocessing.connection import Connection, wait
@@ -34,6 +35,10 @@ CONNECT_TIMEOUT_S = 5.0
 #: Seconds a Dask cluster may have no worker (or the client no scheduler) before the run
 #: stops; long enough for a worker to be restarted.
 NO_WORKER_TIMEOUT_S = 30.0
+#: Seconds without a heartbeat after which a Dask worker counts as frozen (stopped by
+#: SIGSTOP, a suspended machine): the run takes it off the scheduler, whose own limit
+#: (``worker-ttl``) is minutes, so that its episodes run elsewhere.
+FROZEN_WORKER_S = 60.0
 SCHEDULER_GRACE_S = 10.0
 
 
@@ -274,6 +279,7 @@ class DaskBackend:
                 f"({_first_line(error)}): is it running, and is the address right?"
             ) from None
         self._down_since: float | None = None
+        self._warned: set[str] = set()
 
     def free(self) -> int:
         return 1 << 30  # the scheduler queues; claims are held by the heartbeat
@@ -333,6 +339,7 @@ class DaskBackend:
             workers = identity.get("workers", {})
         except Exception:  # noqa: BLE001 - an unanswered query counts as no worker
             workers = {}
+        workers = self._without_frozen(workers)
         if workers:
             self._down_since = None
             return
@@ -345,6 +352,25 @@ class DaskBackend:
                 "it is handed an episode: install stigmergy on every worker); run again then"
             )
 
+    def _without_frozen(self, workers: dict[str, Any]) -> dict[str, Any]:
+        """``workers`` but those silent for :data:`FROZEN_WORKER_S`, which are taken off
+        the scheduler (their episodes go back to its queue), with one warning each."""
+        now = time.time()  # the scheduler's clock: last_seen is its time.time()
+        frozen = [address for address, info in workers.items()
+                  if now - info.get("last_seen", now) > FROZEN_WORKER_S]  # fmt: skip
+        for address in frozen:
+            with contextlib.suppress(Exception):
+                self._client.run_on_scheduler(_remove_worker, address=address)
+                if address not in self._warned:
+                    self._warned.add(address)
+                    warnings.warn(
+                        f"the Dask worker {address} has sent no heartbeat for "
+                        f"{FROZEN_WORKER_S:g} s; taken off the scheduler, its episodes run "
+                        "elsewhere",
+                        stacklevel=2,
+                    )
+        return {address: info for address, info in workers.items() if address not in frozen}
+
     def _lost_scheduler(self) -> str:
         return f"lost the Dask scheduler at {self.address}; start it again and run again"
 
@@ -354,6 +380,11 @@ class DaskBackend:
         with contextlib.suppress(Exception):
             self._client.close(timeout=5)
         self._quiet.close()
+
+
+async def _remove_worker(dask_scheduler: Any, address: str) -> None:
+    """Run on the scheduler: forget a frozen worker, as its ``worker-ttl`` would."""
+    await dask_scheduler.remove_worker(address=address, stimulus_id="stigmergy-frozen-worker")
 
 
 def check_scheduler(address: str) -> None:

@@ -233,3 +233,56 @@ def test_a_scheduler_killed_mid_sweep_is_one_line(
         "finished episodes are stored"
     ]
     assert stored_count(tmp_path / "r" / "results.sqlite") == 2
+
+
+def test_a_frozen_worker_is_taken_off_and_the_sweep_ends_in_bounded_time(
+    tmp_path, capsys, short_timeouts, monkeypatch, recwarn
+):
+    """A worker stopped by SIGSTOP mid-episode sends no heartbeat: the sweep takes it off
+    the scheduler after FROZEN_WORKER_S, and, with no other worker, ends in one line
+    instead of waiting until the worker is resumed."""
+    monkeypatch.setattr(backends, "FROZEN_WORKER_S", 3.0)
+    gate = tmp_path / "gate"
+    gate.mkdir()
+    (gate / "after").write_text("2")
+    port = free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    scheduler = subprocess.Popen(
+        [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+         "--port", str(port), "--dashboard-address", "127.0.0.1:0"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+    worker = subprocess.Popen(  # no nanny: the process to stop is the worker itself
+        [sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1",
+         "--no-nanny", "--dashboard-address", "127.0.0.1:0", "--host", "127.0.0.1"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=os.environ | {GATE: str(gate)},
+    )  # fmt: skip
+    try:
+        with distributed.Client(address, timeout=30, set_as_default=False) as client:
+            client.wait_for_workers(1, timeout=30)
+        spec = tmp_path / "spec.toml"
+        spec.write_text(SLOW_SPEC.replace(WANDER, GATED), encoding="utf-8")
+        argv = ["sweep", str(spec), "--scheduler", address, "--results", str(tmp_path / "r"),
+                "--no-snapshot", "--verify", "0"]  # fmt: skip
+        outcome = {}
+        run = threading.Thread(target=lambda: outcome.update(code=main(argv)), daemon=True)
+        run.start()
+        deadline = time.monotonic() + BOUND_S
+        while not (gate / "held").exists():
+            assert time.monotonic() < deadline, "the sweep never reached its gate"
+            time.sleep(0.02)
+        worker.send_signal(signal.SIGSTOP)
+        run.join(BOUND_S)
+        assert not run.is_alive(), f"still waiting {BOUND_S} s after the worker froze"
+        err = capsys.readouterr().err
+        assert outcome["code"] == 1, err
+        warned = [str(w.message) for w in recwarn]
+        assert any("has sent no heartbeat for 3 s; taken off the scheduler" in w for w in warned)
+        assert "stopped: no worker left" in err and "Traceback" not in err
+        assert stored_count(tmp_path / "r" / "results.sqlite") == 2
+    finally:
+        (gate / "open").touch()
+        worker.send_signal(signal.SIGCONT)
+        for process in (worker, scheduler):
+            process.kill()
+            process.wait(timeout=30)
