@@ -10,7 +10,9 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import signal
 import sys
+import threading
 from collections.abc import Sequence
 from typing import NoReturn
 
@@ -53,6 +55,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         sys.path.insert(0, os.getcwd())
     parser = build_parser()
     args = parser.parse_args(argv)
+    if hasattr(signal, "SIGXFSZ") and threading.current_thread() is threading.main_thread():
+        # past a file-size limit (ulimit -f) a write fails with an error to report in one
+        # line, rather than the signal killing the process without a word
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
     try:
         return int(args.handler(args) or 0)
     except BrokenPipeError:  # e.g. `stigmergy report … | head`: the reader left

@@ -168,7 +168,7 @@ class ResultStore:
                     f"{self.path}: the disk is full; every episode committed so far is kept: "
                     "free some space and run again"
                 ) from None
-            raise StoreError(f"{self.path}: cannot be written ({text})") from None
+            raise StoreError(f"{self.path}: cannot be written ({text}){_size_limit()}") from None
 
     def __enter__(self) -> ResultStore:
         return self
@@ -390,3 +390,16 @@ def _connect_read_only(path: Path) -> sqlite3.Connection:
         db.isolation_level = None
         return db
     raise StoreError(f"{path}: cannot be opened for reading ({last})")
+
+
+def _size_limit() -> str:
+    """A hint naming this process's file-size limit (``ulimit -f``), if it has one: SQLite
+    reports a write past it as a plain I/O error."""
+    try:
+        import resource
+    except ImportError:  # not POSIX
+        return ""
+    soft, _ = resource.getrlimit(resource.RLIMIT_FSIZE)
+    if soft == resource.RLIM_INFINITY:
+        return ""
+    return f"; this process may write files of at most {soft:,} bytes (ulimit -f): raise it"

@@ -125,6 +125,8 @@ class Sleeper(Policy):
 
     def act(self, observation):
         self.steps = getattr(self, "steps", 0) + 1
+        if self.steps == 5 and os.environ.get("SLEEPER_STARTED"):
+            Path(os.environ["SLEEPER_STARTED"]).touch()  # for a test that stops it
         if self.steps >= 5:
             time.sleep(0.2)
         return 0

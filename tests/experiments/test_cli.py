@@ -234,3 +234,31 @@ def test_failed_episodes_are_one_line_each_with_tracebacks_in_a_log(tmp_path, ca
     assert error.split(" (")[0] in text
     with ResultStore(results) as store:
         assert len(store) == 3  # the good variant's episodes are stored
+
+
+def test_ctrl_c_in_run_is_one_line(tmp_path):
+    """Ctrl-C outside a sweep (a sweep stops by itself: tests/experiments/studies)."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    started = tmp_path / "started"
+    helpers = Path(__file__).resolve().parent
+    process = subprocess.Popen(
+        [sys.executable, "-m", "experiments.cli", "run", "--team", "experiment_helpers:Sleeper",
+         "--set", "max_cycles=500"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=helpers,
+        env=os.environ | {"SLEEPER_STARTED": str(started)},
+    )  # fmt: skip
+    deadline = time.monotonic() + 120
+    while not started.exists():
+        assert process.poll() is None, process.communicate()
+        assert time.monotonic() < deadline, "the run never started"
+        time.sleep(0.05)
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 130, err
+    assert err.strip().splitlines() == ["stigmergy run: interrupted"], err

@@ -198,3 +198,27 @@ def test_a_full_disk_during_the_report_is_one_line(finished, results, capsys, mo
         f"stigmergy report: error: {figures / 'scaling.png'}: No space left on device"
     ]
     assert (results / "results.sqlite").read_bytes() == before
+
+
+def test_a_file_size_limit_is_named_in_one_line(tmp_path):
+    """Past ``ulimit -f`` the kernel would kill the process with SIGXFSZ, without a word;
+    the command line reports the failed write and names the limit instead."""
+    import resource
+    import sys
+
+    spec = tmp_path / "spec.toml"
+    spec.write_text('name = "limited"\nreplicates = 3\nteam = "random"\n[world]\nwidth = 12\n'
+                    "height = 12\nn_obstacles = 0\nmax_cycles = 200\n")  # fmt: skip
+
+    def limit() -> None:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (20_000, 20_000))
+
+    result = subprocess.run(
+        [sys.executable, "-m", "experiments.cli", "sweep", str(spec), "--results",
+         str(tmp_path / "out"), "--workers", "1", "--no-snapshot"],
+        preexec_fn=limit, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    lines = result.stderr.strip().splitlines()
+    assert result.returncode == 2 and len(lines) == 1, result.stderr
+    assert lines[0].startswith("stigmergy sweep: error: ")
+    assert "this process may write files of at most 20,000 bytes (ulimit -f)" in lines[0]
