@@ -1,6 +1,7 @@
 """The same study on a real Dask LocalCluster (loopback only) gives the same records as a
 local run, also when a worker is killed mid-sweep."""
 
+import contextlib
 import os
 import signal
 import socket
@@ -177,10 +178,11 @@ def test_a_dead_scheduler_address_is_one_line_quickly(tmp_path, capsys):
     assert not (tmp_path / "r").exists()  # refused before the results folder is made
 
 
-@pytest.fixture
-def scheduler_process(tmp_path):
-    """A scheduler and one worker as processes of their own (the scheduler can be killed);
-    the worker's episodes pass the gate of experiment_helpers.Gated after two episodes."""
+@contextlib.contextmanager
+def processes(tmp_path, worker_options=("--nworkers", "1")):
+    """A scheduler and one worker as processes of their own (either can be killed or
+    stopped): ``(address, scheduler, worker, gate)``; the worker's episodes pass the gate
+    of experiment_helpers.Gated after two episodes."""
     gate = tmp_path / "gate"
     gate.mkdir()
     (gate / "after").write_text("2")
@@ -193,18 +195,26 @@ def scheduler_process(tmp_path):
     )  # fmt: skip
     worker = subprocess.Popen(
         [sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1",
-         "--nworkers", "1", "--dashboard-address", "127.0.0.1:0", "--host", "127.0.0.1"],
+         *worker_options, "--dashboard-address", "127.0.0.1:0", "--host", "127.0.0.1"],
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=os.environ | {GATE: str(gate)},
     )  # fmt: skip
     try:
         with distributed.Client(address, timeout=30, set_as_default=False) as client:
             client.wait_for_workers(1, timeout=30)
-        yield address, scheduler, gate
+        yield address, scheduler, worker, gate
     finally:
         (gate / "open").touch()
-        for process in (worker, scheduler):  # processes this fixture started
+        worker.send_signal(signal.SIGCONT)  # if a test stopped it
+        for process in (worker, scheduler):  # processes this helper started
             process.kill()
             process.wait(timeout=30)
+
+
+@pytest.fixture
+def scheduler_process(tmp_path):
+    """:func:`processes`: ``(address, scheduler, gate)``."""
+    with processes(tmp_path) as (address, scheduler, _, gate):
+        yield address, scheduler, gate
 
 
 def test_a_scheduler_killed_mid_sweep_is_one_line(
@@ -242,24 +252,8 @@ def test_a_frozen_worker_is_taken_off_and_the_sweep_ends_in_bounded_time(
     the scheduler after FROZEN_WORKER_S, and, with no other worker, ends in one line
     instead of waiting until the worker is resumed."""
     monkeypatch.setattr(backends, "FROZEN_WORKER_S", 3.0)
-    gate = tmp_path / "gate"
-    gate.mkdir()
-    (gate / "after").write_text("2")
-    port = free_port()
-    address = f"tcp://127.0.0.1:{port}"
-    scheduler = subprocess.Popen(
-        [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
-         "--port", str(port), "--dashboard-address", "127.0.0.1:0"],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-    )  # fmt: skip
-    worker = subprocess.Popen(  # no nanny: the process to stop is the worker itself
-        [sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1",
-         "--no-nanny", "--dashboard-address", "127.0.0.1:0", "--host", "127.0.0.1"],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=os.environ | {GATE: str(gate)},
-    )  # fmt: skip
-    try:
-        with distributed.Client(address, timeout=30, set_as_default=False) as client:
-            client.wait_for_workers(1, timeout=30)
+    # no nanny: the process to stop is the worker itself
+    with processes(tmp_path, ("--no-nanny",)) as (address, _, worker, gate):
         spec = tmp_path / "spec.toml"
         spec.write_text(SLOW_SPEC.replace(WANDER, GATED), encoding="utf-8")
         argv = ["sweep", str(spec), "--scheduler", address, "--results", str(tmp_path / "r"),
@@ -280,9 +274,3 @@ def test_a_frozen_worker_is_taken_off_and_the_sweep_ends_in_bounded_time(
         assert any("has sent no heartbeat for 3 s; taken off the scheduler" in w for w in warned)
         assert "stopped: no worker left" in err and "Traceback" not in err
         assert stored_count(tmp_path / "r" / "results.sqlite") == 2
-    finally:
-        (gate / "open").touch()
-        worker.send_signal(signal.SIGCONT)
-        for process in (worker, scheduler):
-            process.kill()
-            process.wait(timeout=30)
