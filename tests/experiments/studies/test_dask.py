@@ -217,10 +217,10 @@ def scheduler_process(tmp_path):
         yield address, scheduler, gate
 
 
-def test_a_scheduler_killed_mid_sweep_is_one_line(
-    scheduler_process, tmp_path, capsys, short_timeouts
-):
-    address, scheduler, gate = scheduler_process
+def sweep_to_the_gate(tmp_path, address, gate, stored=0):
+    """Start ``stigmergy sweep`` of the gated spec on ``address`` in a thread, and return
+    ``(thread, outcome)`` once an episode is held at the gate and ``stored`` are stored
+    (``outcome["code"]`` is the exit status once the thread ends)."""
     spec = tmp_path / "spec.toml"
     spec.write_text(SLOW_SPEC.replace(WANDER, GATED), encoding="utf-8")
     # the gate counts the episodes that start: no re-runs of the reproducibility check
@@ -230,9 +230,18 @@ def test_a_scheduler_killed_mid_sweep_is_one_line(
     run = threading.Thread(target=lambda: outcome.update(code=main(argv)), daemon=True)
     run.start()
     deadline = time.monotonic() + BOUND_S
-    while not (gate / "held").exists() or stored_count(tmp_path / "r" / "results.sqlite") < 2:
+    database = tmp_path / "r" / "results.sqlite"
+    while not (gate / "held").exists() or (stored and stored_count(database) < stored):
         assert time.monotonic() < deadline, "the sweep never reached its gate"
         time.sleep(0.02)
+    return run, outcome
+
+
+def test_a_scheduler_killed_mid_sweep_is_one_line(
+    scheduler_process, tmp_path, capsys, short_timeouts
+):
+    address, scheduler, gate = scheduler_process
+    run, outcome = sweep_to_the_gate(tmp_path, address, gate, stored=2)
     scheduler.kill()  # the scheduler process this test started
     run.join(BOUND_S)
     assert not run.is_alive(), f"still running {BOUND_S} s after the scheduler died"
@@ -254,17 +263,7 @@ def test_a_frozen_worker_is_taken_off_and_the_sweep_ends_in_bounded_time(
     monkeypatch.setattr(backends, "FROZEN_WORKER_S", 3.0)
     # no nanny: the process to stop is the worker itself
     with processes(tmp_path, ("--no-nanny",)) as (address, _, worker, gate):
-        spec = tmp_path / "spec.toml"
-        spec.write_text(SLOW_SPEC.replace(WANDER, GATED), encoding="utf-8")
-        argv = ["sweep", str(spec), "--scheduler", address, "--results", str(tmp_path / "r"),
-                "--no-snapshot", "--verify", "0"]  # fmt: skip
-        outcome = {}
-        run = threading.Thread(target=lambda: outcome.update(code=main(argv)), daemon=True)
-        run.start()
-        deadline = time.monotonic() + BOUND_S
-        while not (gate / "held").exists():
-            assert time.monotonic() < deadline, "the sweep never reached its gate"
-            time.sleep(0.02)
+        run, outcome = sweep_to_the_gate(tmp_path, address, gate)
         worker.send_signal(signal.SIGSTOP)
         run.join(BOUND_S)
         assert not run.is_alive(), f"still waiting {BOUND_S} s after the worker froze"
