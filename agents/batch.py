@@ -245,7 +245,7 @@ class OneRobot(Policy):
         alone = getattr(self.batch, "act_one", None)
         if alone is not None and isinstance(observation, Mapping) and not self.privileged:
             action = alone(observation)  # no stacking: the batch policy reads one robot
-            self.behaviour = self._label(action)
+            self.behaviour = self._label()
             return action
         if isinstance(observation, Mapping):
             batch = {key: np.asarray(value)[None] for key, value in observation.items()}
@@ -253,10 +253,10 @@ class OneRobot(Policy):
             batch = np.asarray(observation)[None]
         args = (batch, state) if self.privileged else (batch,)
         action = int(np.asarray(self.batch.act_batch(*args)).reshape(-1)[0])
-        self.behaviour = self._label(action)
+        self.behaviour = self._label()
         return action
 
-    def _label(self, action: int) -> str:
+    def _label(self) -> str:
         """The label of the batch policy's code for this step, refused as on the other
         paths when the code is not one of its behaviours."""
         code, table = int(self.batch.behaviour_codes[0]), self.batch.behaviours

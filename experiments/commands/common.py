@@ -20,7 +20,6 @@ from experiments.studies.spec import (
 )
 
 EXIT_FAILED = 1
-EXIT_INTERRUPTED = 130
 
 
 def parse_assignment(text: str) -> tuple[str, Any]:
