@@ -19,7 +19,7 @@ import numpy as np
 from experiments.episodes import interference, paths
 from experiments.episodes.canonical import stable_hash
 from experiments.episodes.fingerprint import team_fingerprints
-from experiments.episodes.policy_errors import PolicyError
+from experiments.episodes.policy_errors import FAILURES, REFUSALS, PolicyError
 from experiments.episodes.seeds import policy_rng
 from experiments.episodes.team import PolicySpec, canonical_team
 from stigmergy.constants import N_MOTIONS
@@ -304,9 +304,9 @@ def make_policies(env: Any, specs: Sequence[PolicySpec], seed: int, infos: Mappi
                 policy_rng(seed, index),
                 Knowledge.from_mapping(infos[robot_id]),
             )
-        except (ValueError, TypeError):
-            raise  # a policy's own refusal of its world or parameters, already one line
-        except (Exception, SystemExit) as error:  # a crash in the user's reset
+        except REFUSALS:
+            raise
+        except FAILURES as error:  # a crash in the user's reset
             raise PolicyError(policy, robot_id, None, error) from error
         policies[robot_id] = policy
     return policies
@@ -349,7 +349,7 @@ def team_actions(
                 actions[robot_id] = policy.act(observation, state)
             else:
                 actions[robot_id] = policy.act(observation)
-        except (Exception, SystemExit) as error:  # a policy that calls sys.exit() fails too
+        except FAILURES as error:
             raise PolicyError(policy, robot_id, step, error) from error
         labels[robot_id] = str(getattr(policy, "behaviour", ""))
     return actions, labels

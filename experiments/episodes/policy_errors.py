@@ -8,6 +8,13 @@ from typing import Any
 
 from stigmergy.stepping import RefusedDecision
 
+#: What a policy's code raises when it fails: any error, a call of ``sys.exit()`` too
+#: (Ctrl-C, a KeyboardInterrupt, is left to stop the run).
+FAILURES = (Exception, SystemExit)
+#: What a policy's reset raises to refuse its world or parameters: already one line, so
+#: passed on as it is rather than named as a crash.
+REFUSALS = (ValueError, TypeError)
+
 
 class PolicyError(RuntimeError):
     """A policy raised, or returned an action the env refused, mid-episode (one line:
