@@ -396,7 +396,12 @@ def check_scheduler(address: str) -> None:
 @contextlib.contextmanager
 def _quiet_dask() -> Iterator[None]:
     """Silence Dask's logging of connection failures: the run reports them in one line."""
-    loggers = [logging.getLogger(name) for name in ("distributed", "tornado", "asyncio")]
+    prefixes = ("distributed", "tornado", "asyncio")
+    # Dask's logging config gives some of its loggers levels of their own
+    # ("distributed.client": warning), which the parent's level does not override.
+    names = [name for name in logging.root.manager.loggerDict
+             if name.split(".")[0] in prefixes]  # fmt: skip
+    loggers = [logging.getLogger(name) for name in {*prefixes, *names}]
     levels = [logger.level for logger in loggers]
     for logger in loggers:
         logger.setLevel(logging.CRITICAL)

@@ -217,9 +217,10 @@ def scheduler_process(tmp_path):
         yield address, scheduler, gate
 
 
-def sweep_to_the_gate(tmp_path, address, gate, stored=0):
-    """Start ``stigmergy sweep`` of the gated spec on ``address`` in a thread, and return
-    ``(thread, outcome)`` once an episode is held at the gate and ``stored`` are stored
+def sweep_to_the_gate(tmp_path, address, gate, stored=0, *, process=False):
+    """Start ``stigmergy sweep`` of the gated spec on ``address`` in a thread (or, with
+    ``process``, as a process of its own: a Popen is returned), and return
+    ``(run, outcome)`` once an episode is held at the gate and ``stored`` are stored
     (``outcome["code"]`` is the exit status once the thread ends)."""
     spec = tmp_path / "spec.toml"
     spec.write_text(SLOW_SPEC.replace(WANDER, GATED), encoding="utf-8")
@@ -227,8 +228,13 @@ def sweep_to_the_gate(tmp_path, address, gate, stored=0):
     argv = ["sweep", str(spec), "--scheduler", address, "--results", str(tmp_path / "r"),
             "--no-snapshot", "--verify", "0"]  # fmt: skip
     outcome = {}
-    run = threading.Thread(target=lambda: outcome.update(code=main(argv)), daemon=True)
-    run.start()
+    if process:
+        command = "import sys; from experiments.cli import main; sys.exit(main(sys.argv[1:]))"
+        run = subprocess.Popen([sys.executable, "-c", command, *argv], text=True,
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
+    else:
+        run = threading.Thread(target=lambda: outcome.update(code=main(argv)), daemon=True)
+        run.start()
     deadline = time.monotonic() + BOUND_S
     database = tmp_path / "r" / "results.sqlite"
     while not (gate / "held").exists() or (stored and stored_count(database) < stored):
@@ -237,16 +243,14 @@ def sweep_to_the_gate(tmp_path, address, gate, stored=0):
     return run, outcome
 
 
-def test_a_scheduler_killed_mid_sweep_is_one_line(
-    scheduler_process, tmp_path, capsys, short_timeouts
-):
+def test_a_scheduler_killed_mid_sweep_is_one_line(scheduler_process, tmp_path):
+    """The sweep runs as a process of its own, so that what Dask's loggers write to its
+    stderr (the client's failed reconnects, their CancelledError) is seen too."""
     address, scheduler, gate = scheduler_process
-    run, outcome = sweep_to_the_gate(tmp_path, address, gate, stored=2)
+    run, _ = sweep_to_the_gate(tmp_path, address, gate, stored=2, process=True)
     scheduler.kill()  # the scheduler process this test started
-    run.join(BOUND_S)
-    assert not run.is_alive(), f"still running {BOUND_S} s after the scheduler died"
-    err = capsys.readouterr().err
-    assert outcome["code"] == 1
+    _, err = run.communicate(timeout=BOUND_S)
+    assert run.returncode == 1, err
     assert [line for line in err.splitlines() if line.strip()] == [
         f"stopped: lost the Dask scheduler at {address}; start it again and run again; "
         "finished episodes are stored"
