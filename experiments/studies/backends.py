@@ -219,8 +219,11 @@ class PoolBackend:
 
 def _serve(connection: Connection, runner: Runner) -> None:
     """A pool worker: run each payload it is sent until told to stop (``None``)."""
-    # Ctrl-C reaches the whole process group; the coordinator alone decides what stops.
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # Ctrl-C and Ctrl-\ reach the whole process group; the coordinator alone decides
+    # what stops (and ends its workers itself).
+    for name in ("SIGINT", "SIGQUIT"):
+        if hasattr(signal, name):
+            signal.signal(getattr(signal, name), signal.SIG_IGN)
     connection.send({"ready": True})
     while True:
         try:

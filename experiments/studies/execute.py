@@ -71,7 +71,7 @@ class RunSummary:
         ran: Finished and stored by this run.
         by_others: Finished by another process sweeping into the same store meanwhile.
         failures: One :class:`Failure` per episode that did not finish.
-        interrupted: The run was stopped by Ctrl-C, SIGTERM or SIGHUP (finished
+        interrupted: The run was stopped by Ctrl-C, SIGTERM, SIGHUP or SIGQUIT (finished
             episodes are kept, claims released).
         signal: The signal that stopped it (``"SIGINT"`` for Ctrl-C), or ``""``.
         stopped: Why the backend stopped the run early (no worker left, …), or ``""``.
@@ -270,7 +270,7 @@ def run_study(
             (:class:`NotReproducible`) and nothing is stored under its key. 0: none.
 
     Returns:
-        A :class:`RunSummary`; Ctrl-C, SIGTERM or SIGHUP end the run early with
+        A :class:`RunSummary`; Ctrl-C, SIGTERM, SIGHUP or SIGQUIT end the run early with
         ``interrupted=True`` and ``signal`` naming it, a
         backend with no worker left with ``stopped`` saying so.
 
@@ -440,9 +440,12 @@ class _Heartbeat:
 
 
 #: The signals that stop a sweep cleanly: its finished episodes kept, its claims
-#: released, its workers ended (SIGQUIT is left to Python's default, a core dump).
+#: released, its workers ended (SIGQUIT too, which would otherwise dump core and leave
+#: the claims to lapse).
 STOP_SIGNALS = tuple(
-    getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, name)
+    getattr(signal, name)
+    for name in ("SIGINT", "SIGTERM", "SIGHUP", "SIGQUIT")
+    if hasattr(signal, name)
 )
 
 
@@ -460,7 +463,7 @@ def _raise_stopped(number: int, frame: Any) -> None:
 
 @contextlib.contextmanager
 def _stops_enabled() -> Iterator[None]:
-    """Let Ctrl-C, SIGTERM and SIGHUP stop the run (:data:`STOP_SIGNALS`), even in a
+    """Let Ctrl-C, SIGTERM, SIGHUP and SIGQUIT stop the run (:data:`STOP_SIGNALS`), even in a
     process started with them ignored or blocked: both are inherited from the parent
     across exec, and Python then installs no KeyboardInterrupt handler, so the run would
     go on to its end (or, for SIGTERM, die without releasing its claims)."""

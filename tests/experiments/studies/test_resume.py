@@ -1,4 +1,4 @@
-"""Killing a sweep — SIGKILL, Ctrl-C, SIGTERM or SIGHUP — loses no finished episode, and
+"""Killing a sweep — SIGKILL, Ctrl-C, SIGTERM, SIGHUP or SIGQUIT — loses no finished episode, and
 running it again finishes exactly the rest; the stop signals end it with one line, its
 claims released and no worker left behind.
 
@@ -145,14 +145,19 @@ def test_ctrl_c_stops_a_sweep_started_with_ctrl_c_ignored(spec_file, clean_recor
     assert "stopped by SIGINT: " in output
 
 
-@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP])
-def test_sigterm_or_sighup_stops_cleanly_releases_claims_and_ends_the_workers(
-    spec_file, clean_records, tmp_path, sig
+@pytest.mark.parametrize(
+    ("sig", "group"),
+    [(signal.SIGTERM, False), (signal.SIGHUP, False), (signal.SIGQUIT, False),
+     (signal.SIGQUIT, True)],  # fmt: skip
+)
+def test_sigterm_sighup_or_sigquit_stops_cleanly_releases_claims_and_ends_the_workers(
+    spec_file, clean_records, tmp_path, sig, group
 ):
-    """Sent to the sweep alone, as ``kill`` and a closed terminal do: the sweep ends its
-    workers (one held mid-episode) itself."""
+    """Sent to the sweep alone, as ``kill`` and a closed terminal do, the sweep ends its
+    workers (one held mid-episode) itself; Ctrl-\\ at a terminal sends SIGQUIT to the
+    whole group, and the workers leave it to the sweep."""
     with open(tmp_path / "log", "w") as log:
-        returncode = stop_at_the_gate(spec_file, tmp_path, log, sig, group=False)
+        returncode = stop_at_the_gate(spec_file, tmp_path, log, sig, group=group)
     output = (tmp_path / "log").read_text()
     assert returncode == 128 + sig, output
     name = signal.Signals(sig).name
