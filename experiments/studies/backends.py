@@ -16,8 +16,10 @@ from __future__ import annotations
 import contextlib
 import logging
 import multiprocessing
+import os
 import queue
 import signal
+import threading
 import time
 import traceback
 import warnings
@@ -72,6 +74,9 @@ class SerialBackend:
 
 #: Seconds past the time limit after which a worker whose episode did not stop is ended.
 HARD_LIMIT_GRACE = 5.0
+#: How an episode that did not stop at its limit is failed (``{limit}``, ``{worker}``).
+OVERDUE = ("the episode ran past its time limit of {limit:g} s and did not stop (compiled "
+           "code that never returns, or a policy that caught the alarm); {worker}")  # fmt: skip
 
 
 @dataclass
@@ -161,9 +166,8 @@ class PoolBackend:
         worker = self._workers[index]
         worker.process.kill()
         worker.process.join()
-        message = (f"the episode ran past its time limit of {self._time_limit:g} s and did not "
-                   "stop (compiled code that never returns, or a policy that caught the "
-                   "alarm); its worker was ended and replaced")  # fmt: skip
+        message = OVERDUE.format(limit=self._time_limit,
+                                 worker="its worker was ended and replaced")  # fmt: skip
         result = {"key": worker.key, "error": message, "message": message}
         self._replace(index)
         return result
@@ -262,13 +266,15 @@ class DaskBackend:
     for :data:`NO_WORKER_TIMEOUT_S`, and when workers cannot import the project.
     """
 
-    def __init__(self, address: str, runner: Runner) -> None:
+    def __init__(self, address: str, runner: Runner, time_limit: float | None = None) -> None:
         try:
             from distributed import Client
         except ImportError as error:
             raise BackendLost("--scheduler needs Dask: pip install 'stigmergy[dask]'") from error
         self.address = address
         self._runner = runner
+        self._time_limit = time_limit
+        self._given_up_seen = 0  # events of TIME_LIMIT_TOPIC already read
         self._futures: dict[str, Any] = {}  # Dask key → future
         self._done: queue.Queue[Any] = queue.Queue()  # futures as they finish
         self._quiet = contextlib.ExitStack()
@@ -292,7 +298,13 @@ class DaskBackend:
 
     def submit(self, payload: dict[str, Any]) -> None:
         key = f"stigmergy-episode-{payload['key']}"
-        future = self._client.submit(self._runner, payload, key=key, pure=False)
+        if self._time_limit is None:
+            future = self._client.submit(self._runner, payload, key=key, pure=False)
+        else:
+            future = self._client.submit(
+                run_bounded, self._runner, payload, self._time_limit, HARD_LIMIT_GRACE,
+                key=key, pure=False,
+            )  # fmt: skip
         self._futures[key] = future
         future.add_done_callback(self._done.put)  # called in the client's thread
 
@@ -304,7 +316,31 @@ class DaskBackend:
                 done.append(self._done.get_nowait())
         finished = [self._outcome(f) for f in done if self._futures.pop(f.key, None) is not None]
         self._check_alive()
-        return finished
+        return finished + self._given_up()
+
+    def _given_up(self) -> list[dict[str, Any]]:
+        """The episodes whose workers reported them past the hard time limit (see
+        :func:`run_bounded`), failed and cancelled so that Dask does not run them again."""
+        if self._time_limit is None or not self._futures:
+            return []
+        try:
+            events = self._client.sync(
+                self._client.scheduler.events, topic=TIME_LIMIT_TOPIC,
+                callback_timeout=CONNECT_TIMEOUT_S,
+            )  # fmt: skip
+        except Exception:  # noqa: BLE001 - asked again on the next call
+            return []
+        fresh, self._given_up_seen = list(events)[self._given_up_seen :], len(events)
+        failed = []
+        for _, event in fresh:
+            future = self._futures.pop(f"stigmergy-episode-{event['key']}", None)
+            if future is not None:
+                with contextlib.suppress(Exception):
+                    self._client.cancel([future])
+                failed.append(
+                    {"key": event["key"], "error": event["message"], "message": event["message"]}
+                )
+        return failed
 
     def _outcome(self, future: Any) -> dict[str, Any]:
         from distributed import KilledWorker
@@ -383,6 +419,41 @@ class DaskBackend:
         with contextlib.suppress(Exception):
             self._client.close(timeout=5)
         self._quiet.close()
+
+
+#: The Dask event topic on which a worker reports an episode it gave up on.
+TIME_LIMIT_TOPIC = "stigmergy-time-limit"
+#: Seconds a Dask worker waits between reporting an episode it gave up on and ending
+#: itself: time for the coordinator to cancel the episode, which Dask would otherwise
+#: run again on another worker.
+GIVE_UP_DELAY_S = 3.0
+
+
+def run_bounded(runner: Runner, payload: dict[str, Any], limit: float, grace: float) -> Any:
+    """Run on a Dask worker: ``runner(payload)``, whose own limit raises in its Python
+    code; if it has not returned ``grace`` seconds after ``limit`` (stuck in compiled code,
+    or it caught the exception), the worker reports the episode and ends its process,
+    the only way to stop a thread; a nanny starts a new one."""
+    from distributed import get_worker
+
+    worker = get_worker()
+    timer = threading.Timer(limit + grace, _give_up, args=(worker, payload["key"], limit))
+    timer.daemon = True
+    timer.start()
+    try:
+        return runner(payload)
+    finally:
+        timer.cancel()
+
+
+def _give_up(worker: Any, key: str, limit: float) -> None:
+    message = OVERDUE.format(
+        limit=limit, worker="its Dask worker ended itself (a nanny starts a new one)"
+    )
+    with contextlib.suppress(Exception):
+        worker.log_event(TIME_LIMIT_TOPIC, {"key": key, "message": message})
+    time.sleep(GIVE_UP_DELAY_S)
+    os._exit(70)
 
 
 async def _remove_worker(dask_scheduler: Any, address: str) -> None:

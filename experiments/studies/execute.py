@@ -152,12 +152,18 @@ def _reproduced(payload: dict[str, Any], record: Any) -> None:
 
 @contextlib.contextmanager
 def _time_limit(seconds: float | None) -> Iterator[None]:
-    """Raise :class:`EpisodeTimeLimit` in this thread after ``seconds`` (the main thread
-    of a process only; elsewhere, as on a Dask worker's thread, nothing is armed and the
-    coordinator's own limit applies)."""
-    usable = seconds and hasattr(signal, "setitimer")
-    if not usable or threading.current_thread() is not threading.main_thread():
+    """Raise :class:`EpisodeTimeLimit` in this thread after ``seconds``: by an alarm in a
+    process's main thread, elsewhere (a Dask worker's thread) by an exception a timer
+    sets for this thread, which lands at its next Python instruction (code stuck in C or
+    compiled code is left to the backend's own, harder limit)."""
+    if not seconds:
         yield
+        return
+    if threading.current_thread() is not threading.main_thread() or not hasattr(
+        signal, "setitimer"
+    ):
+        with _thread_time_limit(seconds):
+            yield
         return
 
     def expire(number: int, frame: Any) -> None:
@@ -170,6 +176,38 @@ def _time_limit(seconds: float | None) -> Iterator[None]:
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, previous)
+
+
+@contextlib.contextmanager
+def _thread_time_limit(seconds: float) -> Iterator[None]:
+    """:func:`_time_limit` for a thread that is not a process's main thread."""
+    import ctypes
+
+    class Expired(EpisodeTimeLimit):  # raised by its class: the message is built in
+        def __init__(self) -> None:
+            super().__init__(f"the episode ran past its time limit of {seconds:g} s")
+
+    Expired.__name__ = Expired.__qualname__ = EpisodeTimeLimit.__name__
+
+    target = ctypes.c_ulong(threading.get_ident())
+    set_exception = ctypes.pythonapi.PyThreadState_SetAsyncExc
+    lock, done = threading.Lock(), threading.Event()
+
+    def expire() -> None:
+        with lock:
+            if not done.is_set():
+                set_exception(target, ctypes.py_object(Expired))
+
+    timer = threading.Timer(seconds, expire)
+    timer.daemon = True
+    timer.start()
+    try:
+        yield
+    finally:
+        with lock:
+            done.set()
+            timer.cancel()
+            set_exception(target, None)  # one set as the episode ended is dropped
 
 
 def run_trial(payload: dict[str, Any]) -> dict[str, Any]:
@@ -264,7 +302,7 @@ def run_study(
             worker raises :class:`EpisodeTimeLimit` where the episode's code runs (a
             policy is named with its robot and step); one stuck in compiled code, where
             no Python signal handler runs, is ended with its worker process a little
-            later (local workers; one worker in this process cannot be).
+            later (local and Dask workers; one worker in this process cannot be).
         verify: Episodes of each point (its first ones to run) run twice, their two
             records compared: one that differs fails with one line naming the policy
             (:class:`NotReproducible`) and nothing is stored under its key. 0: none.
@@ -330,7 +368,7 @@ def _backend(
     time_limit: float | None,
 ) -> Any:  # fmt: skip
     if scheduler:
-        return DaskBackend(scheduler, runner)
+        return DaskBackend(scheduler, runner, time_limit)
     count = min(workers or os.cpu_count() or 1, pending)
     if count == 1:
         return SerialBackend(runner)

@@ -73,3 +73,45 @@ def test_the_spec_limit_is_kept_and_is_not_part_of_the_study(tmp_path):
     limited, plain = study("Sleeper", "episode_time_limit = 90\n"), study("Sleeper")
     assert limited.episode_time_limit == 90.0 and plain.episode_time_limit is None
     assert limited.study_id == plain.study_id
+
+
+@pytest.fixture
+def dask_cluster():
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+        dashboard_address="127.0.0.1:0",  # workers with nannies, which replace them
+    ) as cluster:  # fmt: skip
+        yield cluster
+
+
+def test_on_dask_a_slow_policy_is_stopped_in_its_thread_and_named(tmp_path, dask_cluster):
+    """A Dask worker runs episodes on threads, where no alarm rings: the limit lands in
+    the episode's Python code all the same."""
+    started = time.monotonic()
+    with ResultStore(tmp_path) as store:
+        summary = run_study(study("Sleeper"), store, scheduler=dask_cluster.scheduler_address,
+                            progress=False, episode_time_limit=3.0)  # fmt: skip
+    assert time.monotonic() - started < 60
+    assert summary.ran == 2 and len(summary.failures) == 2
+    for failure in summary.failures:
+        assert failure.message.startswith("PolicyError: policy 'sleeper' of robot_0 at step ")
+        assert "EpisodeTimeLimit: the episode ran past its time limit of 3 s" in failure.message
+
+
+def test_on_dask_an_episode_that_will_not_stop_ends_its_worker_not_the_sweep(
+    tmp_path, dask_cluster, monkeypatch
+):
+    monkeypatch.setattr(backends, "HARD_LIMIT_GRACE", 1.0)  # sent with each episode
+    started = time.monotonic()
+    with ResultStore(tmp_path) as store:
+        summary = run_study(study("Stubborn"), store, scheduler=dask_cluster.scheduler_address,
+                            progress=False, episode_time_limit=3.0)  # fmt: skip
+        assert len(store) == 2  # the good variant's episodes
+    assert time.monotonic() - started < 90
+    assert summary.ran == 2 and len(summary.failures) == 2, summary.failures
+    for failure in summary.failures:
+        assert failure.message.startswith(
+            "the episode ran past its time limit of 3 s and did not stop"
+        ), failure.message
+        assert failure.message.endswith("its Dask worker ended itself (a nanny starts a new one)")
