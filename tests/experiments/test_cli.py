@@ -236,8 +236,19 @@ def test_failed_episodes_are_one_line_each_with_tracebacks_in_a_log(tmp_path, ca
         assert len(store) == 3  # the good variant's episodes are stored
 
 
-def test_ctrl_c_in_run_is_one_line(tmp_path):
-    """Ctrl-C outside a sweep (a sweep stops by itself: tests/experiments/studies)."""
+@pytest.mark.parametrize(
+    ("command", "said", "options"),
+    [
+        ("run", "stigmergy run: interrupted", []),
+        ("play", "stigmergy play: interrupted", ["--record", "{tmp}/film.gif"]),
+        ("scale", "stopped by SIGINT: 0 stored, 1 left; run the same command to resume",
+         ["--teams", "1", "--replicates", "1", "--workers", "1", "--verify", "0",
+          "--results", "{tmp}/r", "--no-snapshot"]),
+    ],
+)  # fmt: skip
+def test_ctrl_c_mid_episode_is_one_line(tmp_path, command, said, options):
+    """Ctrl-C while an episode runs: one line and exit status 130 (a sweep, here the
+    one `scale` runs, stops by itself: tests/experiments/studies)."""
     import os
     import signal
     import subprocess
@@ -247,18 +258,24 @@ def test_ctrl_c_in_run_is_one_line(tmp_path):
 
     started = tmp_path / "started"
     helpers = Path(__file__).resolve().parent
+    team = ["--policies"] if command == "scale" else ["--team"]
+    argv = [command, *team, "experiment_helpers:Sleeper", "--set", "max_cycles=500"]
+    argv += [option.format(tmp=tmp_path) for option in options]
     process = subprocess.Popen(
-        [sys.executable, "-m", "experiments.cli", "run", "--team", "experiment_helpers:Sleeper",
-         "--set", "max_cycles=500"],
+        [sys.executable, "-m", "experiments.cli", *argv],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=helpers,
         env=os.environ | {"SLEEPER_STARTED": str(started)},
     )  # fmt: skip
     deadline = time.monotonic() + 120
     while not started.exists():
         assert process.poll() is None, process.communicate()
-        assert time.monotonic() < deadline, "the run never started"
+        assert time.monotonic() < deadline, "the episode never started"
         time.sleep(0.05)
     process.send_signal(signal.SIGINT)
-    _, err = process.communicate(timeout=60)
+    out, err = process.communicate(timeout=60)
     assert process.returncode == 130, err
-    assert err.strip().splitlines() == ["stigmergy run: interrupted"], err
+    assert "Traceback" not in out + err
+    lines = [line for line in (out + err).splitlines() if line.strip()]
+    assert said in lines, out + err
+    if command != "scale":
+        assert err.strip().splitlines() == [said], err
