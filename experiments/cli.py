@@ -17,6 +17,7 @@ from collections.abc import Sequence
 from typing import NoReturn
 
 from experiments.episodes.episode import code_version
+from experiments.episodes.policy_errors import ctrl_c
 
 COMMANDS = (
     "experiments.commands.run",
@@ -55,10 +56,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         sys.path.insert(0, os.getcwd())
     parser = build_parser()
     args = parser.parse_args(argv)
-    if hasattr(signal, "SIGXFSZ") and threading.current_thread() is threading.main_thread():
-        # past a file-size limit (ulimit -f) a write fails with an error to report in one
-        # line, rather than the signal killing the process without a word
-        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+    if threading.current_thread() is threading.main_thread():
+        if hasattr(signal, "SIGXFSZ"):
+            # past a file-size limit (ulimit -f) a write fails with an error to report in
+            # one line, rather than the signal killing the process without a word
+            signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+    previous = signal.getsignal(signal.SIGINT)
+    main_thread = threading.current_thread() is threading.main_thread()
+    if previous is signal.default_int_handler and main_thread:
+        # Ctrl-C as before, noted, so that a policy's own KeyboardInterrupt is a failure
+        signal.signal(signal.SIGINT, ctrl_c)
     try:
         return int(args.handler(args) or 0)
     except BrokenPipeError:  # e.g. `stigmergy report … | head`: the reader left
@@ -71,6 +78,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:  # Ctrl-C outside a sweep (a sweep stops by itself)
         print(f"stigmergy {args.command}: interrupted", file=sys.stderr)
         return 130
+    finally:
+        if previous is signal.default_int_handler and signal.getsignal(signal.SIGINT) is ctrl_c:
+            signal.signal(signal.SIGINT, previous)
 
 
 def user_errors() -> tuple[type[BaseException], ...]:

@@ -19,7 +19,7 @@ import numpy as np
 from experiments.episodes import interference, paths
 from experiments.episodes.canonical import stable_hash
 from experiments.episodes.fingerprint import team_fingerprints
-from experiments.episodes.policy_errors import FAILURES, REFUSALS, PolicyError
+from experiments.episodes.policy_errors import REFUSALS, PolicyError, failures
 from experiments.episodes.seeds import policy_rng
 from experiments.episodes.team import PolicySpec, canonical_team
 from stigmergy.constants import N_MOTIONS
@@ -306,7 +306,7 @@ def make_policies(env: Any, specs: Sequence[PolicySpec], seed: int, infos: Mappi
             )
         except REFUSALS:
             raise
-        except FAILURES as error:  # a crash in the user's reset
+        except failures() as error:  # a crash in the user's reset
             raise PolicyError(policy, robot_id, None, error) from error
         policies[robot_id] = policy
     return policies
@@ -349,7 +349,7 @@ def team_actions(
                 actions[robot_id] = policy.act(observation, state)
             else:
                 actions[robot_id] = policy.act(observation)
-        except FAILURES as error:
+        except failures() as error:
             raise PolicyError(policy, robot_id, step, error) from error
         labels[robot_id] = str(getattr(policy, "behaviour", ""))
     return actions, labels

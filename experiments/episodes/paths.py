@@ -31,7 +31,7 @@ from numba.core.errors import NumbaError
 
 from agents.batch import PerRobot
 from experiments.episodes.canonical import stable_hash
-from experiments.episodes.policy_errors import FAILURES, REFUSALS, PolicyError
+from experiments.episodes.policy_errors import REFUSALS, PolicyError, failures
 from experiments.episodes.seeds import policy_rng
 from stigmergy.constants import N_MOTIONS
 from stigmergy.counters import COUNTERS
@@ -148,7 +148,7 @@ def reset_groups(groups: Sequence[Group], env: Any, seed: int, info: Mapping) ->
             )
         except REFUSALS:
             raise
-        except FAILURES as error:  # a crash in the user's reset
+        except failures() as error:  # a crash in the user's reset
             robot = _failing_robot(group, error, robots)
             raise PolicyError(_named(group.policy, robot), robot, None, error) from error
         group.counts = np.zeros((len(indices), len(group.policy.behaviours)), dtype=np.int64)
@@ -332,7 +332,7 @@ def _decide(
             row = int(np.argmax(bad))
             why = refusal(int(chosen[row]), int(codes[row]), n_actions, n_codes)
             raise RefusedDecision(row, step, str(why))
-    except FAILURES as error:
+    except failures() as error:
         robot = _failing_robot(group, error, robots)
         raise PolicyError(_named(policy, robot), robot, step, error) from error
     actions[indices] = chosen

@@ -238,11 +238,13 @@ def _serve(connection: Connection, runner: Runner) -> None:
             return
         try:
             result = runner(payload)
-        except Exception as error:  # noqa: BLE001 - reported like any failed episode
+        except BaseException as error:  # noqa: BLE001 - reported like any failed episode
+            # (no Ctrl-C reaches a worker: a KeyboardInterrupt or SystemExit is the code's)
+            lines = str(error).strip().splitlines()
             result = {
                 "key": payload["key"],
                 "error": traceback.format_exc(),
-                "message": f"{type(error).__name__}: {error}",
+                "message": f"{type(error).__name__}: {lines[0]}" if lines else type(error).__name__,
             }
         connection.send(result)
 

@@ -34,6 +34,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from experiments.episodes.episode import EpisodeRecord, run_episode
+from experiments.episodes.policy_errors import ctrl_c, describe
 from experiments.studies.backends import (
     BackendLost,
     DaskBackend,
@@ -229,7 +230,7 @@ def run_trial(payload: dict[str, Any]) -> dict[str, Any]:
             )
         return {"key": payload["key"], "record": record.to_dict()}
     except Exception as error:  # noqa: BLE001 - reported to the coordinator with its traceback
-        message = f"{type(error).__name__}: {error}".splitlines()[0]
+        message = describe(error)
         return {"key": payload["key"], "error": traceback.format_exc(), "message": message}
 
 
@@ -510,9 +511,7 @@ def _stops_enabled() -> Iterator[None]:
         yield
         return
     handlers = {
-        number: signal.signal(
-            number, signal.default_int_handler if number == signal.SIGINT else _raise_stopped
-        )
+        number: signal.signal(number, ctrl_c if number == signal.SIGINT else _raise_stopped)
         for number in STOP_SIGNALS
     }
     previous = block(signal.SIG_UNBLOCK, set(STOP_SIGNALS)) if block is not None else None
