@@ -5,6 +5,10 @@ Entry points:
     env(**kwargs): the same world in PettingZoo's AEC form.
     batched_env(**kwargs): the same world with one array per quantity for the whole
         team (:mod:`stigmergy.batched`), the fast API.
+    vector_env(num_worlds, **kwargs): every robot of many worlds as one Gymnasium vector
+        env, all stepped in one compiled call (:mod:`stigmergy.vector`); also
+        ``gymnasium.make_vec("stigmergy/Foraging-v0", num_envs=B,
+        vectorization_mode="vector_entry_point")``.
     ForagingConfig: the frozen, validated parameters behind both.
     gymnasium.make("stigmergy/Foraging-v0"): one robot as a Gymnasium env, with
         ``spec.max_episode_steps`` the world's ``max_cycles`` (20,000).
@@ -37,6 +41,7 @@ __all__ = [
     "batched_env",
     "env",
     "parallel_env",
+    "vector_env",
     "__version__",
 ]
 
@@ -49,6 +54,7 @@ ENV_ID = "stigmergy/Foraging-v0"
 gymnasium.register(
     id=ENV_ID,
     entry_point="stigmergy.gym_adapter:SingleRobotEnv",
+    vector_entry_point="stigmergy.vector:make_vec",
     max_episode_steps=ForagingConfig().max_cycles,
 )
 try:  # PettingZoo ≥ 1.28 keeps a registry of its own
@@ -70,6 +76,14 @@ def batched_env(**kwargs: Any) -> BatchedForagingEnv:
     """The foraging world stepped for all robots at once, in arrays; the keywords of
     :func:`parallel_env`. See :mod:`stigmergy.batched`."""
     return BatchedForagingEnv(**kwargs)
+
+
+def vector_env(num_worlds: int = 1, **kwargs: Any) -> Any:
+    """Every robot of ``num_worlds`` worlds as one Gymnasium vector env, stepped in one
+    compiled call; the keywords of :func:`batched_env`. See :mod:`stigmergy.vector`."""
+    from stigmergy.vector import VectorForagingEnv
+
+    return VectorForagingEnv(num_worlds, **kwargs)
 
 
 def env(**kwargs: Any):

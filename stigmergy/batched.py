@@ -97,6 +97,22 @@ def robot_observation_space(
     return spaces.Dict({**readings.spaces, "action_mask": mask})
 
 
+def episode_streams(
+    seed: int | None, seeder: np.random.Generator | None
+) -> tuple[Streams, np.random.Generator]:
+    """The random streams of an episode reset with ``seed``, and the seeder of the next
+    episode reset without one: with no seed, the episode's is drawn from ``seeder`` (the
+    last one returned), or from fresh entropy if there is none."""
+    if seed is not None:
+        episode_seed = np.random.SeedSequence(seed)
+    elif seeder is not None:
+        episode_seed = np.random.SeedSequence(int(seeder.integers(2**63)))
+    else:
+        episode_seed = np.random.SeedSequence()
+    world_seed, next_seed = episode_seed.spawn(2)
+    return Streams.from_seed_sequence(world_seed), np.random.default_rng(next_seed)
+
+
 class BatchedForagingEnv:
     """The foraging world stepped for all robots at once; see the module docstring."""
 
@@ -176,17 +192,8 @@ class BatchedForagingEnv:
         Returns:
             The observations and the info (module docstring), knowledge included.
         """
-        if seed is not None:
-            episode_seed = np.random.SeedSequence(seed)
-        elif self._seeder is not None:
-            episode_seed = np.random.SeedSequence(int(self._seeder.integers(2**63)))
-        else:
-            episode_seed = np.random.SeedSequence()
-        world_seed, next_seed = episode_seed.spawn(2)
-        self._seeder = np.random.default_rng(next_seed)
-        self.world = World(
-            self.config, Streams.from_seed_sequence(world_seed), self.fixed_layout, self.engine
-        )
+        streams, self._seeder = episode_streams(seed, self._seeder)
+        self.world = World(self.config, streams, self.fixed_layout, self.engine)
         self.episode_over = False
         info = self._info()
         n = self.n_robots

@@ -33,21 +33,40 @@ from stigmergy.types import WorldState
 
 def motion_masks(state: WorldState, config: ForagingConfig) -> np.ndarray:
     """(n, 6) bool — which motions can change the world for each robot (module docstring)."""
-    n = state.n_robots
-    rows, cols = state.robot_pos[:, 0], state.robot_pos[:, 1]
-    ahead = state.robot_pos + HEADINGS[state.robot_heading]
-    loaded = state.robot_load >= 0
-    lying = state.resource_at[rows, cols] >= 0
-    kind = state.carried_type()
-    is_target = (kind == Item.TYPE_A) | ((kind == Item.TYPE_B) & type_b_is_target(state, config))
-    delivers = loaded & is_target & (state.goal[rows, cols] == kind)
+    return motion_masks_of(
+        state.solid, state.occupancy, state.resource_at, state.goal, state.resource_type,
+        state.robot_pos, state.robot_heading, state.robot_load,
+        np.asarray(type_b_is_target(state, config)),
+    )  # fmt: skip
 
-    masks = np.ones((n, N_MOTIONS), dtype=bool)
-    masks[:, Motion.FORWARD] = ~state.solid[ahead[:, 0], ahead[:, 1]] & (
-        state.occupancy[ahead[:, 0], ahead[:, 1]] < 0
-    )
-    masks[:, Motion.GRAB] = ~loaded & lying
-    masks[:, Motion.DROP] = loaded & (delivers | ~lying)
+
+def motion_masks_of(
+    solid: np.ndarray, occupancy: np.ndarray, resource_at: np.ndarray, goal: np.ndarray,
+    resource_type: np.ndarray, robot_pos: np.ndarray, robot_heading: np.ndarray,
+    robot_load: np.ndarray, type_b_target: np.ndarray,
+) -> np.ndarray:  # fmt: skip
+    """:func:`motion_masks` of the world's arrays, with any leading world axes ``…``: the
+    grids ``(…, H, W)``, ``resource_type`` ``(…, N)``, ``robot_pos`` ``(…, n, 2)``, the
+    other robot arrays ``(…, n)`` and ``type_b_target`` ``(…)`` bool; returns
+    ``(…, n, 6)`` bool."""
+    width = solid.shape[-1]
+
+    def at(grid: np.ndarray, cells: np.ndarray) -> np.ndarray:
+        flat = grid.reshape(*grid.shape[:-2], -1)
+        return np.take_along_axis(flat, cells[..., 0] * width + cells[..., 1], axis=-1)
+
+    ahead = robot_pos + HEADINGS[robot_heading]
+    loaded = robot_load >= 0
+    lying = at(resource_at, robot_pos) >= 0
+    carried = np.take_along_axis(resource_type, np.maximum(robot_load, 0), axis=-1)
+    kind = np.where(loaded, carried, 0)
+    is_target = (kind == Item.TYPE_A) | ((kind == Item.TYPE_B) & type_b_target[..., None])
+    delivers = loaded & is_target & (at(goal, robot_pos) == kind)
+
+    masks = np.ones((*robot_load.shape, N_MOTIONS), dtype=bool)
+    masks[..., Motion.FORWARD] = ~at(solid, ahead) & (at(occupancy, ahead) < 0)
+    masks[..., Motion.GRAB] = ~loaded & lying
+    masks[..., Motion.DROP] = loaded & (delivers | ~lying)
     return masks
 
 
