@@ -175,7 +175,6 @@ def load_actor(content: bytes, path: Path) -> Actor:
     """
     try:
         import torch
-        from stable_baselines3.common.policies import ActorCriticPolicy
         from stable_baselines3.common.save_util import load_from_zip_file
     except ImportError as error:
         raise ValueError(f"learned: needs the rl extra ({INSTALL_HINT}): {error}") from None
@@ -185,7 +184,7 @@ def load_actor(content: bytes, path: Path) -> Actor:
         # The loader's own message names a buffer, not the file: leave it out.
         raise ValueError(f"learned: {str(path)!r} is not a saved Stable-Baselines3 model") from None
     policy_class = data.get("policy_class") if data else None
-    if not (isinstance(policy_class, type) and issubclass(policy_class, ActorCriticPolicy)):
+    if not (isinstance(policy_class, type) and issubclass(policy_class, _actor_critic_classes())):
         raise ValueError(
             f"learned: {str(path)!r} holds {getattr(policy_class, '__name__', policy_class)}; "
             "learned runs actor-critic models (PPO, A2C, MaskablePPO)"
@@ -218,6 +217,22 @@ def load_actor(content: bytes, path: Path) -> Actor:
     if logits is None:
         logits, engine = _torch_forward(policy, torch), "torch"
     return Actor(observation_space, int(action_space.n), logits, engine)
+
+
+def _actor_critic_classes() -> tuple[type, ...]:
+    """The policy classes whose networks :func:`load_actor` knows how to run.
+
+    SB3-Contrib's masked policy is not a subclass of SB3's ``ActorCriticPolicy`` but has
+    the same parts (a features extractor, an ``MlpExtractor`` and an ``action_net``);
+    the mask is applied by the caller, not by the network.
+    """
+    from stable_baselines3.common.policies import ActorCriticPolicy
+
+    try:
+        from sb3_contrib.common.maskable.policies import MaskableActorCriticPolicy
+    except ImportError:  # SB3-Contrib is part of the rl extra, but PPO models run without it
+        return (ActorCriticPolicy,)
+    return (ActorCriticPolicy, MaskableActorCriticPolicy)
 
 
 class _NoOptimizer:

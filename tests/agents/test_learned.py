@@ -291,3 +291,45 @@ def test_a_model_whose_weights_do_not_fit_its_network_is_one_line(trained, tmp_p
     message = str(caught.value)
     assert message.startswith(f"learned: {str(damaged)!r}: its weights do not fit the network")
     assert "size mismatch" in message and "\n" not in message
+
+
+@pytest.fixture(scope="module")
+def maskable(tmp_path_factory):
+    """A MaskablePPO model trained for 256 steps on the single-robot env with masks."""
+    import gymnasium
+    from sb3_contrib import MaskablePPO
+
+    import stigmergy
+
+    world = {key: value for key, value in WORLD.items() if key != "n_robots"}
+    env = gymnasium.make(stigmergy.ENV_ID, observation_form="flat", **world)
+    model = MaskablePPO("MlpPolicy", env, n_steps=64, batch_size=64, n_epochs=1, seed=0,
+                        device="cpu")  # fmt: skip
+    model.learn(256)
+    path = tmp_path_factory.mktemp("model") / "maskable.zip"
+    model.save(path)
+    return path
+
+
+def test_a_maskable_ppo_model_runs_and_keeps_to_the_masks(maskable):
+    import stigmergy
+
+    record = run_episode(WORLD, {"policy": "learned", "model": str(maskable)}, seed=4)
+    assert record.steps > 0 and record.team[0]["policy"] == "learned"
+
+    env = stigmergy.parallel_env(action_masks=True, **WORLD)
+    observations, infos = env.reset(seed=2)
+    team = {}
+    for i, robot in enumerate(env.possible_agents):
+        team[robot] = agents.make("learned", model=str(maskable), deterministic=i == 0)
+        team[robot].reset(robot, env.observation_space(robot), env.action_space(robot),
+                          np.random.default_rng(i), infos[robot])  # fmt: skip
+    overruled = 0  # steps where robot_0's greedy choice, unmasked, was forbidden
+    while env.agents:
+        actions = {robot: team[robot].act(observations[robot]) for robot in env.agents}
+        for robot, action in actions.items():
+            assert observations[robot]["action_mask"][action] == 1, (robot, action)
+        greedy = {k: v for k, v in observations["robot_0"].items() if k != "action_mask"}
+        overruled += int(observations["robot_0"]["action_mask"][team["robot_0"].act(greedy)] == 0)
+        observations, *_ = env.step(actions)
+    assert overruled > 0  # the mask did decide
