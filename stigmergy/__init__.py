@@ -7,7 +7,11 @@ Entry points:
         team (:mod:`stigmergy.batched`), the fast API.
     ForagingConfig: the frozen, validated parameters behind both.
     gymnasium.make("stigmergy/Foraging-v0"): one robot as a Gymnasium env, with
-        ``spec.max_episode_steps`` the world's ``max_cycles`` (20,000).
+        ``spec.max_episode_steps`` the world's ``max_cycles`` (20,000). In processes
+        that have not imported stigmergy (the workers of ``SubprocVecEnv``), name it as
+        ``stigmergy.ENV_ID`` (which imports stigmergy where it is unpickled) or as
+        ``"stigmergy:stigmergy/Foraging-v0"`` (Gymnasium imports the module before it looks
+        the id up).
 
 Where the installed PettingZoo has a registry (1.28 and later), the same id makes
 the parallel and AEC forms: ``pettingzoo.make("parallel", "stigmergy/Foraging-v0")``.
@@ -31,7 +35,9 @@ except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0.0.0"
 
 __all__ = [
+    "ENV_ID",
     "BatchedForagingEnv",
+    "EnvId",
     "ForagingConfig",
     "ForagingParallelEnv",
     "batched_env",
@@ -41,7 +47,22 @@ __all__ = [
 ]
 
 
-ENV_ID = "stigmergy/Foraging-v0"
+class EnvId(str):
+    """A registered env id that registers itself in any process that unpickles it.
+
+    Gymnasium's registry lives in each process, and a worker that starts afresh
+    (``SubprocVecEnv`` uses the forkserver or spawn start methods) has not imported
+    :mod:`stigmergy`, so a plain ``"stigmergy/Foraging-v0"`` pickled to it is an unknown
+    id there (``NamespaceNotFound``). Unpickling an ``EnvId`` imports this package,
+    whose import registers the id, before Gymnasium looks it up. Otherwise it is the
+    string itself.
+    """
+
+    __slots__ = ()
+
+
+#: ``"stigmergy/Foraging-v0"``, as an :class:`EnvId`.
+ENV_ID = EnvId("stigmergy/Foraging-v0")
 
 # The horizon libraries read from the spec is the world's own: the paper's max_cycles.
 # ``gymnasium.make(ENV_ID, max_episode_steps=500)`` shortens episodes with a TimeLimit,

@@ -34,6 +34,27 @@ def test_the_registered_env_declares_its_horizon():
     assert truncated == [False] * 4 + [True]  # the time limit, before the world's own
 
 
+@pytest.mark.parametrize("env_id", [stigmergy.ENV_ID, "stigmergy:stigmergy/Foraging-v0"])
+def test_the_registered_id_makes_envs_in_fresh_subprocess_workers(env_id):
+    """Workers of the forkserver (SB3's default) have not imported stigmergy: there the
+    plain string ``"stigmergy/Foraging-v0"`` is an unknown namespace."""
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    world = {"max_cycles": 5, "observation_form": "flat", "width": 8, "height": 8,
+             "goal_length": 4, "n_obstacles": 0}  # fmt: skip
+    vec = make_vec_env(env_id, n_envs=2, seed=3, env_kwargs=world, vec_env_cls=SubprocVecEnv,
+                       vec_env_kwargs={"start_method": "forkserver"})  # fmt: skip
+    try:
+        observations = vec.reset()
+        assert observations.shape == (2, *vec.observation_space.shape)
+        assert not np.array_equal(observations[0], observations[1])  # seeds 3 and 4
+        dones = [vec.step(np.zeros(2, dtype=np.int64))[2] for _ in range(5)]
+        assert [d.tolist() for d in dones] == [[False, False]] * 4 + [[True, True]]
+    finally:
+        vec.close()
+
+
 def test_single_robot_adapter_refuses_teams():
     with pytest.raises(ValueError, match="one robot"):
         gymnasium.make(stigmergy.ENV_ID, n_robots=2)
