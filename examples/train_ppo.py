@@ -63,8 +63,10 @@ def vector_env(world: Mapping[str, Any], copies: int, seed: int, form: str = "fl
     env = stigmergy.parallel_env(observation_form=form, **world)
     robots = supersuit.pettingzoo_env_to_vec_env_v1(env)
     vec = supersuit.concat_vec_envs_v1(robots, copies, num_cpus=0, base_class="stable_baselines3")
-    # The copies' first worlds come from seed, seed + 1, …; every later episode of a copy
-    # from the stream its env derives from them, so the whole run is repeatable.
+    # SuperSuit's vector env has no seed(), so PPO(seed=...) fails on it; it is seeded
+    # here instead (stigmergy.team_vec_env takes PPO's seed). The copies' first worlds
+    # come from seed, seed + 1, …; every later episode of a copy from the stream its env
+    # derives from them, so the whole run is repeatable.
     vec.venv.reset(seed=seed)
     return vec
 

@@ -5,6 +5,8 @@ Entry points:
     env(**kwargs): the same world in PettingZoo's AEC form.
     batched_env(**kwargs): the same world with one array per quantity for the whole
         team (:mod:`stigmergy.batched`), the fast API.
+    team_vec_env(n_worlds, **kwargs): every robot of ``n_worlds`` worlds as a
+        Stable-Baselines3 ``VecEnv`` (:mod:`stigmergy.vec_env`; the ``rl`` extra).
     ForagingConfig: the frozen, validated parameters behind both.
     gymnasium.make("stigmergy/Foraging-v0"): one robot as a Gymnasium env, with
         ``spec.max_episode_steps`` the world's ``max_cycles`` (20,000). In processes
@@ -43,6 +45,7 @@ __all__ = [
     "batched_env",
     "env",
     "parallel_env",
+    "team_vec_env",
     "__version__",
 ]
 
@@ -96,3 +99,11 @@ def batched_env(**kwargs: Any) -> BatchedForagingEnv:
 def env(**kwargs: Any):
     """The foraging world in PettingZoo's AEC form (via ``parallel_to_aec``)."""
     return parallel_to_aec(parallel_env(**kwargs))
+
+
+def team_vec_env(n_worlds: int = 1, **kwargs: Any):
+    """Every robot of ``n_worlds`` worlds as one Stable-Baselines3 ``VecEnv``, with seeding
+    and action masks; the keywords of :func:`parallel_env`. See :mod:`stigmergy.vec_env`."""
+    from stigmergy.vec_env import TeamVecEnv  # imports Stable-Baselines3: the rl extra
+
+    return TeamVecEnv(n_worlds, **kwargs)
