@@ -19,6 +19,9 @@ How it acts:
 * The actor's logits are computed without gradients; a policy network made of linear
   layers and element-wise activations (SB3's ``MlpPolicy``, the usual case) is run in
   numpy, which costs a few microseconds per robot instead of a torch call's tens.
+* The robots of a team that run the same model decide in one forward pass a step
+  (:class:`LearnedBatch`, the batched twin the experiments use): each row is computed
+  exactly as it is alone, so the records are those of the per-robot form.
 * The action is drawn from those probabilities with the policy's own generator, so the
   same episode seed gives the same record; torch's global generator is never used.
 * An observation carrying an ``action_mask`` (PettingZoo's convention: 1 = allowed)
@@ -33,7 +36,7 @@ from __future__ import annotations
 import hashlib
 import io
 import os
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -42,6 +45,7 @@ import numpy as np
 from gymnasium import spaces
 
 from agents.base import Policy
+from agents.batch import BatchPolicy
 from agents.params import Param
 from stigmergy.forms import VECTOR_FORMS, encode, vector_space
 from stigmergy.spaces import OBSERVATION_KEYS
@@ -79,6 +83,9 @@ _DETERMINISTIC = Param("deterministic", bool, False, "Take the model's most like
 class LearnedPolicy(Policy):
     """A robot driven by a Stable-Baselines3 actor-critic model (see the module docstring).
 
+    Its batched twin, :class:`LearnedBatch`, decides for every robot of a team that
+    loads the same model in one forward pass, and leaves the same records.
+
     Args:
         model: Path of the saved model (``.zip``); relative to the current directory.
         deterministic: Take the most probable allowed action instead of sampling.
@@ -89,20 +96,12 @@ class LearnedPolicy(Policy):
     """
 
     name = "learned"
+    batched = "agents.learned:LearnedBatch"
 
     def __init__(self, model: str | os.PathLike | None = None, deterministic: bool = False):
         super().__init__()
-        if model is None:
-            raise ValueError("learned: needs model=<path of a saved Stable-Baselines3 .zip>")
-        if not isinstance(model, str | os.PathLike):
-            raise ValueError(f"learned: model={model!r}: must be the path of a .zip file")
-        self.model_path = Path(model)
+        self.model_path, self._sha256, self.actor = _shared_actor(model)
         self.deterministic = _DETERMINISTIC.check(deterministic)
-        content = _read_model(self.model_path)
-        self._sha256 = hashlib.sha256(content).hexdigest()
-        if self._sha256 not in _ACTORS:
-            _ACTORS[self._sha256] = load_actor(content, self.model_path)
-        self.actor = _ACTORS[self._sha256]
 
     def fingerprint(self) -> str:
         """SHA-256 (hex) of the model file: what this policy loads beside its code."""
@@ -114,44 +113,136 @@ class LearnedPolicy(Policy):
         Raises:
             ValueError: when the model was trained on other observations or actions.
         """
-        readings = {key: self.observation_space[key] for key in OBSERVATION_KEYS}
-        self._readings = spaces.Dict(readings)
-        offered = {form: vector_space(form, self._readings) for form in VECTOR_FORMS}
-        expected = self.actor.observation_space
-        matching = [form for form, space in offered.items() if space == expected]
-        if not matching:
-            raise ValueError(
-                f"learned: {self.model_path} was trained on observations {expected}, none of "
-                f"this world's forms: {', '.join(f'{f} {s}' for f, s in offered.items())}"
-            )
-        self._form = matching[0]
-        n_actions = getattr(self.action_space, "n", None)
-        if n_actions != self.actor.n_actions:
-            raise ValueError(
-                f"learned: {self.model_path} chooses among {self.actor.n_actions} actions; "
-                f"this world has {self.action_space}"
-            )
+        self._form, self._readings = fitting_form(
+            self.actor, self.model_path, self.observation_space, self.action_space
+        )
 
     def act(self, observation: Mapping[str, np.ndarray]) -> int:
         """The action id for this step's observation (see the module docstring)."""
         self.behaviour = "learned"
         readings = {key: np.asarray(observation[key])[None] for key in OBSERVATION_KEYS}
-        features = encode(self._form, readings, self._readings)
-        logits = self.actor.logits(features)[0]
         mask = observation.get("action_mask")
-        if mask is not None:
-            logits = np.where(np.asarray(mask) > 0, logits, -np.inf)
-        if self.deterministic:
-            return int(np.argmax(logits))
-        return sample_categorical(logits, self.rng)
+        masks = None if mask is None else np.asarray(mask)[None]
+        logits = self.actor.logits(encode(self._form, readings, self._readings))
+        return int(choose(logits, masks, self.deterministic, [self.rng])[0])
+
+
+class LearnedBatch(BatchPolicy):
+    """The robots of a team that run one model, decided in one forward pass a step.
+
+    Row ``i`` gets what :class:`LearnedPolicy` with robot ``i``'s generator would choose
+    from its observation: the network computes each row as it computes one alone, and
+    each robot draws from its own generator, so both forms leave the same records.
+
+    Args:
+        model: Path of the saved model (``.zip``); relative to the current directory.
+        deterministic: Take the most probable allowed action instead of sampling.
+    """
+
+    name = "learned"
+    behaviours = ("learned",)
+
+    def __init__(self, model: str | os.PathLike | None = None, deterministic: bool = False):
+        super().__init__()
+        self.model_path, self._sha256, self.actor = _shared_actor(model)
+        self.deterministic = _DETERMINISTIC.check(deterministic)
+
+    def fingerprint(self) -> str:
+        """SHA-256 (hex) of the model file, as :meth:`LearnedPolicy.fingerprint`."""
+        return self._sha256
+
+    def on_reset(self) -> None:
+        self._form, self._readings = fitting_form(
+            self.actor, self.model_path, self.observation_space, self.action_space
+        )
+
+    def act_batch(self, observations: Mapping[str, np.ndarray]) -> np.ndarray:
+        """(n,) int64 action ids, one per row of ``observations`` (a dict of ``(n, ...)``
+        readings, with ``action_mask`` when the world gives masks)."""
+        readings = {key: np.asarray(observations[key]) for key in OBSERVATION_KEYS}
+        mask = observations.get("action_mask")
+        logits = self.actor.logits(encode(self._form, readings, self._readings))
+        self.behaviour_codes = np.zeros(self.n_robots, dtype=np.int64)
+        return choose(logits, None if mask is None else np.asarray(mask), self.deterministic,
+                      self.rngs)  # fmt: skip
+
+
+def _shared_actor(model: Any) -> tuple[Path, str, Actor]:
+    """The model's path, the SHA-256 of its content, and its actor, loaded once per
+    content in this process.
+
+    Raises:
+        ValueError: naming the bad ``model`` (see :func:`load_actor`).
+    """
+    if model is None:
+        raise ValueError("learned: needs model=<path of a saved Stable-Baselines3 .zip>")
+    if not isinstance(model, str | os.PathLike):
+        raise ValueError(f"learned: model={model!r}: must be the path of a .zip file")
+    path = Path(model)
+    content = _read_model(path)
+    sha256 = hashlib.sha256(content).hexdigest()
+    if sha256 not in _ACTORS:
+        _ACTORS[sha256] = load_actor(content, path)
+    return path, sha256, _ACTORS[sha256]
+
+
+def fitting_form(
+    actor: Actor, path: Path, observation_space: spaces.Space, action_space: spaces.Space
+) -> tuple[str, spaces.Dict]:
+    """The vector form whose space is the one ``actor`` was trained on, and the Dict of
+    the readings it encodes.
+
+    Raises:
+        ValueError: when the model was trained on other observations or actions.
+    """
+    readings = spaces.Dict({key: observation_space[key] for key in OBSERVATION_KEYS})
+    offered = {form: vector_space(form, readings) for form in VECTOR_FORMS}
+    expected = actor.observation_space
+    matching = [form for form, space in offered.items() if space == expected]
+    if not matching:
+        raise ValueError(
+            f"learned: {path} was trained on observations {expected}, none of "
+            f"this world's forms: {', '.join(f'{f} {s}' for f, s in offered.items())}"
+        )
+    n_actions = getattr(action_space, "n", None)
+    if n_actions != actor.n_actions:
+        raise ValueError(
+            f"learned: {path} chooses among {actor.n_actions} actions; "
+            f"this world has {action_space}"
+        )
+    return matching[0], readings
+
+
+def choose(
+    logits: np.ndarray,
+    masks: np.ndarray | None,
+    deterministic: bool,
+    rngs: Sequence[np.random.Generator],
+) -> np.ndarray:
+    """(n,) int64 — each row's action: the most probable allowed one, or one draw from
+    the softmax of its allowed logits with that row's generator.
+
+    Args:
+        logits: (n, A) float64.
+        masks: (n, A), nonzero where allowed (PettingZoo's convention), or None.
+        deterministic: Take the argmax instead of drawing.
+        rngs: One generator per row; each is drawn from once (not when deterministic).
+    """
+    if masks is not None:
+        logits = np.where(masks > 0, logits, -np.inf)
+    if deterministic:
+        return np.argmax(logits, axis=1)
+    weights = np.exp(logits - np.max(logits, axis=1, keepdims=True))
+    cumulative = np.cumsum(weights, axis=1)
+    draws = np.fromiter((rng.random() for rng in rngs), dtype=np.float64, count=len(rngs))
+    # The entries at or below the draw, as searchsorted(side="right") counts them: a draw
+    # of exactly a boundary goes past an entry of weight 0.
+    return (cumulative <= (draws * cumulative[:, -1])[:, None]).sum(axis=1).astype(np.int64)
 
 
 def sample_categorical(logits: np.ndarray, rng: np.random.Generator) -> int:
     """One draw from the softmax of ``logits`` ((A,) float, -inf for excluded entries)."""
-    weights = np.exp(logits - np.max(logits))
-    cumulative = np.cumsum(weights)
-    # side="right": a draw of exactly a boundary goes past an entry of weight 0.
-    return int(np.searchsorted(cumulative, rng.random() * cumulative[-1], side="right"))
+    return int(choose(np.asarray(logits)[None], None, False, [rng])[0])
 
 
 def _read_model(path: Path) -> bytes:
@@ -264,10 +355,12 @@ def _numpy_forward(policy: Any, torch: Any) -> Forward | None:
             return None
 
     def logits(observations: np.ndarray) -> np.ndarray:
-        values = observations.astype(np.float64)
+        # (n, 1, D): matmul then runs one product per row, each exactly as for one row
+        # alone; one (n, D) product may sum in another order and differ in the last bit.
+        values = observations.astype(np.float64)[:, None, :]
         for layer in layers:
             values = layer(values)
-        return values
+        return values[:, 0, :]
 
     return logits
 
@@ -275,14 +368,18 @@ def _numpy_forward(policy: Any, torch: Any) -> Forward | None:
 def _torch_forward(policy: Any, torch: Any) -> Forward:
     from stable_baselines3.common.preprocessing import preprocess_obs
 
-    def logits(observations: np.ndarray) -> np.ndarray:
+    def one(observation: np.ndarray) -> np.ndarray:
         with torch.no_grad():
             tensor = preprocess_obs(
-                torch.as_tensor(observations, dtype=torch.float32),
+                torch.as_tensor(observation, dtype=torch.float32),
                 policy.observation_space,
                 policy.normalize_images,
             )
             latent = policy.mlp_extractor.forward_actor(policy.pi_features_extractor(tensor))
             return policy.action_net(latent).numpy().astype(np.float64)
+
+    def logits(observations: np.ndarray) -> np.ndarray:
+        # Row by row: torch's batched products may round otherwise than one row's.
+        return np.concatenate([one(row[None]) for row in observations])
 
     return logits

@@ -105,6 +105,17 @@ def test_a_network_numpy_cannot_run_goes_through_torch(example, tmp_path):
     observations = episode_observations(50, form="gymnasium")  # float64, as trained
     greedy, _ = PPO.load(path, device="cpu").predict(observations, deterministic=True)
     np.testing.assert_array_equal(np.argmax(actor.logits(observations), axis=1), greedy)
+    alone = np.concatenate([actor.logits(row[None]) for row in observations])
+    np.testing.assert_array_equal(actor.logits(observations), alone)
+
+
+def test_a_row_has_the_same_logits_in_a_batch_as_alone(trained):
+    """To the last bit: a team's robots then draw what each would draw alone (one (n, D)
+    matrix product sums in another order than n products of one row)."""
+    actor = agents.make("learned", model=str(trained)).actor
+    observations = episode_observations(200)
+    alone = np.concatenate([actor.logits(row[None]) for row in observations])
+    np.testing.assert_array_equal(actor.logits(observations), alone)
 
 
 @pytest.mark.parametrize("form", ["normalised", "gymnasium"])
@@ -333,3 +344,36 @@ def test_a_maskable_ppo_model_runs_and_keeps_to_the_masks(maskable):
         overruled += int(observations["robot_0"]["action_mask"][team["robot_0"].act(greedy)] == 0)
         observations, *_ = env.step(actions)
     assert overruled > 0  # the mask did decide
+
+
+@pytest.mark.parametrize("deterministic", [False, True])
+def test_the_team_form_leaves_the_records_of_the_per_robot_form(trained, deterministic):
+    from experiments.episodes.episode import simulate
+
+    team = {"policy": "learned", "model": str(trained), "deterministic": deterministic}
+    world = WORLD | {"n_robots": 5}
+    batched, _ = simulate(world, team, 7, path="auto")
+    per_robot, _ = simulate(world, team, 7, path="per_robot")
+    assert (batched.path, per_robot.path) == ("batched", "per_robot")
+    assert batched == per_robot
+    assert batched.total("waits") < batched.steps * 5  # the robots did act
+
+
+def test_the_team_form_decides_as_each_robot_does_under_masks(maskable):
+    import stigmergy
+
+    env = stigmergy.batched_env(action_masks=True, **(WORLD | {"n_robots": 5}))
+    observations, info = env.reset(seed=3)
+    team = learned.LearnedBatch(model=str(maskable))
+    team.reset(env.robot_ids, env.observation_space, env.action_space,
+               [np.random.default_rng(i) for i in range(5)], info["knowledge"])  # fmt: skip
+    robots = [agents.make("learned", model=str(maskable)) for _ in range(5)]
+    for i, robot in enumerate(robots):
+        robot.reset(env.robot_ids[i], env.observation_space, env.action_space,
+                    np.random.default_rng(i), info["knowledge"][i])  # fmt: skip
+    while not env.episode_over:
+        actions = team.act_batch(observations)
+        rows = [{key: value[i] for key, value in observations.items()} for i in range(5)]
+        assert actions.tolist() == [robot.act(row) for robot, row in zip(robots, rows, strict=True)]
+        assert observations["action_mask"][np.arange(5), actions].all()
+        observations, *_ = env.step(actions)
