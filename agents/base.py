@@ -70,8 +70,8 @@ class Policy:
             observation_space: The robot's (Dict) observation space.
             action_space: The robot's ``Discrete(6 · n_deposit_levels)`` space.
             rng: The policy's own generator, seeded from the episode seed.
-            knowledge: The robot's a-priori knowledge; a mapping holding its fields
-                (the env's reset infos) is read with ``Knowledge.from_mapping``.
+            knowledge: The robot's a-priori knowledge, the env's ``knowledge``; a
+                mapping holding its fields is read with ``Knowledge.from_mapping``.
         """
         self.robot_id = robot_id
         self.observation_space = observation_space

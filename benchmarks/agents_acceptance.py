@@ -76,7 +76,7 @@ def episode(
             env.observation_space(robot_id),
             env.action_space(robot_id),
             rng,
-            infos[robot_id],
+            env.knowledge,
         )
         policies[robot_id] = p
     privileged = any(p.privileged for p in policies.values())

@@ -44,10 +44,10 @@ def train_model(path: Path, seed: int = 0) -> Path:
 def record(model: Path, robots: int, steps: int, seed: int) -> list[dict[str, np.ndarray]]:
     """The observation batches of ``steps`` steps of a learned team."""
     env = stigmergy.batched_env(n_robots=robots)
-    observations, info = env.reset(seed=seed)
+    observations, _ = env.reset(seed=seed)
     team = LearnedBatch(model=str(model))
     team.reset(env.robot_ids, env.observation_space, env.action_space,
-               rngs(robots), info["knowledge"])  # fmt: skip
+               rngs(robots), [env.knowledge] * robots)  # fmt: skip
     recorded = []
     while len(recorded) < steps and not env.episode_over:
         recorded.append(observations)
@@ -61,11 +61,11 @@ def rngs(n: int) -> list[np.random.Generator]:
 
 def per_robot(model: Path, recorded: list[dict[str, np.ndarray]]) -> tuple[float, np.ndarray]:
     env = stigmergy.batched_env(n_robots=len(recorded[0]["laser"]))
-    _, info = env.reset(seed=0)
+    env.reset(seed=0)
     policies = [LearnedPolicy(model=str(model)) for _ in env.robot_ids]
     for i, (policy, rng) in enumerate(zip(policies, rngs(len(policies)), strict=True)):
         policy.reset(env.robot_ids[i], env.observation_space, env.action_space, rng,
-                     info["knowledge"][i])  # fmt: skip
+                     env.knowledge)  # fmt: skip
     rows = [[{k: v[i] for k, v in batch.items()} for i in range(len(policies))]
             for batch in recorded]  # fmt: skip
     started = time.process_time()
@@ -77,10 +77,10 @@ def per_robot(model: Path, recorded: list[dict[str, np.ndarray]]) -> tuple[float
 def team(model: Path, recorded: list[dict[str, np.ndarray]]) -> tuple[float, np.ndarray]:
     n = len(recorded[0]["laser"])
     env = stigmergy.batched_env(n_robots=n)
-    _, info = env.reset(seed=0)
+    env.reset(seed=0)
     policy = LearnedBatch(model=str(model))
     policy.reset(env.robot_ids, env.observation_space, env.action_space, rngs(n),
-                 info["knowledge"])  # fmt: skip
+                 [env.knowledge] * n)  # fmt: skip
     started = time.process_time()
     actions = [policy.act_batch(batch) for batch in recorded]
     return time.process_time() - started, np.asarray(actions)

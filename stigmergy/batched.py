@@ -35,11 +35,11 @@ info's (vector forms).
 ``(n_robots,)`` float32: +1 to each robot that delivers a target resource.
 
 ## Info
-A dict of arrays with a row per robot: ``counters``, ``(n_robots, len(COUNTERS))``
-int64 in the column order of :data:`stigmergy.counters.COUNTERS`; ``step``,
-``(n_robots,)`` int64, the steps taken. At reset also ``knowledge``, one
-:class:`~stigmergy.knowledge.Knowledge` per robot, and each of its fields as an
-``(n_robots,)`` array.
+A dict of arrays with a row per robot, with the same keys at reset and after every
+step: ``counters``, ``(n_robots, len(COUNTERS))`` int64 in the column order of
+:data:`stigmergy.counters.COUNTERS`; ``step``, ``(n_robots,)`` int64, the steps taken.
+What every robot knows before it senses anything is no per-step quantity and lives in
+the attribute ``knowledge`` (a :class:`~stigmergy.knowledge.Knowledge`), not in the info.
 
 ## Episode End
 ``terminated`` (every robot, once every target is delivered) and ``truncated`` (after
@@ -155,8 +155,8 @@ class BatchedForagingEnv:
         self.state_space = spaces.Box(
             0, max(self.n_robots, 7), (N_STATE_CHANNELS, h, w), dtype=np.int16
         )
+        #: What every robot of this world knows a priori (the same for all of them).
         self.knowledge = Knowledge.from_config(self.config)
-        self._knowledge_values = self.knowledge.to_dict()
         self.world: World | None = None
         #: Whether the episode has ended (terminated or truncated); reset starts another.
         self.episode_over = True
@@ -174,7 +174,7 @@ class BatchedForagingEnv:
         seeded reset (or from fresh entropy if there was none).
 
         Returns:
-            The observations and the info (module docstring), knowledge included.
+            The observations and the info (module docstring).
         """
         if seed is not None:
             episode_seed = np.random.SeedSequence(seed)
@@ -188,12 +188,7 @@ class BatchedForagingEnv:
             self.config, Streams.from_seed_sequence(world_seed), self.fixed_layout, self.engine
         )
         self.episode_over = False
-        info = self._info()
-        n = self.n_robots
-        info["knowledge"] = (self.knowledge,) * n
-        for name, value in self._knowledge_values.items():
-            info[name] = np.full(n, value)
-        return self._observations(), info
+        return self._observations(), self._info()
 
     def step(
         self, actions: np.ndarray

@@ -31,6 +31,13 @@ With ``action_masks=True`` each robot's mask of the actions that can change the 
 ## Rewards
 +1 to the robot that delivers a target resource to the goal of its type.
 
+## Info
+Each robot's ``infos`` entry holds its counters (:data:`stigmergy.counters.COUNTERS`),
+``step`` and, with masks in a vector form, ``action_mask``: the same keys at reset and
+after every step, so that libraries that take the keys of the first infos for per-step
+quantities (TorchRL, BenchMARL) read them right. What every robot knows a priori is the
+attribute ``knowledge`` (a :class:`~stigmergy.knowledge.Knowledge`), not an info.
+
 ## Starting State
 A world generated from the seed of ``reset`` alone (:mod:`stigmergy.generator`),
 or a fixed hand-built ``world``; robots face a random cardinal heading.
@@ -145,7 +152,8 @@ class ForagingParallelEnv(ParallelEnv):
         self.agents: list[str] = []
         self._index = {agent: i for i, agent in enumerate(self.possible_agents)}
         self._info_keys = (*COUNTERS, "step")
-        self._knowledge = self.batched.knowledge.to_dict()  # the keys of the reset infos
+        #: What every robot knows before it senses anything (the same for all of them).
+        self.knowledge = self.batched.knowledge
         # Built on first request, then kept: one object per robot, so that seeding one
         # robot's space draws nothing from another's.
         self._observation_spaces: dict[str, spaces.Space] = {}
@@ -189,10 +197,7 @@ class ForagingParallelEnv(ParallelEnv):
         """
         observations, info = self.batched.reset(seed=seed, options=options)
         self.agents = list(self.possible_agents)
-        infos = self._infos(info)
-        for robot_info in infos.values():
-            robot_info.update(self._knowledge)
-        return self._per_robot(observations), infos
+        return self._per_robot(observations), self._infos(info)
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
         """Apply one action per live robot; a robot missing from ``actions`` stays put."""

@@ -35,6 +35,12 @@ class SingleRobotEnv(gym.Env):
     def config(self):
         return self._env.config
 
+    @property
+    def knowledge(self):
+        """The robot's a-priori :class:`~stigmergy.knowledge.Knowledge` (not in the infos,
+        whose keys are the same at reset and after every step)."""
+        return self._env.knowledge
+
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         observations, infos = self._env.reset(seed=seed, options=options)

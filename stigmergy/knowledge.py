@@ -3,9 +3,11 @@
 The paper's robot knows that the goal lies along a wall and how many resources it
 must collect; a policy also knows the ranges of its own sensors and how many
 deposit levels its actuator has, and the arena's size, a constant of the paper's
-simulation (§2) that a robot may use or learn for itself. The environment hands
-this out at ``reset``: as a :class:`Knowledge` to policies, and as plain keys of the
-reset ``infos``, which :meth:`Knowledge.from_mapping` reads back.
+simulation (§2) that a robot may use or learn for itself. The environment holds it
+as its ``knowledge`` attribute, a :class:`Knowledge`, which the experiments hand to
+each policy's ``reset``; it is not in the ``infos``, whose keys stay the same at reset
+and after every step (libraries such as TorchRL take the first infos' keys for
+per-step quantities). :meth:`Knowledge.from_mapping` reads one from plain keys.
 """
 
 from __future__ import annotations
@@ -60,7 +62,7 @@ class Knowledge:
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, Any]) -> Knowledge:
-        """Read from a mapping holding (at least) every field, e.g. reset ``infos``.
+        """Read from a mapping holding (at least) every field, e.g. :meth:`to_dict`'s.
 
         Raises:
             KeyError: naming the fields that are missing.
@@ -80,5 +82,5 @@ class Knowledge:
         )
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain keys and values, as they appear in the reset ``infos``."""
+        """Plain keys and values, one per field."""
         return asdict(self)

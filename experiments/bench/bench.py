@@ -214,7 +214,7 @@ def _time_policy_steps(agents, name: str, n: int, side: int, steps: int) -> tupl
             env.observation_space(robot),
             env.action_space(robot),
             np.random.default_rng(i),
-            infos[robot],
+            env.knowledge,
         )
     act_time = [0.0]
     state = {"obs": observations}

@@ -62,9 +62,9 @@ class _Recording:
 
 def _record(world: dict[str, Any], params: dict[str, Any], seed: int, steps: int) -> _Recording:
     env = stigmergy.parallel_env(**world)
-    observations, infos = env.reset(seed=seed)
+    observations, _ = env.reset(seed=seed)
     ids = tuple(env.possible_agents)
-    knowledge = [Knowledge.from_mapping(infos[rid]) for rid in ids]
+    knowledge = [env.knowledge] * len(ids)
     spaces = (env.observation_space(ids[0]), env.action_space(ids[0]))
     policies = _per_robot_team(ids, spaces, knowledge, params, seed)
     per_robot, stacked, actions, env_seconds = [], [], [], 0.0

@@ -24,7 +24,6 @@ from experiments.episodes.seeds import policy_rng
 from experiments.episodes.team import PolicySpec, canonical_team
 from stigmergy.constants import N_MOTIONS
 from stigmergy.counters import COUNTERS, Counter
-from stigmergy.knowledge import Knowledge
 from stigmergy.stepping import RefusedDecision, refusal
 
 #: Bumped whenever a record's fields or their meaning change; part of every key.
@@ -286,10 +285,10 @@ def run_episode(world: Any, team: Any, seed: int) -> EpisodeRecord:
     return record
 
 
-def make_policies(env: Any, specs: Sequence[PolicySpec], seed: int, infos: Mapping) -> dict:
+def make_policies(env: Any, specs: Sequence[PolicySpec], seed: int) -> dict:
     """``robot_id → policy``, each built from its spec and reset with its own generator
-    (``policy_rng(seed, index)``) and its robot's a-priori knowledge, the
-    :class:`~stigmergy.knowledge.Knowledge` its reset ``infos`` hold."""
+    (``policy_rng(seed, index)``) and the robots' a-priori knowledge, the env's
+    :class:`~stigmergy.knowledge.Knowledge`. The env has been reset."""
     import agents
 
     policies = {}
@@ -302,7 +301,7 @@ def make_policies(env: Any, specs: Sequence[PolicySpec], seed: int, infos: Mappi
                 env.observation_space(robot_id),
                 env.action_space(robot_id),
                 policy_rng(seed, index),
-                Knowledge.from_mapping(infos[robot_id]),
+                env.knowledge,
             )
         except REFUSALS:
             raise
@@ -434,8 +433,8 @@ def simulate(world: Any, team: Any, seed: int, *, path: str = "auto") -> tuple[E
         taken, note = run.path, run.note
     else:
         env = stigmergy.parallel_env(config=config)
-        observations, infos = env.reset(seed=seed)
-        tally, completed, truncated, labels = _run_per_robot(env, specs, seed, observations, infos)
+        observations, _ = env.reset(seed=seed)
+        tally, completed, truncated, labels = _run_per_robot(env, specs, seed, observations)
         taken = "per_robot"
         note = "the per-robot path was asked for" if path == "per_robot" else (
             paths.per_robot_reason(specs)
@@ -462,10 +461,10 @@ def simulate(world: Any, team: Any, seed: int, *, path: str = "auto") -> tuple[E
 
 
 def _run_per_robot(
-    env: Any, specs: Sequence[PolicySpec], seed: int, observations: Mapping, infos: Mapping
+    env: Any, specs: Sequence[PolicySpec], seed: int, observations: Mapping
 ) -> tuple[EpisodeTally, bool, bool, dict[str, str]]:
     """The episode through the PettingZoo API, one policy call per robot per step."""
-    policies = make_policies(env, specs, seed, infos)
+    policies = make_policies(env, specs, seed)
     tally = EpisodeTally(env.possible_agents)
     completed = truncated = False
     while env.agents and not (completed or truncated):

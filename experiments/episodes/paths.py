@@ -144,7 +144,7 @@ def reset_groups(groups: Sequence[Group], env: Any, seed: int, info: Mapping) ->
                 env.observation_space,
                 env.action_space,
                 [policy_rng(seed, i) for i in indices],
-                [info["knowledge"][i] for i in indices],
+                [env.knowledge] * len(indices),
             )
         except REFUSALS:
             raise

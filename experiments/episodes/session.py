@@ -61,7 +61,7 @@ class Session:
         self.env = stigmergy.parallel_env(config=config, render_mode=render_mode, world=layout)
         self.observations, infos = self.env.reset(seed=self.seed)
         self.infos = dict(infos)
-        self.policies = make_policies(self.env, self.specs, self.seed, infos)
+        self.policies = make_policies(self.env, self.specs, self.seed)
         self.manual: set[str] = set()
         self.behaviours: dict[str, str] = {}
         self._queued: dict[str, deque[tuple[int, int]]] = {}

@@ -68,7 +68,7 @@ def run(
             env.observation_space(robot_id),
             env.action_space(robot_id),
             rng,
-            infos[robot_id],
+            env.knowledge,
         )
     episode = Episode(env=env, policies=policies, infos=infos)
     limit = max_steps if max_steps is not None else env.config.max_cycles
@@ -312,7 +312,7 @@ def reset_team(policy: CompiledPolicy, env: Any, infos: dict, seed: int) -> None
         env.observation_space(ids[0]),
         env.action_space(ids[0]),
         rngs,
-        [infos[robot_id] for robot_id in ids],
+        [env.knowledge] * len(ids),
     )
 
 
@@ -339,7 +339,7 @@ def forager(
         env.observation_space("robot_0"),
         env.action_space("robot_0"),
         np.random.default_rng(0),
-        infos["robot_0"],
+        env.knowledge,
     )
     start_row, start_col = true_position(env)
     interior = np.argwhere(~world.solid) - (start_row, start_col)  # in the odometry frame

@@ -20,10 +20,10 @@ def _reset_both(n: int, seed: int, **world):
     singles = [agents.make("random") for _ in ids]
     for i, (robot, policy) in enumerate(zip(ids, singles, strict=True)):
         policy.reset(robot, env.observation_space(robot), env.action_space(robot),
-                     policy_rng(seed, i), infos[robot])  # fmt: skip
+                     policy_rng(seed, i), env.knowledge)  # fmt: skip
     batch = RandomPolicy()
     batch.reset(ids, env.observation_space(ids[0]), env.action_space(ids[0]),
-                [policy_rng(seed, i) for i in range(n)], [infos[r] for r in ids])  # fmt: skip
+                [policy_rng(seed, i) for i in range(n)], [env.knowledge] * len(ids))  # fmt: skip
     return env, observations, singles, batch
 
 
@@ -58,7 +58,7 @@ def test_random_batch_with_another_generator_draws_in_python_the_same_values():
     generators = [np.random.Generator(np.random.MT19937(i)) for i in range(2)]
     twins = [np.random.Generator(np.random.MT19937(i)) for i in range(2)]
     batch.reset(ids, env.observation_space(ids[0]), env.action_space(ids[0]), generators,
-                [infos[r] for r in ids])  # fmt: skip
+                [env.knowledge] * len(ids))  # fmt: skip
     rows = {k: np.stack([observations[r][k] for r in ids]) for k in observations["robot_0"]}
     for _ in range(50):
         expected = [int(g.integers(6)) + 6 * int(g.integers(4)) for g in twins]
@@ -74,10 +74,10 @@ def test_per_robot_drives_its_policies_on_their_own_rows_and_names_their_labels(
     batch = as_batch(inner)
     assert isinstance(batch, PerRobot) and as_batch(batch) is batch
     batch.reset(ids, env.observation_space(ids[0]), env.action_space(ids[0]),
-                [policy_rng(0, i) for i in range(3)], [infos[r] for r in ids])  # fmt: skip
+                [policy_rng(0, i) for i in range(3)], [env.knowledge] * len(ids))  # fmt: skip
     for i, (robot, twin) in enumerate(zip(ids, twins, strict=True)):
         twin.reset(robot, env.observation_space(robot), env.action_space(robot),
-                   policy_rng(0, i), infos[robot])  # fmt: skip
+                   policy_rng(0, i), env.knowledge)  # fmt: skip
     for _ in range(40):
         rows = {k: np.stack([observations[r][k] for r in ids]) for k in observations["robot_0"]}
         expected = [twin.act(observations[r]) for twin, r in zip(twins, ids, strict=True)]
@@ -97,7 +97,7 @@ def test_per_robot_refuses_an_action_outside_the_space_and_names_the_robot():
     ids = env.possible_agents
     batch = PerRobot([agents.make("random"), Wild()])
     batch.reset(ids, env.observation_space(ids[0]), env.action_space(ids[0]),
-                [policy_rng(0, i) for i in range(2)], [infos[r] for r in ids])  # fmt: skip
+                [policy_rng(0, i) for i in range(2)], [env.knowledge] * len(ids))  # fmt: skip
     rows = {k: np.stack([observations[r][k] for r in ids]) for k in observations["robot_0"]}
     with pytest.raises(ValueError, match="action 99 is outside Discrete"):
         batch.act_batch(rows)
@@ -111,9 +111,9 @@ def test_a_batch_policy_class_is_a_team_spec_driving_one_robot_through_make():
     env = stigmergy.parallel_env(n_robots=1)
     observations, infos = env.reset(seed=2)
     policy.reset("robot_0", env.observation_space("robot_0"), env.action_space("robot_0"),
-                 policy_rng(2, 0), infos["robot_0"])  # fmt: skip
+                 policy_rng(2, 0), env.knowledge)  # fmt: skip
     twin = policy_rng(2, 0)
-    levels = infos["robot_0"]["n_deposit_levels"]
+    levels = env.knowledge.n_deposit_levels
     for _ in range(30):
         expected = int(twin.integers(6)) + 6 * int(twin.integers(levels))
         assert policy.act(observations["robot_0"]) == expected

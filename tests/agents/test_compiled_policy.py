@@ -38,7 +38,7 @@ def test_the_team_step_runs_inside_another_compiled_function(policy_class):
     env = stigmergy.parallel_env(**PLAIN, n_robots=4)
     observations, infos = env.reset(seed=3)
     ids = env.possible_agents
-    knowledge = [infos[robot_id] for robot_id in ids]
+    knowledge = [env.knowledge] * len(ids)
     space, action_space = env.observation_space(ids[0]), env.action_space(ids[0])
     by_python, by_kernel = policy_class(), policy_class()
     for policy in (by_python, by_kernel):
@@ -78,7 +78,7 @@ def test_a_counting_team_step_keeps_its_memory_views_counted():
             np.random.default_rng(np.random.SeedSequence(5, spawn_key=(1, i))) for i in range(4)
         ]
         policy.reset(ids, env.observation_space(ids[0]), env.action_space(ids[0]), rngs,
-                     [infos[robot_id] for robot_id in ids])  # fmt: skip
+                     [env.knowledge] * len(ids))  # fmt: skip
     for _ in range(300):
         stacked = {s.name: np.stack([observations[rid][s.name] for rid in ids]) for s in SENSORS}
         actions = uncounted.act_batch(stacked)
@@ -147,7 +147,7 @@ def test_a_generator_other_than_pcg64_is_refused():
     with pytest.raises(ValueError, match="MT19937"):
         ReactivePolicy().reset(
             ["robot_0"], env.observation_space("robot_0"), env.action_space("robot_0"),
-            [np.random.Generator(np.random.MT19937(0))], [infos["robot_0"]],
+            [np.random.Generator(np.random.MT19937(0))], [env.knowledge],
         )  # fmt: skip
 
 
@@ -200,7 +200,7 @@ observations, infos = env.reset(seed=3)
 ids = env.possible_agents
 policy = StigmergicPolicy()
 policy.reset(ids, env.observation_space(ids[0]), env.action_space(ids[0]),
-             [policy_rng(3, i) for i in range(2)], [infos[r] for r in ids])
+             [policy_rng(3, i) for i in range(2)], [env.knowledge] * len(ids))
 decisions = []
 while env.agents:
     batch = {k: np.stack([observations[r][k] for r in ids]) for k in observations[ids[0]]}

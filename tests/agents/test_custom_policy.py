@@ -68,8 +68,8 @@ def test_every_built_in_policy_acts_with_one_action_type_a_plain_int():
 
     team = ["reactive", "stigmergic", "random", "privileged_planner"]
     env = stigmergy.parallel_env(n_robots=len(team), max_cycles=50)
-    observations, infos = env.reset(seed=0)
-    policies = make_policies(env, [{"policy": name} for name in team], 0, infos)
+    observations, _ = env.reset(seed=0)
+    policies = make_policies(env, [{"policy": name} for name in team], 0)
     for _ in range(30):
         actions, _ = team_actions(env, policies, observations)
         for robot_id, action in actions.items():

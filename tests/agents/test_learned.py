@@ -127,7 +127,7 @@ def test_a_model_of_any_vector_form_is_recognised_by_its_space(example, form, tm
     observations, infos = env.reset(seed=0)
     policy = agents.make("learned", model=str(path), deterministic=True)
     policy.reset("robot_0", env.observation_space("robot_0"), env.action_space("robot_0"),
-                 np.random.default_rng(0), infos["robot_0"])  # fmt: skip
+                 np.random.default_rng(0), env.knowledge)  # fmt: skip
     vector = stigmergy.parallel_env(observation_form=form, **WORLD).reset(seed=0)[0]["robot_0"]
     logits = policy.actor.logits(vector[None].astype(np.float32))
     assert policy.act(observations["robot_0"]) == int(np.argmax(logits))
@@ -169,7 +169,7 @@ def test_an_action_mask_limits_the_choice(trained):
         robot = "robot_0"
         space = env.action_space(robot)
         policy.reset(
-            robot, env.observation_space(robot), space, np.random.default_rng(0), infos[robot]
+            robot, env.observation_space(robot), space, np.random.default_rng(0), env.knowledge
         )
         mask = np.zeros(space.n, dtype=np.int8)
         mask[[1, 7]] = 1
@@ -334,7 +334,7 @@ def test_a_maskable_ppo_model_runs_and_keeps_to_the_masks(maskable):
     for i, robot in enumerate(env.possible_agents):
         team[robot] = agents.make("learned", model=str(maskable), deterministic=i == 0)
         team[robot].reset(robot, env.observation_space(robot), env.action_space(robot),
-                          np.random.default_rng(i), infos[robot])  # fmt: skip
+                          np.random.default_rng(i), env.knowledge)  # fmt: skip
     overruled = 0  # steps where robot_0's greedy choice, unmasked, was forbidden
     while env.agents:
         actions = {robot: team[robot].act(observations[robot]) for robot in env.agents}
@@ -366,11 +366,11 @@ def test_the_team_form_decides_as_each_robot_does_under_masks(maskable):
     observations, info = env.reset(seed=3)
     team = learned.LearnedBatch(model=str(maskable))
     team.reset(env.robot_ids, env.observation_space, env.action_space,
-               [np.random.default_rng(i) for i in range(5)], info["knowledge"])  # fmt: skip
+               [np.random.default_rng(i) for i in range(5)], [env.knowledge] * 5)  # fmt: skip
     robots = [agents.make("learned", model=str(maskable)) for _ in range(5)]
     for i, robot in enumerate(robots):
         robot.reset(env.robot_ids[i], env.observation_space, env.action_space,
-                    np.random.default_rng(i), info["knowledge"][i])  # fmt: skip
+                    np.random.default_rng(i), env.knowledge)  # fmt: skip
     while not env.episode_over:
         actions = team.act_batch(observations)
         rows = [{key: value[i] for key, value in observations.items()} for i in range(5)]

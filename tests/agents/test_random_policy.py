@@ -16,7 +16,7 @@ def test_random_draws_only_actions_the_mask_allows_and_all_of_them():
     for index, robot in enumerate(env.possible_agents):
         policies[robot] = agents.make("random")
         policies[robot].reset(robot, env.observation_space(robot), env.action_space(robot),
-                              np.random.default_rng(index), infos[robot])  # fmt: skip
+                              np.random.default_rng(index), env.knowledge)  # fmt: skip
     drawn_when_allowed = np.zeros(env.action_space("robot_0").n, dtype=np.int64)
     while env.agents:
         actions = {}

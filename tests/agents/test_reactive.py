@@ -422,7 +422,7 @@ def test_dead_reckoning_survives_manual_control():
     observations, infos = env.reset(seed=3)
     policy = agents.make("reactive")
     policy.reset("robot_0", env.observation_space("robot_0"), env.action_space("robot_0"),
-                 np.random.default_rng(0), infos["robot_0"])  # fmt: skip
+                 np.random.default_rng(0), env.knowledge)  # fmt: skip
     start = env.world.state.robot_pos[0].copy()
     observations, *_ = env.step({"robot_0": policy.act(observations["robot_0"])})
     manual = [Motion.TURN_LEFT, Motion.TURN_LEFT, Motion.FORWARD, Motion.FORWARD,

@@ -443,9 +443,9 @@ def _reset_error(world: dict, params: dict, *, per_robot: bool) -> str:
     rng = np.random.default_rng(0)
     with pytest.raises(ValueError) as error:
         if per_robot:
-            agents.make("stigmergic", **params).reset("robot_0", *spaces, rng, infos["robot_0"])
+            agents.make("stigmergic", **params).reset("robot_0", *spaces, rng, env.knowledge)
         else:
-            StigmergicPolicy(**params).reset(["robot_0"], *spaces, [rng], [infos["robot_0"]])
+            StigmergicPolicy(**params).reset(["robot_0"], *spaces, [rng], [env.knowledge])
     return str(error.value)
 
 

@@ -152,9 +152,10 @@ def test_arrays_have_one_row_per_robot():
         assert value.shape == (5, *env.observation_space[key].shape)
         assert value.dtype == env.observation_space[key].dtype
     assert info["counters"].shape == (5, len(COUNTERS))
-    assert info["knowledge"] == (Knowledge.from_config(env.config),) * 5
-    assert info["n_targets"].tolist() == [env.config.n_targets] * 5
+    assert env.knowledge == Knowledge.from_config(env.config)
+    keys = list(info)
     observations, rewards, terminated, truncated, info = env.step(np.full(5, 1))
+    assert list(info) == keys == ["counters", "step"]
     assert rewards.shape == (5,) and rewards.dtype == np.float32
     assert terminated.shape == truncated.shape == (5,) and terminated.dtype == bool
     assert info["step"].tolist() == [1] * 5

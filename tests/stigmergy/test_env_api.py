@@ -238,3 +238,22 @@ def test_a_team_may_mix_action_ids_and_pairs():
     assert state.counters[1, 1] == 1 and state.counters[2, 1] == 1  # both turned
     fields = env.pheromone_fields()
     assert fields[0].sum() > 0 and fields[1].sum() > 0 and fields[2].sum() == 0
+
+
+def test_the_knowledge_is_an_attribute_of_every_form_not_an_info():
+    import gymnasium
+
+    from stigmergy.knowledge import Knowledge
+
+    config = stigmergy.ForagingConfig(n_robots=1, n_type_a=7)
+    parallel, batched = stigmergy.parallel_env(config=config), stigmergy.batched_env(config=config)
+    single = gymnasium.make(stigmergy.ENV_ID, config=config)
+    infos = [
+        parallel.reset(seed=1)[1]["robot_0"],
+        batched.reset(seed=1)[1],
+        single.reset(seed=1)[1],
+    ]
+    assert all("n_targets" not in info and "knowledge" not in info for info in infos)
+    expected = Knowledge.from_config(config)
+    assert parallel.knowledge == batched.knowledge == expected and expected.n_targets == 7
+    assert single.get_wrapper_attr("knowledge") == expected

@@ -21,7 +21,7 @@ def test_single_robot_adapter_passes_gymnasiums_checker(form, masks):
         check_env(env.unwrapped)
     observation, info = env.reset(seed=0)
     assert env.observation_space.contains(observation)
-    assert info["n_targets"] == 20
+    assert env.get_wrapper_attr("knowledge").n_targets == 20 and "n_targets" not in info
 
 
 def test_the_registered_env_declares_its_horizon():

@@ -4,6 +4,7 @@ import ast
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 import stigmergy
 from stigmergy import kernels, spaces
@@ -46,12 +47,20 @@ def test_counter_names_are_written_only_in_the_counters_module():
         assert not literals & set(COUNTERS), path.name
 
 
-def test_infos_carry_every_counter_and_the_knowledge():
-    env = stigmergy.parallel_env(n_robots=2)
+@pytest.mark.parametrize(("form", "masks"), [("dict", False), ("dict", True), ("flat", True)])
+def test_infos_carry_every_counter_under_the_same_keys_at_reset_and_every_step(form, masks):
+    """Libraries that take the first infos' keys for per-step quantities (TorchRL,
+    BenchMARL) would read a key missing later as 0."""
+    env = stigmergy.parallel_env(n_robots=2, max_cycles=25, observation_form=form,
+                                 action_masks=masks)  # fmt: skip
     _, infos = env.reset(seed=0)
-    assert set(COUNTERS) | {"step", "n_targets", "laser_range"} <= set(infos["robot_0"])
-    _, _, _, _, infos = env.step({"robot_0": 1, "robot_1": 2})
-    assert list(infos["robot_1"]) == [*COUNTERS, "step"]
+    keys = [*COUNTERS, "step", *(["action_mask"] if masks and form != "dict" else [])]
+    assert {robot: list(info) for robot, info in infos.items()} == dict.fromkeys(infos, keys)
+    rng = np.random.default_rng(0)
+    while env.agents:
+        actions = {robot: int(rng.integers(6)) for robot in env.agents}
+        _, _, _, _, infos = env.step(actions)
+        assert {robot: list(info) for robot, info in infos.items()} == dict.fromkeys(infos, keys)
     assert np.array_equal(
         [infos["robot_1"][name] for name in COUNTERS], env.world.state.counters[1]
     )
