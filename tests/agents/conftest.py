@@ -293,15 +293,15 @@ def reset_alone(policy: CompiledPolicy, seed: int = 0, **world_params: Any) -> C
     """``policy`` reset for one robot of a world of ``world_params`` (the paper's by
     default), its readings to be given by hand."""
     env = stigmergy.parallel_env(**world_params)
-    _, infos = env.reset(seed=seed)
-    reset_team(policy, env, infos, seed)
+    env.reset(seed=seed)
+    reset_team(policy, env, seed)
     env.close()
     return policy
 
 
-def reset_team(policy: CompiledPolicy, env: Any, infos: dict, seed: int) -> None:
-    """Reset ``policy`` for every robot of ``env`` (just reset, with ``infos``), robot
-    ``i`` with the generator :func:`run` gives it."""
+def reset_team(policy: CompiledPolicy, env: Any, seed: int) -> None:
+    """Reset ``policy`` for every robot of ``env`` (just reset), robot ``i`` with the
+    generator :func:`run` gives it."""
     ids = list(env.possible_agents)
     rngs = [
         np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(1, i)))
@@ -417,7 +417,7 @@ def run_team(
     env = stigmergy.parallel_env(config=config, world=world, **world_params)
     observations, infos = env.reset(seed=seed)
     ids = list(env.possible_agents)
-    reset_team(policy, env, infos, seed)
+    reset_team(policy, env, seed)
     episode = TeamEpisode(policy=policy, env=env, infos=infos)
     limit = max_steps if max_steps is not None else env.config.max_cycles
     names = [s.name for s in SENSORS]
