@@ -232,12 +232,13 @@ def choose(
         logits = np.where(masks > 0, logits, -np.inf)
     if deterministic:
         return np.argmax(logits, axis=1)
-    weights = np.exp(logits - np.max(logits, axis=1, keepdims=True))
-    cumulative = np.cumsum(weights, axis=1)
-    draws = np.fromiter((rng.random() for rng in rngs), dtype=np.float64, count=len(rngs))
+    weights = np.exp(logits - logits.max(axis=1)[:, None])
+    cumulative = weights.cumsum(axis=1)
+    draws = np.array([rng.random() for rng in rngs])
     # The entries at or below the draw, as searchsorted(side="right") counts them: a draw
     # of exactly a boundary goes past an entry of weight 0.
-    return (cumulative <= (draws * cumulative[:, -1])[:, None]).sum(axis=1).astype(np.int64)
+    below = cumulative <= (draws * cumulative[:, -1])[:, None]
+    return np.count_nonzero(below, axis=1).astype(np.int64, copy=False)
 
 
 def sample_categorical(logits: np.ndarray, rng: np.random.Generator) -> int:
