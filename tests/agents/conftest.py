@@ -68,7 +68,7 @@ def run(
             env.observation_space(robot_id),
             env.action_space(robot_id),
             rng,
-            infos[robot_id],
+            env.knowledge,
         )
     episode = Episode(env=env, policies=policies, infos=infos)
     limit = max_steps if max_steps is not None else env.config.max_cycles
@@ -293,15 +293,15 @@ def reset_alone(policy: CompiledPolicy, seed: int = 0, **world_params: Any) -> C
     """``policy`` reset for one robot of a world of ``world_params`` (the paper's by
     default), its readings to be given by hand."""
     env = stigmergy.parallel_env(**world_params)
-    _, infos = env.reset(seed=seed)
-    reset_team(policy, env, infos, seed)
+    env.reset(seed=seed)
+    reset_team(policy, env, seed)
     env.close()
     return policy
 
 
-def reset_team(policy: CompiledPolicy, env: Any, infos: dict, seed: int) -> None:
-    """Reset ``policy`` for every robot of ``env`` (just reset, with ``infos``), robot
-    ``i`` with the generator :func:`run` gives it."""
+def reset_team(policy: CompiledPolicy, env: Any, seed: int) -> None:
+    """Reset ``policy`` for every robot of ``env`` (just reset), robot ``i`` with the
+    generator :func:`run` gives it."""
     ids = list(env.possible_agents)
     rngs = [
         np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(1, i)))
@@ -312,7 +312,7 @@ def reset_team(policy: CompiledPolicy, env: Any, infos: dict, seed: int) -> None
         env.observation_space(ids[0]),
         env.action_space(ids[0]),
         rngs,
-        [infos[robot_id] for robot_id in ids],
+        [env.knowledge] * len(ids),
     )
 
 
@@ -339,7 +339,7 @@ def forager(
         env.observation_space("robot_0"),
         env.action_space("robot_0"),
         np.random.default_rng(0),
-        infos["robot_0"],
+        env.knowledge,
     )
     start_row, start_col = true_position(env)
     interior = np.argwhere(~world.solid) - (start_row, start_col)  # in the odometry frame
@@ -417,7 +417,7 @@ def run_team(
     env = stigmergy.parallel_env(config=config, world=world, **world_params)
     observations, infos = env.reset(seed=seed)
     ids = list(env.possible_agents)
-    reset_team(policy, env, infos, seed)
+    reset_team(policy, env, seed)
     episode = TeamEpisode(policy=policy, env=env, infos=infos)
     limit = max_steps if max_steps is not None else env.config.max_cycles
     names = [s.name for s in SENSORS]

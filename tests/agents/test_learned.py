@@ -105,6 +105,17 @@ def test_a_network_numpy_cannot_run_goes_through_torch(example, tmp_path):
     observations = episode_observations(50, form="gymnasium")  # float64, as trained
     greedy, _ = PPO.load(path, device="cpu").predict(observations, deterministic=True)
     np.testing.assert_array_equal(np.argmax(actor.logits(observations), axis=1), greedy)
+    alone = np.concatenate([actor.logits(row[None]) for row in observations])
+    np.testing.assert_array_equal(actor.logits(observations), alone)
+
+
+def test_a_row_has_the_same_logits_in_a_batch_as_alone(trained):
+    """To the last bit: a team's robots then draw what each would draw alone (one (n, D)
+    matrix product sums in another order than n products of one row)."""
+    actor = agents.make("learned", model=str(trained)).actor
+    observations = episode_observations(200)
+    alone = np.concatenate([actor.logits(row[None]) for row in observations])
+    np.testing.assert_array_equal(actor.logits(observations), alone)
 
 
 @pytest.mark.parametrize("form", ["normalised", "gymnasium"])
@@ -116,7 +127,7 @@ def test_a_model_of_any_vector_form_is_recognised_by_its_space(example, form, tm
     observations, infos = env.reset(seed=0)
     policy = agents.make("learned", model=str(path), deterministic=True)
     policy.reset("robot_0", env.observation_space("robot_0"), env.action_space("robot_0"),
-                 np.random.default_rng(0), infos["robot_0"])  # fmt: skip
+                 np.random.default_rng(0), env.knowledge)  # fmt: skip
     vector = stigmergy.parallel_env(observation_form=form, **WORLD).reset(seed=0)[0]["robot_0"]
     logits = policy.actor.logits(vector[None].astype(np.float32))
     assert policy.act(observations["robot_0"]) == int(np.argmax(logits))
@@ -158,7 +169,7 @@ def test_an_action_mask_limits_the_choice(trained):
         robot = "robot_0"
         space = env.action_space(robot)
         policy.reset(
-            robot, env.observation_space(robot), space, np.random.default_rng(0), infos[robot]
+            robot, env.observation_space(robot), space, np.random.default_rng(0), env.knowledge
         )
         mask = np.zeros(space.n, dtype=np.int8)
         mask[[1, 7]] = 1
@@ -291,3 +302,78 @@ def test_a_model_whose_weights_do_not_fit_its_network_is_one_line(trained, tmp_p
     message = str(caught.value)
     assert message.startswith(f"learned: {str(damaged)!r}: its weights do not fit the network")
     assert "size mismatch" in message and "\n" not in message
+
+
+@pytest.fixture(scope="module")
+def maskable(tmp_path_factory):
+    """A MaskablePPO model trained for 256 steps on the single-robot env with masks."""
+    import gymnasium
+    from sb3_contrib import MaskablePPO
+
+    import stigmergy
+
+    world = {key: value for key, value in WORLD.items() if key != "n_robots"}
+    env = gymnasium.make(stigmergy.ENV_ID, observation_form="flat", **world)
+    model = MaskablePPO("MlpPolicy", env, n_steps=64, batch_size=64, n_epochs=1, seed=0,
+                        device="cpu")  # fmt: skip
+    model.learn(256)
+    path = tmp_path_factory.mktemp("model") / "maskable.zip"
+    model.save(path)
+    return path
+
+
+def test_a_maskable_ppo_model_runs_and_keeps_to_the_masks(maskable):
+    import stigmergy
+
+    record = run_episode(WORLD, {"policy": "learned", "model": str(maskable)}, seed=4)
+    assert record.steps > 0 and record.team[0]["policy"] == "learned"
+
+    env = stigmergy.parallel_env(action_masks=True, **WORLD)
+    observations, infos = env.reset(seed=2)
+    team = {}
+    for i, robot in enumerate(env.possible_agents):
+        team[robot] = agents.make("learned", model=str(maskable), deterministic=i == 0)
+        team[robot].reset(robot, env.observation_space(robot), env.action_space(robot),
+                          np.random.default_rng(i), env.knowledge)  # fmt: skip
+    overruled = 0  # steps where robot_0's greedy choice, unmasked, was forbidden
+    while env.agents:
+        actions = {robot: team[robot].act(observations[robot]) for robot in env.agents}
+        for robot, action in actions.items():
+            assert observations[robot]["action_mask"][action] == 1, (robot, action)
+        greedy = {k: v for k, v in observations["robot_0"].items() if k != "action_mask"}
+        overruled += int(observations["robot_0"]["action_mask"][team["robot_0"].act(greedy)] == 0)
+        observations, *_ = env.step(actions)
+    assert overruled > 0  # the mask did decide
+
+
+@pytest.mark.parametrize("deterministic", [False, True])
+def test_the_team_form_leaves_the_records_of_the_per_robot_form(trained, deterministic):
+    from experiments.episodes.episode import simulate
+
+    team = {"policy": "learned", "model": str(trained), "deterministic": deterministic}
+    world = WORLD | {"n_robots": 5}
+    batched, _ = simulate(world, team, 7, path="auto")
+    per_robot, _ = simulate(world, team, 7, path="per_robot")
+    assert (batched.path, per_robot.path) == ("batched", "per_robot")
+    assert batched == per_robot
+    assert batched.total("waits") < batched.steps * 5  # the robots did act
+
+
+def test_the_team_form_decides_as_each_robot_does_under_masks(maskable):
+    import stigmergy
+
+    env = stigmergy.batched_env(action_masks=True, **(WORLD | {"n_robots": 5}))
+    observations, info = env.reset(seed=3)
+    team = learned.LearnedBatch(model=str(maskable))
+    team.reset(env.robot_ids, env.observation_space, env.action_space,
+               [np.random.default_rng(i) for i in range(5)], [env.knowledge] * 5)  # fmt: skip
+    robots = [agents.make("learned", model=str(maskable)) for _ in range(5)]
+    for i, robot in enumerate(robots):
+        robot.reset(env.robot_ids[i], env.observation_space, env.action_space,
+                    np.random.default_rng(i), env.knowledge)  # fmt: skip
+    while not env.episode_over:
+        actions = team.act_batch(observations)
+        rows = [{key: value[i] for key, value in observations.items()} for i in range(5)]
+        assert actions.tolist() == [robot.act(row) for robot, row in zip(robots, rows, strict=True)]
+        assert observations["action_mask"][np.arange(5), actions].all()
+        observations, *_ = env.step(actions)
