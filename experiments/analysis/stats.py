@@ -6,9 +6,11 @@ quartiles, the signed-rank and rank-sum tests and A12 — stay exact whenever fe
 half of a sample is truncated, and ``completion_rate`` says how many were.
 
 Two configurations run on the same replicate seeds face the same worlds, so they are
-compared seed by seed (:func:`compare` pairs them): the Wilcoxon signed-rank test on the
-per-seed differences, and the median of the per-seed ratios as the effect. Only samples
-on different seeds fall back to the unpaired Mann–Whitney U test and the ratio of medians.
+compared seed by seed (:func:`compare` pairs them): the Wilcoxon signed-rank test of the
+per-seed log-ratios, exact given their midranks (:mod:`experiments.analysis.ranks`), and
+as the effect the Hodges–Lehmann ratio with the interval that test inverts. Only samples
+on different seeds fall back to the unpaired Mann–Whitney U test, with the two-sample
+Hodges–Lehmann ratio and its rank-sum interval.
 """
 
 from __future__ import annotations
@@ -19,6 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import stats
+
+from experiments.analysis import ranks
 
 # scipy 1.15 renamed bootstrap's random_state to rng.
 _BOOTSTRAP_RNG = "rng" if "rng" in inspect.signature(stats.bootstrap).parameters else "random_state"
@@ -132,36 +136,62 @@ def completion_rate(completed: Sequence[bool]) -> float:
     return float(flags.mean()) if flags.size else float("nan")
 
 
-#: Pairs up to which the signed-rank test is exact (scipy enumerates every sign pattern).
-EXACT_PAIRS = 50
 #: Significance level and power of the "is n enough to detect this effect" check.
 ALPHA = 0.05
 POWER = 0.8
 
 
 def wilcoxon_signed_rank(x: Sequence[float], y: Sequence[float]) -> tuple[float, float, str]:
-    """Two-sided Wilcoxon signed-rank test of the pairs ``(x[i], y[i])``.
-
-    Zero differences are dropped (Wilcoxon's convention); up to :data:`EXACT_PAIRS` pairs
-    left the p-value is exact (ties included), beyond it the normal approximation.
+    """Two-sided Wilcoxon signed-rank test of the differences ``x[i] − y[i]``
+    (:func:`experiments.analysis.ranks.signed_rank`): zero differences dropped, midranks for
+    tied ones, the p exact given those midranks up to
+    :data:`~experiments.analysis.ranks.EXACT_LIMIT` nonzero pairs, the tie-corrected normal
+    approximation above.
 
     Returns:
         ``(W, p, method)``: the smaller of the two signed-rank sums, the p-value and
         ``"exact"`` or ``"normal"``. Pairs that never differ give ``(0, 1, "identical")``:
-        no test can tell them apart. Fewer than one pair gives NaNs.
+        no test can tell them apart. No pair gives NaNs.
     """
     a, b = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     if a.shape != b.shape:
         raise ValueError(f"paired samples of {a.size} and {b.size} values")
-    if a.size == 0:
-        return float("nan"), float("nan"), "none"
-    differences = a - b
-    nonzero = int(np.count_nonzero(differences))
-    if nonzero == 0:
-        return 0.0, 1.0, "identical"
-    method = "exact" if nonzero <= EXACT_PAIRS else "normal"
-    result = stats.wilcoxon(differences, method="exact" if method == "exact" else "approx")
-    return float(result.statistic), float(result.pvalue), method
+    return ranks.signed_rank(a - b)
+
+
+def paired_differences(x: Sequence[float], y: Sequence[float]) -> tuple[np.ndarray, bool]:
+    """What a paired comparison tests: ``(log(x[i] / y[i]), True)`` when every value is
+    positive (times compare as ratios: a world twice as hard doubles both), else
+    ``(x[i] − y[i], False)``."""
+    a, b = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if a.size and np.all(a > 0) and np.all(b > 0):
+        return np.log(a) - np.log(b), True
+    return a - b, False
+
+
+def ratio_effect(
+    x: Sequence[float], y: Sequence[float], *, paired: bool, confidence: float = 0.95
+) -> tuple[float, float, float]:
+    """``(ratio, low, high)``: the effect of ``x`` against ``y`` as a ratio, with its
+    distribution-free interval — the one the rank test inverts, so that the interval
+    leaves 1 out when the test is significant (exactly so without ties).
+
+    Paired: the Hodges–Lehmann estimate of the per-pair log-ratios ``log(x[i] / y[i])``
+    (the median of their Walsh averages) and its signed-rank interval, back-transformed.
+    Unpaired: the two-sample Hodges–Lehmann shift of the log values (the median of every
+    ``log x_i − log y_j``) and its Mann–Whitney interval, back-transformed. NaN where a
+    value is not positive (no ratio), or a sample is empty.
+    """
+    a, b = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if a.size == 0 or b.size == 0 or np.any(a <= 0) or np.any(b <= 0):
+        return float("nan"), float("nan"), float("nan")
+    if paired:
+        d = np.log(a) - np.log(b)
+        centre, (low, high) = ranks.hodges_lehmann(d), ranks.hodges_lehmann_interval(d, confidence)
+    else:
+        la, lb = np.log(a), np.log(b)
+        centre, (low, high) = ranks.shift(la, lb), ranks.shift_interval(la, lb, confidence)
+    return float(np.exp(centre)), float(np.exp(low)), float(np.exp(high))
 
 
 def _resamples(
@@ -182,33 +212,12 @@ def _percentile_ci(values: np.ndarray, confidence: float = 0.95) -> tuple[float,
     return float(low), float(high)
 
 
-def median_ratio(x: Sequence[float], y: Sequence[float], *, paired: bool) -> float:
-    """The effect of ``x`` against ``y`` as a ratio: the median of the per-pair ratios
-    ``x[i] / y[i]`` when paired, else the ratio of the medians."""
-    a, b = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
-    if a.size == 0 or b.size == 0:
-        return float("nan")
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return float(np.median(a / b)) if paired else float(np.median(a) / np.median(b))
-
-
 def a12_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """:func:`a12` of each row pair of two ``(k, n)`` and ``(k, m)`` arrays, from the rank
     sum of the first sample among both (ties share their mean rank)."""
     n, m = a.shape[1], b.shape[1]
-    ranks = stats.rankdata(np.concatenate([a, b], axis=1), axis=1)
-    return (ranks[:, :n].sum(axis=1) - n * (n + 1) / 2) / (n * m)
-
-
-def ratio_interval(x: Sequence[float], y: Sequence[float], *, paired: bool) -> tuple[float, float]:
-    """Percentile bootstrap 95 % interval of :func:`median_ratio`, resampling pairs when
-    ``paired``; the point itself for fewer than two values."""
-
-    def rows(ra: np.ndarray, rb: np.ndarray) -> np.ndarray:
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return np.median(ra / rb, 1) if paired else np.median(ra, 1) / np.median(rb, 1)
-
-    return _interval(x, y, lambda a, b: median_ratio(a, b, paired=paired), rows, paired)
+    ranked = stats.rankdata(np.concatenate([a, b], axis=1), axis=1)
+    return (ranked[:, :n].sum(axis=1) - n * (n + 1) / 2) / (n * m)
 
 
 def a12_interval(x: Sequence[float], y: Sequence[float], *, paired: bool) -> tuple[float, float]:
@@ -242,7 +251,8 @@ def pairs_needed(x: Sequence[float], y: Sequence[float], *, paired: bool) -> flo
     detect the effect the samples show with :data:`POWER`, by Noether's formulas.
 
     Paired: ``n = (z_α/2 + z_β)² / (3 (p' − ½)²)`` with ``p' = P(D_i + D_j > 0)``, estimated
-    from the Walsh averages of the differences (the signed-rank test's own effect).
+    from the Walsh averages of the :func:`paired_differences` (the signed-rank test's own
+    effect).
     Unpaired: ``n = (z_α/2 + z_β)² / (6 (A12 − ½)²)`` per sample. Infinite for no effect.
     """
     a, b = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
@@ -250,8 +260,8 @@ def pairs_needed(x: Sequence[float], y: Sequence[float], *, paired: bool) -> flo
         return float("nan")
     z = stats.norm.ppf(1 - ALPHA / 2) + stats.norm.ppf(POWER)
     if paired:
-        d = a - b
-        walsh = (d[:, None] + d[None, :])[np.triu_indices(d.size)]
+        d, _ = paired_differences(a, b)
+        walsh = ranks.walsh_averages(d)
         effect = float(np.mean(walsh > 0) + 0.5 * np.mean(walsh == 0)) - 0.5
         scale = 3.0
     else:
@@ -270,11 +280,16 @@ class Comparison:
         n: Pairs compared (paired), or the smaller sample's size (unpaired).
         statistic: W (paired) or U of ``x`` (unpaired).
         p: Two-sided p-value.
-        ratio: Median per-seed ratio x/y (paired) or ratio of the medians (unpaired).
-        ratio_low, ratio_high: Bootstrap 95 % CI of ``ratio``.
+        ratio: The Hodges–Lehmann ratio x/y (:func:`ratio_effect`): of the per-seed
+            log-ratios (paired), of the log values (unpaired); NaN without a ratio (a value
+            that is not positive).
+        ratio_low, ratio_high: Its distribution-free 95 % CI, the one the test inverts.
         a12, a12_low, a12_high: Vargha–Delaney A12 of x over y with its bootstrap 95 % CI.
         n_needed: Pairs (or episodes per sample) needed to detect the effect shown with
             80 % power at α = 0.05 (:func:`pairs_needed`).
+        on_ratios: Whether a paired test ranked per-seed log-ratios (every value positive)
+            rather than differences (:func:`paired_differences`); True unpaired, where the
+            ranks of the values and of their logs are the same.
     """
 
     test: str
@@ -289,6 +304,7 @@ class Comparison:
     a12_low: float
     a12_high: float
     n_needed: float
+    on_ratios: bool = True
 
     @property
     def paired(self) -> bool:
@@ -316,7 +332,9 @@ def compare(
     When the seeds of one sample are all among the other's (every point of a study, and
     points that stopped after different numbers of replicates, since replicate ``i`` has
     the same seed everywhere), the values are matched seed by seed on the common seeds
-    and compared with :func:`wilcoxon_signed_rank`; otherwise with :func:`mann_whitney`.
+    and their :func:`paired_differences` (log-ratios of positive values) compared with the
+    signed-rank test; otherwise with :func:`mann_whitney`. The effect is
+    :func:`ratio_effect`, whose interval is the test's own.
     """
     a, b = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     if seeds_x is not None and seeds_y is not None:
@@ -331,21 +349,20 @@ def compare(
 
 
 def _paired(a: np.ndarray, b: np.ndarray) -> Comparison:
-    statistic, p, method = wilcoxon_signed_rank(a, b)
-    ratio = median_ratio(a, b, paired=True)
-    low, high = ratio_interval(a, b, paired=True)
+    differences, on_ratios = paired_differences(a, b)
+    statistic, p, method = ranks.signed_rank(differences)
+    ratio, low, high = ratio_effect(a, b, paired=True)
     a_low, a_high = a12_interval(a, b, paired=True)
     needed = pairs_needed(a, b, paired=True)
     return Comparison(
         PAIRED_TEST, method, int(a.size), statistic, p, ratio, low, high,
-        a12(a, b), a_low, a_high, needed,
+        a12(a, b), a_low, a_high, needed, on_ratios,
     )  # fmt: skip
 
 
 def _unpaired(a: np.ndarray, b: np.ndarray) -> Comparison:
     statistic, p = mann_whitney(a, b)
-    ratio = median_ratio(a, b, paired=False)
-    low, high = ratio_interval(a, b, paired=False)
+    ratio, low, high = ratio_effect(a, b, paired=False)
     a_low, a_high = a12_interval(a, b, paired=False)
     needed = pairs_needed(a, b, paired=False)
     # scipy's own choice: exact when a sample has fewer than 8 values and nothing ties.

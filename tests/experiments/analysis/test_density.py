@@ -100,7 +100,9 @@ def test_the_advantage_that_reverses():
     assert rows.loc[1, "p"] == rows.loc[10, "p"] == 2 / 1024
     assert rows.loc[1, "p_holm"] == pytest.approx(3 * 2 / 1024)
     assert rows.loc[10, "p_holm"] == pytest.approx(3 * 2 / 1024)
-    assert rows.loc[1, "ratio"] == pytest.approx(0.5) and rows.loc[10, "ratio"] == 1.5
+    assert rows.loc[1, "ratio"] == pytest.approx(0.5) and rows.loc[10, "ratio"] == pytest.approx(
+        1.5
+    )
     # The largest p of a Holm family is multiplied by 1.
     assert rows.loc[4, "p"] > 0.5 and rows.loc[4, "p_holm"] == rows.loc[4, "p"]
     assert list(rows["verdict"]) == ["faster", "no difference", "slower"]

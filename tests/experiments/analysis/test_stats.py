@@ -95,10 +95,15 @@ def test_compare_pairs_by_seed_whatever_the_order():
     y_by_seed = dict(zip([5, 4, 3, 2, 1, 0], [10, 10, 10, 10, 10, 10], strict=True))
     result = stats.compare(x, list(y_by_seed.values()), range(6), list(y_by_seed))
     assert result.test == stats.PAIRED_TEST and result.paired and result.n == 6
-    assert result.p == 6 / 64
-    # Per-seed ratios 1.1, 0.8, 1.3, 1.4, 1.5, 1.6: their median is 1.35.
-    assert result.ratio == pytest.approx(1.35)
-    assert result.ratio_low <= result.ratio <= result.ratio_high
+    assert result.p == 6 / 64 and result.on_ratios
+    # Per-seed ratios 1.1, 0.8, 1.3, 1.4, 1.5, 1.6. A Walsh average of two log-ratios is the
+    # log of their geometric mean, so the Hodges–Lehmann ratio is the median of the 21
+    # geometric means sqrt(r_i r_j), i <= j; with six pairs the 95 % interval runs from the
+    # smallest to the largest of them (c = 0): 0.8 to 1.6.
+    r = [1.1, 0.8, 1.3, 1.4, 1.5, 1.6]
+    means = [math.sqrt(r[i] * r[j]) for i in range(6) for j in range(i, 6)]
+    assert result.ratio == pytest.approx(np.median(means), rel=1e-12)
+    assert (result.ratio_low, result.ratio_high) == pytest.approx((0.8, 1.6), rel=1e-12)
     assert result.a12_low <= result.a12 == stats.a12(x, y) <= result.a12_high
 
 
@@ -112,7 +117,8 @@ def test_compare_falls_back_to_mann_whitney_on_different_seeds():
     result = stats.compare([1, 2, 3], [4, 5, 6], [0, 1, 2], [3, 4, 5])
     assert result.test == stats.UNPAIRED_TEST and not result.paired
     assert (result.statistic, result.p) == stats.mann_whitney([1, 2, 3], [4, 5, 6])
-    assert result.ratio == 2 / 5  # ratio of the medians
+    # The median of the nine ratios x_i / y_j (the two-sample Hodges–Lehmann ratio): 2 / 5.
+    assert result.ratio == pytest.approx(2 / 5, rel=1e-12)
 
 
 def test_pairs_needed_follows_noethers_formula():
@@ -136,18 +142,32 @@ def test_a12_of_rows_matches_the_pairwise_count():
     )
 
 
-def test_intervals_are_seeded_and_hold_their_estimate():
+def test_the_ratio_interval_leaves_1_out_exactly_when_the_test_is_significant():
+    rng = np.random.default_rng(2)
+    outcomes = set()
+    for _ in range(40):
+        worlds = rng.uniform(500, 2000, 12)
+        x, y = worlds * rng.normal(1.0, 0.05, 12), worlds * rng.normal(1.04, 0.05, 12)
+        result = stats.compare(x, y, range(12), range(12))
+        assert result.ratio_low <= result.ratio <= result.ratio_high
+        assert (result.p < stats.ALPHA) == (not result.ratio_low <= 1 <= result.ratio_high)
+        outcomes.add(result.p < stats.ALPHA)
+    assert outcomes == {True, False}  # both sides of the boundary were met
+
+
+def test_pairs_hold_the_ratio_more_tightly_than_unpaired_samples():
     x = np.random.default_rng(2).normal(100, 10, 30)
     y = x * np.random.default_rng(3).normal(1.1, 0.05, 30)
-    for paired in (True, False):
-        first = stats.ratio_interval(x, y, paired=paired)
-        assert first == stats.ratio_interval(x, y, paired=paired)
-        assert first[0] < stats.median_ratio(x, y, paired=paired) < first[1]
-        low, high = stats.a12_interval(x, y, paired=paired)
-        assert low < stats.a12(x, y) < high
-    # Pairs hold the ratio tightly; unpaired, the spread between worlds widens it.
-    paired, unpaired = (
-        stats.ratio_interval(x, y, paired=True),
-        stats.ratio_interval(x, y, paired=False),
-    )
-    assert paired[1] - paired[0] < 0.5 * (unpaired[1] - unpaired[0])
+    _, low, high = stats.ratio_effect(x, y, paired=True)
+    _, unpaired_low, unpaired_high = stats.ratio_effect(x, y, paired=False)
+    assert low < 1 / 1.1 < high
+    assert high - low < 0.5 * (unpaired_high - unpaired_low)
+    first = stats.a12_interval(x, y, paired=True)
+    assert first == stats.a12_interval(x, y, paired=True)  # seeded
+    assert first[0] < stats.a12(x, y) < first[1]
+
+
+def test_a_paired_comparison_of_values_that_are_not_positive_ranks_differences():
+    result = stats.compare([0, 2, 3, 5], [1, 0, 1, 1], range(4), range(4))
+    assert not result.on_ratios and math.isnan(result.ratio)
+    assert result.p == stats.wilcoxon_signed_rank([0, 2, 3, 5], [1, 0, 1, 1])[1]

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from experiment_helpers import TINY_WORLD, WANDER, tiny_study_table
 
-from experiments.analysis import stats
+from experiments.analysis import ranks, stats
 from experiments.analysis.tables import (
     comparison_table,
     deliveries_frame,
@@ -62,9 +62,11 @@ def test_comparison_pairs_the_shared_seeds(results):
         # Every point runs on the study's replicate seeds: the paired test, seed by seed.
         assert row["test"] == stats.PAIRED_TEST and row["n"] == 6
         pairs = baseline.loc[mine.index]
-        expected = stats.wilcoxon_signed_rank(mine.to_numpy(), pairs.to_numpy())
-        assert (row["statistic"], row["p"]) == expected[:2]
-        assert row["ratio"] == np.median(mine.to_numpy() / pairs.to_numpy())
+        # Steps are positive: the test ranks the per-seed log-ratios.
+        log_ratios = np.log(mine.to_numpy() / pairs.to_numpy())
+        assert (row["statistic"], row["p"]) == pytest.approx(ranks.signed_rank(log_ratios)[:2])
+        effect = stats.ratio_effect(mine.to_numpy(), pairs.to_numpy(), paired=True)
+        assert (row["ratio"], row["ratio_ci_low"], row["ratio_ci_high"]) == effect
         assert row["ratio_ci_low"] <= row["ratio"] <= row["ratio_ci_high"]
         assert row["a12"] == stats.a12(mine, baseline)
     assert list(table["p_holm"]) == pytest.approx(stats.holm(list(table["p"])), nan_ok=True)
