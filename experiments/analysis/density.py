@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from experiments.analysis import stats
+from experiments.analysis import ranks, stats
 from experiments.studies.spec import Study, coordinate_text
 
 #: The policy whose pheromone advantage is asked about, and the control lacking only it.
@@ -122,8 +122,9 @@ def reversal_table(
 
     Returns:
         One row per series and size: ``series``, ``n_robots``, ``density``, ``n`` (pairs),
-        ``median`` and ``median_control``, ``ratio`` (median per-seed ratio) with
-        ``ratio_ci_low``/``ratio_ci_high``, ``p`` (Wilcoxon signed-rank) and ``p_holm``
+        ``median`` and ``median_control``, ``ratio`` (Hodges–Lehmann per-seed ratio) with
+        ``ratio_ci_low``/``ratio_ci_high`` (the interval the test inverts), ``p`` (Wilcoxon
+        signed-rank of the per-seed log-ratios) and ``p_holm``
         (Holm over the sizes of the series), ``truncated`` (pairs with a truncated episode) and
         ``verdict``: ``"faster"``, ``"slower"`` (Holm p < α) or ``"no difference"``.
     """
@@ -268,8 +269,9 @@ def interference_steps(
     Returns:
         One row per series, policy, share and size step: ``series``, ``policy``, ``share``,
         ``size``, ``next``, ``mean`` and ``mean_next`` (shares of robot-steps),
-        ``difference`` (median per-seed difference next − size: a share is often 0 with
-        one robot, so no ratio), ``p``, ``p_holm`` and ``verdict`` (``"more"``, ``"less"``
+        ``difference`` (Hodges–Lehmann per-seed difference next − size, the signed-rank
+        test's own estimate: a share is often 0 with one robot, so no ratio), ``p``,
+        ``p_holm`` and ``verdict`` (``"more"``, ``"less"``
         or ``"no difference"`` at the larger size).
     """
     rows = []
@@ -286,7 +288,7 @@ def interference_steps(
                     rows.append(
                         {"series": one.name, "policy": policy, "share": share, "size": size,
                          "next": following, "mean": float(y.mean()), "mean_next": float(x.mean()),
-                         "difference": float(np.median(x - y)), "p": p}
+                         "difference": ranks.hodges_lehmann(x - y), "p": p}
                     )  # fmt: skip
     table = pd.DataFrame(rows)
     if table.empty:

@@ -1,22 +1,25 @@
-"""How a team's time changes with its size: the fastest size, and where more robots slow it.
+"""How a team's time changes with its size: the fastest sizes, and where more robots slow it.
 
 Every team size of a study runs on the same replicate seeds, so the analysis works on the
-seed × size table of a policy's steps: the fastest size is the one of least median, its
-bootstrap CI comes from resampling whole seeds (rows, so each resample keeps the pairing),
-and consecutive sizes are compared with the paired test of
-:func:`experiments.analysis.stats.compare` (Holm over the consecutive pairs): adding robots
-"starts to slow the team" at the first size whose successor is significantly slower.
+seed × size table of a policy's steps, with the paired test of
+:func:`experiments.analysis.stats.compare` throughout:
+
+* **the fastest sizes** are the size of least median and every size not detectably slower
+  than it: each other size against it on the same seeds, Holm over those comparisons, and a
+  size is left out only when it is significantly slower (Holm p < α). Which size has the
+  least median is a noisy choice among sizes that may not differ; the set says which
+  sizes the data cannot tell from it.
+* **consecutive sizes** are compared (Holm over the consecutive pairs): adding robots
+  "starts to slow the team" at the first size whose successor is significantly slower.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
 import pandas as pd
 
 from experiments.analysis import stats
-from experiments.analysis.stats import BOOTSTRAP_SEED
 
 
 @dataclass(frozen=True)
@@ -26,9 +29,11 @@ class TeamSizeAnalysis:
     Attributes:
         series: The policy (the other coordinates of the points).
         fastest: Team size of least median.
-        fastest_low, fastest_high: Bootstrap 95 % CI of the fastest size.
-        fastest_share: Share of bootstrap resamples in which ``fastest`` is fastest.
-        seeds: Seeds every size has (the rows resampled).
+        not_slower: ``fastest`` and every size not detectably slower than it, ascending.
+        against_fastest: One row per other size: ``size``, ``median``, ``ratio`` (against
+            ``fastest``, with ``ratio_ci_low``/``ratio_ci_high``), ``p``, ``p_holm`` (Holm
+            over these rows) and ``slower`` (Holm p < α, ratio > 1).
+        seeds: Seeds every size has (the pairs compared).
         steps: One row per consecutive pair of sizes: ``size``, ``next``, ``median``,
             ``median_next``, ``ratio`` (with ``ratio_ci_low``/``ratio_ci_high``), ``p`` and
             ``p_holm``.
@@ -40,9 +45,8 @@ class TeamSizeAnalysis:
 
     series: str
     fastest: int
-    fastest_low: int
-    fastest_high: int
-    fastest_share: float
+    not_slower: tuple[int, ...]
+    against_fastest: pd.DataFrame
     seeds: int
     steps: pd.DataFrame
     slows_after: int | None
@@ -58,23 +62,42 @@ def seed_table(episodes: pd.DataFrame, labels: dict[int, str], metric: str) -> p
     return pd.DataFrame(columns).dropna()
 
 
-def fastest_size(
-    table: pd.DataFrame, *, n_resamples: int = 2000, seed: int = BOOTSTRAP_SEED
-) -> tuple[int, int, int, float]:
-    """``(fastest, low, high, share)``: the size of least median steps, the 2.5 and 97.5
-    percentiles of the fastest size over seeded bootstrap resamples of whole seeds, and
-    the share of resamples in which it is the fastest."""
-    sizes = np.asarray(table.columns, dtype=int)
-    values = table.to_numpy(dtype=float)
-    fastest = int(sizes[np.argmin(np.median(values, axis=0))])
-    rng = np.random.default_rng(seed)
-    rows = rng.integers(0, len(values), size=(n_resamples, len(values)))
-    medians = np.median(values[rows], axis=1)  # (n_resamples, sizes)
-    chosen = sizes[np.argmin(medians, axis=1)]
-    order = np.sort(chosen)
-    low = int(order[int(0.025 * (n_resamples - 1))])
-    high = int(order[int(np.ceil(0.975 * (n_resamples - 1)))])
-    return fastest, low, high, float(np.mean(chosen == fastest))
+def fastest_sizes(table: pd.DataFrame) -> tuple[int, tuple[int, ...], pd.DataFrame]:
+    """``(fastest, not_slower, against_fastest)`` of a seeds × sizes table (see
+    :class:`TeamSizeAnalysis`): the size of least median (the smallest of equal medians),
+    and each other size against it on the seed-matched pairs, Holm over those comparisons.
+    """
+    medians = table.median(axis=0)
+    fastest = int(medians.idxmin())
+    rows = []
+    for size in table.columns:
+        if size == fastest:
+            continue
+        result = stats.compare(table[size], table[fastest], table.index, table.index)
+        rows.append(
+            {"size": int(size), "median": float(medians[size]), "ratio": result.ratio,
+             "ratio_ci_low": result.ratio_low, "ratio_ci_high": result.ratio_high,
+             "p": result.p}
+        )  # fmt: skip
+    against = pd.DataFrame(rows, columns=["size", "median", "ratio", "ratio_ci_low",
+                                          "ratio_ci_high", "p"])  # fmt: skip
+    against["p_holm"] = stats.holm(against["p"].tolist())
+    against["slower"] = (against["p_holm"] < stats.ALPHA) & (against["ratio"] > 1)
+    kept = [fastest, *against.loc[~against["slower"], "size"]]
+    return fastest, tuple(sorted(int(size) for size in kept)), against
+
+
+def sizes_text(chosen: tuple[int, ...], sizes: list[int]) -> str:
+    """Team sizes as a reader takes them in: runs of consecutive sizes of ``sizes`` as
+    ``"16–64"``, the rest listed (``"4, 16–32"``)."""
+    runs: list[list[int]] = []
+    for size in sorted(chosen):
+        previous = runs[-1][-1] if runs else None
+        if previous is not None and sizes.index(size) == sizes.index(previous) + 1:
+            runs[-1].append(size)
+        else:
+            runs.append([size])
+    return ", ".join(f"{run[0]}" if len(run) == 1 else f"{run[0]}–{run[-1]}" for run in runs)
 
 
 def analyse_team_sizes(
@@ -90,7 +113,7 @@ def analyse_team_sizes(
     table = seed_table(episodes, labels, metric)
     if len(table) < 2:
         return None
-    fastest, low, high, share = fastest_size(table)
+    fastest, not_slower, against = fastest_sizes(table)
     rows = []
     sizes = list(table.columns)
     for size, following in zip(sizes, sizes[1:], strict=False):
@@ -113,4 +136,4 @@ def analyse_team_sizes(
     steps["p_holm"] = stats.holm(steps["p"].tolist())
     slower = steps[(steps["ratio"] > 1) & (steps["p_holm"] < stats.ALPHA)]
     slows_after = int(slower["size"].iloc[0]) if len(slower) else None
-    return TeamSizeAnalysis(series, fastest, low, high, share, len(table), steps, slows_after)
+    return TeamSizeAnalysis(series, fastest, not_slower, against, len(table), steps, slows_after)

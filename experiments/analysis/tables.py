@@ -127,10 +127,12 @@ def summary_table(results: Results, metrics: tuple[str, ...] | None = None) -> p
 
 def comparison_table(results: Results) -> pd.DataFrame:
     """Every non-baseline configuration against its baseline on the study's metric, paired
-    on seeds where they share them (:func:`experiments.analysis.stats.compare`): the test, its
-    p-value and the Holm-adjusted one over the family, the ratio effect with its CI, A12
-    with its CI and magnitude, the n a test needs to detect the effect shown, and
-    ``underpowered`` where the difference is not significant and n is below that."""
+    on seeds where they share them (:func:`experiments.analysis.stats.compare`): the test,
+    whether it ranked per-seed log-ratios (``on_ratios``; differences where a value is not
+    positive), its p-value and the Holm-adjusted one over the family, the Hodges–Lehmann
+    ratio with the CI the test inverts, A12 with its CI and magnitude, the n a test needs
+    to detect the effect shown, and ``underpowered`` where the difference is not
+    significant and n is below that."""
     study, frame = results.study, results.episodes
     pairs = []
     for point in study.points:
@@ -203,6 +205,7 @@ def _comparisons(frame: pd.DataFrame, pairs: list[tuple[str, str]], metric: str)
                 "metric": metric,
                 "test": result.test,
                 "method": result.method,
+                "on_ratios": result.on_ratios,
                 "n": result.n,
                 "median": float(np.median(x)) if len(x) else float("nan"),
                 "median_baseline": float(np.median(y)) if len(y) else float("nan"),

@@ -79,10 +79,11 @@ def reversal_text(table: pd.DataFrame) -> str:
     intro = (
         f"The pheromone's advantage: `{density.TREATMENT}` against `{density.CONTROL}` (the "
         "same robot remembering its sweep, without pheromone) at every team size, on "
-        "seed-matched pairs: Wilcoxon signed-rank, exact, two-sided, Holm over the sizes of "
-        "a world; the ratio is the median per-seed ratio with its bootstrap 95 % CI (below 1: "
-        "the pheromone team is faster). Pairs with a truncated episode enter at the horizon "
-        "(a lower bound of the time) and are counted."
+        "seed-matched pairs: Wilcoxon signed-rank of the per-seed log-ratios, two-sided, exact "
+        "given their ranks (ties included), Holm over the sizes of a world; the ratio is the "
+        "Hodges–Lehmann estimate of the per-seed ratio with the 95 % interval the test "
+        "inverts (below 1: the pheromone team is faster). Pairs with a truncated episode "
+        "enter at the horizon (a lower bound of the time) and are counted."
     )
     columns = (
         ("series", "world"), ("n_robots", "robots"), ("density", "robots per free cell"),
@@ -95,7 +96,8 @@ def reversal_text(table: pd.DataFrame) -> str:
 
 
 def interference_steps_text(steps: pd.DataFrame) -> str:
-    """Each tested share, size step by size step: the median per-seed change and its Holm p."""
+    """Each tested share, size step by size step: the Hodges–Lehmann per-seed change and its
+    Holm p."""
     rows, headings = [], {}
     for (series, policy, share), group in steps.groupby(["series", "policy", "share"], sort=False):
         row = {"series": series, "policy": policy, "share": SHARE_HEADINGS.get(share, share)}
@@ -107,8 +109,9 @@ def interference_steps_text(steps: pd.DataFrame) -> str:
         rows.append(row)
     intro = (
         "Does interference grow with density? Each share at each team size against the next "
-        "smaller team, on seed-matched pairs: the median per-seed change in percentage points "
-        "(Holm p over the steps of a share; Wilcoxon signed-rank); ↑/↓ a significant rise/fall."
+        "smaller team, on seed-matched pairs: the Hodges–Lehmann estimate of the per-seed "
+        "change in percentage points (Holm p over the steps of a share; Wilcoxon signed-rank "
+        "of the per-seed differences); ↑/↓ a significant rise/fall."
     )
     columns = [("series", "world"), ("policy", "policy"), ("share", "share of robot-steps")]
     return intro + "\n\n" + markdown_table(pd.DataFrame(rows), columns + list(headings.items()))

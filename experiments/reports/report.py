@@ -15,7 +15,7 @@ from typing import Any
 
 import pandas as pd
 
-from experiments.analysis import design, scaling, stats, tables
+from experiments.analysis import design, ranks, scaling, stats, tables
 from experiments.analysis.tables import Results
 from experiments.episodes.episode import simulate
 from experiments.reports import density_report, plots
@@ -74,7 +74,7 @@ def comparison_for_display(comparison: pd.DataFrame) -> pd.DataFrame:
     """The comparison table with its intervals, tests and power as short texts."""
     table = comparison.copy()
     table["ratio_text"] = [
-        f"{cell(r)} ({cell(lo)}–{cell(hi)})"
+        _ratio_text(r, lo, hi)
         for r, lo, hi in zip(table.ratio, table.ratio_ci_low, table.ratio_ci_high, strict=True)
     ]
     table["a12_text"] = [
@@ -107,18 +107,31 @@ def comparison_text(
         why = (
             f"{stats.PAIRED_TEST} test on seed-matched pairs: every configuration runs on the "
             "same replicate seeds, so each one meets its baseline on the same worlds and the "
-            "per-seed differences remove the variation between worlds. The ratio is the "
-            "median of the per-seed ratios configuration / baseline."
+            "per-seed log-ratios configuration / baseline remove the variation between worlds. "
+            "The p is exact given the ranks of those log-ratios, ties included (zeros dropped, "
+            f"midranks; the tie-corrected normal approximation above {ranks.EXACT_LIMIT} "
+            "pairs). The ratio is the Hodges–Lehmann estimate of the per-seed ratio with the "
+            "95 % interval the test inverts (it leaves 1 out when the test is significant, "
+            "exactly so where no two log-ratios tie)."
         )
     elif not paired.any():
         why = (
             f"{stats.UNPAIRED_TEST} test (unpaired): the configurations ran on different "
-            "seeds, so no episode has a partner. The ratio is that of the medians."
+            "seeds, so no episode has a partner. The ratio is the two-sample Hodges–Lehmann "
+            "ratio (the median of every ratio of a configuration's episode to a baseline's) "
+            "with its Mann–Whitney 95 % interval."
         )
     else:
         why = (
             f"{stats.PAIRED_TEST} test on seed-matched pairs where a configuration shares its "
-            f'baseline\'s seeds, {stats.UNPAIRED_TEST} where it does not (column "test").'
+            f'baseline\'s seeds, {stats.UNPAIRED_TEST} where it does not (column "test"); '
+            "the ratio is the Hodges–Lehmann estimate that goes with each test, with the 95 % "
+            "interval that test inverts."
+        )
+    if "on_ratios" in comparison and not comparison["on_ratios"].all():
+        why += (
+            " Where a configuration or its baseline has a value that is not positive, the "
+            "test ranks the per-seed differences instead, and no ratio is given."
         )
     notes = [
         f"{against} on {metric}, two-sided. {why} p-values are Holm-adjusted over "
@@ -179,17 +192,26 @@ def team_size_analyses(results: Results) -> list[scaling.TeamSizeAnalysis]:
 
 
 def team_size_text(analyses: Sequence[scaling.TeamSizeAnalysis]) -> str:
-    """The fastest team size of each series with its CI, and where more robots slow it."""
+    """The fastest team sizes of each series, and where more robots slow it."""
     rows, steps = [], []
     for a in analyses:
         slows = (
             f"beyond {a.slows_after} (×{cell(_ratio_after(a))})" if a.slows_after else "not seen"
         )
+        sizes = sorted([a.fastest, *a.against_fastest["size"]])
+        closest = a.against_fastest[~a.against_fastest["slower"]]
         rows.append(
             {
                 "series": a.series,
-                "fastest": f"{a.fastest} ({a.fastest_low}–{a.fastest_high})",
-                "share": f"{100 * a.fastest_share:.0f} %",
+                "fastest": f"{scaling.sizes_text(a.not_slower, sizes)} "
+                f"(not detectably slower than {a.fastest})",
+                "next": "–"
+                if closest.empty
+                else "; ".join(
+                    f"{r.size}: {_ratio_text(r.ratio, r.ratio_ci_low, r.ratio_ci_high)}, "
+                    f"Holm p {cell(r.p_holm)}"
+                    for r in closest.itertuples(index=False)
+                ),
                 "slows": slows,
                 "seeds": a.seeds,
                 "truncated": ", ".join(map(str, a.truncated_sizes)) or "–",
@@ -201,31 +223,38 @@ def team_size_text(analyses: Sequence[scaling.TeamSizeAnalysis]) -> str:
                     "series": a.series,
                     "step": f"{row['size']} → {row['next']}",
                     "medians": f"{cell(row['median'])} → {cell(row['median_next'])}",
-                    "ratio": f"{cell(row['ratio'])} ({cell(row['ratio_ci_low'])}–"
-                    f"{cell(row['ratio_ci_high'])})",
+                    "ratio": _ratio_text(row["ratio"], row["ratio_ci_low"], row["ratio_ci_high"]),
                     "p": row["p"],
                     "p_holm": row["p_holm"],
                 }
             )
     intro = (
-        "Team size: the fastest size is the one of least median steps; its 95 % CI is that of "
-        "the fastest size over bootstrap resamples of whole seeds (each resample keeps every "
-        "size's episodes of a seed together). Each doubling is compared on seed-matched pairs "
-        "(Wilcoxon signed-rank, Holm over the doublings of a series); adding robots slows the "
-        "team beyond the first size whose successor is significantly slower."
+        "Team size: the fastest sizes are the size of least median steps and every size not "
+        "detectably slower than it — each other size against it on seed-matched pairs "
+        "(Wilcoxon signed-rank of the per-seed log-ratios, Holm over those comparisons), a "
+        "size left out only when it is significantly slower. Each doubling is compared the "
+        "same way (Holm over the doublings of a series); adding robots slows the team beyond "
+        "the first size whose successor is significantly slower. Ratios are Hodges–Lehmann "
+        "estimates of the per-seed ratio with the 95 % interval the signed-rank test inverts."
     )
     first = markdown_table(
         pd.DataFrame(rows),
-        (("series", "policy"), ("fastest", "fastest size (95 % CI)"),
-         ("share", "resamples where fastest"), ("slows", "adding robots slows it"),
-         ("seeds", "seeds"), ("truncated", "left out: sizes with truncated episodes")),
+        (("series", "policy"), ("fastest", "fastest sizes"),
+         ("next", "the others among them against the fastest (95 % CI)"),
+         ("slows", "adding robots slows it"), ("seeds", "seeds"),
+         ("truncated", "left out: sizes with truncated episodes")),
     )  # fmt: skip
     second = markdown_table(
         pd.DataFrame(steps),
         (("series", "policy"), ("step", "robots"), ("medians", "median steps"),
-         ("ratio", "per-seed ratio (95 % CI)"), ("p", "p"), ("p_holm", "p (Holm)")),
+         ("ratio", "ratio (95 % CI)"), ("p", "p"), ("p_holm", "p (Holm)")),
     )  # fmt: skip
     return "\n\n".join([intro, first, second])
+
+
+def _ratio_text(ratio: float, low: float, high: float) -> str:
+    """A ratio with its interval, ``"0.84 (0.81–0.93)"``."""
+    return f"{cell(ratio)} ({cell(low)}–{cell(high)})"
 
 
 def _ratio_after(analysis: scaling.TeamSizeAnalysis) -> float:
@@ -528,12 +557,18 @@ def paths_text(results: Results) -> str:
     total = sum(taken.values())
     if taken == {"compiled": total}:
         return f"Every episode ran in the compiled loop ({total})."
-    names = {"compiled": "in the compiled loop", "batched": "on the batched path",
-             "per_robot": "one robot at a time", "unrecorded": "on a path not recorded"}
+    names = {
+        "compiled": "in the compiled loop",
+        "batched": "on the batched path",
+        "per_robot": "one robot at a time",
+        "unrecorded": "on a path not recorded",
+    }
     counts = "; ".join(f"{count} {names.get(path, path)}" for path, count in taken.items())
     why = "; ".join(f"{note} ({count})" for note, count in notes.items())
-    return f"Episodes by path: {counts}. Why not compiled: {why}." if why else (
-        f"Episodes by path: {counts}."
+    return (
+        f"Episodes by path: {counts}. Why not compiled: {why}."
+        if why
+        else (f"Episodes by path: {counts}.")
     )
 
 

@@ -107,7 +107,8 @@ def test_default_scale_separates_memory_from_pheromone(tmp_path, capsys):
     assert list(pairwise["label"]) == [f"policy=stigmergic, n_robots={n}" for n in (1, 2, 3)]
     assert list(pairwise["baseline"]) == [f"policy=memory_only, n_robots={n}" for n in (1, 2, 3)]
     assert set(pairwise["test"]) == {"Wilcoxon signed-rank"}
-    assert "fastest size (95 % CI)" in out and out.count("1 → 2") == 3
+    assert "fastest sizes" in out and "not detectably slower than" in out
+    assert out.count("1 → 2") == 3
 
 
 def test_scale_with_precision_adds_seeds_until_the_median_is_known(tmp_path, capsys):

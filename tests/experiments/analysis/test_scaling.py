@@ -26,8 +26,11 @@ LABELS = {1: "n=1", 2: "n=2", 4: "n=4", 8: "n=8"}
 def test_a_clear_optimum_and_the_slowdown_after_it():
     frame = episodes({1: 1000, 2: 600, 4: 500, 8: 700}, noise=0.01)
     analysis = scaling.analyse_team_sizes(frame, LABELS, "steps", "reactive")
-    assert (analysis.fastest, analysis.fastest_low, analysis.fastest_high) == (4, 4, 4)
-    assert analysis.fastest_share == 1.0 and analysis.seeds == 10
+    assert analysis.fastest == 4 and analysis.not_slower == (4,) and analysis.seeds == 10
+    # Every other size is slower than 4 on every seed: p = 2 / 2^10, × 3 by Holm.
+    against = analysis.against_fastest.set_index("size")
+    assert list(against.index) == [1, 2, 8] and against["slower"].all()
+    assert list(against["p_holm"]) == pytest.approx([3 * 2 / 1024] * 3)
     # 8 robots are slower than 4 on every seed: p = 2 / 2^10, × 3 doublings by Holm.
     last = analysis.steps.set_index("size").loc[4]
     assert last["p"] == 2 / 1024 and last["p_holm"] == pytest.approx(3 * 2 / 1024)
@@ -41,16 +44,33 @@ def test_no_slowdown_when_every_doubling_helps():
     assert analysis.fastest == 8 and analysis.slows_after is None
 
 
-def test_the_ci_of_the_fastest_size_spans_sizes_that_cannot_be_told_apart():
+def test_the_fastest_sizes_are_those_not_detectably_slower_than_the_best():
     frame = episodes({1: 1000, 2: 500, 4: 500, 8: 900}, noise=0.1, seeds=20)
     analysis = scaling.analyse_team_sizes(frame, LABELS, "steps", "reactive")
-    assert analysis.fastest in (2, 4)
-    assert (analysis.fastest_low, analysis.fastest_high) == (2, 4)
-    assert 0.2 < analysis.fastest_share < 0.9
-    # The bootstrap is seeded: the same data give the same interval.
-    assert scaling.fastest_size(scaling.seed_table(frame, LABELS, "steps")) == (
-        analysis.fastest, analysis.fastest_low, analysis.fastest_high, analysis.fastest_share,
-    )  # fmt: skip
+    assert analysis.fastest in (2, 4) and analysis.not_slower == (2, 4)
+    against = analysis.against_fastest.set_index("size")
+    other = 6 - analysis.fastest  # 2 ↔ 4
+    assert not against.loc[other, "slower"] and against.loc[other, "p_holm"] >= stats.ALPHA
+    assert against.loc[1, "slower"] and against.loc[8, "slower"]
+    # The comparisons are the paired test against the fastest size, Holm over the three.
+    table = scaling.seed_table(frame, LABELS, "steps")
+    p = [stats.compare(table[s], table[analysis.fastest], table.index, table.index).p
+         for s in against.index]  # fmt: skip
+    assert list(against["p_holm"]) == pytest.approx(stats.holm(p))
+
+
+def test_a_size_slower_in_the_median_only_stays_among_the_fastest():
+    # 8 robots: 2 % slower than 4, within noise of 10 %; 1 and 2 clearly slower.
+    frame = episodes({1: 1000, 2: 700, 4: 500, 8: 510}, noise=0.1, seeds=10)
+    analysis = scaling.analyse_team_sizes(frame, LABELS, "steps", "reactive")
+    assert analysis.fastest in (4, 8) and analysis.not_slower == (4, 8)
+
+
+def test_sizes_text_joins_consecutive_sizes():
+    sizes = [1, 4, 16, 32, 64, 128]
+    assert scaling.sizes_text((32,), sizes) == "32"
+    assert scaling.sizes_text((16, 32, 64), sizes) == "16–64"
+    assert scaling.sizes_text((4, 32, 64), sizes) == "4, 32–64"
 
 
 def test_seeds_missing_from_a_size_are_left_out_of_every_size():
