@@ -12,8 +12,9 @@
 3. Clustered layout: ``stigmergic`` against ``reactive`` on total moves, 1 and 4
    robots, 50 seeds (common seeds: the same worlds for both); the stigmergic mean
    must be lower. Both policies run on the same seeds, so they are compared on
-   seed-matched pairs (``experiments.analysis.stats.compare``: Wilcoxon signed-rank, two-sided,
-   the median per-seed ratio with its bootstrap CI), and so is the control that lacks
+   seed-matched pairs (``experiments.analysis.stats.compare``: Wilcoxon signed-rank of the
+   per-seed log-ratios, two-sided, the Hodges–Lehmann ratio with the interval the test
+   inverts), and so is the control that lacks
    the pheromone (the reactive robot resuming its sweep). The uniform layout is
    reported the same way, without a pass/fail line.
 4. Decision time: µs per ``act`` call, per policy, measured inside the episode loop.
@@ -155,7 +156,8 @@ def run_all(jobs: list[tuple], workers: int) -> list[Result]:
 
 
 def paired_text(comparison: stats.Comparison) -> str:
-    """The test, the per-seed ratio with its CI and the two-sided p of a comparison."""
+    """The test, the Hodges–Lehmann per-seed ratio with its CI and the two-sided p of a
+    comparison."""
     return (
         f"{comparison.test}, ratio {comparison.ratio:.3g} "
         f"({comparison.ratio_low:.3g}–{comparison.ratio_high:.3g}), p {comparison.p:.2g}"

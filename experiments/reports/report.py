@@ -203,8 +203,7 @@ def team_size_text(analyses: Sequence[scaling.TeamSizeAnalysis]) -> str:
         rows.append(
             {
                 "series": a.series,
-                "fastest": f"{scaling.sizes_text(a.not_slower, sizes)} "
-                f"(not detectably slower than {a.fastest})",
+                "fastest": _fastest_text(a, sizes),
                 "next": "–"
                 if closest.empty
                 else "; ".join(
@@ -250,6 +249,15 @@ def team_size_text(analyses: Sequence[scaling.TeamSizeAnalysis]) -> str:
          ("ratio", "ratio (95 % CI)"), ("p", "p"), ("p_holm", "p (Holm)")),
     )  # fmt: skip
     return "\n\n".join([intro, first, second])
+
+
+def _fastest_text(analysis: scaling.TeamSizeAnalysis, sizes: list[int]) -> str:
+    """``"16–32 (not detectably slower than 32)"``, or the best alone when every other size
+    is slower."""
+    if len(analysis.not_slower) == 1:
+        return f"{analysis.fastest} (every other size detectably slower)"
+    chosen = scaling.sizes_text(analysis.not_slower, sizes)
+    return f"{chosen} (not detectably slower than {analysis.fastest})"
 
 
 def _ratio_text(ratio: float, low: float, high: float) -> str:
