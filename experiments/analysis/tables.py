@@ -191,6 +191,24 @@ def control_table(results: Results) -> pd.DataFrame:
     return _comparisons(frame, pairs, study.metric)
 
 
+def declared_table(results: Results) -> pd.DataFrame:
+    """The comparisons the spec declares (``[[compare]]``), with a ``family`` column and
+    Holm within each family, as :func:`comparison_table` otherwise; empty for a spec that
+    declares none."""
+    study, frame = results.study, results.episodes
+    if frame.empty or not study.comparisons:
+        return pd.DataFrame()
+    families: dict[str, list[tuple[str, str]]] = {}
+    for family, label, against in study.declared_pairs():
+        families.setdefault(family, []).append((label, against))
+    parts = []
+    for family, pairs in families.items():
+        table = _comparisons(frame, pairs, study.metric)
+        table.insert(0, "family", family)
+        parts.append(table)
+    return pd.concat(parts, ignore_index=True)
+
+
 def _comparisons(frame: pd.DataFrame, pairs: list[tuple[str, str]], metric: str) -> pd.DataFrame:
     rows = []
     for label, baseline in pairs:
@@ -295,6 +313,7 @@ def export(results: Results, folder: str | Path) -> list[Path]:
         "comparison": comparison_table(results),
         "pairwise_policies": pairwise_table(results, "policy"),
         "controls": control_table(results),
+        "declared": declared_table(results),
         "interference": interference_table(results),
     }
     written = []

@@ -22,6 +22,7 @@ from experiments.reports import density_report, plots
 from experiments.reports.markdown import cell, markdown_table, percent
 from experiments.studies import precision
 from experiments.studies.precision import replication_text
+from experiments.studies.spec import coordinate_text
 from stigmergy.counters import GOAL_CROWD_RADIUS
 
 SUMMARY_COLUMNS = (
@@ -148,6 +149,55 @@ def comparison_text(
         )
     table = markdown_table(comparison_for_display(comparison), COMPARISON_COLUMNS)
     return "\n\n".join([*notes, table])
+
+
+def own_comparisons_text(results: Results) -> list[str]:
+    """The report's own comparisons of a spec that declares none: against the baseline,
+    policy against policy, each control against the policy it ablates (a Holm family
+    each)."""
+    parts = []
+    comparison = tables.comparison_table(results)
+    if not comparison.empty:
+        parts.append(comparison_text(comparison, results.study.metric))
+    pairwise = tables.pairwise_table(results, "policy")
+    if not pairwise.empty:
+        parts.append(policies_text(results, pairwise))
+    controls = tables.control_table(results)
+    if not controls.empty:
+        parts.append(
+            comparison_text(
+                controls, results.study.metric, "Each control against the policy it ablates"
+            )
+        )
+    return parts
+
+
+def declared_text(results: Results) -> str:
+    """The comparisons the spec declares, family by family, Holm within each family: the
+    list of families and what each holds, then one table per family."""
+    study = results.study
+    table = tables.declared_table(results)
+    if table.empty:
+        return "The spec declares comparisons, but no episode of theirs is stored yet."
+    listed = []
+    for family in dict.fromkeys(table["family"]):
+        members = [c for c in study.comparisons if c.family == family]
+        what = "; ".join(
+            f"{c.dim} {coordinate_text(c.value)} against {coordinate_text(c.against)}"
+            for c in members
+        )
+        count = int((table["family"] == family).sum())
+        listed.append(f"- `{family}` ({count} comparisons): {what}")
+    intro = (
+        "The comparisons this study's spec declares (`[[compare]]`), and only those; Holm "
+        "runs within each family:\n\n" + "\n".join(listed)
+    )
+    parts = [intro]
+    for family, rows in table.groupby("family", sort=False):
+        parts.append(
+            comparison_text(rows.reset_index(drop=True), study.metric, f"Family `{family}`")
+        )
+    return "\n\n".join(parts)
 
 
 def policies_text(results: Results, pairwise: pd.DataFrame) -> str:
@@ -281,19 +331,10 @@ def results_text(results: Results) -> str:
             "(steps · robots), the steps again: that column is left out."
         )
     parts.append(markdown_table(summary_for_display(results), summary_columns))
-    comparison = tables.comparison_table(results)
-    if not comparison.empty:
-        parts.append(comparison_text(comparison, results.study.metric))
-    pairwise = tables.pairwise_table(results, "policy")
-    if not pairwise.empty:
-        parts.append(policies_text(results, pairwise))
-    controls = tables.control_table(results)
-    if not controls.empty:
-        parts.append(
-            comparison_text(
-                controls, results.study.metric, "Each control against the policy it ablates"
-            )
-        )
+    if results.study.comparisons:
+        parts.append(declared_text(results))
+    else:
+        parts.extend(own_comparisons_text(results))
     sizes = team_size_analyses(results)
     if sizes:
         parts.append(team_size_text(sizes))

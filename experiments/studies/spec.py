@@ -24,6 +24,10 @@ A spec names a base world and team, then sweeps any world field or policy parame
     per_robot = { n_type_b = 0.5 }          # a variant's own, over the spec's
     [reference]                             # published figures shown beside the study's
     moves = 3041
+    [[compare]]                             # comparisons declared in advance (optional)
+    policy = "stigmergic"                   # each point of this policy…
+    against = "reactive"                    # …against the same point with this one
+    family = "main"                         # Holm runs over each family's pairs
 
 A ``per_robot`` field is derived from each point's team size: ``n_type_a = 1.0`` makes
 ``n_type_a = max(w, ceil(1.0 × n_robots))`` with ``w`` the point's own value (from
@@ -35,8 +39,10 @@ of its median (of ``metric``) lies within ± ``precision`` of the median, or ``m
 (:mod:`experiments.studies.precision`).
 
 Every point's baseline is the point with the same coordinates except those the
-``baseline`` table fixes. Everything is checked when the spec is loaded — unknown keys,
-bad values, policies that do not import — and every error names the file and the key.
+``baseline`` table fixes. ``[[compare]]`` tables (:mod:`experiments.studies.declared`)
+fix the report's comparisons and their Holm families in advance. Everything is checked
+when the spec is loaded — unknown keys, bad values, policies that do not import — and
+every error names the file and the key.
 """
 
 from __future__ import annotations
@@ -56,10 +62,12 @@ from experiments.episodes.episode import METRICS, episode_key
 from experiments.episodes.fingerprint import team_fingerprints
 from experiments.episodes.seeds import replicate_seed
 from experiments.episodes.team import PolicySpec, canonical_policy, canonical_team, team_label
+from experiments.studies.declared import DeclaredComparison, declared_comparisons
 
 TOP_LEVEL_KEYS = (
     "name", "description", "root_seed", "replicates", "metric", "baseline",
     "world", "team", "grid", "variants", "reference", "per_robot", "episode_time_limit",
+    "compare",
 )  # fmt: skip
 VARIANT_KEYS = ("name", "world", "team", "per_robot")
 #: World fields a spec may derive from the team size (``per_robot``): counts of things.
@@ -143,6 +151,8 @@ class Study:
     code: dict[str, dict[str, Any]] = field(default_factory=dict)
     #: With a precision rule, ``replicates`` is its ``max``.
     precision: Precision | None = None
+    #: The spec's ``[[compare]]`` tables, in order (empty: the report's own comparisons).
+    comparisons: tuple[DeclaredComparison, ...] = ()
     #: Seeds each point has so far under a precision rule (label → count; ``min`` when
     #: absent); state of a run, not part of the study's identity.
     progress: dict[str, int] = field(default_factory=dict, compare=False)
@@ -205,7 +215,27 @@ class Study:
                 return candidate
         return None
 
+    def declared_pairs(self) -> list[tuple[str, str, str]]:
+        """``(family, label, against_label)`` of every declared comparison, family by family
+        in the order the families first appear, each family's pairs in the order of its
+        tables and then of the points."""
+        families = list(dict.fromkeys(c.family for c in self.comparisons))
+        by_coords = {repr(sorted(p.coords.items())): p for p in self.points}
+        pairs = []
+        for family in families:
+            for comparison in (c for c in self.comparisons if c.family == family):
+                for point in self.points:
+                    if point.coords[comparison.dim] != comparison.value:
+                        continue
+                    wanted = point.coords | {comparison.dim: comparison.against}
+                    other = by_coords.get(repr(sorted(wanted.items())))
+                    if other is not None:
+                        pairs.append((family, point.label, other.label))
+        return pairs
+
     def to_dict(self) -> dict[str, Any]:
+        # Declared comparisons only when there are some: a study without keeps its id.
+        declared = {"comparisons": [c.to_dict() for c in self.comparisons]}
         return plain(
             {
                 "name": self.name,
@@ -223,6 +253,7 @@ class Study:
                     for p in self.points
                 ],
             }
+            | (declared if self.comparisons else {})
         )
 
     @classmethod
@@ -243,6 +274,7 @@ class Study:
             reference=dict(data.get("reference", {})),
             code=dict(data.get("code", {})),
             precision=Precision(**data["precision"]) if data.get("precision") else None,
+            comparisons=tuple(DeclaredComparison(**c) for c in data.get("comparisons", [])),
         )
 
 
@@ -371,6 +403,10 @@ def build_study(
             points.append(_point(world, team, variant, coords, source, rates))
     _check_policies(points, source)
     baseline = _baseline(table.get("baseline"), dims, points, source)
+    comparisons = ()
+    if "compare" in table:
+        swept = {dim: [p.coords[dim] for p in points] for dim in dims}
+        comparisons = declared_comparisons(table["compare"], dims, swept, source)
     reference = _reference(_typed(table, "reference", dict, source, {}), source)
     limit = table.get("episode_time_limit")
     if limit is not None and not (
@@ -391,6 +427,7 @@ def build_study(
         reference=reference,
         code=team_fingerprints([spec for point in points for spec in point.team]),
         precision=precision,
+        comparisons=comparisons,
     )
 
 
