@@ -32,8 +32,8 @@ import numpy as np
 from scipy import stats
 
 #: Nonzero differences up to which the signed-rank null is computed exactly: at 400 the
-#: distribution has 160,401 doubled sums and takes some 0.1 s; above, the normal
-#: approximation is within about 1e-3 of it.
+#: distribution has 160,401 doubled sums and takes some 0.1 s; there the normal
+#: approximation is already within about 1e-3 of it.
 EXACT_LIMIT = 400
 #: Samples of up to this many values together get the exact Mann–Whitney null.
 EXACT_RANK_SUM_LIMIT = 200

@@ -174,7 +174,9 @@ def ratio_effect(
 ) -> tuple[float, float, float]:
     """``(ratio, low, high)``: the effect of ``x`` against ``y`` as a ratio, with its
     distribution-free interval — the one the rank test inverts, so that the interval
-    leaves 1 out when the test is significant (exactly so without ties).
+    leaves 1 out when the test is significant (exactly so for pairs without ties; unpaired,
+    the interval comes from the exact rank-sum null where :func:`mann_whitney`'s p may be
+    scipy's normal approximation).
 
     Paired: the Hodges–Lehmann estimate of the per-pair log-ratios ``log(x[i] / y[i])``
     (the median of their Walsh averages) and its signed-rank interval, back-transformed.
