@@ -127,10 +127,12 @@ def summary_table(results: Results, metrics: tuple[str, ...] | None = None) -> p
 
 def comparison_table(results: Results) -> pd.DataFrame:
     """Every non-baseline configuration against its baseline on the study's metric, paired
-    on seeds where they share them (:func:`experiments.analysis.stats.compare`): the test, its
-    p-value and the Holm-adjusted one over the family, the ratio effect with its CI, A12
-    with its CI and magnitude, the n a test needs to detect the effect shown, and
-    ``underpowered`` where the difference is not significant and n is below that."""
+    on seeds where they share them (:func:`experiments.analysis.stats.compare`): the test,
+    whether it ranked per-seed log-ratios (``on_ratios``; differences where a value is not
+    positive), its p-value and the Holm-adjusted one over the family, the Hodges–Lehmann
+    ratio with the CI the test inverts, A12 with its CI and magnitude, the n a test needs
+    to detect the effect shown, and ``underpowered`` where the difference is not
+    significant and n is below that."""
     study, frame = results.study, results.episodes
     pairs = []
     for point in study.points:
@@ -189,6 +191,24 @@ def control_table(results: Results) -> pd.DataFrame:
     return _comparisons(frame, pairs, study.metric)
 
 
+def declared_table(results: Results) -> pd.DataFrame:
+    """The comparisons the spec declares (``[[compare]]``), with a ``family`` column and
+    Holm within each family, as :func:`comparison_table` otherwise; empty for a spec that
+    declares none."""
+    study, frame = results.study, results.episodes
+    if frame.empty or not study.comparisons:
+        return pd.DataFrame()
+    families: dict[str, list[tuple[str, str]]] = {}
+    for family, label, against in study.declared_pairs():
+        families.setdefault(family, []).append((label, against))
+    parts = []
+    for family, pairs in families.items():
+        table = _comparisons(frame, pairs, study.metric)
+        table.insert(0, "family", family)
+        parts.append(table)
+    return pd.concat(parts, ignore_index=True)
+
+
 def _comparisons(frame: pd.DataFrame, pairs: list[tuple[str, str]], metric: str) -> pd.DataFrame:
     rows = []
     for label, baseline in pairs:
@@ -203,6 +223,7 @@ def _comparisons(frame: pd.DataFrame, pairs: list[tuple[str, str]], metric: str)
                 "metric": metric,
                 "test": result.test,
                 "method": result.method,
+                "on_ratios": result.on_ratios,
                 "n": result.n,
                 "median": float(np.median(x)) if len(x) else float("nan"),
                 "median_baseline": float(np.median(y)) if len(y) else float("nan"),
@@ -292,6 +313,7 @@ def export(results: Results, folder: str | Path) -> list[Path]:
         "comparison": comparison_table(results),
         "pairwise_policies": pairwise_table(results, "policy"),
         "controls": control_table(results),
+        "declared": declared_table(results),
         "interference": interference_table(results),
     }
     written = []
