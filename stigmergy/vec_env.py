@@ -2,11 +2,11 @@
 sub-environment, so one network learns from, and drives, every robot.
 
 ## Description
-``TeamVecEnv(n_worlds, **world)`` holds ``n_worlds`` batched worlds
-(:class:`~stigmergy.batched.BatchedForagingEnv`, the same keywords as
-:func:`stigmergy.parallel_env`) and steps each in one call for its whole team. Its
-sub-environments are the robots in order: world 0's ``robot_0 … robot_{n-1}``, then
-world 1's, and so on, ``num_envs = n_worlds · n_robots``. It needs the ``rl`` extra.
+``TeamVecEnv(n_worlds, **world)`` is the vector env of :mod:`stigmergy.vector` — every
+robot of ``n_worlds`` worlds, all stepped in one compiled call — behind SB3's ``VecEnv``
+interface (the same keywords as :func:`stigmergy.batched_env`). Its sub-environments are
+the robots in order: world 0's ``robot_0 … robot_{n-1}``, then world 1's, and so on,
+``num_envs = n_worlds · n_robots``. It needs the ``rl`` extra.
 
 It is what SuperSuit's ``pettingzoo_env_to_vec_env_v1`` + ``concat_vec_envs_v1`` build,
 with what SB3 and SB3-Contrib ask of a ``VecEnv`` that those lack: ``seed()`` (so
@@ -35,13 +35,15 @@ returns for SB3's logs come from wrapping it in ``VecMonitor``.
 ## Seeding
 ``seed(s)`` (which ``PPO(seed=s)`` calls) takes effect at the next ``reset()``: world
 ``w`` starts from seed ``s + w · n_robots`` (SB3 gives sub-environment ``i`` the seed
-``s + i``, and a world takes its first robot's); each later episode of a world is
-seeded from the stream of the one before, so a seeded run repeats.
+``s + i``, and a world takes its first robot's), as a batched env reset with that seed
+would; each later episode of a world is seeded from the stream of the one before, so a
+seeded run repeats.
 
 ## Sub-environment Attributes
 ``get_attr``, ``set_attr`` and ``env_method`` reach one :class:`RobotSlot` per robot,
-which holds ``world`` (its batched env), ``index`` (its row there), ``robot_id``,
-``config``, ``render_mode``, the spaces and ``action_masks()``.
+which holds ``world`` (its world's number), ``index`` (its row there), ``robot_id``,
+``config``, ``render_mode`` (None: the vector env does not render), the spaces and
+``action_masks()``.
 """
 
 from __future__ import annotations
@@ -53,9 +55,9 @@ import numpy as np
 from stable_baselines3.common.vec_env import VecEnv
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices, VecEnvStepReturn
 
-from stigmergy.batched import BatchedForagingEnv
 from stigmergy.config import ForagingConfig
 from stigmergy.forms import VECTOR_FORMS
+from stigmergy.vector import VectorForagingEnv
 
 
 class RobotSlot:
@@ -63,21 +65,21 @@ class RobotSlot:
 
     Attributes:
         team: The :class:`TeamVecEnv` it belongs to.
-        world: The batched env that holds the robot.
+        world: The number of its world.
         index: The robot's row in that world.
         robot_id: ``robot_{index}``.
     """
 
-    def __init__(self, team: TeamVecEnv, world: BatchedForagingEnv, index: int, row: int):
+    def __init__(self, team: TeamVecEnv, world: int, index: int) -> None:
         self.team = team
         self.world = world
         self.index = index
-        self.robot_id = world.robot_ids[index]
-        self.config = world.config
-        self.render_mode = world.render_mode
-        self.observation_space = world.observation_space
-        self.action_space = world.action_space
-        self._row = row
+        self.robot_id = f"robot_{index}"
+        self.config = team.vector.config
+        self.render_mode = None
+        self.observation_space = team.vector.single_observation_space
+        self.action_space = team.vector.single_action_space
+        self._row = world * team.n_robots + index
 
     def action_masks(self) -> np.ndarray:
         """(6 · n_deposit_levels,) bool — this robot's row of the team's masks."""
@@ -92,8 +94,7 @@ class TeamVecEnv(VecEnv):
         config: The worlds' :class:`~stigmergy.config.ForagingConfig` (or pass its fields
             by name).
         observation_form: A vector form (:data:`~stigmergy.forms.VECTOR_FORMS`).
-        render_mode: The worlds' render mode; ``get_images()`` gives one picture per world.
-        engine: The worlds' engine, as for :func:`stigmergy.parallel_env`.
+        threads: Threads that step the worlds (:class:`~stigmergy.vector.VectorForagingEnv`).
         **world_params: Fields of the config.
 
     Raises:
@@ -107,8 +108,7 @@ class TeamVecEnv(VecEnv):
         config: ForagingConfig | None = None,
         *,
         observation_form: str = "flat",
-        render_mode: str | None = None,
-        engine: str = "fast",
+        threads: int | None = None,
         **world_params: Any,
     ) -> None:
         if isinstance(n_worlds, bool) or not isinstance(n_worlds, int) or n_worlds < 1:
@@ -118,70 +118,52 @@ class TeamVecEnv(VecEnv):
                 f"observation_form={observation_form!r}: TeamVecEnv needs a vector form, "
                 f"one of {VECTOR_FORMS}"
             )
-        self.worlds = [
-            BatchedForagingEnv(config, observation_form=observation_form,
-                               render_mode=render_mode, engine=engine, **world_params)
-            for _ in range(n_worlds)
-        ]  # fmt: skip
-        self.n_robots = self.worlds[0].n_robots
+        self.vector = VectorForagingEnv(
+            n_worlds, config, observation_form=observation_form, threads=threads,
+            **world_params,
+        )  # fmt: skip
+        self.n_worlds, self.n_robots = n_worlds, self.vector.n_robots
         self.slots = [
-            RobotSlot(self, world, index, w * self.n_robots + index)
-            for w, world in enumerate(self.worlds)
-            for index in range(self.n_robots)
+            RobotSlot(self, w, index) for w in range(n_worlds) for index in range(self.n_robots)
         ]
         self._actions = np.zeros(0, dtype=np.int64)
-        self._masks: np.ndarray | None = None
-        first = self.worlds[0]
         self.num_envs = len(self.slots)  # VecEnv.__init__ reads the slots' render_mode
-        super().__init__(self.num_envs, first.observation_space, first.action_space)
+        super().__init__(
+            self.num_envs, self.vector.single_observation_space, self.vector.single_action_space
+        )
 
     # -- the VecEnv interface -----------------------------------------------------
 
     def reset(self) -> np.ndarray:
         """Start every world's episode, each from its seed (module docstring)."""
-        observations = []
-        for w, world in enumerate(self.worlds):
-            observation, _ = world.reset(seed=self._seeds[w * self.n_robots])
-            observations.append(observation)
+        seeds = [self._seeds[w * self.n_robots] for w in range(self.n_worlds)]
+        observations, _ = self.vector.reset(seed=seeds)
         self._reset_seeds()
         self._reset_options()
         self.reset_infos = [{} for _ in range(self.num_envs)]
-        self._masks = None
-        return np.concatenate(observations)
+        return observations
 
     def step_async(self, actions: np.ndarray) -> None:
         self._actions = np.asarray(actions).reshape(self.num_envs)
 
     def step_wait(self) -> VecEnvStepReturn:
         """Step every world; a world whose episode ended is reset (module docstring)."""
-        n = self.n_robots
-        observations, rewards, dones, infos = [], [], [], []
-        for w, world in enumerate(self.worlds):
-            observation, reward, terminated, truncated, _ = world.step(
-                self._actions[w * n : (w + 1) * n]
-            )
-            cut_short = bool(truncated[0]) and not bool(terminated[0])
-            robot_infos = [{"TimeLimit.truncated": cut_short} for _ in range(n)]
-            if world.episode_over:
-                for info, last in zip(robot_infos, observation, strict=True):
-                    info["terminal_observation"] = last
-                observation, _ = world.reset()
-            observations.append(observation)
-            rewards.append(reward)
-            dones.append(terminated | truncated)
-            infos.extend(robot_infos)
-        self._masks = None
-        return np.concatenate(observations), np.concatenate(rewards), np.concatenate(dones), infos
+        observations, rewards, terminated, truncated, infos = self.vector.step(self._actions)
+        cut_short = (truncated & ~terminated).tolist()
+        robot_infos: list[dict[str, Any]] = [{"TimeLimit.truncated": cut} for cut in cut_short]
+        if "final_obs" in infos:
+            for k in np.flatnonzero(infos["_final_obs"]).tolist():
+                robot_infos[k]["terminal_observation"] = infos["final_obs"][k]
+        # copies: SB3 keeps the last observations while the next step is taken, and the
+        # vector env writes its steps into the same buffers
+        return observations, rewards.copy(), terminated | truncated, robot_infos
 
     def action_masks(self) -> np.ndarray:
         """(num_envs, 6 · n_deposit_levels) bool — what each robot may do now."""
-        if self._masks is None:
-            self._masks = np.concatenate([world.action_mask() for world in self.worlds]) > 0
-        return self._masks
+        return self.vector.action_masks()
 
     def close(self) -> None:
-        for world in self.worlds:
-            world.close()
+        self.vector.close()
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
         """The attribute of each robot's :class:`RobotSlot`; AttributeError if it has none."""
@@ -205,5 +187,5 @@ class TeamVecEnv(VecEnv):
         return [False for _ in self._get_indices(indices)]
 
     def get_images(self) -> Sequence[np.ndarray | None]:
-        """One picture per world (``render_mode="rgb_array"``), not one per robot."""
-        return [world.render() for world in self.worlds]
+        """None per world: the vector env does not render (render a batched env)."""
+        return [None] * self.n_worlds

@@ -50,7 +50,10 @@ def test_its_masks_are_the_worlds_and_reach_maskable_ppo_through_env_method():
     team = TeamVecEnv(2, **WORLD)
     team.seed(0)
     team.reset()
-    expected = np.concatenate([world.action_mask() for world in team.worlds]) > 0
+    worlds = [stigmergy.batched_env(**WORLD) for _ in range(2)]
+    for world, seed in zip(worlds, (0, WORLD["n_robots"]), strict=True):
+        world.reset(seed=seed)
+    expected = np.concatenate([world.action_mask() for world in worlds]) > 0
     np.testing.assert_array_equal(team.action_masks(), expected)
     assert team.has_attr("action_masks") and not team.has_attr("no_such_thing")
     np.testing.assert_array_equal(np.stack(team.env_method("action_masks")), expected)
