@@ -9,6 +9,8 @@ Entry points:
         env, all stepped in one compiled call (:mod:`stigmergy.vector`); also
         ``gymnasium.make_vec("stigmergy/Foraging-v0", num_envs=B,
         vectorization_mode="vector_entry_point")``.
+    torchrl_env(num_worlds, **kwargs): the vector env as a TorchRL ``EnvBase``, the robots
+        as the multi-agent group ``"agents"`` (:mod:`stigmergy.torchrl_adapter`).
     team_vec_env(n_worlds, **kwargs): every robot of ``n_worlds`` worlds as a
         Stable-Baselines3 ``VecEnv`` (:mod:`stigmergy.vec_env`; the ``rl`` extra).
     ForagingConfig: the frozen, validated parameters behind both.
@@ -51,6 +53,7 @@ __all__ = [
     "parallel_env",
     "vector_env",
     "team_vec_env",
+    "torchrl_env",
     "__version__",
 ]
 
@@ -108,6 +111,14 @@ def vector_env(num_worlds: int = 1, **kwargs: Any) -> Any:
     from stigmergy.vector import VectorForagingEnv
 
     return VectorForagingEnv(num_worlds, **kwargs)
+
+
+def torchrl_env(num_worlds: int = 1, **kwargs: Any) -> Any:
+    """The vector env as a TorchRL ``EnvBase`` (batch ``(num_worlds,)``, the robots as the
+    group ``"agents"``); needs torchrl. See :mod:`stigmergy.torchrl_adapter`."""
+    from stigmergy.torchrl_adapter import ForagingTorchRLEnv  # imports torchrl
+
+    return ForagingTorchRLEnv(num_worlds, **kwargs)
 
 
 def env(**kwargs: Any):

@@ -93,6 +93,9 @@ class VectorForagingEnv(VectorEnv):
         threads: Threads that step the worlds (default: one per core, at most one per
             world); 1 on a machine whose cores are busy with other work, where threads
             that wait for each other cost more than they share.
+        autoreset: False leaves a world that ended as it is, for the caller to reset
+            with :meth:`reset_worlds` before the next step (``AutoresetMode.DISABLED``;
+            TorchRL resets its envs so).
     """
 
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
@@ -105,6 +108,7 @@ class VectorForagingEnv(VectorEnv):
         observation_form: str = "dict",
         action_masks: bool = False,
         threads: int | None = None,
+        autoreset: bool = True,
         **world_keywords: Any,
     ) -> None:
         for name, value in (("num_worlds", num_worlds), ("threads", threads)):
@@ -137,6 +141,9 @@ class VectorForagingEnv(VectorEnv):
             )
         self._allocate(probe)
         self._started = False
+        self.autoreset = bool(autoreset)
+        if not self.autoreset:
+            self.metadata = {**self.metadata, "autoreset_mode": AutoresetMode.DISABLED}
         self.threads = min(int(threads or numba.config.NUMBA_NUM_THREADS), self.num_worlds)
         self._step_kernel, self._observe_kernel = vector_kernels()
 
@@ -154,6 +161,7 @@ class VectorForagingEnv(VectorEnv):
         seeds = self._seeds(seed)
         for b, world_seed in enumerate(seeds):
             self._load(b, self._new_world(world_seed, b))
+        self._terminated[:] = self._truncated[:] = False
         self._observe(np.ones(self.num_worlds, dtype=np.bool_))
         self._started = True
         return self._observations(), self._infos()
@@ -171,6 +179,11 @@ class VectorForagingEnv(VectorEnv):
         """
         if not self._started:
             raise RuntimeError("call reset() before step()")
+        if self._ended.any():  # only without autoreset
+            b = int(np.flatnonzero(self._ended)[0])
+            raise RuntimeError(
+                f"the episode of world {b} is over; reset it (reset_worlds) before the next step"
+            )
         self._flat["actions"][:] = self._checked(actions)
         numba.set_num_threads(self.threads)
         self._step_kernel(
@@ -181,10 +194,33 @@ class VectorForagingEnv(VectorEnv):
         )  # fmt: skip
         infos = self._infos()
         ended = np.flatnonzero(self._ended)
-        if ended.size:
+        if ended.size and self.autoreset:
             self._autoreset(ended, infos)
         flat = self._flat
         return self._observations(), flat["rewards"], flat["terminated"], flat["truncated"], infos
+
+    def reset_worlds(self, which: Any) -> tuple[Any, dict[str, Any]]:
+        """Start the next episode of the worlds ``which`` selects (a ``(B,)`` bool mask),
+        each from its own stream, the others left as they are; returns the observations
+        and infos of every world.
+
+        Raises:
+            ValueError: ``which`` is not a ``(B,)`` bool mask.
+            RuntimeError: before the first reset.
+        """
+        if not self._started:
+            raise RuntimeError("call reset() before reset_worlds()")
+        mask = np.asarray(which)
+        if mask.shape != (self.num_worlds,) or mask.dtype != np.bool_:
+            raise ValueError(
+                f"which must be a ({self.num_worlds},) bool mask of the worlds to reset; got "
+                f"shape {mask.shape}, dtype {mask.dtype}"
+            )
+        for b in np.flatnonzero(mask).tolist():
+            self._load(b, self._new_world(None, b))
+            self._terminated[b] = self._truncated[b] = False
+        self._observe(mask)
+        return self._observations(), self._infos()
 
     def action_masks(self) -> np.ndarray:
         """``(B · n, 6 · n_deposit_levels)`` bool — which actions can change each world now
@@ -285,6 +321,7 @@ class VectorForagingEnv(VectorEnv):
         self._fields[b], self._spare[b], self._parity[b] = world.state.pheromone, 0.0, 0
         self._status[b] = (world.state.step, world.targets_left)
         self._step_of[b] = world.state.step
+        self._ended[b] = RUNNING  # its flags keep saying how the last episode ended
 
     def _observe(self, which: np.ndarray) -> None:
         numba.set_num_threads(self.threads)

@@ -179,3 +179,30 @@ def test_bad_seeds_are_one_line(vector):
 def test_stepping_before_reset_is_refused():
     with pytest.raises(RuntimeError, match=r"call reset\(\) before step\(\)"):
         VectorForagingEnv(1, **WORLD).step(np.zeros(3, dtype=np.int64))
+
+
+def test_without_autoreset_an_ended_world_waits_for_reset_worlds():
+    env = VectorForagingEnv(B, autoreset=False, **WORLD)
+    assert env.metadata["autoreset_mode"] == gymnasium.vector.AutoresetMode.DISABLED
+    env.reset(seed=[1, 2, 3])
+    actions = np.zeros(env.num_envs, dtype=np.int64)
+    for _ in range(WORLD["max_cycles"]):
+        _, _, _, truncated, infos = env.step(actions)
+    assert truncated.all() and "final_obs" not in infos
+    with pytest.raises(RuntimeError, match=r"the episode of world 0 is over; reset it"):
+        env.step(actions)
+    which = np.array([True, False, True])
+    observations, infos = env.reset_worlds(which)
+    assert per_world(infos["step"]).tolist() == [[0] * 3, [25] * 3, [0] * 3]
+    reference = stigmergy.batched_env(**WORLD)
+    reference.reset(seed=1)
+    for _ in range(WORLD["max_cycles"]):
+        reference.step(actions[:3])
+    first, _ = reference.reset()  # world 0's next episode, from its own stream
+    assert all(np.array_equal(per_world(observations[key])[0], first[key]) for key in first)
+    with pytest.raises(RuntimeError, match="world 1 is over"):
+        env.step(actions)
+    env.reset_worlds(~which)
+    env.step(actions)
+    with pytest.raises(ValueError, match=r"which must be a \(3,\) bool mask"):
+        env.reset_worlds([1, 0, 1])
