@@ -47,6 +47,12 @@ bool. ``infos``: ``counters`` ``(B · n, len(COUNTERS))`` int64 and ``step`` ``(
 int64 (the steps taken in the episode each robot is in), on every step and reset;
 ``action_mask`` as above; ``final_obs``/``final_info`` on a step where a world ended.
 
+## Threads
+The worlds are spread over ``threads`` threads of numba's ``workqueue`` layer, which
+this module selects unless ``NUMBA_THREADING_LAYER`` is set (its idle threads sleep
+rather than spin); that layer runs one parallel call at a time, so one process steps
+its vector envs from one thread.
+
 ## Limits
 Worlds whose pheromone fields would be kept in tiles (very large teams) and sensor
 tables other than the built-in one are the batched env's alone.
@@ -54,6 +60,7 @@ tables other than the built-in one are the batched env's alone.
 
 from __future__ import annotations
 
+import os
 from functools import cache
 from typing import Any
 
@@ -74,6 +81,13 @@ from stigmergy.world import World
 
 #: ``ended`` of a world after a step: still running, every target delivered, out of time.
 RUNNING, TERMINATED, TRUNCATED = 0, 1, 2
+
+if "NUMBA_THREADING_LAYER" not in os.environ:
+    # numba's own thread pool, whose idle threads sleep: the OpenMP layer it would pick
+    # first spins its threads while they wait, and on cores busy with other work two
+    # threads then stepped 64 worlds 4.6× slower than one (workqueue: 1.4× faster).
+    # Read at the first parallel call of the process; NUMBA_THREADING_LAYER overrides.
+    numba.config.THREADING_LAYER = "workqueue"
 
 
 def world_seeds(seed: int, num_worlds: int) -> list[int]:
