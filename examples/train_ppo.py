@@ -5,10 +5,14 @@ Run from the repository's root, with the ``rl`` extra installed::
     python examples/train_ppo.py                  # 500,000 robot-steps: a few minutes on 2 cores
     python examples/train_ppo.py --steps 20000    # a quick look (the robots learn little)
 
-Training: every robot of the world is one environment of a SuperSuit vector env
-(``pettingzoo_env_to_vec_env_v1``), and several copies of the world are stacked
-(``concat_vec_envs_v1``), so one PPO network is trained on every robot's experience
-(parameter sharing) and drives every robot. The robots see the flat observation form,
+Training: every robot of every copy of the world is one environment of a vector env, so
+one PPO network is trained on every robot's experience (parameter sharing) and drives
+every robot. ``--env vector`` (the default) is ``stigmergy.team_vec_env``, all copies
+stepped in one compiled call; ``--env supersuit`` builds the same from SuperSuit
+(``pettingzoo_env_to_vec_env_v1`` + ``concat_vec_envs_v1``), one robot of one world
+at a time. Either way the run reports the agent-steps per second its env delivered
+inside training (the time spent in the env's ``step``), and ``--env both`` trains
+twice, side by side in one run. The robots see the flat observation form,
 the raw readings; ``--form normalised`` trains on readings scaled into [0, 1]
 (:mod:`stigmergy.forms`), which learned less in the same steps here.
 
@@ -55,9 +59,41 @@ PPO_SETTINGS: dict[str, Any] = {
 }
 
 
-def vector_env(world: Mapping[str, Any], copies: int, seed: int, form: str = "flat") -> Any:
+#: The vector envs one can train on (module docstring).
+ENVS = ("vector", "supersuit")
+
+
+def timed(venv: Any) -> Any:
+    """``venv`` with a clock on its steps: ``.seconds`` spent in them, ``.agent_steps``."""
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    class Timed(VecEnvWrapper):
+        seconds, agent_steps = 0.0, 0
+
+        def reset(self) -> Any:
+            return self.venv.reset()
+
+        def step_async(self, actions: Any) -> None:
+            self._started = time.perf_counter()
+            self.venv.step_async(actions)
+
+        def step_wait(self) -> Any:
+            out = self.venv.step_wait()
+            self.seconds += time.perf_counter() - self._started
+            self.agent_steps += self.num_envs
+            return out
+
+    return Timed(venv)
+
+
+def vector_env(
+    world: Mapping[str, Any], copies: int, seed: int, form: str = "flat", env: str = "vector"
+) -> Any:
     """A Stable-Baselines3 vector env of ``copies × n_robots`` robots of ``world``, seeing
-    the observation form ``form``."""
+    the observation form ``form``: ``env`` ``"vector"`` (``team_vec_env``, seeded by
+    PPO's ``seed``) or ``"supersuit"`` (seeded here)."""
+    if env == "vector":
+        return stigmergy.team_vec_env(copies, observation_form=form, **world)
     import supersuit
 
     env = stigmergy.parallel_env(observation_form=form, **world)
@@ -71,7 +107,13 @@ def vector_env(world: Mapping[str, Any], copies: int, seed: int, form: str = "fl
     return vec
 
 
-def train(
+def train(world: Mapping[str, Any], steps: int, path: Path, **options: Any) -> Path:
+    """Train PPO for ``steps`` robot-steps and save the model to ``path`` (a ``.zip``);
+    the options of :func:`train_timed`."""
+    return train_timed(world, steps, path, **options)[0]
+
+
+def train_timed(
     world: Mapping[str, Any],
     steps: int,
     path: Path,
@@ -80,9 +122,11 @@ def train(
     seed: int = 0,
     form: str = "flat",
     settings: Mapping[str, Any] | None = None,
-) -> Path:
+    env: str = "vector",
+) -> tuple[Path, float]:
     """Train PPO for ``steps`` robot-steps on observations of ``form`` and save the model
-    to ``path`` (a ``.zip``)."""
+    to ``path`` (a ``.zip``); returns it and the agent-steps per second of the env's
+    steps inside training."""
     import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.utils import set_random_seed
@@ -94,11 +138,13 @@ def train(
     # A network this small is slower on two threads than on one.
     torch.set_num_threads(1)
     try:
+        venv = timed(vector_env(world, copies, seed, form, env))
         model = PPO(
             "MlpPolicy",
-            vector_env(world, copies, seed, form),
+            venv,
             device="cpu",
             verbose=0,
+            seed=seed if env == "vector" else None,
             **(PPO_SETTINGS if settings is None else settings),
         )
         model.learn(total_timesteps=steps)
@@ -106,7 +152,7 @@ def train(
         torch.set_num_threads(threads)
     path.parent.mkdir(parents=True, exist_ok=True)
     model.save(path)
-    return path
+    return path, venv.agent_steps / max(venv.seconds, 1e-9)
 
 
 def compare(
@@ -183,16 +229,26 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--form", default="flat", choices=VECTOR_FORMS, help="observation form to learn on"
     )
     parser.add_argument(
+        "--env", default="vector", choices=(*ENVS, "both"),
+        help="vector env to train on; both: each, side by side (default vector)",
+    )  # fmt: skip
+    parser.add_argument(
         "--results", type=Path, default=Path("results/train_ppo"), help="folder of the outputs"
     )
     args = parser.parse_args(argv)
+    envs = ENVS if args.env == "both" else (args.env,)
     model = args.results / "ppo.zip"
+    for env in envs:
+        path = model if env == envs[0] else args.results / f"ppo-{env}.zip"
+        started = time.perf_counter()
+        _, rate = train_timed(WORLD, args.steps, path, copies=args.copies, seed=args.seed,
+                              form=args.form, env=env)  # fmt: skip
+        trained = time.perf_counter() - started
+        print(f"trained PPO on the {env} env for {args.steps} robot-steps in {trained:.0f} s "
+              f"(the env's steps: {rate:,.0f} agent-steps/s): {path}")  # fmt: skip
     started = time.perf_counter()
-    train(WORLD, args.steps, model, copies=args.copies, seed=args.seed, form=args.form)
-    trained = time.perf_counter() - started
-    print(f"trained PPO for {args.steps} robot-steps in {trained:.0f} s: {model}")
     rows = compare(WORLD, model, args.results, replicates=args.replicates, workers=args.workers)
-    compared = time.perf_counter() - started - trained
+    compared = time.perf_counter() - started
     print(f"compared on {args.replicates} seeds in {compared:.0f} s:\n")
     print(table(rows, WORLD["n_type_a"]))
     return 0

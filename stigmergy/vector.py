@@ -159,7 +159,11 @@ class VectorForagingEnv(VectorEnv):
         if not self.autoreset:
             self.metadata = {**self.metadata, "autoreset_mode": AutoresetMode.DISABLED}
         self.threads = min(int(threads or numba.config.NUMBA_NUM_THREADS), self.num_worlds)
-        self._step_kernel, self._observe_kernel = vector_kernels()
+        parallel_step, parallel_observe, serial_step, serial_observe = vector_kernels()
+        self._step_kernel, self._observe_kernel = (
+            (serial_step, serial_observe) if self.threads == 1
+            else (parallel_step, parallel_observe)
+        )  # fmt: skip
 
     # -- Gymnasium's VectorEnv -------------------------------------------------------------
 
@@ -441,12 +445,17 @@ def arguments(b, physics, rules, world, noise, readings):
     streams, collect_b, n_type_a = rules[6], rules[7], rules[8]
     sensing = (draw, streams[b], scale, low, span, colour[b], thermal[b], collect_b, n_type_a)
     return phys, rule, arrays, sensing, {readings}
+"""
 
+#: The step and the observation over worlds, written out twice: over threads
+#: (``parallel=True``), and in the calling thread, which one thread is best served by
+#: (no hand-over to a worker thread, whose wake-up on busy cores costs a time slice).
+_OVER_WORLDS = """
 
-@njit(cache=CACHE, nogil=True, parallel=True)
-def step(actions, motion, level, rewards, ended, terminated, truncated, step_of, fields,
-         spare, parity, physics, rules, world, buffers, noise, tables, readings, status,
-         max_cycles):
+@njit(cache=CACHE, nogil=True{options})
+def step{suffix}(actions, motion, level, rewards, ended, terminated, truncated, step_of,
+                 fields, spare, parity, physics, rules, world, buffers, noise, tables,
+                 readings, status, max_cycles):
     n = actions.shape[1]
     for b in prange(actions.shape[0]):
         for i in range(n):
@@ -471,8 +480,9 @@ def step(actions, motion, level, rewards, ended, terminated, truncated, step_of,
             step_of[b, i] = status[b, 0]
 
 
-@njit(cache=CACHE, nogil=True, parallel=True)
-def observe(which, fields, spare, parity, physics, rules, world, noise, tables, readings):
+@njit(cache=CACHE, nogil=True{options})
+def observe{suffix}(which, fields, spare, parity, physics, rules, world, noise, tables,
+                    readings):
     for b in prange(which.shape[0]):
         if which[b]:
             phys, _, arrays, sensing, reading = arguments(b, physics, rules, world, noise,
@@ -483,16 +493,21 @@ def observe(which, fields, spare, parity, physics, rules, world, noise, tables, 
 
 
 @cache
-def vector_kernels() -> tuple[Any, Any]:
-    """The compiled ``step`` and ``observe`` over every world, cached on disk under the
-    sources they compile (:mod:`stigmergy.jit_cache`)."""
-    body = _VECTOR_KERNELS.format(
+def vector_kernels() -> tuple[Any, Any, Any, Any]:
+    """The compiled ``step`` and ``observe`` over every world — over threads, then in the
+    calling thread — cached on disk under the sources they compile
+    (:mod:`stigmergy.jit_cache`)."""
+    slots = dict(
         physics=_slot("physics", 6, shared=(4, 5)),
         rules=_slot("rules", 9, shared=(1, 2, 3, 4, 7, 8)),
         world=_slot("world", len(WorldArrays._fields)),
         buffers=_slot("buffers", len(StepBuffers._fields)),
         readings=_slot("readings", len(SensorReadings._fields)),
     )
+    body = _VECTOR_KERNELS.format(**slots) + "".join(
+        _OVER_WORLDS.format(options=options, suffix=suffix, buffers=slots["buffers"])
+        for options, suffix in ((", parallel=True", ""), ("", "_serial"))
+    )
     names = {"step_world": stepping.step_world, "observe_world": stepping.observe_world}
     module = jit_cache.compile_module("vector_step", body, names)
-    return module.step, module.observe
+    return module.step, module.observe, module.step_serial, module.observe_serial
