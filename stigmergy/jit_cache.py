@@ -46,11 +46,13 @@ Example::
 from __future__ import annotations
 
 import ast
+import contextlib
 import dis
 import glob
 import hashlib
 import importlib.util
 import inspect
+import json
 import os
 import site
 import sys
@@ -126,20 +128,28 @@ def _imported_closure(names: set[str]) -> set[str]:
 def _imports_of(name: str, path: Path) -> list[str]:
     """The loaded modules the source of module ``name`` imports from (absolute names);
     ``from package import module`` needs the module, not the package."""
+    imported = [
+        module if module in sys.modules else base
+        for module, base in _read(path, name)["imports"]
+    ]
+    return [module for module in imported if module in sys.modules]
+
+
+def _import_names(tree: ast.Module, name: str, path: Path) -> list[tuple[str, str]]:
+    """``(module, base)`` of every name the module imports: ``module`` if it is a module,
+    else what it is imported from, ``base`` (for ``import x``, both are ``x``)."""
     package = name if path.name == "__init__.py" else name.rpartition(".")[0]
-    imported: list[str] = []
-    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+    imported: list[tuple[str, str]] = []
+    for node in ast.walk(tree):
         if isinstance(node, ast.Import):
-            imported.extend(alias.name for alias in node.names)
+            imported.extend((alias.name, alias.name) for alias in node.names)
         elif isinstance(node, ast.ImportFrom):
             base = node.module or ""
             if node.level:
                 parent = package.rsplit(".", node.level - 1)[0] if node.level > 1 else package
                 base = f"{parent}.{base}" if base else parent
-            for alias in node.names:
-                module = f"{base}.{alias.name}"
-                imported.append(module if module in sys.modules else base)
-    return [module for module in imported if module in sys.modules]
+            imported.extend((f"{base}.{alias.name}", base) for alias in node.names)
+    return imported
 
 
 def _source_file(name: str) -> Path | None:
@@ -196,6 +206,7 @@ def _code_objects(code: types.CodeType) -> Iterable[types.CodeType]:
             yield from _code_objects(constant)
 
 
+@cache  # a code object is read again by every entry point that reaches it
 def _attribute_reads(code: types.CodeType, module_name: str) -> set[str]:
     """Attributes read from the global ``module_name`` in ``code``."""
     reads: set[str] = set()
@@ -313,14 +324,54 @@ def _on_disk(
 
 
 def code_of(path: Path) -> str:
-    """What of a source file its compiled code depends on: its syntax tree without
-    docstrings (a comment or a docstring edited changes no compiled function)."""
-    return _code_of(str(path), *_stamp(path))
+    """What of a source file its compiled code depends on: the hash of its syntax tree
+    without docstrings (a comment or a docstring edited changes no compiled function)."""
+    return _read(path)["code"]
 
 
-@cache
-def _code_of(path: str, size: int, mtime_ns: int) -> str:
-    tree = ast.parse(Path(path).read_text(encoding="utf-8"))
+#: What :func:`_read` learnt of each source file: ``{path: {"stamp", "module", "code",
+#: "imports"}}``, kept in the cache folder (``sources.json``) so that a new process
+#: parses only the files that changed since (a parse of every source the compiled entry
+#: points reach costs a second).
+_SOURCES: dict[str, dict[str, Any]] | None = None
+
+
+def _read(path: Path, module: str = "") -> dict[str, Any]:
+    """The hash of ``path``'s code and its imports as module ``module``, remembered by
+    the file's size and modification time."""
+    global _SOURCES
+    if _SOURCES is None:
+        _SOURCES = _load_sources()
+    key, stamp = str(path), list(_stamp(path))
+    known = _SOURCES.get(key)
+    if known and known["stamp"] == stamp and (not module or known["module"] == module):
+        return known
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    imports = _import_names(tree, module, path) if module else []
+    known = {"stamp": stamp, "module": module, "code": _code_hash(tree), "imports": imports}
+    _SOURCES[key] = known
+    _save_sources(_SOURCES)
+    return known
+
+
+def _load_sources() -> dict[str, dict[str, Any]]:
+    try:
+        found = json.loads((cache_folder() / "sources.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}  # none yet, or unreadable: every file is parsed again
+    return found if isinstance(found, dict) and found.get("version") == 1 else {}
+
+
+def _save_sources(sources: dict[str, dict[str, Any]]) -> None:
+    path = cache_folder() / "sources.json"
+    with contextlib.suppress(OSError):  # a folder that cannot be written: parsed each time
+        path.parent.mkdir(parents=True, exist_ok=True)
+        temporary = path.with_suffix(f".{os.getpid()}.tmp")
+        temporary.write_text(json.dumps({**sources, "version": 1}), encoding="utf-8")
+        temporary.replace(path)
+
+
+def _code_hash(tree: ast.Module) -> str:
     for node in ast.walk(tree):
         body = getattr(node, "body", None)
         if (
@@ -331,7 +382,7 @@ def _code_of(path: str, size: int, mtime_ns: int) -> str:
             and isinstance(body[0].value.value, str)
         ):
             node.body = body[1:] or [ast.Pass()]
-    return ast.dump(tree)
+    return hashlib.sha256(ast.dump(tree).encode()).hexdigest()
 
 
 def _stamp(path: Path) -> tuple[int, int]:

@@ -23,7 +23,6 @@ tiles of :class:`stigmergy.tiles.TiledFields`, which hold the same values;
 from __future__ import annotations
 
 import numpy as np
-from scipy import ndimage
 
 from stigmergy.tiles import TiledFields
 
@@ -35,8 +34,17 @@ NEIGHBOURS = np.array([[1, 1, 1], [1, 0, 1], [1, 1, 1]], dtype=np.float64)
 
 
 def free_neighbours(solid: np.ndarray) -> np.ndarray:
-    """(H, W) float64 — how many of each cell's 8 neighbours are free."""
-    return ndimage.convolve((~solid).astype(np.float64), NEIGHBOURS, mode="constant")
+    """(H, W) float64 — how many of each cell's 8 neighbours are free (outside the grid
+    counts as solid). Whole numbers, so the sum of shifted views equals the reference's
+    convolution exactly, without importing SciPy where only the fast engine runs."""
+    free = np.pad(~solid, 1).astype(np.float64)
+    height, width = solid.shape
+    count = np.zeros((height, width))
+    for dr in range(3):
+        for dc in range(3):
+            if NEIGHBOURS[dr, dc]:
+                count += free[dr : dr + height, dc : dc + width]
+    return count
 
 
 def step_reference(
@@ -60,6 +68,8 @@ def step_reference(
     """
     free = ~solid
     values = np.where(free, fields, 0.0).astype(np.float64)
+    from scipy import ndimage  # the reference's definition; the fast engine never needs it
+
     inflow = ndimage.convolve(values, NEIGHBOURS[None], mode="constant") * (diffusion_rate / 8)
     outflow = values * (diffusion_rate / 8) * free_neighbours(solid)
     diffused = np.where(free, values - outflow + inflow, 0.0)

@@ -200,3 +200,28 @@ def test_a_damaged_cache_of_a_function_outside_the_project_still_raises(tmp_path
         path.write_bytes(b"")
     second = subprocess.run(command, capture_output=True, text=True, env=environment, timeout=120)
     assert second.returncode != 0 and "EOFError" in second.stderr
+
+
+def test_what_a_source_hashes_to_is_remembered_by_its_stamp_and_read_again_when_edited(
+    tmp_path, monkeypatch
+):
+    """A new process parses only the files that changed: ``sources.json`` in the cache
+    folder keeps each file's hash by size and modification time; an unreadable one is
+    parsed afresh."""
+    monkeypatch.setenv("STIGMERGY_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setattr(jit_cache, "_SOURCES", None)
+    source = tmp_path / "mod.py"
+    source.write_text("X = 1\n")
+    first = jit_cache.code_of(source)
+    assert (tmp_path / "cache" / "sources.json").exists()
+    monkeypatch.setattr(jit_cache, "_SOURCES", None)  # as a new process would start
+    assert jit_cache.code_of(source) == first
+    source.write_text("X = 2\n")
+    os.utime(source, ns=(1, 10**18))  # a stamp of its own, whatever the clock's grain
+    assert jit_cache.code_of(source) != first
+    source.write_text('"""Now documented."""\nX = 1\n')
+    os.utime(source, ns=(1, 2 * 10**18))
+    assert jit_cache.code_of(source) == first  # a docstring changes no compiled code
+    (tmp_path / "cache" / "sources.json").write_text("{not json")
+    monkeypatch.setattr(jit_cache, "_SOURCES", None)
+    assert jit_cache.code_of(source) == first
