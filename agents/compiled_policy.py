@@ -31,7 +31,9 @@ and optionally ``hooks`` (a named tuple of ``@njit`` functions, passed to ``deci
 first: what a subclass replaces to change a built-in's rules, compiled), ``memory =
 True`` (``decide`` then gets the robot's cell memory, :mod:`agents.rules.memory`, after
 ``params``), ``derived`` with :meth:`derive` (parameter fields computed at reset from the
-world's knowledge), :meth:`validate` (checks across parameters) and ``refcounting =
+world's knowledge), :meth:`validate` (checks across parameters), ``counters`` (``(field,
+what one count is)`` of integer fields of the robot's record that count events: each
+robot's value at the end lands in the episode's records) and ``refcounting =
 False`` (for rules that allocate nothing: their array views are then passed without
 reference counting, which is faster).
 
@@ -73,6 +75,7 @@ class CompiledPolicy(BatchPolicy):
     memory: ClassVar[bool] = False
     derived: ClassVar[Sequence[tuple[str, Any]]] = ()
     refcounting: ClassVar[bool] = True
+    counters: ClassVar[Sequence[tuple[str, str]]] = ()
 
     def __init__(self, **params: Any) -> None:
         BatchPolicy.__init__(self)
@@ -143,6 +146,11 @@ class CompiledPolicy(BatchPolicy):
         """Robot ``i``'s record as plain Python values (arrays as lists), by field."""
         record = self.robots[i]
         return {name: record[name].tolist() for name in self.robots.dtype.names}
+
+    def counter_values(self) -> list[dict[str, int]]:
+        """Each robot's :attr:`counters` (fields of its record that count events), by name."""
+        names = [name for name, _ in type(self).counters]
+        return [{name: int(robot[name]) for name in names} for robot in self.robots]
 
     def kernel(self) -> tuple[Any, tuple]:
         """``(act, state)``: the compiled team step and its state, for the compiled loop:

@@ -67,6 +67,13 @@ four of them have a switch back to the paper's reading (``diagonal``, ``lap``,
 * **Wall following waits.** The laser also sees robots; before turning at a
   reading of 0 the robot waits ``wall_wait`` steps (staying costs no move or
   turn), so that a passing robot is not taken for a wall.
+* **Switchable search** (not the paper's; off by default). ``site_fidelity``: after
+  each delivery the robot walks back by dead reckoning to the cell of its last grab and
+  looks round there (``site_look_turns``) before its search goes on, a private memory
+  of the find as in Hecker & Moses' central-place foraging, with no pheromone.
+  ``random_walk``: the search is a correlated random walk (on ahead with probability
+  ``walk_persistence``, else a 90° turn either way) instead of the sweep; heat is still
+  followed and loads are carried home by dead reckoning.
 * **Watchdog** (:func:`agents.rules.memory.watchdog_visit`). A state ``(row, col, heading)`` visited
   ``watchdog_repeats`` times without a grab or a drop is a loop. The robot then
   gives up what it was heading for (a heat target, the goal cell, the waypoint),
@@ -123,6 +130,18 @@ PARAMS = (
     Param("approach_origin", bool, False, "Carrying, head for the goal's (0, 0), the cell "
           "where the goal was found (the paper); False heads for the nearest known goal "
           "cell."),
+    Param("site_fidelity", bool, False, "After a delivery, go back by dead reckoning to the "
+          "cell of its last grab and look round there before searching on (Hecker & "
+          "Moses' site fidelity, with no pheromone); False searches on from the goal."),
+    Param("site_look_turns", int, 6, "Site fidelity: 45° turns of the look round at the "
+          "site, the thermal rule watching (the stigmergic robot's at a trail's end).",
+          low=0),
+    Param("random_walk", bool, False, "Search by a correlated random walk instead of the "
+          "sweep: the non-interacting baseline of the density literature; it still "
+          "follows heat and carries home by dead reckoning."),
+    Param("walk_persistence", float, 0.9, "Random walk: chance at each step of keeping "
+          "its heading (else a 90° turn, either way; always at an obstacle).", low=0.0,
+          high=1.0),
     Param("hot_cell_target", bool, True, "Take a thermal cell reading at least "
           "``resource_heat`` for a resource and make it a target (the project's choice); "
           "False leaves all the steering to the paper's column rule."),

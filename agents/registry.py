@@ -34,9 +34,10 @@ BUILTINS: dict[str, str] = {
 }
 
 
-#: Controls: built-in names for a policy with the parameters that remove one mechanism, so
+#: Controls: built-in names for a policy with the parameters that change one mechanism, so
 #: that a claim "this mechanism helps" is a comparison with a policy lacking only it.
-#: name → (policy, parameters, what it lacks).
+#: name → (policy it ablates, parameters, what it lacks); the policy may be a built-in, a
+#: variant or another control, and the parameters add to that one's.
 CONTROLS: dict[str, tuple[str, dict[str, Any], str]] = {
     "memory_only": (
         "reactive", {"restart_sweep": False},
@@ -62,6 +63,30 @@ CONTROLS: dict[str, tuple[str, dict[str, Any], str]] = {
         "stigmergic", {"recruit": False},
         "stigmergic that does not follow other robots' strong trails to their clusters",
     ),
+    "no_coverage": (
+        "stigmergic", {"avoid_own": False, "avoid_others": False},
+        "stigmergic that reads no marks as covered ground, its own or others' (both "
+        "coverage reads off; it still follows trails)",
+    ),
+    "pheromone_matched_off": (
+        "pheromone_matched", {"sense_pheromone": False},
+        "pheromone_matched reading every pheromone window as empty: memory_only's memory, "
+        "the stigmergic rules, no pheromone",
+    ),
+    "site_fidelity": (
+        "memory_only", {"site_fidelity": True},
+        "memory_only that walks back by dead reckoning to its last grab after a delivery "
+        "and looks round there: the return trail's site memory, no pheromone",
+    ),
+    "correlated_walk": (
+        "reactive", {"random_walk": True},
+        "reactive searching by a correlated random walk instead of the sweep: the "
+        "non-interacting baseline (grabs what it finds, homes by dead reckoning)",
+    ),
+    "rich_no_recruitment": (
+        "rich_recruitment", {"recruit": False},
+        "rich_recruitment that does not follow other robots' trails: its no-recruitment twin",
+    ),
 }  # fmt: skip
 
 
@@ -73,6 +98,17 @@ VARIANTS: dict[str, tuple[str, dict[str, Any], str]] = {
         {"diagonal": True, "lap": False, "approach_origin": True, "hot_cell_target": False},
         "reactive as the paper describes it: 45° headings, no lap of the walls, the goal's "
         "(0, 0) approached, the column rule alone steering toward heat",
+    ),
+    "pheromone_matched": (
+        "stigmergic", {"restart_sweep": False},
+        "stigmergic resuming its interrupted sweep after a delivery: memory_only's memory "
+        "plus the pheromone, the pair of pheromone_matched_off",
+    ),
+    "rich_recruitment": (
+        "stigmergic", {"trail_heat": 2.0, "recruit_threshold": 2.5, "dud_cooldown": 300},
+        "stigmergic that lays its strong trail only where heat is left after a grab, is "
+        "recruited only by fresher trails and holds off recruitment after a run that led "
+        "to no grab (stigmergic itself lays a trail after every grab)",
     ),
 }
 

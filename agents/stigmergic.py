@@ -34,6 +34,14 @@ leads back to a cluster (§3). Each component is a switch:
   weaker) and follows it outward, away from the goal, to the cluster it leads from.
   It is not recruited again for ``recruit_cooldown`` steps, so that a trail to an
   emptied cluster is not followed twice in a row.
+* **Rich finds only** (``trail_heat``, ``dud_cooldown``; off by default). With
+  ``trail_heat`` above 0 the robot reads, the step after a grab, the heat left in its
+  thermal window (the grabbed resource gone): at least ``trail_heat`` and it lays its
+  strong trail home and follows it back, as before; less, and the find was the last
+  there, so it lays travel marks and leads no one back (Hecker & Moses recruit only
+  where the find was rich). A recruitment run followed by no grab within
+  ``RECRUIT_HORIZON`` steps holds the next recruitment off ``dud_cooldown`` steps
+  more. The registry's ``rich_recruitment`` variant switches both on.
 * **Reading nothing** (``sense_pheromone``). False reads every pheromone window as
   empty: the same rules, no pheromone. The robot still lays its marks, so the others'
   view of it is unchanged.
@@ -97,9 +105,26 @@ OWN_PARAMS = (
           "that counts as a return trail to follow.", low=0.0),
     Param("recruit_cooldown", int, 150, "Steps after a recruitment before the next one.",
           low=0),
+    Param("trail_heat", float, 0.0, "Least thermal reading (summed, known type B "
+          "discounted) the step after a grab for the robot to lay its strong trail home and "
+          "follow it back; below it, travel marks. 0: a trail after every grab.", low=0.0),
+    Param("dud_cooldown", int, 0, "Steps more without recruitment after a recruitment "
+          "run that led to no grab within RECRUIT_HORIZON steps.", low=0),
     Param("recruit_distance", int, 8, "Least distance (cells, row + column) from the nearest "
           "goal cell at which a trail recruits the robot; nearer, every robot's trail runs "
           "into the goal and the field does not tell one from another.", low=0),
+)  # fmt: skip
+
+
+#: Fields of the robot's record that count its trails and recruitments, with what one
+#: count is; each lands in the episode's records (``RobotRecord.policy_counters``).
+COUNTERS = (
+    ("trails_laid", "strong return trails laid after a grab"),
+    ("recruitments", "recruitment runs begun: another robot's trail followed"),
+    ("recruit_grabs", f"recruitment runs followed by a grab within {rules.RECRUIT_HORIZON} "
+                      "steps of their start"),
+    ("recruit_nowhere", f"recruitment runs followed by no grab within "
+                        f"{rules.RECRUIT_HORIZON} steps (or superseded by another first)"),
 )  # fmt: skip
 
 
@@ -110,6 +135,7 @@ class StigmergicPolicy(ReactivePolicy):
     behaviours = LABELS
     params = ReactivePolicy.params + OWN_PARAMS
     hooks = rules.HOOKS
+    counters = COUNTERS
 
     def derive(self, values: dict[str, Any], knowledge: Knowledge) -> dict[str, Any]:
         if knowledge.pheromone_radius < 1:

@@ -56,8 +56,11 @@ from agents.rules.state import (
     L_FIND_GOAL,
     L_GRAB,
     L_LEAVE_B,
+    L_LOOK,
     L_PERTURB,
+    L_RANDOM_WALK,
     L_TO_GOAL,
+    L_TO_SITE,
     L_WANDER,
     LAP,
     NONE,
@@ -186,6 +189,10 @@ def forage(h, robot, params, m, sensed, rng):
     motion, label = detect_object(h, robot, params, m, sensed, rng, b_target)
     if motion != NONE:
         return motion, label
+    if params.site_fidelity:
+        motion, label = return_to_site(robot, params, rng)
+        if motion != NONE:
+            return motion, label
     motion, label = h.explore(h, robot, params, m, sensed, rng)
     if kind == TYPE_B:
         return motion, L_LEAVE_B  # detect_avoid: leave the type B where it lies
@@ -201,18 +208,49 @@ def forget_on_grab(h, robot, params, m, sensed, rng) -> None:
     mem.discard_cell(m, mem.KNOWN_B_CELLS, robot.row, robot.col)
     mem.watchdog_progress(m)
     robot.escalation = 0
+    if params.site_fidelity:
+        robot.has_site, robot.site_row, robot.site_col = True, robot.row, robot.col
+        robot.site_return, robot.site_look = False, 0
 
 
 @rule
 def forget_on_delivery(h, robot, params, m, sensed, rng) -> None:
     """The robot delivers its load: drop the goal cell and the manoeuvre under way, and
-    (with ``restart_sweep``, as the paper's robot) the sweep."""
+    (with ``restart_sweep``, as the paper's robot) the sweep; with ``site_fidelity``, head
+    back to the cell of its last grab."""
     robot.has_goal_target = False
     mem.watchdog_progress(m)
     robot.escalation = 0
     robot.queue_len = 0
     if params.restart_sweep:
         robot.has_sweep = False
+    if params.site_fidelity and robot.has_site:
+        robot.site_return, robot.site_look = True, 0
+        distance = abs(robot.site_row - robot.row) + abs(robot.site_col - robot.col)
+        robot.site_deadline = robot.steps + 3 * distance + 20
+
+
+@rule(inline=True)
+def return_to_site(robot, params, rng):
+    """Site fidelity: by dead reckoning back to the cell of its last grab, then a look
+    round there (``site_look_turns`` 45° turns, the thermal rule watching); NONE when
+    neither is under way. A site not reached by its deadline (an obstacle, a crowd) is
+    given up without the look."""
+    if robot.site_return:
+        row, col = robot.site_row, robot.site_col
+        arrived = robot.row == row and robot.col == col
+        if not arrived and robot.steps <= robot.site_deadline:
+            motion, label = go_to(robot, params, rng, row, col, L_TO_SITE)
+            if motion != NONE:
+                return motion, label
+            arrived = True
+        robot.site_return = False
+        if arrived:
+            robot.site_look = params.site_look_turns
+    if robot.site_look:
+        robot.site_look -= 1
+        return TURN_LEFT, L_LOOK
+    return NONE, 0
 
 
 @rule(inline=True)
@@ -254,7 +292,10 @@ def goal_cell(robot, params, m):
 
 @rule
 def wander(h, robot, params, m, sensed, rng):
-    """The S-shaped sweep from the nearest corner (:mod:`agents.rules.sweep`)."""
+    """The S-shaped sweep from the nearest corner (:mod:`agents.rules.sweep`), or with
+    ``random_walk`` the correlated random walk."""
+    if params.random_walk:
+        return random_walk(robot, params, rng)
     for _ in range(64):
         if not robot.has_sweep or robot.sweep_done:
             new_sweep(h, robot, params, m, sensed, rng)
@@ -284,6 +325,17 @@ def wander(h, robot, params, m, sensed, rng):
             return motion, label
         sweep.advance(robot, params)
     return wall_follow(robot, L_WANDER)
+
+
+@rule(inline=True)
+def random_walk(robot, params, rng):
+    """A correlated random walk: on ahead with probability ``walk_persistence``, else (and
+    whenever the way ahead is blocked) a 90° turn either way (45° with ``diagonal``)."""
+    if robot.laser == 0 or draws.uniform(rng) >= params.walk_persistence:
+        side = coin_side(rng)
+        set_queue(robot, 0, side, params.heat_turn - 1, L_RANDOM_WALK)
+        return side, L_RANDOM_WALK
+    return FORWARD, L_RANDOM_WALK
 
 
 @rule(inline=True)
@@ -319,6 +371,7 @@ def perturb(robot, params, m, rng) -> None:
         mem.set_ignored(m, robot.heat_target_row, robot.heat_target_col, steps + 3000)
         robot.has_heat_target = False
     robot.heat_ignore_until = steps + 40
+    robot.site_return = False
     if robot.carrying:
         found, row, col = mem.nearest(m, robot.carrying - 1, robot.row, robot.col, steps)
         if found:

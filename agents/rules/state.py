@@ -46,12 +46,16 @@ LABELS = (
     "locate corner",
     # the stigmergic robot's own
     "follow trail", "recruited: follow trail", "look around",
+    # the switchable search and site fidelity
+    "return to grab site", "random walk",
 )  # fmt: skip
 (IDLE, L_DROP, L_GRAB, L_FIND_GOAL, L_FOLLOW_WALLS, L_ALIGN, L_AVOID, L_PERTURB,
  L_TO_GOAL, L_APPROACH, L_COLLECT_B, L_SHARP, L_TURN, L_FORWARD_TURN, L_LEAVE_B,
- L_WANDER, L_CORNER, L_FOLLOW_TRAIL, L_RECRUITED, L_LOOK) = range(len(LABELS))  # fmt: skip
-#: The labels the reactive robot uses: all but the stigmergic robot's own.
-REACTIVE_LABELS = LABELS[:L_FOLLOW_TRAIL]
+ L_WANDER, L_CORNER, L_FOLLOW_TRAIL, L_RECRUITED, L_LOOK, L_TO_SITE,
+ L_RANDOM_WALK) = range(len(LABELS))  # fmt: skip
+#: The reactive robot's label table: every label, one table for both robots (a reactive
+#: robot never shows the trail labels; with ``site_fidelity`` it looks round too).
+REACTIVE_LABELS = LABELS
 #: The label of each phase before foraging.
 PHASE_LABELS = (L_FIND_GOAL, L_FOLLOW_WALLS, L_CORNER)
 
@@ -134,6 +138,13 @@ ROBOT_FIELDS: tuple[tuple[str, object, str], ...] = (
     ("sweep_next_start", _INT, "where the next lane starts, along it"),
     ("sweep_current_row", _INT, "the current waypoint's cell"),
     ("sweep_current_col", _INT, ""),
+    # site fidelity (``site_fidelity``)
+    ("has_site", np.bool_, "the cell of its last grab is known"),
+    ("site_row", _INT, ""),
+    ("site_col", _INT, ""),
+    ("site_return", np.bool_, "heading back to that cell after a delivery"),
+    ("site_deadline", _INT, "step by which it must be there"),
+    ("site_look", _INT, "turns of the look round at the site still to make"),
     # the stigmergic robot's
     ("following", _INT, "NO_TRAIL, OWN_TRAIL or OTHERS_TRAIL"),
     ("trail_home_row", _INT, "own trail: the cell of the delivery"),
@@ -147,6 +158,15 @@ ROBOT_FIELDS: tuple[tuple[str, object, str], ...] = (
     ("has_covered_at", np.bool_, "the cell the last one was counted from"),
     ("covered_at_row", _INT, ""),
     ("covered_at_col", _INT, ""),
+    ("trail_pending", np.bool_, "the find's richness is read at the next step (``trail_heat``)"),
+    ("trail_poor", np.bool_, "too little heat near its last grab: no strong trail laid"),
+    ("recruit_pending", np.bool_, "a recruitment run whose outcome is not known yet"),
+    ("recruit_started", _INT, "step at which it began"),
+    # counters (agents.stigmergic.COUNTERS)
+    ("trails_laid", _INT, "strong return trails laid after a grab"),
+    ("recruitments", _INT, "recruitment runs begun: another robot's trail followed"),
+    ("recruit_grabs", _INT, "recruitment runs followed by a grab within RECRUIT_HORIZON steps"),
+    ("recruit_nowhere", _INT, "recruitment runs followed by no grab within RECRUIT_HORIZON"),
 )
 
 

@@ -30,6 +30,7 @@ from agents.rules.state import (
     TURN_LEFT,
     TURN_RIGHT,
 )
+from agents.rules.thermal import sensed_heat, total
 
 #: (4, 3) int64 — the cells a trail-follower weighs, in order: window offset (row, col)
 #: from the centre — ahead, left, right, behind — and the 45° turns that face it.
@@ -42,6 +43,9 @@ RECRUIT_LOOK_AFTER = 3
 #: Turns of the look round at a trail's end: three quarter turns, the thermal rule
 #: watching.
 LOOK_ROUND = 6
+#: Steps after the start of a recruitment run within which a grab counts as the run's
+#: outcome (``recruit_grabs``); a run without one led nowhere (``recruit_nowhere``).
+RECRUIT_HORIZON = 60
 
 
 @rule
@@ -51,15 +55,37 @@ def deposit_level(h, robot, params, m, sensed, rng, motion: int) -> int:
     a grab to the delivery, the travel level while searching, nothing while following a
     trail or before foraging (marks along the walls say nothing of the lanes, and many
     robots' laps add up to what reads as a return trail)."""
-    if motion == GRAB:
-        return params.trail_level
+    if motion == GRAB:  # the trail's end, unless the find's richness is still to be read
+        return params.trail_level if params.trail_heat <= 0.0 else 0
+    if robot.carrying and robot.trail_pending:
+        judge_find(robot, params, m, sensed)
     if motion != FORWARD:
         return 0
     if robot.carrying:
-        return params.trail_level
+        return params.travel_level if robot.trail_poor else params.trail_level
     if robot.following != NO_TRAIL or robot.phase != FORAGE:
         return 0
     return params.travel_level
+
+
+@rule(inline=True)
+def judge_find(robot, params, m, sensed) -> None:
+    """The step after a grab, with the resource gone from the window: whether heat is
+    left near the find (the thermal rule's reading, :func:`~agents.rules.thermal.
+    sensed_heat`, summed: at least ``trail_heat``). A poor find lays travel marks home
+    instead of its strong trail, and its trail is not followed back: there is nothing
+    left to lead anyone to."""
+    robot.trail_pending = False
+    rich = True
+    if params.trail_heat > 0.0:
+        heat = robot.heat  # scratch: the thermal rule refills it before it reads it
+        b_target = params.collect_type_b and robot.stage == 1
+        rich = sensed_heat(robot, params, m, sensed.thermal, b_target, heat) and (
+            total(heat) >= params.trail_heat
+        )
+    robot.trail_poor = not rich
+    if rich:
+        robot.trails_laid += 1
 
 
 @rule
@@ -67,14 +93,22 @@ def on_grab(h, robot, params, m, sensed, rng) -> None:
     forget_on_grab(h, robot, params, m, sensed, rng)
     robot.following = NO_TRAIL
     robot.look_turns = 0
+    robot.trail_pending, robot.trail_poor = True, False
+    if robot.recruit_pending:
+        robot.recruit_pending = False
+        if robot.steps - robot.recruit_started <= RECRUIT_HORIZON:
+            robot.recruit_grabs += 1
+        else:
+            robot.recruit_nowhere += 1
 
 
 @rule
 def on_delivery(h, robot, params, m, sensed, rng) -> None:
-    """After a delivery, follow its own trail back to where it grabbed."""
+    """After a delivery, follow its own trail back to where it grabbed (unless the find
+    was poor, :func:`judge_find`)."""
     forget_on_delivery(h, robot, params, m, sensed, rng)
     robot.look_turns = 0
-    if params.follow_trail:
+    if params.follow_trail and not robot.trail_poor:
         start_trail(robot, OWN_TRAIL)
     else:
         robot.following = NO_TRAIL
@@ -95,6 +129,7 @@ def column_rule_allowed(h, robot, params, m, sensed, rng) -> bool:
 @rule
 def explore(h, robot, params, m, sensed, rng):
     """Follow a trail, look round at its end, be recruited by another's trail, or wander."""
+    settle_recruitment(robot, params)
     if robot.following != NO_TRAIL:
         motion, label = follow(robot, params, m, sensed)
         if motion != NONE:
@@ -111,8 +146,23 @@ def explore(h, robot, params, m, sensed, rng):
         robot.recruit_after = robot.steps + params.recruit_cooldown
         motion, label = follow(robot, params, m, sensed)
         if motion != NONE:
+            if robot.recruit_pending:  # superseded before any grab
+                robot.recruit_nowhere += 1
+            robot.recruitments += 1
+            robot.recruit_pending, robot.recruit_started = True, robot.steps
             return motion, label
     return wander(h, robot, params, m, sensed, rng)
+
+
+@rule(inline=True)
+def settle_recruitment(robot, params) -> None:
+    """A recruitment run ``RECRUIT_HORIZON`` steps old without a grab led nowhere: count
+    it, and hold off the next recruitment ``dud_cooldown`` steps more (the negative
+    feedback of a trail to an emptied cluster)."""
+    if robot.recruit_pending and robot.steps - robot.recruit_started > RECRUIT_HORIZON:
+        robot.recruit_pending = False
+        robot.recruit_nowhere += 1
+        robot.recruit_after = max(robot.recruit_after, robot.steps + params.dud_cooldown)
 
 
 # -- trails ------------------------------------------------------------------------------

@@ -89,12 +89,16 @@ class RobotRecord:
         counters: Each per-robot counter's value at the end, by name, in the order of
             :data:`stigmergy.counters.COUNTERS`.
         behaviours: Steps spent under each behaviour label the policy reported.
+        policy_counters: The policy's own counters at the end, by name (what the robot
+            counted itself: ``agents.CompiledPolicy.counters``; empty for a policy that
+            declares none, or a record stored before they were kept).
     """
 
     robot_id: str
     policy: PolicySpec
     counters: dict[str, int]
     behaviours: dict[str, int]
+    policy_counters: dict[str, int] = field(default_factory=dict)
 
     def __getattr__(self, name: str) -> int | float:
         # Looked up only when no field or property has the name: the counters; one that
@@ -123,6 +127,7 @@ class RobotRecord:
             "policy": dict(self.policy),
             **self.counters,
             "behaviours": dict(self.behaviours),
+            "policy_counters": dict(self.policy_counters),
         }
 
     @classmethod
@@ -134,6 +139,7 @@ class RobotRecord:
             policy=dict(data["policy"]),
             counters={name: int(data[name]) for name in COUNTERS if name in data},
             behaviours=dict(data["behaviours"]),
+            policy_counters={k: int(v) for k, v in data.get("policy_counters", {}).items()},
         )
 
 
@@ -367,6 +373,7 @@ class EpisodeTally:
         self.behaviours: dict[str, dict[str, int]] = {rid: {} for rid in self.robot_ids}
         # Every counter starts at zero; the step infos carry the running totals.
         self.counters = {rid: dict.fromkeys(COUNTERS, 0) for rid in self.robot_ids}
+        self.policy_counters: dict[str, dict[str, int]] = {rid: {} for rid in self.robot_ids}
 
     def count_behaviours(self, labels: Mapping[str, str]) -> None:
         """One more step under each robot's label."""
@@ -390,6 +397,7 @@ class EpisodeTally:
                 policy=spec,
                 counters=dict(self.counters[robot_id]),
                 behaviours=dict(sorted(self.behaviours[robot_id].items())),
+                policy_counters=dict(self.policy_counters[robot_id]),
             )
             for robot_id, spec in zip(self.robot_ids, specs, strict=True)
         )
@@ -429,6 +437,7 @@ def simulate(world: Any, team: Any, seed: int, *, path: str = "auto") -> tuple[E
         run = paths.run_batched(env, groups, observations, path)
         tally = EpisodeTally(env.possible_agents)
         tally.steps, tally.counters, tally.behaviours = run.steps, run.counters, run.behaviours
+        tally.policy_counters = run.policy_counters
         completed, truncated, labels = run.completed, run.truncated, run.labels
         taken, note = run.path, run.note
     else:
@@ -488,4 +497,6 @@ def _run_per_robot(
         completed = any(terminations.values())
         truncated = not completed and any(truncations.values())
     labels = {rid: str(getattr(policy, "behaviour", "")) for rid, policy in policies.items()}
+    for robot_id, policy in policies.items():
+        tally.policy_counters[robot_id] = paths.counter_values(policy, 1)[0]
     return tally, completed, truncated, labels

@@ -229,6 +229,7 @@ class BatchedRun:
     counters: dict[str, dict[str, int]]
     behaviours: dict[str, dict[str, int]]
     labels: dict[str, str]
+    policy_counters: dict[str, dict[str, int]]
     path: str = "batched"  # "compiled" or "batched"
     note: str = ""  # why not compiled
 
@@ -364,11 +365,25 @@ def _summary(
     }
     behaviours: dict[str, dict[str, int]] = {}
     labels: dict[str, str] = {}
+    policy_counters: dict[str, dict[str, int]] = {}
     for group in groups:
         ids = [robots[i] for i in group.indices.tolist()]
         behaviours.update(zip(ids, group.histograms(), strict=True))
         labels.update(zip(ids, group.policy.labels(), strict=True))
+        policy_counters.update(zip(ids, counter_values(group.policy, len(ids)), strict=True))
     return BatchedRun(
         steps, bool(completed), bool(truncated), list(env.world.delivery_log), counters,
         {robot: behaviours[robot] for robot in robots}, {robot: labels[robot] for robot in robots},
+        {robot: policy_counters[robot] for robot in robots},
     )  # fmt: skip
+
+
+def counter_values(policy: Any, n: int) -> list[dict[str, int]]:
+    """The policy's own counters (:attr:`agents.CompiledPolicy.counters`) of each of its
+    ``n`` robots, by name; empty for a policy that declares none. A :class:`~agents.batch.
+    PerRobot` group asks each robot's policy, a :class:`~agents.batch.OneRobot` its batch."""
+    inner = getattr(policy, "policies", None)
+    if inner is not None:
+        return [counter_values(one, 1)[0] for one in inner]
+    values = getattr(getattr(policy, "batch", policy), "counter_values", None)
+    return values() if callable(values) else [{} for _ in range(n)]
