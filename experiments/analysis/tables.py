@@ -266,6 +266,24 @@ def interference_table(results: Results) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def policy_counter_table(results: Results) -> pd.DataFrame:
+    """Per configuration whose robots count anything themselves
+    (:attr:`~experiments.episodes.episode.RobotRecord.policy_counters`), each policy counter
+    summed over every robot of every episode, and the episodes it comes from."""
+    frame = results.episodes
+    rows = []
+    for point in results.study.points:
+        episodes = frame[frame["label"] == point.label] if not frame.empty else frame
+        totals: dict[str, int] = {}
+        for key in episodes["key"] if len(episodes) else ():
+            for robot in results.records[key].robots:
+                for name, value in robot.policy_counters.items():
+                    totals[name] = totals.get(name, 0) + value
+        if totals:
+            rows.append({"label": point.label, "episodes": len(episodes), **totals})
+    return pd.DataFrame(rows)
+
+
 def long_frame(results: Results) -> pd.DataFrame:
     """Tidy long form: one row per (episode, robot, figure); ``robot`` is ``"team"`` for
     the team's totals and ``robot_i`` for one robot's counters."""
@@ -315,6 +333,7 @@ def export(results: Results, folder: str | Path) -> list[Path]:
         "controls": control_table(results),
         "declared": declared_table(results),
         "interference": interference_table(results),
+        "policy_counters": policy_counter_table(results),
     }
     written = []
     parquet = _has_pyarrow()

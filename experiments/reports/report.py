@@ -364,6 +364,45 @@ def interference_text(results: Results) -> str:
     return intro + "\n\n" + markdown_table(table, columns)
 
 
+def policy_counters_text(results: Results) -> str:
+    """The robots' own counters (trails, recruitments and their outcomes), summed per
+    configuration, with the share of recruitment runs that led to a grab; "" when no
+    policy of the study counts anything."""
+    table = tables.policy_counter_table(results)
+    if table.empty:
+        return ""
+    names = [c for c in table.columns if c not in ("label", "episodes")]
+    if {"recruitments", "recruit_grabs"} <= set(names):
+        runs = table["recruitments"].where(table["recruitments"] > 0)
+        table["led_to_grab"] = table["recruit_grabs"] / runs
+    columns = [("label", "configuration"), ("episodes", "episodes")]
+    columns += [(name, name.replace("_", " ")) for name in names]
+    if "led_to_grab" in table:
+        columns.append(("led_to_grab", "share of recruitments led to a grab"))
+    descriptions = _policy_counter_descriptions(results)
+    notes = "; ".join(f"`{name}`: {descriptions[name]}" for name in names if name in descriptions)
+    intro = "Summed over every robot of every episode" + (f" ({notes})." if notes else ".")
+    return intro + "\n\n" + markdown_table(table, columns)
+
+
+def _policy_counter_descriptions(results: Results) -> dict[str, str]:
+    """What one count of each counter is, from the swept policies' declarations."""
+    import agents
+
+    descriptions: dict[str, str] = {}
+    for point in results.study.points:
+        spec = point.coords.get("policy")
+        name = spec.get("policy") if isinstance(spec, Mapping) else spec
+        if name is None:
+            continue
+        try:
+            declared = getattr(agents.resolve(name), "counters", ())
+        except (ValueError, TypeError):
+            continue  # a team that is not one named policy: no descriptions
+        descriptions.update(dict(declared))
+    return descriptions
+
+
 def precision_text(results: Results) -> str:
     """Where each point of a precision study stopped, and why."""
     rule = results.study.precision
@@ -570,6 +609,9 @@ def write_report(
         "",
     ]
     lines += ["## Interference", "", interference_text(results), ""]
+    counted = policy_counters_text(results)
+    if counted:
+        lines += ["## What the robots counted", "", counted, ""]
     crowded = density_report.density_text(results)
     if crowded:
         lines += ["## Density", "", crowded, ""]

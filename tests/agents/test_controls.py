@@ -38,13 +38,14 @@ def test_every_control_is_its_policy_with_one_switch_off():
     # Parameters given with a control's name add to its preset.
     tuned = _values({"policy": "no_avoidance", "travel_level": 0})
     assert (tuned["avoid_others"], tuned["travel_level"]) == (False, 0)
-    # Each control differs from stigmergic in its one switch alone.
+    # Each control differs from stigmergic in its preset's switches alone (one, but for
+    # no_coverage, whose one mechanism, coverage reading, has a switch per field).
     full = _values("stigmergic")
-    for name, (base, _, _) in agents.CONTROLS.items():
+    for name, (base, preset, _) in agents.CONTROLS.items():
         if base == "stigmergic":
             control = _values(name)
             changed = {k for k in full if control[k] != full[k]}
-            assert len(changed) == 1, (name, changed)
+            assert changed == set(preset) and len(changed) == (2 if name == "no_coverage" else 1)
 
 
 def test_switches_are_validated_with_their_names():
