@@ -223,7 +223,11 @@ def test_the_fidelity_doc_names_every_switch_and_no_other():
     named = _doc_switches()
     parameters = {p.name for p in ReactivePolicy.params}
     assert named <= parameters, f"docs/fidelity.md names no such parameter: {named - parameters}"
-    presets = {p for _, params, _ in agents.VARIANTS.values() for p in params}
+    # the readings of the paper's robot (variants of the stigmergic robot, such as the
+    # matched pheromone pair's, are documented with the controls in the README)
+    presets = {
+        p for policy, params, _ in agents.VARIANTS.values() if policy == "reactive" for p in params
+    }
     assert presets <= named, f"docs/fidelity.md lacks the switches {presets - named}"
     assert set(SWITCHES) <= named
     text = FIDELITY_DOC.read_text(encoding="utf-8")
