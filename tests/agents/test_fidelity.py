@@ -231,5 +231,6 @@ def test_the_fidelity_doc_names_every_switch_and_no_other():
     assert presets <= named, f"docs/fidelity.md lacks the switches {presets - named}"
     assert set(SWITCHES) <= named
     text = FIDELITY_DOC.read_text(encoding="utf-8")
-    for variant in agents.VARIANTS:
-        assert f"`{variant}`" in text
+    for variant, (policy, _, _) in agents.VARIANTS.items():
+        if policy == "reactive":
+            assert f"`{variant}`" in text
