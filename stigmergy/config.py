@@ -22,7 +22,7 @@ import numpy as np
 
 from stigmergy.tiles import STORAGES, choose_storage, tiled_bytes
 
-LAYOUTS = ("uniform", "clustered")
+LAYOUTS = ("uniform", "clustered", "power_law")
 
 #: Largest integer a field may hold: counts and sizes index int64 arrays, and a bound
 #: here keeps every product of two of them exact.
@@ -49,10 +49,15 @@ class ForagingConfig:
         n_type_a: Type-A resources (always targets).
         n_type_b: Type-B resources (to be avoided unless ``collect_type_b``).
         goal_length: Cells of each goal, a straight run along one wall.
-        layout: ``"uniform"`` (the paper: resources anywhere) or ``"clustered"``
-            (type A in ``n_clusters`` patches, type B anywhere).
+        layout: ``"uniform"`` (the paper: resources anywhere), ``"clustered"``
+            (type A in ``n_clusters`` patches, type B anywhere) or ``"power_law"``
+            (type A in piles whose sizes follow a power law, as in the CPFA
+            experiments: many single resources, few large piles; type B anywhere).
         n_clusters: Patches of type A in the clustered layout.
         cluster_radius: Chebyshev radius of a patch, in cells.
+        pile_exponent: The power law's exponent ``a`` of the power-law layout: a pile
+            of ``s`` resources is drawn with weight ``s**-a``, ``s = 1 … n_type_a``
+            (0: every size alike; 2 and above: mostly single resources).
         collect_type_b: Make type B a target once every type A is delivered
             (the paper's "later stages").
         evaporation_rate: Share of every pheromone value lost per step, in [0, 1].
@@ -70,6 +75,18 @@ class ForagingConfig:
             noise per cell (0.1 is ±10 %).
         heat_radius: Distance (Euclidean, cells) beyond which a resource's heat
             gradient is zero.
+        odometry_drift: Probability per forward move that a robot's odometry
+            records the step turned 45° to a random side, in [0, 1]: the robot's
+            dead reckoning (the ``odometry`` reading) drifts from the truth, which
+            the world keeps; 0 is exact odometry.
+        pheromone_noise: Standard deviation of the Gaussian noise added to every cell
+            of both pheromone windows, in deposit units (the reading is clipped at
+            0); 0 is noiseless.
+        failure_fraction: Probability that a robot fails during the episode, in
+            [0, 1]; a failed robot stays where it is and does nothing (its actions
+            are ignored, its pheromone evaporates).
+        failure_window: A failing robot fails at a step drawn uniformly from
+            1 … failure_window (a step beyond the episode's end never comes).
         max_cycles: Steps after which an episode is truncated.
         pheromone_storage: How the fields are kept — ``"dense"`` (one array of
             ``n_robots × H × W``), ``"tiled"`` (only the tiles a trail covers, same
@@ -87,6 +104,7 @@ class ForagingConfig:
     layout: str = "uniform"
     n_clusters: int = 3
     cluster_radius: int = 3
+    pile_exponent: float = 1.5
     collect_type_b: bool = False
     evaporation_rate: float = 0.01
     diffusion_rate: float = 0.05
@@ -98,6 +116,10 @@ class ForagingConfig:
     colour_noise: float = 0.02
     thermal_noise: float = 0.10
     heat_radius: int = 4
+    odometry_drift: float = 0.0
+    pheromone_noise: float = 0.0
+    failure_fraction: float = 0.0
+    failure_window: int = 1000
     max_cycles: int = 20_000
     pheromone_storage: str = "auto"
 
@@ -120,12 +142,21 @@ class ForagingConfig:
         _at_least("laser_range", self.laser_range, 1)
         _at_least("heat_radius", self.heat_radius, 1)
         _at_least("max_cycles", self.max_cycles, 1)
-        for name in ("evaporation_rate", "diffusion_rate", "colour_noise", "thermal_noise"):
+        _at_least("failure_window", self.failure_window, 1)
+        unit_fields = (
+            "evaporation_rate", "diffusion_rate", "colour_noise", "thermal_noise",
+            "odometry_drift", "failure_fraction",
+        )  # fmt: skip
+        for name in unit_fields:
             _in_unit_interval(name, getattr(self, name))
         if self.pheromone_floor < 0:
             raise ValueError(f"pheromone_floor={self.pheromone_floor!r}: must be >= 0")
         if self.deposit_unit < 0:
             raise ValueError(f"deposit_unit={self.deposit_unit!r}: must be >= 0")
+        if self.pheromone_noise < 0:
+            raise ValueError(f"pheromone_noise={self.pheromone_noise!r}: must be >= 0")
+        if not 0.0 <= self.pile_exponent <= 10.0:
+            raise ValueError(f"pile_exponent={self.pile_exponent!r}: must lie in [0, 10]")
         if self.layout not in LAYOUTS:
             raise ValueError(f"layout={self.layout!r}: must be one of {', '.join(LAYOUTS)}")
         if self.pheromone_storage not in STORAGES:

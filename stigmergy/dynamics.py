@@ -72,7 +72,55 @@ def initial_state(layout: WorldLayout) -> WorldState:
         pheromone=np.zeros((n_robots, *shape), dtype=np.float32),
         blocked=np.zeros(n_robots, dtype=bool),
         counters=np.zeros((n_robots, N_COUNTERS), dtype=np.int64),
+        odometry=np.zeros((n_robots, 2), dtype=np.int64),
+        works_for=np.full(n_robots, NEVER_FAILS, dtype=np.int64),
     )
+
+
+#: ``works_for`` of a robot that does not fail.
+NEVER_FAILS = np.iinfo(np.int64).max
+
+
+def draw_failures(config: ForagingConfig, rng: np.random.Generator, n_robots: int) -> np.ndarray:
+    """(n,) int64 ``works_for`` of each robot at reset, from the episode's failure stream:
+    a robot fails with probability ``failure_fraction``, after working the steps before
+    one drawn uniformly from 1 … ``failure_window``. Nothing is drawn without failures."""
+    works_for = np.full(n_robots, NEVER_FAILS, dtype=np.int64)
+    if config.failure_fraction > 0:
+        fails = rng.random(n_robots) < config.failure_fraction
+        step = rng.integers(1, config.failure_window + 1, size=n_robots)
+        works_for[fails] = step[fails] - 1
+    return works_for
+
+
+def hold_failed(
+    state: WorldState, motion: np.ndarray, deposit_level: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The motions and deposit levels the world takes this step: a failed robot's are
+    STAY and 0, whatever it chose; every working robot's count of steps left goes down."""
+    failed = state.works_for <= 0
+    state.works_for -= ~failed
+    if not failed.any():
+        return motion, deposit_level
+    return np.where(failed, Motion.STAY, motion), np.where(failed, 0, deposit_level)
+
+
+def record_odometry(
+    state: WorldState, motion: np.ndarray, drift: float, rng: np.random.Generator
+) -> None:
+    """Add this step's forward moves to the robots' odometry, in place.
+
+    A robot that moved records its step along its heading; with probability ``drift``
+    the step is recorded turned 45° to a random side (half each way), so the odometry
+    takes an error of one cell across its way. With ``drift`` > 0 one number is drawn
+    from the odometry stream per robot and step, moved or not; without, none.
+    """
+    moved = (motion == Motion.FORWARD) & ~state.blocked
+    heading = state.robot_heading
+    if drift > 0:
+        u = rng.random(len(moved))
+        heading = heading + np.where(u < drift / 2, -1, np.where(u < drift, 1, 0))
+    state.odometry += HEADINGS[heading % N_HEADINGS] * moved[:, None]
 
 
 def type_b_is_target(state: WorldState, config: ForagingConfig) -> bool:

@@ -29,6 +29,8 @@ from stigmergy.dynamics import (
     StepEvents,
     apply_motions,
     count_interference,
+    hold_failed,
+    record_odometry,
     targets_left,
 )
 from stigmergy.pheromone import deposit
@@ -73,7 +75,9 @@ class ReferenceEngine:
 
     def step(self, world: Any, motion: np.ndarray, deposit_level: np.ndarray) -> StepEvents:
         state, config = world.state, world.config
+        motion, deposit_level = hold_failed(state, motion, deposit_level)
         events = apply_motions(state, config, motion, world.streams.tie_break)
+        record_odometry(state, motion, config.odometry_drift, world.streams.odometry)
         count_interference(state, config, motion, world.near_goal)
         world.targets_left = targets_left(state, config)
         if events.floor_changed:
@@ -104,7 +108,7 @@ class FastEngine:
         self.arrays = kernels.WorldArrays(
             state.solid, state.goal, state.resource_at, state.occupancy, state.resource_type,
             state.resource_status, state.robot_pos, state.robot_heading, state.robot_load,
-            state.counters, state.blocked, state.heat,
+            state.counters, state.blocked, state.heat, state.odometry, state.works_for,
         )  # fmt: skip
         n = state.n_robots
         self.buffers = kernels.StepBuffers(
@@ -184,6 +188,7 @@ class FastEngine:
             tuple(stepping.Rules(
                 world.near_goal, self.tables.laser, heat.offsets, heat.gradient, heat.shifts,
                 np.empty(n, dtype=np.int64), streams, config.collect_type_b, config.n_type_a,
+                config.odometry_drift,
             )),
             tuple(self.arrays), tuple(self.buffers),
         )  # fmt: skip

@@ -53,6 +53,8 @@ class WorldArrays(NamedTuple):
     counters: np.ndarray  # (n, N_COUNTERS) int64
     blocked: np.ndarray  # (n,) bool
     heat: np.ndarray  # (H, W) float64
+    odometry: np.ndarray  # (n, 2) int64
+    works_for: np.ndarray  # (n,) int64
 
 
 class StepBuffers(NamedTuple):
@@ -88,6 +90,7 @@ class SensorReadings(NamedTuple):
     stage: np.ndarray  # (n, 1) int64
     pheromone_own: np.ndarray  # (n, k, k) float32
     pheromone_others: np.ndarray  # (n, k, k) float32
+    odometry: np.ndarray  # (n, 2) int64
 
 
 _N_WORLD = len(WorldArrays._fields)
@@ -423,6 +426,7 @@ def read_sensors(fields, total, colour_noise, thermal_noise, stage, *arrays):
         load = world.robot_load[i]
         out.carrying[i, 0] = world.resource_type[load] if load >= 0 else 0
         out.blocked[i, 0] = 1 if world.blocked[i] else 0
+        out.odometry[i, 0], out.odometry[i, 1] = world.odometry[i, 0], world.odometry[i, 1]
         out.stage[i, 0] = stage
         out.laser[i, 0] = _laser(solid, occupancy, r0, c0, tables.laser[h])
         surface = _surface(world.resource_at, world.goal, world.resource_type, r0, c0)

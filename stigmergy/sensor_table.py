@@ -114,6 +114,11 @@ def _pheromone_space(config: ForagingConfig) -> spaces.Box:
     return real_box(max_pheromone(config), _window(config))
 
 
+def _odometry_space(config: ForagingConfig) -> spaces.Box:
+    # A robot moves at most one cell a step, and a recorded step one cell along each axis.
+    return spaces.Box(-config.max_cycles, config.max_cycles, shape=(2,), dtype=np.int64)
+
+
 def _stage(state: WorldState, config: ForagingConfig, noise: None) -> np.ndarray:
     return np.full((state.n_robots, 1), int(type_b_is_target(state, config)), dtype=np.int64)
 
@@ -181,6 +186,12 @@ SENSORS: tuple[Sensor, ...] = (
         "pheromone_others", "(k, k)", "sum of the other robots' fields, same window",
         space=_pheromone_space,
         reference=_pheromone_others,
+        fused=True,
+    ),
+    Sensor(
+        "odometry", "(2,)", "(row, col) from the start cell, as its steps were recorded",
+        space=_odometry_space,
+        reference=lambda state, config, noise: state.odometry.copy(),
         fused=True,
     ),
 )  # fmt: skip

@@ -36,10 +36,10 @@ import numpy as np
 from numba import njit
 
 from stigmergy import draws, heat, kernels
-from stigmergy.constants import N_MOTIONS, Item, ResourceStatus
+from stigmergy.constants import HEADINGS, N_HEADINGS, N_MOTIONS, Item, Motion, ResourceStatus
 
 #: Rows of the world's packed streams (:meth:`stigmergy.world.World.packed_streams`).
-SENSOR_STREAM, TIE_STREAM = 0, 1
+SENSOR_STREAM, TIE_STREAM, ODOMETRY_STREAM = 0, 1, 2
 #: The ``noise`` a sensor kernel gets when it has none.
 NO_NOISE = np.empty((0, 0), dtype=np.float64)
 #: ``status`` of :func:`episode_loop`: steps, targets left, deliveries logged, outcome,
@@ -52,6 +52,7 @@ RUNNING, COMPLETED, TRUNCATED, REFUSED = range(4)
 #: policy leaves one unwritten is refused.
 UNWRITTEN = -1
 _TYPE_A, _DELIVERED = int(Item.TYPE_A), int(ResourceStatus.DELIVERED)
+_STAY, _FORWARD = int(Motion.STAY), int(Motion.FORWARD)
 
 
 class RefusedDecision(ValueError):
@@ -110,9 +111,10 @@ class Rules(NamedTuple):
     heat_gradient: np.ndarray  # (K,) float64
     heat_shifts: np.ndarray  # (K, S, 2) float64, stigmergy.heat.sight_shifts
     priority: np.ndarray  # (n,) int64 scratch of the tie-break permutation
-    streams: np.ndarray  # (2, 6) uint64 packed sensor and tie-break streams
+    streams: np.ndarray  # (3, 6) uint64 packed sensor, tie-break and odometry streams
     collect_b: bool
     n_type_a: int
+    odometry_drift: float
 
 
 class Noise(NamedTuple):
@@ -120,7 +122,7 @@ class Noise(NamedTuple):
     the sensor stream when ``draw``, else given there by the caller."""
 
     draw: bool
-    streams: np.ndarray  # (2, 6) uint64
+    streams: np.ndarray  # (3, 6) uint64
     colour_scale: float  # colour_noise · full scale: normal(0, scale)
     thermal_low: float  # uniform(low, low + span) factors of the heat
     thermal_span: float
@@ -143,6 +145,42 @@ def type_b_is_target(resource_type, resource_status, collect_b, n_type_a):
 
 
 @njit(nogil=True, inline="always")
+def hold_failed(motion, level, works_for):
+    """:func:`stigmergy.dynamics.hold_failed`: the motions and levels the world takes
+    (``motion`` itself while no robot has failed, else a copy)."""
+    failed = False
+    for i in range(works_for.shape[0]):
+        if works_for[i] <= 0:
+            failed = True
+        else:
+            works_for[i] -= 1
+    if not failed:
+        return motion, level
+    motion, level = motion.copy(), level.copy()
+    for i in range(works_for.shape[0]):
+        if works_for[i] <= 0:
+            motion[i], level[i] = _STAY, 0
+    return motion, level
+
+
+@njit(nogil=True, inline="always")
+def record_odometry(odometry, motion, blocked, heading, drift, stream):
+    """:func:`stigmergy.dynamics.record_odometry`, drawing its slips from ``stream``."""
+    for i in range(odometry.shape[0]):
+        recorded = heading[i]
+        if drift > 0:
+            u = draws.uniform(stream)
+            if u < drift / 2:
+                recorded -= 1
+            elif u < drift:
+                recorded += 1
+        if motion[i] == _FORWARD and not blocked[i]:
+            recorded %= N_HEADINGS
+            odometry[i, 0] += HEADINGS[recorded, 0]
+            odometry[i, 1] += HEADINGS[recorded, 1]
+
+
+@njit(nogil=True, inline="always")
 def step_world(motion, level, rewards, fields, spare, physics, rules, world, buffers):
     """One step of every robot; see the module docstring.
 
@@ -162,8 +200,10 @@ def step_world(motion, level, rewards, fields, spare, physics, rules, world, buf
     """
     live, total, keep, share, flush_below, deposit_unit = physics
     near_goal, laser, heat_offsets, heat_gradient, heat_shifts = rules[:5]
-    priority, streams, collect_b, n_type_a = rules[5:]
+    priority, streams, collect_b, n_type_a, drift = rules[5:]
     resource_type, resource_status, robot_pos = world[4], world[5], world[6]
+    robot_heading, blocked, odometry, works_for = world[7], world[10], world[12], world[13]
+    motion, level = hold_failed(motion, level, works_for)
     type_b = type_b_is_target(resource_type, resource_status, collect_b, n_type_a)
     none = priority[:0]  # no priority yet: the kernel asks for one on a conflict
     needs_priority, floor_changed, deliveries = kernels.step_robots(
@@ -175,6 +215,7 @@ def step_world(motion, level, rewards, fields, spare, physics, rules, world, buf
         _, floor_changed, deliveries = kernels.step_robots(
             motion, priority, type_b, rewards, near_goal, laser, *world, *buffers
         )
+    record_odometry(odometry, motion, blocked, robot_heading, drift, streams[ODOMETRY_STREAM])
     if floor_changed:
         # Exact updates of the stamps that changed (see stigmergy.heat).
         events, solid, field = buffers[1], world[0], world[11]  # floor_events, solid, heat

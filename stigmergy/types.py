@@ -67,6 +67,11 @@ class WorldState:
         blocked: (n,) bool — whether each robot's last forward move was blocked.
         counters: (n, N_COUNTERS) int64 — cumulative per-robot counters, one column
             per :class:`~stigmergy.counters.Counter`.
+        odometry: (n, 2) int64 — where each robot's odometry puts it: (row, col)
+            offset from its start cell, by its recorded steps (exact unless
+            ``odometry_drift``; see :func:`stigmergy.dynamics.record_odometry`).
+        works_for: (n,) int64 — steps each robot still works; a robot at 0 has
+            failed (:func:`stigmergy.dynamics.hold_failed`).
         step: steps taken in this episode.
     """
 
@@ -83,6 +88,8 @@ class WorldState:
     pheromone: np.ndarray | TiledFields
     blocked: np.ndarray
     counters: np.ndarray
+    odometry: np.ndarray
+    works_for: np.ndarray
     step: int = 0
 
     @property

@@ -244,7 +244,7 @@ class VectorForagingEnv(VectorEnv):
                          flush_below, deposit_unit)  # fmt: skip
         near_goal, laser, heat_offsets, heat_gradient, heat_shifts, priority, streams = rules[:7]
         self._rules = (stack(near_goal), laser, heat_offsets, heat_gradient, heat_shifts,
-                       stack(priority), stack(streams), rules[7], rules[8])  # fmt: skip
+                       stack(priority), stack(streams), rules[7], rules[8], rules[9])  # fmt: skip
         draw, _, colour_scale, low, span, colour, thermal = engine._noise[:7]
         self._noise = (draw, colour_scale, low, span, stack(colour), stack(thermal))
         self._tables = tuple(engine.tables)
@@ -437,7 +437,7 @@ def vector_kernels() -> tuple[Any, Any]:
     sources they compile (:mod:`stigmergy.jit_cache`)."""
     body = _VECTOR_KERNELS.format(
         physics=_slot("physics", 6, shared=(4, 5)),
-        rules=_slot("rules", 9, shared=(1, 2, 3, 4, 7, 8)),
+        rules=_slot("rules", 10, shared=(1, 2, 3, 4, 7, 8, 9)),
         world=_slot("world", len(WorldArrays._fields)),
         buffers=_slot("buffers", len(StepBuffers._fields)),
         readings=_slot("readings", len(SensorReadings._fields)),

@@ -15,8 +15,9 @@ Every step reports its events (:class:`~stigmergy.dynamics.StepEvents`: who deli
 which item, what left or reached the floor), and the world keeps the episode's
 deliveries in :attr:`World.delivery_log`, whichever way it was stepped.
 
-The random streams: the fast engine draws its noise and tie-breaks from packed copies
-of the PCG64 states of ``streams.sensors`` and ``streams.tie_break``
+The random streams: the fast engine draws its noise, tie-breaks and odometry slips from
+packed copies of the PCG64 states of ``streams.sensors``, ``streams.tie_break`` and
+``streams.odometry``
 (:meth:`World.packed_streams`). Reading :attr:`World.streams` brings the Generators up
 to the compiled draws, and the next compiled draw starts from wherever Python's draws
 left them, so either side may draw; hold the world, not its ``Streams``, to see them
@@ -33,7 +34,7 @@ import numpy as np
 
 from stigmergy import draws
 from stigmergy.config import ForagingConfig
-from stigmergy.dynamics import StepEvents, initial_state, near_goal_mask
+from stigmergy.dynamics import StepEvents, draw_failures, initial_state, near_goal_mask
 from stigmergy.engines import DOUBLE_BUFFER_BYTES, ENGINES, Engine, check_engine
 from stigmergy.generator import generate_layout
 from stigmergy.heat import HeatModel
@@ -52,11 +53,21 @@ class Streams:
     layout: np.random.Generator  # generates the world's layout
     sensors: np.random.Generator
     tie_break: np.random.Generator
+    odometry: np.random.Generator  # the odometry's slips (odometry_drift)
+    failures: np.random.Generator  # which robots fail, and when (failure_fraction)
 
     @classmethod
     def from_seed_sequence(cls, seed: np.random.SeedSequence) -> Streams:
-        layout, noise, tie_break = (np.random.default_rng(s) for s in seed.spawn(3))
-        return cls(layout=layout, sensors=noise, tie_break=tie_break)
+        # The first three children are those of spawn(3): the streams that came first.
+        layout, noise, tie_break, odometry, failures = (
+            np.random.default_rng(s) for s in seed.spawn(5)
+        )
+        return cls(layout, noise, tie_break, odometry, failures)
+
+    def packed(self) -> list[np.random.Generator]:
+        """The streams compiled code draws from, in the rows of
+        :meth:`World.packed_streams`."""
+        return [self.sensors, self.tie_break, self.odometry]
 
 
 class EpisodeRun(NamedTuple):
@@ -89,11 +100,12 @@ class World:
         self.config = config
         self._streams = streams
         self.layout = layout if layout is not None else generate_layout(config, streams.layout)
-        # (2, 6) uint64 — the sensor and tie-break streams for compiled draws, and
-        # whether the Generators are current (Python may draw from them).
-        self._packed = np.zeros((2, draws.STATE_COLUMNS), dtype=np.uint64)
+        # (3, 6) uint64 — the sensor, tie-break and odometry streams for compiled
+        # draws, and whether the Generators are current (Python may draw from them).
+        self._packed = np.zeros((3, draws.STATE_COLUMNS), dtype=np.uint64)
         self._generators_current = True
         self.state: WorldState = initial_state(self.layout)
+        self.state.works_for[:] = draw_failures(config, streams.failures, self.state.n_robots)
         # The reference engine keeps the numpy stamps that define the shadows.
         self.heat_model = HeatModel(
             self.layout.solid, config.heat_radius, compiled=engine != "reference"
@@ -128,16 +140,17 @@ class World:
     def streams(self) -> Streams:
         """The episode's random streams, brought up to every compiled draw."""
         if not self._generators_current:
-            draws.unpack(self._packed, [self._streams.sensors, self._streams.tie_break])
+            draws.unpack(self._packed, self._streams.packed())
             self._generators_current = True
         return self._streams
 
     def packed_streams(self) -> np.ndarray:
-        """(2, 6) uint64 — the states of ``streams.sensors`` and ``streams.tie_break``
-        (rows ``stepping.SENSOR_STREAM``, ``TIE_STREAM``) for compiled draws, brought up
-        to every draw Python made; the same array object every call."""
+        """(3, 6) uint64 — the states of ``streams.sensors``, ``streams.tie_break`` and
+        ``streams.odometry`` (rows ``stepping.SENSOR_STREAM``, ``TIE_STREAM``,
+        ``ODOMETRY_STREAM``) for compiled draws, brought up to every draw Python made;
+        the same array object every call."""
         if self._generators_current:
-            self._packed[:] = draws.pack([self._streams.sensors, self._streams.tie_break])
+            self._packed[:] = draws.pack(self._streams.packed())
             self._generators_current = False
         return self._packed
 

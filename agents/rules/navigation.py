@@ -2,8 +2,8 @@
 queue of committed motions.
 
 Positions are ``(row, col)`` offsets from the robot's start cell in the world's
-orientation (the robot has a compass); they stay exact because the observation says
-whether the last forward move was blocked. A decision is ``(motion, label)``;
+orientation (the robot has a compass), as its ``odometry`` reading gives them: exact
+by default, drifting from the truth with ``odometry_drift``. A decision is ``(motion, label)``;
 ``motion = NONE`` where a rule has nothing to say.
 """
 

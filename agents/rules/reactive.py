@@ -105,9 +105,10 @@ def read_observation(robot, params, m, sensed, rng) -> None:
     and the watchdog's count of the state reached."""
     robot.steps += 1
     last_motion = robot.last_motion
-    if last_motion == FORWARD and not sensed.blocked:
-        robot.row += STEP[robot.heading, 0]
-        robot.col += STEP[robot.heading, 1]
+    # Dead reckoning is the odometry's: exact, or drifting with odometry_drift.
+    row, col = sensed.odometry[0], sensed.odometry[1]
+    if row != robot.row or col != robot.col:
+        robot.row, robot.col = row, col
         grow_bbox(robot, params)
     facing = robot.heading = sensed.heading
     reach = robot.laser = sensed.laser
