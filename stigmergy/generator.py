@@ -171,6 +171,8 @@ def _place_resources(
     """Flat cell indices and types of the resources (type A first)."""
     if config.layout == "clustered":
         cells_a = _clustered_cells(config, free, rng)
+    elif config.layout == "power_law":
+        cells_a = _power_law_cells(config, free, rng)
     else:
         cells_a = rng.choice(np.flatnonzero(free), size=config.n_type_a, replace=False)
     remaining = free.copy()
@@ -208,6 +210,42 @@ def _clustered_cells(
         f"{len(free_cells)} free cells of a {config.width}×{config.height} arena; "
         "lower n_type_a or use layout='uniform'"
     )
+
+
+def pile_sizes(config: ForagingConfig, rng: np.random.Generator) -> list[int]:
+    """Sizes of the power-law layout's piles of type A, in the order they are placed.
+
+    Each size is drawn from ``1 … n_type_a`` with weight ``s ** -pile_exponent`` (the
+    CPFA experiments' power-law resource distribution), and cut to the resources still to
+    place, until every type-A resource has its pile.
+    """
+    sizes = np.arange(1, config.n_type_a + 1)
+    weights = sizes ** -float(config.pile_exponent)
+    chances = weights / weights.sum()
+    piles, left = [], config.n_type_a
+    while left > 0:
+        size = min(int(rng.choice(sizes, p=chances)), left)
+        piles.append(size)
+        left -= size
+    return piles
+
+
+def _power_law_cells(
+    config: ForagingConfig, free: np.ndarray, rng: np.random.Generator
+) -> np.ndarray:
+    """Type-A cells in piles of :func:`pile_sizes`: each pile fills the free cells nearest
+    (Chebyshev, ties in random order) to a centre drawn among the cells still free."""
+    available = free.copy()
+    cells: list[np.ndarray] = []
+    for size in pile_sizes(config, rng):
+        candidates = np.flatnonzero(available)
+        centre = _cells_to_pos(candidates[rng.integers(len(candidates), size=1)], free.shape)
+        pos = _cells_to_pos(candidates, free.shape)
+        distance = np.abs(pos - centre).max(axis=1) + rng.random(len(candidates))
+        pile = candidates[np.argsort(distance, kind="stable")[:size]]
+        available.flat[pile] = False
+        cells.append(pile)
+    return np.concatenate(cells)
 
 
 def _cells_to_pos(cells: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
