@@ -25,7 +25,7 @@ import numpy as np
 from gymnasium import spaces
 
 from stigmergy import sensors
-from stigmergy.config import ForagingConfig
+from stigmergy.config import MAX_INTEGER, ForagingConfig
 from stigmergy.constants import COLOUR_FULL_SCALE, N_HEADINGS, Item
 from stigmergy.dynamics import type_b_is_target
 from stigmergy.heat import gradient_offsets
@@ -115,8 +115,9 @@ def _pheromone_space(config: ForagingConfig) -> spaces.Box:
 
 
 def _odometry_space(config: ForagingConfig) -> spaces.Box:
-    # A robot moves at most one cell a step, and a recorded step one cell along each axis.
-    return spaces.Box(-config.max_cycles, config.max_cycles, shape=(2,), dtype=np.int64)
+    # The same for every world, like every other space: a recorded step is one cell
+    # along each axis at most, and no episode has more steps than an int field holds.
+    return spaces.Box(-MAX_INTEGER, MAX_INTEGER, shape=(2,), dtype=np.int64)
 
 
 def _stage(state: WorldState, config: ForagingConfig, noise: None) -> np.ndarray:
@@ -189,7 +190,7 @@ SENSORS: tuple[Sensor, ...] = (
         fused=True,
     ),
     Sensor(
-        "odometry", "(2,)", "(row, col) from the start cell, as its steps were recorded",
+        "odometry", "(2,)", "(row, col) from the start cell, by dead reckoning",
         space=_odometry_space,
         reference=lambda state, config, noise: state.odometry.copy(),
         fused=True,

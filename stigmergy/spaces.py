@@ -22,6 +22,7 @@ key                       dtype    shape     meaning
 ``stage``                 int64    (1,)      1 once type B has become a target
 ``pheromone_own``         float32  (k, k)    own field around the robot, row 0 ahead
 ``pheromone_others``      float32  (k, k)    sum of the other robots' fields, same window
+``odometry``              int64    (2,)      (row, col) from the start cell, by dead reckoning
 ========================  =======  ========  ===================================================
 
 ``k = 2 · pheromone_radius + 1``.
