@@ -79,9 +79,6 @@ class ForagingConfig:
             records the step turned 45° to a random side, in [0, 1]: the robot's
             dead reckoning (the ``odometry`` reading) drifts from the truth, which
             the world keeps; 0 is exact odometry.
-        pheromone_noise: Standard deviation of the Gaussian noise added to every cell
-            of both pheromone windows, in deposit units (the reading is clipped at
-            0); 0 is noiseless.
         failure_fraction: Probability that a robot fails during the episode, in
             [0, 1]; a failed robot stays where it is and does nothing (its actions
             are ignored, its pheromone evaporates).
@@ -117,7 +114,6 @@ class ForagingConfig:
     thermal_noise: float = 0.10
     heat_radius: int = 4
     odometry_drift: float = 0.0
-    pheromone_noise: float = 0.0
     failure_fraction: float = 0.0
     failure_window: int = 1000
     max_cycles: int = 20_000
@@ -153,8 +149,6 @@ class ForagingConfig:
             raise ValueError(f"pheromone_floor={self.pheromone_floor!r}: must be >= 0")
         if self.deposit_unit < 0:
             raise ValueError(f"deposit_unit={self.deposit_unit!r}: must be >= 0")
-        if self.pheromone_noise < 0:
-            raise ValueError(f"pheromone_noise={self.pheromone_noise!r}: must be >= 0")
         if not 0.0 <= self.pile_exponent <= 10.0:
             raise ValueError(f"pile_exponent={self.pile_exponent!r}: must lie in [0, 10]")
         if self.layout not in LAYOUTS:

@@ -44,7 +44,6 @@ def random_steps(world_list, steps, seed=0):
         ("odometry_drift", 1.5, r"odometry_drift=1.5: must lie in \[0, 1\]"),
         ("failure_fraction", -0.1, r"failure_fraction=-0.1: must lie in \[0, 1\]"),
         ("failure_window", 0, r"failure_window=0: must be >= 1"),
-        ("pheromone_noise", -1.0, r"pheromone_noise=-1.0: must be >= 0"),
         ("pile_exponent", 11.0, r"pile_exponent=11.0: must lie in \[0, 10\]"),
         ("layout", "piles", r"layout='piles': must be one of uniform, clustered, power_law"),
     ],
