@@ -25,7 +25,7 @@ import numpy as np
 from gymnasium import spaces
 
 from stigmergy import sensors
-from stigmergy.config import ForagingConfig
+from stigmergy.config import MAX_INTEGER, ForagingConfig
 from stigmergy.constants import COLOUR_FULL_SCALE, N_HEADINGS, Item
 from stigmergy.dynamics import type_b_is_target
 from stigmergy.heat import gradient_offsets
@@ -114,6 +114,12 @@ def _pheromone_space(config: ForagingConfig) -> spaces.Box:
     return real_box(max_pheromone(config), _window(config))
 
 
+def _odometry_space(config: ForagingConfig) -> spaces.Box:
+    # The same for every world, like every other space: a recorded step is one cell
+    # along each axis at most, and no episode has more steps than an int field holds.
+    return spaces.Box(-MAX_INTEGER, MAX_INTEGER, shape=(2,), dtype=np.int64)
+
+
 def _stage(state: WorldState, config: ForagingConfig, noise: None) -> np.ndarray:
     return np.full((state.n_robots, 1), int(type_b_is_target(state, config)), dtype=np.int64)
 
@@ -181,6 +187,12 @@ SENSORS: tuple[Sensor, ...] = (
         "pheromone_others", "(k, k)", "sum of the other robots' fields, same window",
         space=_pheromone_space,
         reference=_pheromone_others,
+        fused=True,
+    ),
+    Sensor(
+        "odometry", "(2,)", "(row, col) from the start cell, by dead reckoning",
+        space=_odometry_space,
+        reference=lambda state, config, noise: state.odometry.copy(),
         fused=True,
     ),
 )  # fmt: skip
