@@ -243,14 +243,13 @@ class VectorForagingEnv(VectorEnv):
     def action_masks(self) -> np.ndarray:
         """``(B · n, 6 · n_deposit_levels)`` bool — which actions can change each world now
         (:mod:`stigmergy.masks`), whether or not ``action_masks`` is on."""
-        solid, goal, resource_at, occupancy, resource_type, _, pos, heading, load, counters = (
-            self._world[:10]
-        )
-        delivered_a = counters[..., Counter.DELIVERIES_A].sum(axis=-1)
+        w = WorldArrays(*self._world)  # the stacks, by name
+        delivered_a = w.counters[..., Counter.DELIVERIES_A].sum(axis=-1)
         type_b = self.config.collect_type_b & (delivered_a == self.config.n_type_a)
         motions = motion_masks_of(
-            solid, occupancy, resource_at, goal, resource_type, pos, heading, load, type_b
-        )
+            w.solid, w.occupancy, w.resource_at, w.goal, w.resource_type, w.robot_pos,
+            w.robot_heading, w.robot_load, type_b,
+        )  # fmt: skip
         return np.tile(motions.reshape(self.num_envs, N_MOTIONS), (1, self.config.n_deposit_levels))
 
     def close_extras(self, **kwargs: Any) -> None:
@@ -321,7 +320,8 @@ class VectorForagingEnv(VectorEnv):
         self._flat = {
             "rewards": self._rewards.reshape(-1), "terminated": self._terminated.reshape(-1),
             "truncated": self._truncated.reshape(-1), "step": self._step_of.reshape(-1),
-            "counters": self._world[9].reshape(B * n, -1), "actions": self._actions.reshape(-1),
+            "counters": WorldArrays(*self._world).counters.reshape(B * n, -1),
+            "actions": self._actions.reshape(-1),
         }  # fmt: skip
 
     def _load(self, b: int, world: World) -> None:

@@ -29,11 +29,17 @@ def vector():
     env.close()
 
 
-def test_each_world_is_a_batched_env_through_its_autoresets(vector):
+#: The realism knobs on: drifting odometry and robots that fail.
+REALISTIC = WORLD | {"odometry_drift": 0.2, "failure_fraction": 0.5, "failure_window": 20}
+
+
+@pytest.mark.parametrize("world", [WORLD, REALISTIC], ids=["ideal", "drift-and-failures"])
+def test_each_world_is_a_batched_env_through_its_autoresets(world):
     """World b follows a batched env reset with world_seeds(seed, B)[b], then reset
     without a seed at each end; the final observation and info are that env's last."""
+    vector = VectorForagingEnv(B, **world)
     obs, infos = vector.reset(seed=7)
-    batched = [stigmergy.batched_env(**WORLD) for _ in range(B)]
+    batched = [stigmergy.batched_env(**world) for _ in range(B)]
     last = [env.reset(seed=s) for env, s in zip(batched, world_seeds(7, B), strict=True)]
     rng = np.random.default_rng(3)
     ends = 0
