@@ -154,7 +154,7 @@ def resolve(spec: str | type) -> type:
         raise ValueError(
             f"policy {spec!r}: cannot import module {module_name!r}: {error}"
         ) from None
-    except Exception as error:  # noqa: BLE001 - the user's module fails as it is imported
+    except (Exception, SystemExit) as error:  # noqa: BLE001 - the user's module fails on import
         where = ""
         if isinstance(error, SyntaxError) and error.filename:
             where = f" ({Path(error.filename).name}:{error.lineno})"
@@ -202,6 +202,12 @@ def _build(spec: Any, cls: type, params: dict[str, Any]) -> Any:
         return cls(**params)
     except TypeError as error:
         raise ValueError(f"policy {spec!r}: bad parameters {sorted(params)}: {error}") from None
+    except ValueError:
+        raise  # a policy's own refusal of its parameters, already one line
+    except (Exception, SystemExit) as error:  # noqa: BLE001 - the user's constructor failed
+        lines = str(error).strip().splitlines()
+        what = f"{type(error).__name__}: {lines[0]}" if lines else type(error).__name__
+        raise ValueError(f"policy {spec!r}: its constructor failed: {what}") from error
 
 
 def batched(spec: Any, **params: Any) -> BatchPolicy | None:

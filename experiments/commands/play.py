@@ -8,6 +8,7 @@ manual control it shows the very episode ``run`` records. ``--record out.gif`` (
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 from typing import Any
@@ -73,6 +74,13 @@ def handle(args: argparse.Namespace) -> int:
 
 def play(args: argparse.Namespace) -> int:
     world, team = world_and_team(args)
+    robots = int(world.get("n_robots", 1))
+    if not 0 <= args.select < robots:
+        raise ValueError(f"--select {args.select}: must be a robot 0…{robots - 1}")
+    if args.start < 0:
+        raise ValueError(f"--start {args.start}: must be a step >= 0")
+    if not math.isfinite(args.fps) or args.fps <= 0:
+        raise ValueError(f"--fps {args.fps}: must be a positive number of frames per second")
     if args.record is not None:
         return film(args, world, team)
     session = Session(world, team, args.seed, render_mode="human")

@@ -354,9 +354,9 @@ def team_actions(
                 actions[robot_id] = policy.act(observation, state)
             else:
                 actions[robot_id] = policy.act(observation)
+            labels[robot_id] = str(getattr(policy, "behaviour", ""))
         except failures() as error:
             raise PolicyError(policy, robot_id, step, error) from error
-        labels[robot_id] = str(getattr(policy, "behaviour", ""))
     return actions, labels
 
 

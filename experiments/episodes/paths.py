@@ -323,11 +323,18 @@ def _decide(
     try:
         chosen = policy.act_batch(rows, state) if policy.privileged else policy.act_batch(rows)
         chosen = np.asarray(chosen)
+        # the policy's output, not a crash in it: named without a place in the code
         if chosen.shape != indices.shape or chosen.dtype.kind not in "iu":
-            raise ValueError(
+            raise RefusedDecision(0, step, (
                 f"act_batch returned {chosen.dtype} {chosen.shape}; needs ({len(indices)},) ints"
-            )
+            ))  # fmt: skip
         codes, n_codes = np.asarray(policy.behaviour_codes), len(policy.behaviours)
+        if codes.shape != indices.shape or codes.dtype.kind not in "iu":
+            raise RefusedDecision(0, step, (
+                f"behaviour_codes is {codes.dtype} {codes.shape}; needs ({len(indices)},) ints, "
+                f"one code 0…{n_codes - 1} of behaviours per robot"
+            ))  # fmt: skip
+        policy.behaviour_codes = codes  # an array, whatever sequence it was given as
         bad = (chosen < 0) | (chosen >= n_actions) | (codes < 0) | (codes >= n_codes)
         if bad.any():
             row = int(np.argmax(bad))

@@ -282,6 +282,7 @@ class DaskBackend:
         self._quiet = contextlib.ExitStack()
         self._quiet.enter_context(_quiet_dask())
         try:
+            _check_address(address)  # a client that fails to parse it fails again as it is freed
             self._client = Client(address, timeout=CONNECT_TIMEOUT_S, set_as_default=False)
         except (OSError, TimeoutError, ValueError) as error:
             self._quiet.close()
@@ -461,6 +462,16 @@ def _give_up(worker: Any, key: str, limit: float) -> None:
 async def _remove_worker(dask_scheduler: Any, address: str) -> None:
     """Run on the scheduler: forget a frozen worker, as its ``worker-ttl`` would."""
     await dask_scheduler.remove_worker(address=address, stimulus_id="stigmergy-frozen-worker")
+
+
+def _check_address(address: str) -> None:
+    """Raise ValueError (Dask's own message) unless ``address`` reads as an address with
+    a port (``tcp://host:8786``, ``host:8786``)."""
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    scheme, location = parse_address(address)
+    if scheme in ("tcp", "tls", "ws", "wss"):
+        parse_host_port(location)
 
 
 def check_scheduler(address: str) -> None:

@@ -512,6 +512,9 @@ def _variants(variants: Any, source: str) -> list[dict[str, Any]]:
         if not isinstance(variant, dict):
             raise ValueError(f"{where}: must be a table")
         check_keys(variant, VARIANT_KEYS, what="variant key", source=where)
+        for key in ("world", "per_robot"):
+            if key in variant and not isinstance(variant[key], dict):
+                raise ValueError(f"{where}: {key} must be a table of fields ([variants.{key}])")
         if not isinstance(variant.get("name"), str) or variant["name"] in names:
             raise ValueError(f"{where}: needs a unique string 'name'")
         names.add(variant["name"])
@@ -520,6 +523,10 @@ def _variants(variants: Any, source: str) -> list[dict[str, Any]]:
         | {"per_robot": per_robot_rates(variant.get("per_robot", {}), f"{where}.per_robot")}
         for where, variant in ((f"{source}: variants[{i}]", v) for i, v in enumerate(variants))
     ]
+
+
+#: The most of a thing per robot a spec may ask for (more would not fit any world).
+PER_ROBOT_MOST = 1e6
 
 
 def per_robot_rates(table: Any, where: str) -> dict[str, float]:
@@ -537,8 +544,11 @@ def per_robot_rates(table: Any, where: str) -> dict[str, float]:
     rates = {}
     for name, rate in table.items():
         number = isinstance(rate, int | float) and not isinstance(rate, bool)
-        if not number or not math.isfinite(rate) or rate <= 0:
-            raise ValueError(f"{where}: {name}={rate!r}: must be a positive number per robot")
+        if not number or not math.isfinite(rate) or rate <= 0 or rate > PER_ROBOT_MOST:
+            raise ValueError(
+                f"{where}: {name}={rate!r}: must be a positive number per robot, at most "
+                f"{PER_ROBOT_MOST:g}"
+            )
         rates[name] = float(rate)
     return rates
 
@@ -578,18 +588,18 @@ def _point(
 
     params = dict(world) | dict(variant.get("world", {}))
     team = variant.get("team", team)
-    for key, value in coords.items():
-        if key == "policy":
-            team = _with_policy(team, value)
-        elif key.startswith("team."):
-            team = _with_param(team, key.removeprefix("team."), value)
-        elif key != "variant":
-            params[key] = value
     label = ", ".join(
         f"{k}={coordinate_text(v)}" if k != "variant" else str(v) for k, v in coords.items()
     )
     where = f"{source}: point {label or 'base'!r}"
     try:
+        for key, value in coords.items():
+            if key == "policy":
+                team = _with_policy(team, value)
+            elif key.startswith("team."):
+                team = _with_param(team, key.removeprefix("team."), value)
+            elif key != "variant":
+                params[key] = value
         config = ForagingConfig.from_mapping(scaled_to_team(params, rates or {}), source=where)
         specs = canonical_team(team, config.n_robots)
     except (TypeError, ValueError) as error:
@@ -609,6 +619,11 @@ def coordinate_text(value: Any) -> str:
 
 
 def _with_policy(team: Any, policy: Any) -> Any:
+    if not isinstance(policy, str | Mapping | list):
+        raise ValueError(
+            f"grid policy value {policy!r}: must be a policy name or spec "
+            '("reactive", "my_module:MyPolicy") or a table with a "policy" key'
+        )
     if isinstance(team, Mapping) and "policy" in team:
         return dict(team) | {"policy": policy}
     return policy if isinstance(policy, str | Mapping) else team
@@ -621,6 +636,10 @@ def _with_param(team: Any, name: str, value: Any) -> Any:
         return dict(team) | {name: value}
     if isinstance(team, Sequence):
         return [_with_param(spec, name, value) for spec in team]
+    if not isinstance(team, Mapping):
+        raise ValueError(
+            f"team={team!r}: a grid of team.{name} needs a team of policies to set it on"
+        )
     return {robot: _with_param(spec, name, value) for robot, spec in team.items()}
 
 

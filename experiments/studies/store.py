@@ -109,6 +109,7 @@ class ResultStore:
         if read_only:
             self._db = _connect_read_only(self.path)
             self._check_integrity()
+            self._check_tables()
             return
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -149,6 +150,18 @@ class ResultStore:
             raise StoreError(
                 f"{self.path}: damaged ({problem}); it was left as it is: move it away, or "
                 "restore a copy, and run again"
+            )
+
+    def _check_tables(self) -> None:
+        """Raise a StoreError unless the (read-only) file holds a results store's tables:
+        an empty file or another program's database is named, not read."""
+        tables = {row[0] for row in self._db.execute(
+            "SELECT name FROM sqlite_master WHERE type = 'table'")}  # fmt: skip
+        if not {"studies", "episodes"} <= tables:
+            self._db.close()
+            raise StoreError(
+                f"{self.path}: not a results store (it has no tables 'studies' and "
+                "'episodes'): a `stigmergy sweep` or `scale` writes one"
             )
 
     @contextlib.contextmanager

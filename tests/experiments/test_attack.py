@@ -83,8 +83,44 @@ MODULES = {
 
         class NotAPolicy:
             pass
+
+
+        class Unbuildable(Policy):
+            name = "unbuildable"
+            def __init__(self, **params):
+                raise RuntimeError("constructor fails")
+
+
+        class BadLabel(Policy):
+            name = "bad_label"
+            class Label:
+                def __str__(self):
+                    raise RuntimeError("no text")
+            def act(self, observation):
+                self.behaviour = self.Label()
+                return 0
+
+
+        from agents import BatchPolicy
+
+
+        class FloatCodes(BatchPolicy):
+            name = "float_codes"
+            behaviours = ("go",)
+            def act_batch(self, observations):
+                self.behaviour_codes = np.zeros(self.n_robots)
+                return np.zeros(self.n_robots, dtype=np.int64)
+
+
+        class ShortCodes(FloatCodes):
+            name = "short_codes"
+            def act_batch(self, observations):
+                actions = super().act_batch(observations)
+                self.behaviour_codes = np.zeros(0, dtype=np.int64)
+                return actions
         """
     ),
+    "exits_on_import.py": "import sys\nsys.exit(0)\n",
 }
 
 RUN = ["run", "--set", "max_cycles=30"]
@@ -117,12 +153,18 @@ BAD_COMMANDS = [
     ["scale", "--replicates", "0"], ["scale", "--precision", "2"],
     ["scale", "--precision", "-0.1"], ["scale", "--max-cycles", "0"],
     ["scale", "--root-seed", "-1"], ["scale", "--set", "width=-5"], ["report", "/nonexistent"],
-    ["report", "/etc/hostname"], ["report", "."], ["bench", "--robots", "0"],
-    ["nosuchcommand"], [],
+    ["report", "/etc/hostname"], ["report", "."], ["report", "empty"],
+    ["bench", "--robots", "0"], ["nosuchcommand"], [],
+    ["run", "--team", "exits_on_import:X"], ["run", "--team", "odd_policies:Unbuildable"],
+    ["play", "--robots", "2", "--record", "film.gif", "--select", "9"],
+    ["play", "--record", "film.gif", "--select", "-1"],
+    ["play", "--record", "film.gif", "--start", "-1"],
+    ["play", "--record", "film.gif", "--fps", "nan"],
+    ["scale", "--teams", "1", "--scheduler", "not an address"],
 ]  # fmt: skip
 #: Policies that return what is not an action, or fail: the episode fails in one line.
 BAD_POLICIES = ["Stringy", "Nothing", "Fractional", "Vector", "Huge", "Boolean", "BadReset",
-                "Recursive", "Exits"]  # fmt: skip
+                "Recursive", "Exits", "BadLabel", "FloatCodes", "ShortCodes"]  # fmt: skip
 #: Spec files that are wrong: (a change of GOOD_SPEC, what the message must name).
 GOOD_SPEC = 'name = "attack"\nreplicates = 2\nteam = "random"\n[world]\nwidth = 12\nheight = 12\n'
 BAD_SPECS = [
@@ -141,6 +183,10 @@ BAD_SPECS = [
     'name = "a"\nteam = "random"\nepisode_time_limit = -1\n',
     'name = "a"\nteam = "random"\nreference = "x"\n', 'name = "a"\nteam = ["random", 5]\n',
     '\xff\xfe not text', 'name = "a"\nteam = { policy = "random", nosuch = 1 }\n',
+    'name = "a"\nteam = "random"\n[grid]\npolicy = [1, 2]\n',
+    'name = "a"\nteam = "random"\n[[variants]]\nname = "v"\nworld = [["width", 20]]\n',
+    'name = "a"\nteam = 5\n[grid]\n"team.x" = [1, 2]\n',
+    'name = "a"\nteam = "random"\n[per_robot]\nn_type_a = 1e308\n',
 ]  # fmt: skip
 
 
@@ -149,6 +195,8 @@ def place(tmp_path, monkeypatch):
     for name, text in MODULES.items():
         (tmp_path / name).write_text(text, encoding="utf-8")
     (tmp_path / "spec.toml").write_text(GOOD_SPEC, encoding="utf-8")
+    (tmp_path / "empty").mkdir()
+    (tmp_path / "empty" / "results.sqlite").touch()  # a store with no tables
     monkeypatch.syspath_prepend(str(tmp_path))
     monkeypatch.chdir(tmp_path)
     return tmp_path
@@ -170,7 +218,7 @@ def refused(argv, capsys, codes=(2,)) -> str:
 @pytest.mark.parametrize("argv", BAD_COMMANDS, ids=lambda argv: " ".join(argv) or "(none)")
 def test_a_bad_command_is_refused_in_one_line(place, capsys, argv):
     line = refused(argv, capsys)
-    command = argv[0] if argv and argv[0] in ("run", "sweep", "scale", "report") else ""
+    command = argv[0] if argv and argv[0] in ("run", "sweep", "scale", "report", "play") else ""
     # argparse's top-level parser refuses unknown commands and options of its own
     assert line.startswith((f"stigmergy {command}: error: ", "stigmergy: error: ")), line
 
