@@ -49,27 +49,75 @@ class BackendLost(Exception):
 
 
 class SerialBackend:
-    """Each episode in this process, one at a time (``workers=1``)."""
+    """Each episode in this process, one at a time (``workers=1``), on a thread of its
+    own, so that the coordinator's thread stays free to answer a stop signal and to keep
+    the time limit while the episode runs (a thread stuck in compiled code answers
+    neither).
 
-    def __init__(self, runner: Runner) -> None:
+    An episode that runs :data:`HARD_LIMIT_GRACE` past ``time_limit`` is failed with one
+    line and left behind: a thread cannot be stopped, so it runs on, on a daemon thread,
+    until the process ends (local workers end theirs). What the runner itself raises
+    that is not an Exception (the KeyboardInterrupt of a test's runner) is raised again
+    in the coordinator's thread.
+    """
+
+    def __init__(self, runner: Runner, time_limit: float | None = None) -> None:
         self._runner = runner
-        self._pending: list[dict[str, Any]] = []
+        self._time_limit = time_limit
+        self._done: queue.Queue[tuple[int, Any]] = queue.Queue()
+        self._running: tuple[int, str, float] | None = None  # (ticket, key, started)
+        self._ticket = 0
 
     def free(self) -> int:
-        return 0 if self._pending else 1
+        return 0 if self._running else 1
 
     def busy(self) -> int:
-        return len(self._pending)
+        return 1 if self._running else 0
 
     def submit(self, payload: dict[str, Any]) -> None:
-        self._pending.append(payload)
+        self._ticket += 1
+        ticket = self._ticket
+
+        def run() -> None:
+            try:
+                outcome: Any = self._runner(payload)
+            except BaseException as error:  # noqa: BLE001 - handed to the coordinator
+                outcome = error
+            self._done.put((ticket, outcome))
+
+        self._running = (ticket, payload["key"], time.monotonic())
+        threading.Thread(target=run, daemon=True, name="stigmergy-episode").start()
 
     def results(self, timeout: float) -> list[dict[str, Any]]:
-        payload = self._pending.pop()
-        return [self._runner(payload)]
+        deadline = time.monotonic() + timeout
+        while self._running is not None:
+            ticket, key, started = self._running
+            try:
+                done, outcome = self._done.get(timeout=max(deadline - time.monotonic(), 0.0))
+            except queue.Empty:
+                limit = self._time_limit
+                if limit is not None and time.monotonic() - started > limit + HARD_LIMIT_GRACE:
+                    self._running = None
+                    message = OVERDUE.format(
+                        limit=limit, worker="it runs on in this process (--workers 1) until "
+                        "the sweep ends: with local workers it is ended at once",
+                    )  # fmt: skip
+                    return [{"key": key, "error": message, "message": message}]
+                return []
+            if done != ticket:
+                continue  # an episode left behind at its limit, which ended after all
+            self._running = None
+            if isinstance(outcome, BaseException):
+                if isinstance(outcome, Exception):
+                    message = _first_line(outcome)
+                    trace = "".join(traceback.format_exception(outcome))
+                    return [{"key": key, "error": trace, "message": message}]
+                raise outcome
+            return [outcome]
+        return []
 
     def close(self) -> None:
-        self._pending.clear()
+        self._running = None
 
 
 #: Seconds past the time limit after which a worker whose episode did not stop is ended.

@@ -346,10 +346,11 @@ def run_study(
     except BackendLost as lost:
         summary.stopped = str(lost)
     finally:
-        backend.close()
-        bar.close()
-        with contextlib.suppress(StoreError):
-            store.release(owner)
+        with _stops_ignored():  # a second Ctrl-C or SIGTERM does not cut the cleanup short
+            backend.close()
+            bar.close()
+            with contextlib.suppress(StoreError):
+                store.release(owner)
     return summary
 
 
@@ -372,7 +373,7 @@ def _backend(
         return DaskBackend(scheduler, runner, time_limit)
     count = min(workers or os.cpu_count() or 1, pending)
     if count == 1:
-        return SerialBackend(runner)
+        return SerialBackend(runner, time_limit)
     return PoolBackend(count, runner, time_limit)
 
 
@@ -522,6 +523,20 @@ def _stops_enabled() -> Iterator[None]:
             signal.signal(number, handler)
         if previous is not None:
             block(signal.SIG_SETMASK, previous)
+
+
+@contextlib.contextmanager
+def _stops_ignored() -> Iterator[None]:
+    """Ignore the stop signals (a stop is under way) until the block ends."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    handlers = {number: signal.signal(number, signal.SIG_IGN) for number in STOP_SIGNALS}
+    try:
+        yield
+    finally:
+        for number, handler in handlers.items():
+            signal.signal(number, handler)
 
 
 @contextlib.contextmanager

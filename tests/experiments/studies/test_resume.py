@@ -7,6 +7,7 @@ experiment_helpers.Gated, whose gate holds one episode back once all others have
 so that at the kill exactly TOTAL - 1 episodes are stored and one is running.
 """
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -55,10 +56,13 @@ def sweep(spec_file, results, log, gate=None, inherit_ignored_ctrl_c=False):
     )  # fmt: skip
 
 
-def stop_at_the_gate(spec_file, results, log, sig, timeout=120.0, group=True, **options):
+def stop_at_the_gate(
+    spec_file, results, log, sig, timeout=120.0, group=True, twice=False, **options
+):
     """Run the sweep until TOTAL - 1 episodes are stored and the last is held at the
     gate, then send ``sig`` to the sweep and its workers (to the sweep alone unless
-    ``group``); returns the exit status, once no process of the sweep is left."""
+    ``group``; ``twice``: again at once, as an impatient user does); returns the exit
+    status, once no process of the sweep is left."""
     gate = results / "gate"
     gate.mkdir()
     (gate / "after").write_text(str(TOTAL - 2))  # the (TOTAL-1)-th to start is held
@@ -72,6 +76,10 @@ def stop_at_the_gate(spec_file, results, log, sig, timeout=120.0, group=True, **
         os.killpg(process.pid, sig)  # the sweep and its workers: a process group we started
     else:
         os.kill(process.pid, sig)  # as `kill PID` does
+    if twice:
+        time.sleep(0.2)  # the first is being handled: workers ending, claims released
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(process.pid, sig)
     try:
         returncode = process.wait(timeout=60)
         if sig != signal.SIGKILL:
@@ -146,18 +154,19 @@ def test_ctrl_c_stops_a_sweep_started_with_ctrl_c_ignored(spec_file, clean_recor
 
 
 @pytest.mark.parametrize(
-    ("sig", "group"),
-    [(signal.SIGTERM, False), (signal.SIGHUP, False), (signal.SIGQUIT, False),
-     (signal.SIGQUIT, True)],  # fmt: skip
+    ("sig", "group", "twice"),
+    [(signal.SIGTERM, False, False), (signal.SIGHUP, False, False),
+     (signal.SIGQUIT, False, False), (signal.SIGQUIT, True, False),
+     (signal.SIGTERM, False, True)],  # fmt: skip
 )
 def test_sigterm_sighup_or_sigquit_stops_cleanly_releases_claims_and_ends_the_workers(
-    spec_file, clean_records, tmp_path, sig, group
+    spec_file, clean_records, tmp_path, sig, group, twice
 ):
     """Sent to the sweep alone, as ``kill`` and a closed terminal do, the sweep ends its
     workers (one held mid-episode) itself; Ctrl-\\ at a terminal sends SIGQUIT to the
     whole group, and the workers leave it to the sweep."""
     with open(tmp_path / "log", "w") as log:
-        returncode = stop_at_the_gate(spec_file, tmp_path, log, sig, group=group)
+        returncode = stop_at_the_gate(spec_file, tmp_path, log, sig, group=group, twice=twice)
     output = (tmp_path / "log").read_text()
     assert returncode == 128 + sig, output
     name = signal.Signals(sig).name

@@ -115,3 +115,23 @@ def test_on_dask_an_episode_that_will_not_stop_ends_its_worker_not_the_sweep(
             "the episode ran past its time limit of 3 s and did not stop"
         ), failure.message
         assert failure.message.endswith("its Dask worker ended itself (a nanny starts a new one)")
+
+
+def test_in_this_process_an_episode_that_will_not_stop_is_failed_and_left_behind(
+    tmp_path, monkeypatch
+):
+    """workers=1: the episode runs on a thread of its own, so the coordinator fails it at
+    the limit even though nothing can stop it; the sweep goes on."""
+    monkeypatch.setattr(backends, "HARD_LIMIT_GRACE", 1.0)
+    started = time.monotonic()
+    with ResultStore(tmp_path) as store:
+        summary = run_study(study("Stubborn"), store, workers=1, progress=False,
+                            episode_time_limit=2.0)  # fmt: skip
+        assert len(store) == 2  # the good variant's episodes
+    assert time.monotonic() - started < 2 * (2.0 + 1.0) + 30
+    assert summary.ran == 2 and len(summary.failures) == 2
+    assert all(
+        f.message.startswith("the episode ran past its time limit of 2 s and did not stop")
+        and "runs on in this process (--workers 1)" in f.message
+        for f in summary.failures
+    )
