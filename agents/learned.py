@@ -80,7 +80,31 @@ _ACTORS: dict[str, Actor] = {}
 _DETERMINISTIC = Param("deterministic", bool, False, "Take the model's most likely action.")
 
 
-class LearnedPolicy(Policy):
+class _Model:
+    """What both forms of the learned policy hold: the shared actor of a model file, its
+    fingerprint, and the observation form its robots' spaces call for."""
+
+    def __init__(self, model: str | os.PathLike | None = None, deterministic: bool = False):
+        super().__init__()
+        self.model_path, self._sha256, self.actor = _shared_actor(model)
+        self.deterministic = _DETERMINISTIC.check(deterministic)
+
+    def fingerprint(self) -> str:
+        """SHA-256 (hex) of the model file: what this policy loads beside its code."""
+        return self._sha256
+
+    def on_reset(self) -> None:
+        """Check that the model fits the robots' spaces, and pick its observation form.
+
+        Raises:
+            ValueError: when the model was trained on other observations or actions.
+        """
+        self._form, self._readings = fitting_form(
+            self.actor, self.model_path, self.observation_space, self.action_space
+        )
+
+
+class LearnedPolicy(_Model, Policy):
     """A robot driven by a Stable-Baselines3 actor-critic model (see the module docstring).
 
     Its batched twin, :class:`LearnedBatch`, decides for every robot of a team that
@@ -98,25 +122,6 @@ class LearnedPolicy(Policy):
     name = "learned"
     batched = "agents.learned:LearnedBatch"
 
-    def __init__(self, model: str | os.PathLike | None = None, deterministic: bool = False):
-        super().__init__()
-        self.model_path, self._sha256, self.actor = _shared_actor(model)
-        self.deterministic = _DETERMINISTIC.check(deterministic)
-
-    def fingerprint(self) -> str:
-        """SHA-256 (hex) of the model file: what this policy loads beside its code."""
-        return self._sha256
-
-    def on_reset(self) -> None:
-        """Check that the model fits this robot's spaces, and pick its observation form.
-
-        Raises:
-            ValueError: when the model was trained on other observations or actions.
-        """
-        self._form, self._readings = fitting_form(
-            self.actor, self.model_path, self.observation_space, self.action_space
-        )
-
     def act(self, observation: Mapping[str, np.ndarray]) -> int:
         """The action id for this step's observation (see the module docstring)."""
         self.behaviour = "learned"
@@ -127,7 +132,7 @@ class LearnedPolicy(Policy):
         return int(choose(logits, masks, self.deterministic, [self.rng])[0])
 
 
-class LearnedBatch(BatchPolicy):
+class LearnedBatch(_Model, BatchPolicy):
     """The robots of a team that run one model, decided in one forward pass a step.
 
     Row ``i`` gets what :class:`LearnedPolicy` with robot ``i``'s generator would choose
@@ -141,20 +146,6 @@ class LearnedBatch(BatchPolicy):
 
     name = "learned"
     behaviours = ("learned",)
-
-    def __init__(self, model: str | os.PathLike | None = None, deterministic: bool = False):
-        super().__init__()
-        self.model_path, self._sha256, self.actor = _shared_actor(model)
-        self.deterministic = _DETERMINISTIC.check(deterministic)
-
-    def fingerprint(self) -> str:
-        """SHA-256 (hex) of the model file, as :meth:`LearnedPolicy.fingerprint`."""
-        return self._sha256
-
-    def on_reset(self) -> None:
-        self._form, self._readings = fitting_form(
-            self.actor, self.model_path, self.observation_space, self.action_space
-        )
 
     def act_batch(self, observations: Mapping[str, np.ndarray]) -> np.ndarray:
         """(n,) int64 action ids, one per row of ``observations`` (a dict of ``(n, ...)``
