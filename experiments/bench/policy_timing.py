@@ -104,12 +104,13 @@ def _batch(recording: _Recording, params: dict[str, Any], seed: int) -> Reactive
 
 @njit
 def _decide_all_steps(function, state, laser, colour, thermal, heading, carrying, blocked,
-                      stage, own, others, actions, codes):  # fmt: skip
+                      stage, own, others, odometry, actions, codes):  # fmt: skip
     """Every recorded step's decisions in one compiled loop, on (steps, n, ...) arrays of
-    the built-in sensors' readings; returns the policy's last state."""
+    the built-in sensors' readings, in the order of the sensor table; returns the
+    policy's last state."""
     for t in range(laser.shape[0]):
         readings = (laser[t], colour[t], thermal[t], heading[t], carrying[t], blocked[t],
-                    stage[t], own[t], others[t])  # fmt: skip
+                    stage[t], own[t], others[t], odometry[t])  # fmt: skip
         state = function(state, readings, actions[t], codes[t])
     return state
 

@@ -269,9 +269,11 @@ def observation(
     own: Any = None,
     others: Any = None,
     carrying: int = 0,
+    odometry: Any = (0, 0),
 ) -> dict[str, np.ndarray]:
     """One robot's observation on bare floor: the thermal and pheromone windows (3×3,
-    row 0 ahead; zeros when not given), its heading and laser reading."""
+    row 0 ahead; zeros when not given), its heading, laser reading and odometry (where
+    it is, from where it started: still at its start unless given)."""
 
     def window(values: Any) -> np.ndarray:
         return np.asarray(np.zeros((3, 3)) if values is None else values, dtype=np.float32)
@@ -286,6 +288,7 @@ def observation(
         "stage": np.array([0]),
         "pheromone_own": window(own),
         "pheromone_others": window(others),
+        "odometry": np.asarray(odometry, dtype=np.int64),
     }
 
 
