@@ -66,6 +66,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     if previous is signal.default_int_handler and main_thread:
         # Ctrl-C as before, noted, so that a policy's own KeyboardInterrupt is a failure
         signal.signal(signal.SIGINT, ctrl_c)
+    terminations = {}
+    if main_thread:
+        # `kill` and a closed terminal end any command with one line (a sweep handles
+        # them itself, keeping what it stored)
+        for name in ("SIGTERM", "SIGHUP"):
+            number = getattr(signal, name, None)
+            if number is not None and signal.getsignal(number) is signal.SIG_DFL:
+                terminations[number] = signal.signal(number, _terminated)
     try:
         return int(args.handler(args) or 0)
     except BrokenPipeError:  # e.g. `stigmergy report … | head`: the reader left
@@ -75,12 +83,30 @@ def main(argv: Sequence[str] | None = None) -> int:
     except user_errors() as error:
         print(f"stigmergy {args.command}: error: {one_line(error)}", file=sys.stderr)
         return 2
+    except Terminated as stop:
+        print(f"stigmergy {args.command}: stopped by {stop.name}", file=sys.stderr)
+        return 128 + stop.number
     except KeyboardInterrupt:  # Ctrl-C outside a sweep (a sweep stops by itself)
         print(f"stigmergy {args.command}: interrupted", file=sys.stderr)
         return 130
     finally:
         if previous is signal.default_int_handler and signal.getsignal(signal.SIGINT) is ctrl_c:
             signal.signal(signal.SIGINT, previous)
+        for number, handler in terminations.items():
+            signal.signal(number, handler)
+
+
+class Terminated(BaseException):
+    """SIGTERM or SIGHUP arrived while a command ran (no KeyboardInterrupt, which a
+    policy's code may raise itself, and no Exception, which a policy's failure is)."""
+
+    def __init__(self, number: int) -> None:
+        self.number, self.name = number, signal.Signals(number).name
+        super().__init__(self.name)
+
+
+def _terminated(number: int, frame: object) -> None:
+    raise Terminated(number)
 
 
 def user_errors() -> tuple[type[BaseException], ...]:

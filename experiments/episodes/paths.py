@@ -292,6 +292,10 @@ def _run_compiled(
         raise TypeError(f"policy {name!r}: its kernel does not compile in the episode loop "
                         f"(state = act(state, readings, actions, codes)): "
                         f"{_numba_reason(error)}") from error  # fmt: skip
+    except ValueError:
+        raise  # the world's own refusal, or one the kernel raised: already one line
+    except failures() as error:  # raised in the compiled step: no robot or step to name
+        raise PolicyError(policy, "its team (in the compiled step)", None, error) from error
     take = getattr(policy, "take_state", None)
     if callable(take):
         take(run.policy_state)  # the state the kernel's last step returned

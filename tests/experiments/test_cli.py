@@ -241,6 +241,7 @@ def test_failed_episodes_are_one_line_each_with_tracebacks_in_a_log(tmp_path, ca
     ("command", "said", "options"),
     [
         ("run", "stigmergy run: interrupted", []),
+        ("run", "stigmergy run: stopped by SIGTERM", ["SIGTERM"]),
         ("play", "stigmergy play: interrupted", ["--record", "{tmp}/film.gif"]),
         ("scale", "stopped by SIGINT: 0 stored, 1 left; run the same command to resume",
          ["--teams", "1", "--replicates", "1", "--workers", "1", "--verify", "0",
@@ -261,7 +262,8 @@ def test_ctrl_c_mid_episode_is_one_line(tmp_path, command, said, options):
     helpers = Path(__file__).resolve().parent
     team = ["--policies"] if command == "scale" else ["--team"]
     argv = [command, *team, "experiment_helpers:Sleeper", "--set", "max_cycles=500"]
-    argv += [option.format(tmp=tmp_path) for option in options]
+    sig = signal.SIGTERM if "SIGTERM" in options else signal.SIGINT
+    argv += [option.format(tmp=tmp_path) for option in options if option != "SIGTERM"]
     process = subprocess.Popen(
         [sys.executable, "-m", "experiments.cli", *argv],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=helpers,
@@ -272,9 +274,9 @@ def test_ctrl_c_mid_episode_is_one_line(tmp_path, command, said, options):
         assert process.poll() is None, process.communicate()
         assert time.monotonic() < deadline, "the episode never started"
         time.sleep(0.05)
-    process.send_signal(signal.SIGINT)
+    process.send_signal(sig)
     out, err = process.communicate(timeout=60)
-    assert process.returncode == 130, err
+    assert process.returncode == 128 + sig, err
     assert "Traceback" not in out + err
     lines = [line for line in (out + err).splitlines() if line.strip()]
     assert said in lines, out + err

@@ -31,6 +31,8 @@ SCRIPTED = textwrap.dedent(
         counter[0] += 1
         for i in range(actions.shape[0]):
             odd = i == plan[0] and counter[0] == plan[1]
+            if odd and plan[4] == 3:  # a fault in the kernel's own code
+                counter[0] = counter[0] // (plan[4] - 3)
             if not (odd and plan[4] == 1):
                 actions[i] = plan[2] if odd else 0
             if not (odd and plan[4] == 2):
@@ -43,7 +45,8 @@ SCRIPTED = textwrap.dedent(
         behaviours = ("go", "other")
 
         def on_reset(self):
-            # robot, step, action, code, unwritten (0 none, 1 action, 2 code)
+            # robot, step, action, code, unwritten (0 none, 1 action, 2 code; 3: the
+            # kernel divides by zero)
             plan = [int(v) for v in os.environ["SCRIPTED_PLAN"].split(",")]
             self.state = (np.zeros(1, np.int64), np.array(plan, np.int64))
 
@@ -119,6 +122,15 @@ def test_a_kernel_that_leaves_a_decision_unwritten_is_refused(scripted, unwritte
     expected = f"of robot_2 at step 4: the kernel left the robot's {what} unwritten$"
     with pytest.raises(PolicyError, match=expected):
         simulate(WORLD, team, 0, path="compiled")
+
+
+def test_a_kernel_that_raises_in_compiled_code_is_one_line_naming_its_policy(scripted):
+    with pytest.raises(PolicyError) as caught:
+        simulate(WORLD, scripted([1, 7, 0, 0, 3]), 0, path="compiled")
+    assert str(caught.value).startswith(
+        "policy 'scripted' of its team (in the compiled step): ZeroDivisionError"
+    ), caught.value
+    assert "\n" not in str(caught.value)
 
 
 def test_good_decisions_run_and_agree_on_both_paths(scripted):
