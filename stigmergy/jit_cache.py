@@ -344,7 +344,7 @@ def _read(path: Path, module: str = "") -> dict[str, Any]:
         _SOURCES = _load_sources()
     key, stamp = str(path), list(_stamp(path))
     known = _SOURCES.get(key)
-    if known and known["stamp"] == stamp and (not module or known["module"] == module):
+    if _sound(known) and known["stamp"] == stamp and (not module or known["module"] == module):
         return known
     tree = ast.parse(path.read_text(encoding="utf-8"))
     imports = _import_names(tree, module, path) if module else []
@@ -352,6 +352,19 @@ def _read(path: Path, module: str = "") -> dict[str, Any]:
     _SOURCES[key] = known
     _save_sources(_SOURCES)
     return known
+
+
+def _sound(entry: Any) -> bool:
+    """Whether a remembered entry has the shape :func:`_read` writes (a damaged or edited
+    ``sources.json`` is read afresh, entry by entry, never trusted)."""
+    return (
+        isinstance(entry, dict)
+        and isinstance(entry.get("stamp"), list)
+        and isinstance(entry.get("module"), str)
+        and isinstance(entry.get("code"), str)
+        and isinstance(entry.get("imports"), list)
+        and all(isinstance(pair, list | tuple) and len(pair) == 2 for pair in entry["imports"])
+    )
 
 
 def _load_sources() -> dict[str, dict[str, Any]]:
@@ -385,9 +398,11 @@ def _code_hash(tree: ast.Module) -> str:
     return hashlib.sha256(ast.dump(tree).encode()).hexdigest()
 
 
-def _stamp(path: Path) -> tuple[int, int]:
+def _stamp(path: Path) -> tuple[int, ...]:
+    """What changes whenever a file's content may have: its size, its modification time,
+    and its status change time and inode, which no ``touch`` or ``os.utime`` sets back."""
     status = path.stat()
-    return status.st_size, status.st_mtime_ns
+    return status.st_size, status.st_mtime_ns, status.st_ctime_ns, status.st_ino
 
 
 def _write_checked(path: Path, text: str) -> None:

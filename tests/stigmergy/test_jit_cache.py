@@ -225,3 +225,26 @@ def test_what_a_source_hashes_to_is_remembered_by_its_stamp_and_read_again_when_
     (tmp_path / "cache" / "sources.json").write_text("{not json")
     monkeypatch.setattr(jit_cache, "_SOURCES", None)
     assert jit_cache.code_of(source) == first
+
+
+def test_an_edit_with_its_stamp_set_back_is_read_again_and_damaged_entries_are_not_trusted(
+    tmp_path, monkeypatch
+):
+    import json
+
+    monkeypatch.setenv("STIGMERGY_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setattr(jit_cache, "_SOURCES", None)
+    source = tmp_path / "mod.py"
+    source.write_text("X = 1\n")
+    first = jit_cache.code_of(source)
+    status = source.stat()
+    source.write_text("X = 2\n")  # same size
+    os.utime(source, ns=(status.st_atime_ns, status.st_mtime_ns))  # the old mtime put back
+    edited = jit_cache.code_of(source)
+    assert edited != first
+    for damage in (5, {"stamp": []}, {"stamp": "x", "module": 1, "code": None, "imports": 3}):
+        sources = json.loads((tmp_path / "cache" / "sources.json").read_text())
+        sources[str(source)] = damage
+        (tmp_path / "cache" / "sources.json").write_text(json.dumps(sources))
+        monkeypatch.setattr(jit_cache, "_SOURCES", None)
+        assert jit_cache.code_of(source) == edited  # parsed afresh, and written back whole
