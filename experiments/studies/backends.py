@@ -288,11 +288,10 @@ def _serve(connection: Connection, runner: Runner) -> None:
             result = runner(payload)
         except BaseException as error:  # noqa: BLE001 - reported like any failed episode
             # (no Ctrl-C reaches a worker: a KeyboardInterrupt or SystemExit is the code's)
-            lines = str(error).strip().splitlines()
             result = {
                 "key": payload["key"],
                 "error": traceback.format_exc(),
-                "message": f"{type(error).__name__}: {lines[0]}" if lines else type(error).__name__,
+                "message": _first_line(error),
             }
         connection.send(result)
 
