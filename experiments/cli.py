@@ -26,6 +26,7 @@ COMMANDS = (
     "experiments.commands.report",
     "experiments.commands.play",
     "experiments.commands.bench",
+    "experiments.commands.docs",
 )
 
 
