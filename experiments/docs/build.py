@@ -1,7 +1,8 @@
 """Rewrite, or check, every generated part of the README and the documentation pages.
 
 Each module of :data:`SOURCES` holds a ``GENERATORS`` mapping of part names to
-generators; a part's name is unique over all of them.
+generators, or a function ``generators(root)`` giving one for the repository at ``root``;
+a part's name is unique over all of them.
 """
 
 from __future__ import annotations
@@ -20,11 +21,13 @@ SOURCES = (
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def generators() -> dict[str, Generator]:
-    """Every generator by the name of its part."""
+def generators(root: Path = ROOT) -> dict[str, Generator]:
+    """Every generator of the repository at ``root`` by the name of its part."""
     found: dict[str, Generator] = {}
     for name in SOURCES:
-        for part, generator in importlib.import_module(name).GENERATORS.items():
+        module = importlib.import_module(name)
+        source = module.generators(root) if hasattr(module, "generators") else module.GENERATORS
+        for part, generator in source.items():
             if part in found:
                 raise ValueError(f"generated part {part!r} is defined twice (again in {name})")
             found[part] = generator
@@ -39,7 +42,7 @@ def pages(root: Path = ROOT) -> list[Path]:
 def regenerate(root: Path = ROOT, *, write: bool = True) -> list[Stale]:
     """Fill every page's generated parts from their sources; returns the pages that
     differed (and, with ``write``, were rewritten)."""
-    known = generators()
+    known = generators(root)
     cache: dict[str, str] = {}
     stale = []
     for page in pages(root):

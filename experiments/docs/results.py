@@ -1,7 +1,67 @@
-"""Generated parts of the documentation: see :mod:`experiments.docs`."""
+"""The results pages' tables, written from the archived runs of the shipped specs.
+
+Part ``results/<spec>`` is a study's provenance (its spec, seeds, episodes, release,
+commit, code fingerprint and dates) followed by the tables ``stigmergy report`` prints
+for it; part ``results/<spec>/headline`` is the report's headline alone, for the README.
+Both come from ``docs/data/results/<spec>.json.gz`` (see :mod:`experiments.docs.archive`).
+"""
 
 from __future__ import annotations
 
-from experiments.docs.blocks import Generator
+from pathlib import Path
 
-GENERATORS: dict[str, Generator] = {}
+from experiments.docs.archive import FOLDER, SUFFIX, Archive, archives
+from experiments.docs.blocks import Generator
+from experiments.studies.precision import replication_text
+
+#: The page the results tables live on, relative to ``docs/``.
+PAGE = "results.md"
+
+
+def provenance(archive: Archive) -> str:
+    """Where a table's numbers come from, in a sentence."""
+    study, run = archive.study, archive.run
+    fingerprints = sorted({code["source"] for code in study.code.values()}) or ["none"]
+    commit = f"commit `{run['commit'][:10]}`" if run.get("commit") else "an unrecorded commit"
+    return (
+        f"From `{archive.spec}` (study `{study.name}`, id `{study.study_id[:12]}`): "
+        f"{len(study.points)} configurations × {replication_text(study)} seeds from root seed "
+        f"{study.root_seed}, "
+        f"{len(archive.episodes)} episodes stored"
+        + (f", {archive.missing} missing" if archive.missing else "")
+        + f"; run {_day(run['started_at'])} to {_day(run['last_run_at'])} by stigmergy "
+        f"{run['version']} at {commit}, code fingerprint "
+        + ", ".join(f"`{f}`" for f in fingerprints)
+        + f". Archive: `{FOLDER.as_posix()}/{archive.name}{SUFFIX}`."
+    )
+
+
+def tables_text(archive: Archive) -> str:
+    """The archived study's provenance, headline and tables."""
+    from experiments.reports.report import headline_text, results_text
+
+    results = archive.results()
+    return "\n\n".join(
+        [f"*{provenance(archive)}*", headline_text(results), results_text(results)]
+    )
+
+
+def headline(archive: Archive) -> str:
+    """The archived study's headline, pointing at its tables."""
+    from experiments.reports.report import headline_text
+
+    anchor = f"{PAGE}#{archive.name.replace('_', '-')}"
+    return f"{headline_text(archive.results())} ([tables](docs/{anchor}))"
+
+
+def _day(stamp: str) -> str:
+    return stamp[:16].replace("T", " ") + " UTC"
+
+
+def generators(root: Path) -> dict[str, Generator]:
+    """Two parts for each archive of the repository at ``root``."""
+    found: dict[str, Generator] = {}
+    for name, archive in archives(root).items():
+        found[f"results/{name}"] = lambda _root, a=archive: tables_text(a)
+        found[f"results/{name}/headline"] = lambda _root, a=archive: headline(a)
+    return found
