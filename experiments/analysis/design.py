@@ -73,21 +73,47 @@ def analyse(
         episodes all have one level (the others failed), or too few episodes to leave a
         residual degree of freedom.
     """
-    import statsmodels.formula.api as smf
-    from statsmodels.stats.anova import anova_lm
-
     if len(factors) < 2 or episodes.empty:
         return None
     if any(episodes[f"coord.{factor}"].map(repr).nunique() < 2 for factor in factors):
         return None  # a factor seen at one level only (its other points failed): no contrast
     values = episodes[metric].to_numpy(dtype=float)
     logged = metric in LOG_METRICS and bool(np.all(values > 0))
-    data = pd.DataFrame({"y": np.log(values) if logged else values})
+    response = f"log({metric})" if logged else metric
+    return _fit(episodes, np.log(values) if logged else values, factors, response)
+
+
+def analyse_gain(
+    pairs: pd.DataFrame, factors: Sequence[str], response: str
+) -> DesignAnalysis | None:
+    """Fit the factorial model to per-seed log-ratios of a comparison across a grid:
+    a factor's main effect says the gain depends on it (see :func:`analyse`).
+
+    Args:
+        pairs: One row per (cell, seed) with ``coord.<factor>``, ``seed`` and
+            ``log_ratio`` (the compared point's log metric minus its control's).
+        factors: One or more swept dimensions of the cells.
+        response: How to name the response, e.g. ``"log(steps ratio)"``.
+    """
+    if not factors or pairs.empty:
+        return None
+    if any(pairs[f"coord.{factor}"].map(repr).nunique() < 2 for factor in factors):
+        return None
+    return _fit(pairs, pairs["log_ratio"].to_numpy(dtype=float), factors, response)
+
+
+def _fit(
+    frame: pd.DataFrame, y: np.ndarray, factors: Sequence[str], response: str
+) -> DesignAnalysis | None:
+    import statsmodels.formula.api as smf
+    from statsmodels.stats.anova import anova_lm
+
+    data = pd.DataFrame({"y": y})
     names = [f"f{i}" for i in range(len(factors))]
     for name, factor in zip(names, factors, strict=True):
-        data[name] = episodes[f"coord.{factor}"].map(repr).to_numpy()
-    data["seed"] = episodes["seed"].to_numpy()
-    cells = episodes.groupby([f"coord.{f}" for f in factors], dropna=False)["seed"]
+        data[name] = frame[f"coord.{factor}"].map(repr).to_numpy()
+    data["seed"] = frame["seed"].to_numpy()
+    cells = frame.groupby([f"coord.{f}" for f in factors], dropna=False)["seed"]
     blocked = cells.apply(frozenset).nunique() == 1 and data["seed"].nunique() > 1
     terms = [f"C({n})" for n in names]
     terms += [f"C({a}):C({b})" for i, a in enumerate(names) for b in names[i + 1 :]]
@@ -113,7 +139,6 @@ def analyse(
     rows.sort(key=lambda row: {"seed (block)": 1, "residual": 2}.get(row["term"], 0))
     table = pd.DataFrame(rows)
     table["share"] = table["sum_sq"] / table["sum_sq"].sum()
-    response = f"log({metric})" if logged else metric
     return DesignAnalysis(tuple(factors), response, bool(blocked), table, int(len(data)))
 
 

@@ -28,6 +28,9 @@ A spec names a base world and team, then sweeps any world field or policy parame
     policy = "stigmergic"                   # each point of this policy…
     against = "reactive"                    # …against the same point with this one
     family = "main"                         # Holm runs over each family's pairs
+    [invariant]                             # a control the swept fields cannot change
+    policy = "reactive"                     # the points of this policy…
+    fields = ["evaporation_rate"]           # …keep these at the [world]'s value
 
 A ``per_robot`` field is derived from each point's team size: ``n_type_a = 1.0`` makes
 ``n_type_a = max(w, ceil(1.0 × n_robots))`` with ``w`` the point's own value (from
@@ -40,7 +43,11 @@ of its median (of ``metric``) lies within ± ``precision`` of the median, or ``m
 
 Every point's baseline is the point with the same coordinates except those the
 ``baseline`` table fixes. ``[[compare]]`` tables (:mod:`experiments.studies.declared`)
-fix the report's comparisons and their Holm families in advance. Everything is checked
+fix the report's comparisons and their Holm families in advance. An ``[invariant]``
+table names a control that the listed swept world fields cannot affect (a robot that
+reads no pheromone, in a sweep of the pheromone's physics): its points keep those
+fields at the ``[world]``'s value, so their episodes are the same in every cell and run
+once per seed, and every cell is compared with the same control episodes. Everything is checked
 when the spec is loaded — unknown keys, bad values, policies that do not import — and
 every error names the file and the key.
 """
@@ -67,7 +74,7 @@ from experiments.studies.declared import DeclaredComparison, declared_comparison
 TOP_LEVEL_KEYS = (
     "name", "description", "root_seed", "replicates", "metric", "baseline",
     "world", "team", "grid", "variants", "reference", "per_robot", "episode_time_limit",
-    "compare",
+    "compare", "invariant",
 )  # fmt: skip
 VARIANT_KEYS = ("name", "world", "team", "per_robot")
 #: World fields a spec may derive from the team size (``per_robot``): counts of things.
@@ -153,6 +160,8 @@ class Study:
     precision: Precision | None = None
     #: The spec's ``[[compare]]`` tables, in order (empty: the report's own comparisons).
     comparisons: tuple[DeclaredComparison, ...] = ()
+    #: The spec's ``[invariant]``: a control and the swept fields held for it, or None.
+    invariant: Invariant | None = None
     #: Seeds each point has so far under a precision rule (label → count; ``min`` when
     #: absent); state of a run, not part of the study's identity.
     progress: dict[str, int] = field(default_factory=dict, compare=False)
@@ -236,6 +245,7 @@ class Study:
     def to_dict(self) -> dict[str, Any]:
         # Declared comparisons only when there are some: a study without keeps its id.
         declared = {"comparisons": [c.to_dict() for c in self.comparisons]}
+        held = {"invariant": self.invariant.to_dict()} if self.invariant else {}
         return plain(
             {
                 "name": self.name,
@@ -254,6 +264,7 @@ class Study:
                 ],
             }
             | (declared if self.comparisons else {})
+            | held
         )
 
     @classmethod
@@ -275,6 +286,7 @@ class Study:
             code=dict(data.get("code", {})),
             precision=Precision(**data["precision"]) if data.get("precision") else None,
             comparisons=tuple(DeclaredComparison(**c) for c in data.get("comparisons", [])),
+            invariant=Invariant.from_dict(data["invariant"]) if data.get("invariant") else None,
         )
 
 
@@ -394,13 +406,15 @@ def build_study(
     variants = _variants(table["variants"], source) if "variants" in table else []
     per_robot = per_robot_rates(table.get("per_robot", {}), f"{source}: per_robot")
     dims = (("variant",) if variants else ()) + tuple(grid)
+    invariant = _invariant(table["invariant"], grid, source) if "invariant" in table else None
     points = []
     for variant in variants or [{}]:
         rates = per_robot | variant.get("per_robot", {})
         for values in itertools.product(*grid.values()):
             swept = dict(zip(grid, values, strict=True))
             coords = ({"variant": variant["name"]} if variant else {}) | swept
-            points.append(_point(world, team, variant, coords, source, rates))
+            held = invariant.fields if invariant and invariant.holds(coords) else ()
+            points.append(_point(world, team, variant, coords, source, rates, held))
     _check_policies(points, source)
     baseline = _baseline(table.get("baseline"), dims, points, source)
     comparisons = ()
@@ -428,7 +442,59 @@ def build_study(
         code=team_fingerprints([spec for point in points for spec in point.team]),
         precision=precision,
         comparisons=comparisons,
+        invariant=invariant,
     )
+
+
+@dataclass(frozen=True)
+class Invariant:
+    """A control whose episodes the swept ``fields`` cannot change (``[invariant]``).
+
+    Attributes:
+        dim: The swept dimension that picks the control's points (e.g. ``policy``).
+        value: Its value at those points.
+        fields: Swept world fields those points keep at the ``[world]``'s value.
+    """
+
+    dim: str
+    value: Any
+    fields: tuple[str, ...]
+
+    def holds(self, coords: Mapping[str, Any]) -> bool:
+        """Whether the point at ``coords`` is one of the control's."""
+        return self.dim in coords and coords[self.dim] == self.value
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"dim": self.dim, "value": self.value, "fields": list(self.fields)}
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Invariant:
+        return cls(data["dim"], data["value"], tuple(data["fields"]))
+
+
+def _invariant(table: Any, grid: Mapping[str, Any], source: str) -> Invariant:
+    """Validate the ``[invariant]`` table against the grid."""
+    where = f"{source}: [invariant]"
+    if not isinstance(table, dict):
+        raise ValueError(f"{where}: must be a table (dimension = value, fields = [...])")
+    named = [key for key in table if key != "fields"]
+    if len(named) != 1 or named[0] not in grid:
+        raise ValueError(
+            f"{where}: give one swept dimension and its control's value (swept: "
+            f"{', '.join(grid) or 'none'}) and fields; got {', '.join(map(repr, named)) or 'none'}"
+        )
+    dim = named[0]
+    if table[dim] not in grid[dim]:
+        raise ValueError(f"{where}: {dim}={table[dim]!r} is not one of the swept {dim} values")
+    fields = table.get("fields")
+    if not isinstance(fields, list) or not fields or not all(isinstance(f, str) for f in fields):
+        raise ValueError(f"{where}: fields must be a non-empty list of swept world fields")
+    for name in fields:
+        if name not in grid or name == dim or name == "policy" or name.startswith("team."):
+            raise ValueError(
+                f"{where}: fields: {name!r} is not a swept world field other than {dim}"
+            )
+    return Invariant(dim, table[dim], tuple(dict.fromkeys(fields)))
 
 
 def _precision(value: Any, source: str) -> Precision | None:
@@ -583,6 +649,7 @@ def _point(
     coords: Mapping[str, Any],
     source: str,
     rates: Mapping[str, float] | None = None,
+    held: Sequence[str] = (),
 ) -> Point:
     from stigmergy import ForagingConfig
 
@@ -598,7 +665,7 @@ def _point(
                 team = _with_policy(team, value)
             elif key.startswith("team."):
                 team = _with_param(team, key.removeprefix("team."), value)
-            elif key != "variant":
+            elif key != "variant" and key not in held:
                 params[key] = value
         config = ForagingConfig.from_mapping(scaled_to_team(params, rates or {}), source=where)
         specs = canonical_team(team, config.n_robots)

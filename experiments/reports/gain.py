@@ -1,0 +1,116 @@
+"""Where a declared comparison's gain changes across a grid, in words.
+
+A sweep that declares one comparison at every cell (``[[compare]] policy = "pheromone"
+against = "no_pheromone"``) gives a gain per cell; whether that gain depends on each swept
+field is a question about the per-seed log-ratios, not about the steps: the gain's
+design analysis fits ``log(ratio) ~ A + B + A:B + seed`` (see
+:func:`experiments.analysis.design.analyse_gain`) and says, term by term, whether it does.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from experiments.analysis import design
+from experiments.analysis.tables import Results
+from experiments.reports.markdown import cell
+from experiments.studies.declared import DeclaredComparison
+from experiments.studies.spec import coordinate_text
+
+#: The level below which a term is said to matter.
+ALPHA = 0.05
+
+
+def gain_pairs(results: Results, comparison: DeclaredComparison) -> pd.DataFrame:
+    """Per cell and seed, the log-ratio of the metric of the compared point to its
+    control's, with the cell's ``coord.<dim>`` columns."""
+    study, frame = results.study, results.episodes
+    metric = study.metric
+    labels = {p.label: p for p in study.points}
+    rows = []
+    for family, label, against in study.declared_pairs():
+        point = labels[label]
+        if family != comparison.family or point.coords[comparison.dim] != comparison.value:
+            continue
+        if labels[against].coords[comparison.dim] != comparison.against:
+            continue
+        mine = frame[frame["label"] == label].set_index("seed")[metric]
+        theirs = frame[frame["label"] == against].set_index("seed")[metric]
+        both = mine.index.intersection(theirs.index)
+        ratio = mine[both].to_numpy(dtype=float) / theirs[both].to_numpy(dtype=float)
+        for seed, value in zip(both, ratio, strict=True):
+            if value > 0 and np.isfinite(value):
+                rows.append(
+                    {f"coord.{k}": v for k, v in point.coords.items()}
+                    | {"seed": seed, "log_ratio": float(np.log(value))}
+                )
+    return pd.DataFrame(rows)
+
+
+def gain_analyses(results: Results) -> list[tuple[DeclaredComparison, design.DesignAnalysis]]:
+    """The gain analysis of each declared comparison made at cells that differ in some
+    swept field."""
+    study = results.study
+    found = []
+    for comparison in study.comparisons:
+        pairs = gain_pairs(results, comparison)
+        if pairs.empty:
+            continue
+        factors = [
+            d for d in study.dims
+            if d != comparison.dim and pairs[f"coord.{d}"].map(repr).nunique() > 1
+        ]  # fmt: skip
+        analysis = design.analyse_gain(
+            pairs, factors, f"log({study.metric} ratio)"
+        )
+        if analysis is not None:
+            found.append((comparison, analysis))
+    return found
+
+
+def gain_text(results: Results) -> str:
+    """One sentence per gain analysis saying, for each swept field and interaction,
+    whether the gain depends on it ("" when the study has none)."""
+    sentences = []
+    for comparison, analysis in gain_analyses(results):
+        terms = analysis.table[~analysis.table["term"].isin(("seed (block)", "residual"))]
+        residual = analysis.table.set_index("term").loc["residual", "df"]
+        said = []
+        for row in terms.to_dict("records"):
+            statistic = (
+                f"F({row['df']:.0f}, {residual:.0f}) = {cell(row['F'])}, p = {cell(row['p'])}"
+            )
+            name = row["term"]
+            if design.INTERACTION in name:
+                name = "the interaction " + name
+            verdict = "depends on" if row["p"] < ALPHA else "does not detectably depend on"
+            said.append(f"{verdict} {name} ({statistic})")
+        what = (
+            f"{comparison.dim} {coordinate_text(comparison.value)} against "
+            f"{coordinate_text(comparison.against)}"
+        )
+        sentences.append(
+            f"The gain of {what} (the per-seed ratio of {results.study.metric}) "
+            + "; ".join(said)
+            + f": OLS on the log-ratios of {analysis.n} seed-matched pairs"
+            + (", the seed as a block" if analysis.blocked else "")
+            + f", type II ANOVA, a term said to matter at p < {ALPHA}."
+        )
+    return "\n\n".join(sentences)
+
+
+def invariant_text(results: Results) -> str:
+    """What the spec's ``[invariant]`` control means for the study ("" without one)."""
+    held = results.study.invariant
+    if held is None:
+        return ""
+    points = [p for p in results.study.points if held.holds(p.coords)]
+    fields = ", ".join(f"`{f}`" for f in held.fields)
+    ran = results.episodes[results.episodes["label"].isin({p.label for p in points})]
+    distinct = ran["key"].nunique() if len(ran) else 0
+    return (
+        f"The control `{held.dim} = {coordinate_text(held.value)}` keeps {fields} at the "
+        f"world's value, which its episodes do not depend on: its {len(points)} cells "
+        f"share {distinct} episodes (one per seed), and every cell is compared with them."
+    )
