@@ -32,6 +32,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )  # fmt: skip
     capture.add_argument("--spec", type=Path, metavar="SPEC.toml", help="the spec it ran")
     capture.add_argument(
+        "--commit", default=None,
+        help="the commit whose code ran the episodes (default: the checkout's HEAD)",
+    )  # fmt: skip
+    capture.add_argument(
         "--figure", action="append", default=[], metavar="NAME",
         help="also copy the run's figures/NAME.png to docs/figures/<spec>-NAME.png (repeatable)",
     )  # fmt: skip
@@ -66,7 +70,7 @@ def _capture(args: argparse.Namespace, root: Path) -> None:
     spec = args.spec.resolve()
     if not spec.is_relative_to(root.resolve()):
         raise ValueError(f"{args.spec}: a spec of the repository at {root} is needed")
-    kept = archive.capture(args.capture, spec, root)
+    kept = archive.capture(args.capture, spec, root, commit=args.commit)
     current = load_study(spec)
     if archive.spec_changes(kept.study, current):
         raise ValueError(

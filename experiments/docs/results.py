@@ -38,7 +38,8 @@ def provenance(archive: Archive) -> str:
 
 def tables_text(archive: Archive) -> str:
     """The archived study's provenance, headline and tables."""
-    from experiments.reports.report import headline_text, results_text
+    from experiments.reports.headline import headline_text
+    from experiments.reports.report import results_text
 
     results = archive.results()
     return "\n\n".join(
@@ -48,7 +49,7 @@ def tables_text(archive: Archive) -> str:
 
 def headline(archive: Archive) -> str:
     """The archived study's headline, pointing at its tables."""
-    from experiments.reports.report import headline_text
+    from experiments.reports.headline import headline_text
 
     anchor = f"{PAGE}#{archive.name.replace('_', '-')}"
     return f"{headline_text(archive.results())} ([tables](docs/{anchor}))"
