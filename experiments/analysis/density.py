@@ -10,9 +10,9 @@ question is answered on seed-matched pairs:
   so that arenas of different sizes compare;
 * **the reversal**: at each team size, ``stigmergic`` against its control ``memory_only``
   (the reactive robot that resumes its sweep: memory, no pheromone), by the Wilcoxon
-  signed-rank test with Holm over the sizes of a series; an advantage reverses at the
-  first size, beyond one where the pheromone team is significantly faster, where it is
-  significantly slower;
+  signed-rank test with Holm over the sizes of a series (or within the family a report
+  holds the pair in); the pheromone's advantage *reverses* when the pheromone team,
+  significantly faster at some size, is significantly slower at a larger one;
 * **interference against density**: the interference shares of
   :mod:`experiments.episodes.interference` (per robot-step) at each size, each size compared with
   the next smaller one on the same seeds.
@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from experiments.analysis import ranks, stats
+from experiments.analysis import ranks, stats, verdicts
 from experiments.studies.spec import Study, coordinate_text
 
 #: The policy whose pheromone advantage is asked about, and the control lacking only it.
@@ -117,16 +117,24 @@ def reversal_table(
     metric: str = "steps",
     treatment: str = TREATMENT,
     control: str = CONTROL,
+    adjusted: Mapping[frozenset[str], tuple[str, float]] | None = None,
 ) -> pd.DataFrame:
     """``treatment`` against ``control`` at every team size of every series that has both.
+
+    With ``adjusted`` (a pair of labels, either way round → the name of the Holm family that
+    holds it and its adjusted p there), the adjusted p is that family's and the pairs it
+    lacks are left out, so that a report shows one adjusted p per comparison; without, Holm
+    runs over the sizes of each series.
 
     Returns:
         One row per series and size: ``series``, ``n_robots``, ``density``, ``n`` (pairs),
         ``median`` and ``median_control``, ``ratio`` (Hodges–Lehmann per-seed ratio) with
         ``ratio_ci_low``/``ratio_ci_high`` (the interval the test inverts), ``p`` (Wilcoxon
         signed-rank of the per-seed log-ratios) and ``p_holm``
-        (Holm over the sizes of the series), ``truncated`` (pairs with a truncated episode) and
-        ``verdict``: ``"faster"``, ``"slower"`` (Holm p < α) or ``"no difference"``.
+        (Holm over the sizes of the series, or from ``adjusted``), ``family`` (its Holm
+        family), ``truncated`` (pairs with a truncated episode) and ``verdict``
+        (:func:`experiments.analysis.verdicts.verdict`: ``"faster"``, ``"slower"``,
+        ``"no detectable difference"`` or ``"inconclusive"``).
     """
     rows = []
     for one in series:
@@ -134,6 +142,8 @@ def reversal_table(
             continue
         ours, theirs = one.labels[treatment], one.labels[control]
         for size in sorted(set(ours) & set(theirs)):
+            if adjusted is not None and frozenset((ours[size], theirs[size])) not in adjusted:
+                continue
             pairs = _paired(episodes, ours[size], theirs[size], metric)
             if pairs.empty:
                 continue
@@ -151,24 +161,28 @@ def reversal_table(
                     "ratio_ci_low": result.ratio_low,
                     "ratio_ci_high": result.ratio_high,
                     "p": result.p,
+                    "labels": frozenset((ours[size], theirs[size])),
                     "truncated": int((pairs["truncated_x"] | pairs["truncated_y"]).sum()),
                 }
             )
     table = pd.DataFrame(rows)
     if table.empty:
         return table
-    # One family per series, as the doublings of a team-size analysis.
-    adjusted = table.groupby("series", sort=False)["p"].transform(lambda p: stats.holm(list(p)))
-    table.insert(table.columns.get_loc("p") + 1, "p_holm", adjusted)
-    table["verdict"] = [verdict(r, p) for r, p in zip(table["ratio"], table["p_holm"], strict=True)]
+    if adjusted is None:
+        # One family per series, as the doublings of a team-size analysis.
+        holm = table.groupby("series", sort=False)["p"].transform(lambda p: stats.holm(list(p)))
+        family = [f"{treatment} against {control}, {name}" for name in table["series"]]
+    else:
+        holm = pd.Series([adjusted[labels][1] for labels in table["labels"]], index=table.index)
+        family = [adjusted[labels][0] for labels in table["labels"]]
+    table.insert(table.columns.get_loc("p") + 1, "p_holm", holm)
+    table.insert(table.columns.get_loc("p_holm") + 1, "family", family)
+    table = table.drop(columns="labels")
+    table["verdict"] = [
+        verdicts.verdict(r.ratio, r.ratio_ci_low, r.ratio_ci_high, r.p_holm, metric)
+        for r in table.itertuples(index=False)
+    ]
     return table
-
-
-def verdict(ratio: float, p_holm: float) -> str:
-    """``"faster"``/``"slower"`` for a significant ratio below/above 1, else no difference."""
-    if not p_holm < stats.ALPHA or ratio == 1:
-        return "no difference"
-    return "faster" if ratio < 1 else "slower"
 
 
 @dataclass(frozen=True)
@@ -183,6 +197,9 @@ class Reversal:
             was faster (an advantage that turns into a loss), or None.
         largest: The largest size compared.
         density_at: Robots per free cell at ``reverses_at`` (or at ``largest``).
+        inconclusive_at: Sizes whose comparison is inconclusive
+            (:data:`experiments.analysis.verdicts.INCONCLUSIVE`).
+        same_at: Sizes with no detectable difference (the CI excludes meaningful effects).
     """
 
     series: str
@@ -191,20 +208,36 @@ class Reversal:
     reverses_at: int | None
     largest: int
     density_at: float
+    inconclusive_at: tuple[int, ...] = ()
+    same_at: tuple[int, ...] = ()
 
     @property
     def text(self) -> str:
+        """The answer in words: where the treatment is faster, slower, inconclusive, and
+        whether its advantage turns into a loss in a larger team."""
         parts = [
-            f"faster at {_robots(self.faster_at)}" if self.faster_at else "never faster",
-            f"slower at {_robots(self.slower_at)}" if self.slower_at else "never slower",
+            f"{words} at {_robots(sizes)}"
+            for words, sizes in (
+                ("faster", self.faster_at),
+                ("slower", self.slower_at),
+                (verdicts.INCONCLUSIVE, self.inconclusive_at),
+                (verdicts.NO_DIFFERENCE, self.same_at),
+            )
+            if sizes
         ]
-        density = f"{self.density_at:.3g} per free cell"
+        density = f"{self.density_at:.3g} robots per free cell"
         if self.reverses_at is not None:
-            parts.append(f"the advantage reverses at {_robots((self.reverses_at,))} ({density})")
+            parts.append(
+                f"the advantage reverses at {_robots((self.reverses_at,))} ({density}): "
+                "faster in a smaller team, significantly slower in this one"
+            )
         elif self.faster_at:
-            parts.append(f"no reversal up to {_robots((self.largest,))} ({density})")
+            parts.append(
+                f"no larger team is significantly slower, up to {_robots((self.largest,))} "
+                f"({density}): the advantage does not reverse"
+            )
         else:
-            parts.append(f"no advantage to reverse up to {_robots((self.largest,))}")
+            parts.append(f"never significantly faster up to {_robots((self.largest,))}")
         return "; ".join(parts)
 
 
@@ -225,12 +258,15 @@ def reversals(table: pd.DataFrame) -> list[Reversal]:
         sizes = rows["n_robots"].astype(int)
         faster = tuple(int(n) for n in sizes[rows["verdict"] == "faster"])
         slower = tuple(int(n) for n in sizes[rows["verdict"] == "slower"])
+        inconclusive = tuple(int(n) for n in sizes[rows["verdict"] == verdicts.INCONCLUSIVE])
+        same = tuple(int(n) for n in sizes[rows["verdict"] == verdicts.NO_DIFFERENCE])
         after = [n for n in slower if faster and n > min(faster)]
         reverses = after[0] if after else None
         at = rows[sizes == (reverses if reverses is not None else int(sizes.max()))].iloc[0]
         answers.append(
-            Reversal(str(name), faster, slower, reverses, int(sizes.max()), float(at["density"]))
-        )
+            Reversal(str(name), faster, slower, reverses, int(sizes.max()), float(at["density"]),
+                     inconclusive, same)
+        )  # fmt: skip
     return answers
 
 
@@ -271,8 +307,8 @@ def interference_steps(
         ``size``, ``next``, ``mean`` and ``mean_next`` (shares of robot-steps),
         ``difference`` (Hodges–Lehmann per-seed difference next − size, the signed-rank
         test's own estimate: a share is often 0 with one robot, so no ratio), ``p``,
-        ``p_holm`` and ``verdict`` (``"more"``, ``"less"``
-        or ``"no difference"`` at the larger size).
+        ``p_holm`` and ``verdict`` (``"more"`` or ``"less"`` at the larger size where
+        significant, else ``"not significant"``).
     """
     rows = []
     for one in series:
@@ -296,7 +332,7 @@ def interference_steps(
     family = table.groupby(["series", "policy", "share"], sort=False)["p"]
     table["p_holm"] = family.transform(lambda p: stats.holm(list(p)))
     table["verdict"] = [
-        "no difference" if not p < stats.ALPHA or d == 0 else ("more" if d > 0 else "less")
+        "not significant" if not p < stats.ALPHA or d == 0 else ("more" if d > 0 else "less")
         for d, p in zip(table["difference"], table["p_holm"], strict=True)
     ]
     return table

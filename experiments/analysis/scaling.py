@@ -5,12 +5,16 @@ seed × size table of a policy's steps, with the paired test of
 :func:`experiments.analysis.stats.compare` throughout:
 
 * **the fastest sizes** are the size of least median and every size not detectably slower
-  than it: each other size against it on the same seeds, Holm over those comparisons, and a
-  size is left out only when it is significantly slower (Holm p < α). Which size has the
-  least median is a noisy choice among sizes that may not differ; the set says which
-  sizes the data cannot tell from it.
-* **consecutive sizes** are compared (Holm over the consecutive pairs): adding robots
-  "starts to slow the team" at the first size whose successor is significantly slower.
+  than it: each other size against it on the same seeds, and a size is left out only when
+  it is significantly slower (Holm p < α). Which size has the least median is a noisy
+  choice among sizes that may not differ; the set says which sizes the data cannot tell
+  from it.
+* **consecutive sizes** are compared: adding robots "starts to slow the team" at the first
+  size whose successor is significantly slower.
+
+Both kinds of comparison form one Holm family per series, each distinct pair of sizes
+tested once: the sizes next to the fastest are compared with it once, and that one
+adjusted p serves both tables.
 """
 
 from __future__ import annotations
@@ -32,11 +36,13 @@ class TeamSizeAnalysis:
         not_slower: ``fastest`` and every size not detectably slower than it, ascending.
         against_fastest: One row per other size: ``size``, ``median``, ``ratio`` (against
             ``fastest``, with ``ratio_ci_low``/``ratio_ci_high``), ``p``, ``p_holm`` (Holm
-            over these rows) and ``slower`` (Holm p < α, ratio > 1).
+            over the series' family, see the module) and ``slower`` (Holm p < α,
+            ratio > 1).
         seeds: Seeds every size has (the pairs compared).
         steps: One row per consecutive pair of sizes: ``size``, ``next``, ``median``,
-            ``median_next``, ``ratio`` (with ``ratio_ci_low``/``ratio_ci_high``), ``p`` and
-            ``p_holm``.
+            ``median_next``, ``ratio`` (with ``ratio_ci_low``/``ratio_ci_high``), ``p``,
+            ``p_holm`` (the same family) and ``with_fastest`` (the pair is one of
+            ``against_fastest``: the same test, shown there).
         slows_after: The first size whose successor is significantly slower (Holm
             p < 0.05, ratio > 1), or None.
         truncated_sizes: Sizes left out because an episode of theirs was truncated (its
@@ -51,6 +57,11 @@ class TeamSizeAnalysis:
     steps: pd.DataFrame
     slows_after: int | None
     truncated_sizes: tuple[int, ...] = ()
+
+    @property
+    def family_size(self) -> int:
+        """Distinct comparisons in the series' Holm family."""
+        return len(self.against_fastest) + int((~self.steps["with_fastest"]).sum())
 
 
 def seed_table(episodes: pd.DataFrame, labels: dict[int, str], metric: str) -> pd.DataFrame:
@@ -133,7 +144,21 @@ def analyse_team_sizes(
             }
         )
     steps = pd.DataFrame(rows)
-    steps["p_holm"] = stats.holm(steps["p"].tolist())
+    # One family: each distinct pair of sizes once (a doubling next to the fastest size is
+    # the comparison with it).
+    steps["with_fastest"] = (steps["size"] == fastest) | (steps["next"] == fastest)
+    own = steps.loc[~steps["with_fastest"], "p"].tolist()
+    adjusted = stats.holm(against["p"].tolist() + own)
+    against["p_holm"] = adjusted[: len(against)]
+    against["slower"] = (against["p_holm"] < stats.ALPHA) & (against["ratio"] > 1)
+    kept = [fastest, *(int(n) for n in against.loc[~against["slower"], "size"])]
+    not_slower = tuple(sorted(kept))
+    by_size = dict(zip(against["size"], against["p_holm"], strict=True))
+    rest = iter(adjusted[len(against) :])
+    steps["p_holm"] = [
+        by_size[r.next if r.size == fastest else r.size] if r.with_fastest else next(rest)
+        for r in steps.itertuples(index=False)
+    ]
     slower = steps[(steps["ratio"] > 1) & (steps["p_holm"] < stats.ALPHA)]
     slows_after = int(slower["size"].iloc[0]) if len(slower) else None
     return TeamSizeAnalysis(series, fastest, not_slower, against, len(table), steps, slows_after)

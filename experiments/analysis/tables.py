@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from experiments.analysis import stats
+from experiments.analysis import stats, verdicts
 from experiments.episodes.episode import EpisodeRecord
 from experiments.episodes.team import team_label
 from experiments.studies.spec import Study, coordinate_text
@@ -142,9 +142,12 @@ def comparison_table(results: Results) -> pd.DataFrame:
     return _comparisons(frame, pairs, study.metric)
 
 
-def pairwise_table(results: Results, dim: str) -> pd.DataFrame:
+def pairwise_table(
+    results: Results, dim: str, leave_out: frozenset[frozenset[str]] = frozenset()
+) -> pd.DataFrame:
     """Each value of ``dim`` against each earlier value, every other coordinate equal,
-    leaving out the pairs :func:`comparison_table` already makes (one Holm family).
+    leaving out the pairs :func:`comparison_table` already makes and those of
+    ``leave_out`` (pairs of labels, either way round) (one Holm family).
 
     For a scaling study of ``reactive, memory_only, stigmergic`` against ``reactive``,
     this is ``stigmergic`` against ``memory_only`` at every team size.
@@ -163,14 +166,32 @@ def pairwise_table(results: Results, dim: str) -> pd.DataFrame:
                 baseline = study.baseline_of(later)
                 if baseline is None or baseline.label != earlier.label:
                     pairs.append((later.label, earlier.label))
-    return _comparisons(frame, pairs, study.metric)
+    return _comparisons(frame, _without(pairs, leave_out), study.metric)
 
 
-def control_table(results: Results) -> pd.DataFrame:
+def _without(
+    pairs: list[tuple[str, str]], leave_out: frozenset[frozenset[str]]
+) -> list[tuple[str, str]]:
+    return [pair for pair in pairs if frozenset(pair) not in leave_out]
+
+
+def pair_set(table: pd.DataFrame) -> frozenset[frozenset[str]]:
+    """The pairs of labels a comparison table compares, each either way round."""
+    if table.empty:
+        return frozenset()
+    return frozenset(
+        frozenset(pair) for pair in zip(table["label"], table["baseline"], strict=True)
+    )
+
+
+def control_table(
+    results: Results, leave_out: frozenset[frozenset[str]] = frozenset()
+) -> pd.DataFrame:
     """Each control of :data:`agents.CONTROLS` against the policy it removes one mechanism
     from, every other coordinate equal (one Holm family): an ablation study's answer to
     "what does each component add". For ``no_recruitment`` and ``stigmergic`` at the same
-    team size and layout, ``no_recruitment`` against ``stigmergic``."""
+    team size and layout, ``no_recruitment`` against ``stigmergic``. Pairs of ``leave_out``
+    (either way round) are left out."""
     import agents
 
     study, frame = results.study, results.episodes
@@ -188,7 +209,7 @@ def control_table(results: Results) -> pd.DataFrame:
             base = labels.get(where({**point.coords, "policy": agents.CONTROLS[policy][0]}))
             if base is not None:
                 pairs.append((point.label, base))
-    return _comparisons(frame, pairs, study.metric)
+    return _comparisons(frame, _without(pairs, leave_out), study.metric)
 
 
 def declared_table(results: Results) -> pd.DataFrame:
@@ -245,7 +266,67 @@ def _comparisons(frame: pd.DataFrame, pairs: list[tuple[str, str]], metric: str)
         table.insert(table.columns.get_loc("p") + 1, "p_holm", stats.holm(table["p"].tolist()))
         # A significant difference was detected, whatever the power estimate says.
         table["underpowered"] &= ~(table["p_holm"] < stats.ALPHA)
+        table["verdict"] = [
+            verdicts.row_verdict(row, metric) for row in table.itertuples(index=False)
+        ]
     return table
+
+
+@dataclass(frozen=True)
+class Family:
+    """One Holm family of a report's comparisons.
+
+    Attributes:
+        name: How the report names it (``"against the baseline"``, ``"declared: main"``).
+        title: The sentence opening its table (``"Against the baseline"``).
+        table: Its rows, as :func:`comparison_table` returns them, Holm within the family.
+        export: The name of its CSV file in ``tables/``.
+    """
+
+    name: str
+    title: str
+    table: pd.DataFrame
+    export: str
+
+
+def comparison_families(results: Results) -> list[Family]:
+    """Every comparison a report makes, each pair of configurations in one family only.
+
+    A spec that declares comparisons gets those families and nothing else. Otherwise:
+    each configuration against its baseline, then each control against the policy it
+    ablates (pairs the first family holds left out), then policy against policy (pairs
+    either earlier family holds left out). Empty families are dropped.
+    """
+    if results.study.comparisons:
+        table = declared_table(results)
+        if table.empty:
+            return []
+        return [
+            Family(f"declared: {name}", f"Family `{name}`",
+                   rows.drop(columns="family").reset_index(drop=True), "declared")
+            for name, rows in table.groupby("family", sort=False)
+        ]  # fmt: skip
+    baseline = comparison_table(results)
+    taken = pair_set(baseline)
+    controls = control_table(results, leave_out=taken)
+    taken |= pair_set(controls)
+    pairwise = pairwise_table(results, "policy", leave_out=taken)
+    families = [
+        Family("against the baseline", "Against the baseline", baseline, "comparison"),
+        Family("control against the policy it ablates",
+               "Each control against the policy it ablates", controls, "controls"),
+        Family("policy against policy", "Policy against policy", pairwise, "pairwise_policies"),
+    ]  # fmt: skip
+    return [family for family in families if not family.table.empty]
+
+
+def family_rows(families: list[Family]) -> dict[frozenset[str], tuple[Family, Any]]:
+    """Each compared pair of labels (either way round) → its family and table row."""
+    found: dict[frozenset[str], tuple[Family, Any]] = {}
+    for family in families:
+        for row in family.table.itertuples(index=False):
+            found.setdefault(frozenset((row.label, row.baseline)), (family, row))
+    return found
 
 
 def interference_table(results: Results) -> pd.DataFrame:
@@ -323,15 +404,20 @@ def export(results: Results, folder: str | Path) -> list[Path]:
     CSV (and Parquet when pyarrow is installed). Returns the files written."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
+    chosen = comparison_families(results)
+    families = {family.export: family.table for family in chosen}
+    every = [family.table.assign(family=family.name) for family in chosen]
     tables = {
         "episodes": results.episodes,
         "records_long": long_frame(results),
         "deliveries": deliveries_frame(results),
         "summary": summary_table(results),
-        "comparison": comparison_table(results),
-        "pairwise_policies": pairwise_table(results, "policy"),
-        "controls": control_table(results),
+        # Each pair in one family only, as the report shows them (comparison_families).
+        "comparison": families.get("comparison", pd.DataFrame()),
+        "pairwise_policies": families.get("pairwise_policies", pd.DataFrame()),
+        "controls": families.get("controls", pd.DataFrame()),
         "declared": declared_table(results),
+        "comparisons": pd.concat(every, ignore_index=True) if every else pd.DataFrame(),
         "interference": interference_table(results),
         "policy_counters": policy_counter_table(results),
     }

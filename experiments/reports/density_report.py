@@ -11,14 +11,21 @@ import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.ticker import LogLocator, NullFormatter
 
-from experiments.analysis import density
+from experiments.analysis import density, tables
 from experiments.analysis.tables import Results
 from experiments.episodes import interference
-from experiments.reports.markdown import cell, markdown_table, percent
+from experiments.reports.markdown import markdown_table, percent
 from experiments.studies.precision import median_interval
 
 #: Share columns of the interference table, with their headings.
 SHARE_HEADINGS = {name: what for name, (_, what) in interference.SHARES.items()}
+
+
+def _table(frame: pd.DataFrame, columns) -> str:
+    """:func:`markdown_table`, without the world column when there is one world only."""
+    if "series" in frame and frame["series"].nunique() <= 1:
+        columns = [column for column in columns if column[0] != "series"]
+    return markdown_table(frame, columns)
 
 
 def density_text(results: Results) -> str:
@@ -27,7 +34,7 @@ def density_text(results: Results) -> str:
     if not series or results.episodes.empty:
         return ""
     parts = [worlds_text(series)]
-    table = density.reversal_table(results.episodes, series, results.study.metric)
+    table = pheromone_table(results)
     if not table.empty:
         parts.append(reversal_text(table))
     shares = density.interference_table(results.episodes, series)
@@ -40,7 +47,7 @@ def density_text(results: Results) -> str:
     parts.append(
         "Interference against density: shares of the team's robot-steps (means over the "
         "episodes), and the robots within two cells of a goal per step over the team size.\n\n"
-        + markdown_table(shares, columns)
+        + _table(shares, columns)
     )
     steps = density.interference_steps(results.episodes, series)
     if not steps.empty:
@@ -65,34 +72,53 @@ def worlds_text(series: list[density.Series]) -> str:
     )
     columns = (("series", "world"), ("n_robots", "robots"), ("density", "robots per free cell"),
                ("resources", "type-A resources"))  # fmt: skip
-    return intro + "\n\n" + markdown_table(pd.DataFrame(rows), columns)
+    return intro + "\n\n" + _table(pd.DataFrame(rows), columns)
+
+
+def pheromone_table(results: Results) -> pd.DataFrame:
+    """:func:`experiments.analysis.density.reversal_table` of a study, with each pair's
+    adjusted p taken from the report's family that holds it
+    (:func:`experiments.analysis.tables.comparison_families`): one adjusted p per
+    comparison in the whole report. Empty when no family holds the pairs."""
+    series = density.density_series(results.study)
+    if not series or results.episodes.empty:
+        return pd.DataFrame()
+    found = tables.family_rows(tables.comparison_families(results))
+    adjusted = {pair: (family.name, float(row.p_holm)) for pair, (family, row) in found.items()}
+    return density.reversal_table(
+        results.episodes, series, results.study.metric, adjusted=adjusted
+    )
 
 
 def reversal_text(table: pd.DataFrame) -> str:
-    """The reversal table and, per world, the answer."""
+    """Where the pheromone team is faster and slower than its control, per world: the
+    verdicts of comparisons shown (with their tests) in the family named, the density and
+    truncated pairs of each, and the answer."""
     shown = table.copy()
-    shown["ratio_text"] = [
-        f"{cell(r)} ({cell(lo)}–{cell(hi)})"
-        for r, lo, hi in zip(shown.ratio, shown.ratio_ci_low, shown.ratio_ci_high, strict=True)
-    ]
     shown["density"] = [f"{d:.3g}" for d in shown["density"]]
+    shown["family"] = [f"`{family}`" for family in shown["family"]]
+    worlds = list(dict.fromkeys(shown["series"]))
     intro = (
         f"The pheromone's advantage: `{density.TREATMENT}` against `{density.CONTROL}` (the "
         "same robot remembering its sweep, without pheromone) at every team size, on "
-        "seed-matched pairs: Wilcoxon signed-rank of the per-seed log-ratios, two-sided, exact "
-        "given their ranks (ties included), Holm over the sizes of a world; the ratio is the "
-        "Hodges–Lehmann estimate of the per-seed ratio with the 95 % interval the test "
-        "inverts (below 1: the pheromone team is faster). Pairs with a truncated episode "
-        "enter at the horizon (a lower bound of the time) and are counted."
+        "seed-matched pairs. Each comparison — ratio, CI, test and Holm p — is shown once, in "
+        "the family named (under Results); here are its verdict, the density and the pairs "
+        "with a truncated episode (they enter at the horizon, a lower bound of the time). "
+        "The advantage *reverses* where the pheromone team, significantly faster in a smaller "
+        "team, is significantly slower in a larger one."
     )
     columns = (
         ("series", "world"), ("n_robots", "robots"), ("density", "robots per free cell"),
         ("median", f"{density.TREATMENT} median"), ("median_control", f"{density.CONTROL} median"),
-        ("ratio_text", "ratio (95 % CI)"), ("n", "pairs"), ("p", "p"), ("p_holm", "p (Holm)"),
-        ("truncated", "truncated pairs"), ("verdict", f"{density.TREATMENT} is"),
+        ("truncated", "truncated pairs"), ("family", "family"),
+        ("verdict", f"{density.TREATMENT} is"),
     )  # fmt: skip
-    answers = [f"- {answer.series}: {answer.text}." for answer in density.reversals(table)]
-    return "\n\n".join([intro, markdown_table(shown, columns), "\n".join(answers)])
+    answers = [
+        f"- {answer.series}: {answer.text}." if len(worlds) > 1 else f"{answer.text[0].upper()}"
+        f"{answer.text[1:]}."
+        for answer in density.reversals(table)
+    ]
+    return "\n\n".join([intro, _table(shown, columns), "\n".join(answers)])
 
 
 def interference_steps_text(steps: pd.DataFrame) -> str:
@@ -114,7 +140,7 @@ def interference_steps_text(steps: pd.DataFrame) -> str:
         "of the per-seed differences); ↑/↓ a significant rise/fall."
     )
     columns = [("series", "world"), ("policy", "policy"), ("share", "share of robot-steps")]
-    return intro + "\n\n" + markdown_table(pd.DataFrame(rows), columns + list(headings.items()))
+    return intro + "\n\n" + _table(pd.DataFrame(rows), columns + list(headings.items()))
 
 
 def density_plot(results: Results, path: Path) -> Path:
@@ -128,7 +154,7 @@ def density_plot(results: Results, path: Path) -> Path:
 
     series = density.density_series(results.study)
     frame = results.episodes
-    reversal = density.reversal_table(frame, series, results.study.metric)
+    reversal = pheromone_table(results)
     answers = {answer.series: answer for answer in density.reversals(reversal)}
     figure = Figure(figsize=(4.2 * max(len(series), 1), 7), layout="constrained")
     axes = np.atleast_2d(figure.subplots(2, max(len(series), 1), squeeze=False))

@@ -15,10 +15,11 @@ from typing import Any
 
 import pandas as pd
 
-from experiments.analysis import design, ranks, scaling, stats, tables
+from experiments.analysis import design, ranks, scaling, stats, tables, verdicts
 from experiments.analysis.tables import Results
 from experiments.episodes.episode import simulate
 from experiments.reports import density_report, plots
+from experiments.reports.headline import headline_text
 from experiments.reports.markdown import cell, markdown_table, percent
 from experiments.studies import precision
 from experiments.studies.precision import replication_text
@@ -47,6 +48,7 @@ COMPARISON_COLUMNS = (
     ("test_text", "test, n"),
     ("p", "p"),
     ("p_holm", "p (Holm)"),
+    ("verdict_text", "verdict"),
     ("power_text", "n for 80 % power"),
 )
 
@@ -86,10 +88,10 @@ def comparison_for_display(comparison: pd.DataFrame) -> pd.DataFrame:
         ("signed-rank" if test == stats.PAIRED_TEST else "U") + f" ({method}), {n}"
         for test, method, n in zip(table.test, table.method, table.n, strict=True)
     ]
-    table["power_text"] = [
-        _needed(needed) + (" ⚠" if low else "")
-        for needed, low in zip(table.n_needed, table.underpowered, strict=True)
+    table["verdict_text"] = [
+        verdict + (" ⚠" if verdict == verdicts.INCONCLUSIVE else "") for verdict in table.verdict
     ]
+    table["power_text"] = [_needed(needed) for needed in table.n_needed]
     return table
 
 
@@ -100,9 +102,13 @@ def _needed(n: float) -> str:
 
 
 def comparison_text(
-    comparison: pd.DataFrame, metric: str, against: str = "Against the baseline"
+    comparison: pd.DataFrame,
+    metric: str,
+    against: str = "Against the baseline",
+    family: str | None = None,
 ) -> str:
-    """Which test was used and why, and the comparison table."""
+    """Which test was used and why, and the comparison table of one Holm family (named
+    ``family``: its rows appear nowhere else in the report)."""
     paired = comparison["test"] == stats.PAIRED_TEST
     if paired.all():
         why = (
@@ -134,17 +140,18 @@ def comparison_text(
             " Where a configuration or its baseline has a value that is not positive, the "
             "test ranks the per-seed differences instead, and no ratio is given."
         )
+    named = f" (family `{family}`: these {len(comparison)} comparisons)" if family else ""
     notes = [
-        f"{against} on {metric}, two-sided. {why} p-values are Holm-adjusted over "
-        "the family of comparisons; A12 = P(configuration > baseline) with a bootstrap 95 % CI "
-        "(pairs resampled together)."
+        f"{against} on {metric}, two-sided. {why} p-values are Holm-adjusted within the "
+        f"family{named}; A12 = P(configuration > baseline) with a bootstrap 95 % CI "
+        f"(pairs resampled together). {verdicts.meaning_text()} The last column is the pairs "
+        f"a test needs to detect the effect shown with {stats.POWER:.0%} power at "
+        f"α = {stats.ALPHA} (Noether's approximation)."
     ]
-    flagged = int(comparison["underpowered"].sum())
+    flagged = int((comparison["verdict"] == verdicts.INCONCLUSIVE).sum())
     if flagged:
         notes.append(
-            f"⚠ {flagged} of {len(comparison)} comparisons are not significant and have fewer "
-            f"pairs than a test needs to detect the effect they show with {stats.POWER:.0%} "
-            f"power at α = {stats.ALPHA} (Noether's approximation): inconclusive, not evidence "
+            f"⚠ {flagged} of {len(comparison)} comparisons are inconclusive, not evidence "
             "of no effect. More replicates (or `replicates = { precision = … }`) would tell."
         )
     table = markdown_table(comparison_for_display(comparison), COMPARISON_COLUMNS)
@@ -152,24 +159,41 @@ def comparison_text(
 
 
 def own_comparisons_text(results: Results) -> list[str]:
-    """The report's own comparisons of a spec that declares none: against the baseline,
-    policy against policy, each control against the policy it ablates (a Holm family
-    each)."""
+    """The report's own comparisons of a spec that declares none
+    (:func:`experiments.analysis.tables.comparison_families`): against the baseline, each
+    control against the policy it ablates, policy against policy — a Holm family each, and
+    each pair of configurations in one family only."""
     parts = []
-    comparison = tables.comparison_table(results)
-    if not comparison.empty:
-        parts.append(comparison_text(comparison, results.study.metric))
-    pairwise = tables.pairwise_table(results, "policy")
-    if not pairwise.empty:
-        parts.append(policies_text(results, pairwise))
-    controls = tables.control_table(results)
-    if not controls.empty:
-        parts.append(
-            comparison_text(
-                controls, results.study.metric, "Each control against the policy it ablates"
+    for family in tables.comparison_families(results):
+        if family.export == "pairwise_policies":
+            parts.append(policies_text(results, family.table, family.name))
+        else:
+            parts.append(
+                comparison_text(family.table, results.study.metric, family.title, family.name)
             )
-        )
-    return parts
+            if family.export == "comparison":
+                parts.append(_elsewhere_text(results))
+    return [part for part in parts if part]
+
+
+def _elsewhere_text(results: Results) -> str:
+    """A sentence naming the controls whose comparison with the policy they ablate is one
+    of the baseline's (so it is not repeated), or ""."""
+    taken = tables.pair_set(tables.comparison_table(results))
+    repeated = tables.control_table(results)
+    if repeated.empty:
+        return ""
+    held = [
+        f"{row.label} against {row.baseline}"
+        for row in repeated.itertuples(index=False)
+        if frozenset((row.label, row.baseline)) in taken
+    ]
+    if not held:
+        return ""
+    return (
+        "These rows are also each control against the policy it ablates (shown once, "
+        "here): " + "; ".join(held) + "."
+    )
 
 
 def declared_text(results: Results) -> str:
@@ -193,14 +217,14 @@ def declared_text(results: Results) -> str:
         "runs within each family:\n\n" + "\n".join(listed)
     )
     parts = [intro]
-    for family, rows in table.groupby("family", sort=False):
-        parts.append(
-            comparison_text(rows.reset_index(drop=True), study.metric, f"Family `{family}`")
-        )
+    for family in tables.comparison_families(results):
+        parts.append(comparison_text(family.table, study.metric, family.title, family.name))
     return "\n\n".join(parts)
 
 
-def policies_text(results: Results, pairwise: pd.DataFrame) -> str:
+def policies_text(
+    results: Results, pairwise: pd.DataFrame, family: str = "policy against policy"
+) -> str:
     """The policies compared with each other (beyond the baseline), and what each control
     lacks, so that a difference can be put down to one mechanism."""
     import agents
@@ -214,7 +238,7 @@ def policies_text(results: Results, pairwise: pd.DataFrame) -> str:
         if name in policies
     ]
     intro = "Controls in this study: " + " ".join(lacks) if lacks else ""
-    table = comparison_text(pairwise, results.study.metric, "Policy against policy")
+    table = comparison_text(pairwise, results.study.metric, "Policy against policy", family)
     return "\n\n".join(part for part in (intro, table) if part)
 
 
@@ -267,24 +291,31 @@ def team_size_text(analyses: Sequence[scaling.TeamSizeAnalysis]) -> str:
             }
         )
         for row in a.steps.to_dict("records"):
+            # A doubling next to the fastest size is its comparison with it: shown there.
+            shown = not row["with_fastest"]
             steps.append(
                 {
                     "series": a.series,
                     "step": f"{row['size']} → {row['next']}",
                     "medians": f"{cell(row['median'])} → {cell(row['median_next'])}",
-                    "ratio": _ratio_text(row["ratio"], row["ratio_ci_low"], row["ratio_ci_high"]),
-                    "p": row["p"],
-                    "p_holm": row["p_holm"],
+                    "ratio": _ratio_text(row["ratio"], row["ratio_ci_low"], row["ratio_ci_high"])
+                    if shown
+                    else f"against {a.fastest}, above",
+                    "p": row["p"] if shown else "",
+                    "p_holm": row["p_holm"] if shown else "",
                 }
             )
+    families = ", ".join(f"`team sizes of {a.series}` ({a.family_size})" for a in analyses)
     intro = (
         "Team size: the fastest sizes are the size of least median steps and every size not "
         "detectably slower than it — each other size against it on seed-matched pairs "
-        "(Wilcoxon signed-rank of the per-seed log-ratios, Holm over those comparisons), a "
-        "size left out only when it is significantly slower. Each doubling is compared the "
-        "same way (Holm over the doublings of a series); adding robots slows the team beyond "
-        "the first size whose successor is significantly slower. Ratios are Hodges–Lehmann "
-        "estimates of the per-seed ratio with the 95 % interval the signed-rank test inverts."
+        "(Wilcoxon signed-rank of the per-seed log-ratios), a size left out only when it is "
+        "significantly slower. Each doubling is compared the same way; adding robots slows "
+        "the team beyond the first size whose successor is significantly slower. The two "
+        "kinds of comparison form one Holm family per policy, each pair of sizes tested once "
+        "(a doubling next to the fastest size is its comparison with it, in the first table): "
+        f"{families} comparisons. Ratios are Hodges–Lehmann estimates of the per-seed ratio "
+        "with the 95 % interval the signed-rank test inverts."
     )
     first = markdown_table(
         pd.DataFrame(rows),
@@ -592,6 +623,7 @@ def write_report(
     lines = [f"# {study.name}", ""]
     if study.description:
         lines += [study.description, ""]
+    lines += [headline_text(results), ""]
     lines += [
         f"{len(study.points)} configurations × {replication_text(study)} replicate seeds "
         f"(root seed {study.root_seed}); {len(results.episodes)} episodes stored. "

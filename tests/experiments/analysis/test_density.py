@@ -105,15 +105,19 @@ def test_the_advantage_that_reverses():
     )
     # The largest p of a Holm family is multiplied by 1.
     assert rows.loc[4, "p"] > 0.5 and rows.loc[4, "p_holm"] == rows.loc[4, "p"]
-    assert list(rows["verdict"]) == ["faster", "no difference", "slower"]
+    # At 4 robots the per-seed ratios stay within a few per cent of 1: the CI rules out a
+    # meaningful effect, so the shared verdict says "no detectable difference".
+    assert list(rows["verdict"]) == ["faster", "no detectable difference", "slower"]
     assert rows.loc[10, "median"] == 1.5 * rows.loc[10, "median_control"]
     (answer,) = density.reversals(table)
     assert answer.faster_at == (1,) and answer.slower_at == (10,)
     assert answer.reverses_at == 10 and answer.largest == 10
     assert answer.density_at == pytest.approx(10 / 384)
+    assert answer.same_at == (4,) and answer.inconclusive_at == ()
     assert answer.text == (
-        "faster at 1 robot; slower at 10 robots; the advantage reverses at 10 robots "
-        "(0.026 per free cell)"
+        "faster at 1 robot; slower at 10 robots; no detectable difference at 4 robots; "
+        "the advantage reverses at 10 robots (0.026 robots per free cell): faster in a "
+        "smaller team, significantly slower in this one"
     )
 
 
@@ -124,8 +128,11 @@ def test_no_reversal_up_to_the_largest_team():
         density.reversal_table(episodes(s, steps), density.density_series(s))
     )
     assert answer.reverses_at is None and answer.largest == 10
+    assert answer.same_at == (4, 10)
     assert answer.text == (
-        "faster at 1 robot; never slower; no reversal up to 10 robots (0.026 per free cell)"
+        "faster at 1 robot; no detectable difference at 4 and 10 robots; no larger team is "
+        "significantly slower, up to 10 robots (0.026 robots per free cell): the advantage "
+        "does not reverse"
     )
 
 
@@ -138,7 +145,8 @@ def test_slower_without_an_advantage_first_is_no_reversal():
     assert answer.faster_at == () and answer.slower_at == (1, 10)
     assert answer.reverses_at is None
     assert answer.text == (
-        "never faster; slower at 1 and 10 robots; no advantage to reverse up to 10 robots"
+        "slower at 1 and 10 robots; no detectable difference at 4 robots; never significantly "
+        "faster up to 10 robots"
     )
 
 
@@ -191,7 +199,7 @@ def test_interference_that_grows_with_density_then_stops():
     assert rows.loc[1, "difference"] == pytest.approx(
         np.median([0.1 + 0.001 * i for i in range(10)])
     )
-    assert list(rows["verdict"]) == ["more", "no difference"]
+    assert list(rows["verdict"]) == ["more", "not significant"]
     assert not math.isnan(rows.loc[4, "p"]) and rows.loc[4, "p"] > 0.05
 
 
@@ -202,17 +210,27 @@ def synthetic_results(s, steps, truncated=()):
     return Results(s, frame, {}, 0)
 
 
-def test_the_report_section_gives_the_answer_and_its_tests():
+def test_the_report_section_gives_the_answer_and_names_the_family_of_its_tests():
     s = study()
-    text = density_report.density_text(synthetic_results(s, faster_then_slower(s)))
-    assert "robots per free cell" in text and "Wilcoxon signed-rank" in text
-    assert (
-        "- layout=uniform: faster at 1 robot; slower at 10 robots; the advantage reverses" in text
-    )
-    assert re.search(
-        r"\| layout=uniform \| 10 \| 0\.026 \| 1\d{3}\.\d \| 1\d{3}\.\d \| 1\.5 ", text
-    )
+    results = synthetic_results(s, faster_then_slower(s))
+    text = density_report.density_text(results)
+    assert "robots per free cell" in text
+    # One world: no world column, and the answer is a sentence of its own.
+    assert "| world |" not in text and "layout=uniform" not in text
+    assert "\nFaster at 1 robot; slower at 10 robots; no detectable difference at 4 robots; " \
+        "the advantage reverses at 10 robots" in text  # fmt: skip
+    # Each comparison's test is in the family that holds it, and only there.
+    assert re.search(r"\| 10 \| 0\.026 \| 1\d{3}\.\d \| 1\d{3}\.\d \| 0 \| "
+                     r"`against the baseline` \| slower \|", text)  # fmt: skip
+    assert "Wilcoxon signed-rank" not in text.split("Interference against density")[0]
     assert "share of robot-steps" in text and "1 → 4" in text
+
+
+def test_two_worlds_keep_the_world_column_and_name_each_answer():
+    s = study(("uniform", "clustered"))
+    text = density_report.density_text(synthetic_results(s, faster_then_slower(s)))
+    assert "| world |" in text
+    assert "- layout=uniform: faster at 1 robot; slower at 10 robots;" in text
 
 
 def test_the_density_figure_has_a_panel_column_per_world(tmp_path):
@@ -257,5 +275,7 @@ def test_a_sweep_report_has_the_density_section_and_figure(tmp_path):
     assert "## Density" in report and "![density](figures/density.png)" in report
     # Two pairs cannot reach p < 0.05: no size can be significantly slower.
     assert "| stigmergic is |" in report
-    assert ": never faster; never slower; no advantage to reverse up to 2 robots." in report
+    # Two seeds cannot tell anything: inconclusive, never "no difference".
+    assert "Inconclusive at 1 and 2 robots; never significantly faster up to 2 robots." in report
+    assert "no difference" not in report
     assert (results / "figures" / "density.png").stat().st_size > 2000

@@ -27,13 +27,17 @@ def test_a_clear_optimum_and_the_slowdown_after_it():
     frame = episodes({1: 1000, 2: 600, 4: 500, 8: 700}, noise=0.01)
     analysis = scaling.analyse_team_sizes(frame, LABELS, "steps", "reactive")
     assert analysis.fastest == 4 and analysis.not_slower == (4,) and analysis.seeds == 10
-    # Every other size is slower than 4 on every seed: p = 2 / 2^10, × 3 by Holm.
+    # Every other size is slower than 4 on every seed: p = 2 / 2^10, × 4 by Holm over the
+    # series' four distinct pairs (1, 2 and 8 against 4; the doubling 1 → 2).
     against = analysis.against_fastest.set_index("size")
     assert list(against.index) == [1, 2, 8] and against["slower"].all()
-    assert list(against["p_holm"]) == pytest.approx([3 * 2 / 1024] * 3)
-    # 8 robots are slower than 4 on every seed: p = 2 / 2^10, × 3 doublings by Holm.
+    assert list(against["p_holm"]) == pytest.approx([4 * 2 / 1024] * 3)
+    assert analysis.family_size == 4
+    # 8 robots are slower than 4 on every seed; the doubling 4 → 8 is the comparison of 8
+    # with the fastest, one test with one adjusted p in both tables.
     last = analysis.steps.set_index("size").loc[4]
-    assert last["p"] == 2 / 1024 and last["p_holm"] == pytest.approx(3 * 2 / 1024)
+    assert last["p"] == 2 / 1024 and last["p_holm"] == pytest.approx(4 * 2 / 1024)
+    assert last["with_fastest"] and last["p_holm"] == against.loc[8, "p_holm"]
     assert last["ratio"] == pytest.approx(1.4, rel=0.05)
     assert analysis.slows_after == 4
 
@@ -52,11 +56,13 @@ def test_the_fastest_sizes_are_those_not_detectably_slower_than_the_best():
     other = 6 - analysis.fastest  # 2 ↔ 4
     assert not against.loc[other, "slower"] and against.loc[other, "p_holm"] >= stats.ALPHA
     assert against.loc[1, "slower"] and against.loc[8, "slower"]
-    # The comparisons are the paired test against the fastest size, Holm over the three.
+    # The comparisons are the paired test against the fastest size, Holm over the series'
+    # distinct pairs: those three and the doublings not next to the fastest size.
     table = scaling.seed_table(frame, LABELS, "steps")
     p = [stats.compare(table[s], table[analysis.fastest], table.index, table.index).p
          for s in against.index]  # fmt: skip
-    assert list(against["p_holm"]) == pytest.approx(stats.holm(p))
+    own = analysis.steps.loc[~analysis.steps["with_fastest"], "p"].tolist()
+    assert list(against["p_holm"]) == pytest.approx(stats.holm(p + own)[:3])
 
 
 def test_a_size_slower_in_the_median_only_stays_among_the_fastest():
