@@ -85,9 +85,7 @@ def pheromone_table(results: Results) -> pd.DataFrame:
         return pd.DataFrame()
     found = tables.family_rows(tables.comparison_families(results))
     adjusted = {pair: (family.name, float(row.p_holm)) for pair, (family, row) in found.items()}
-    return density.reversal_table(
-        results.episodes, series, results.study.metric, adjusted=adjusted
-    )
+    return density.reversal_table(results.episodes, series, results.study.metric, adjusted=adjusted)
 
 
 def reversal_text(table: pd.DataFrame) -> str:
@@ -114,8 +112,9 @@ def reversal_text(table: pd.DataFrame) -> str:
         ("verdict", f"{density.TREATMENT} is"),
     )  # fmt: skip
     answers = [
-        f"- {answer.series}: {answer.text}." if len(worlds) > 1 else f"{answer.text[0].upper()}"
-        f"{answer.text[1:]}."
+        f"- {answer.series}: {answer.text}."
+        if len(worlds) > 1
+        else f"{answer.text[0].upper()}{answer.text[1:]}."
         for answer in density.reversals(table)
     ]
     return "\n\n".join([intro, _table(shown, columns), "\n".join(answers)])
