@@ -7,6 +7,9 @@ and inside worker processes alike.
 
 from __future__ import annotations
 
+import hashlib
+import re
+import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -28,10 +31,49 @@ METRIC_TITLES = {
 } | {spec.name: f"{spec.description} (team total)" for spec in COUNTER_SPECS}
 
 
+#: Characters a figure's or table's file name may hold on every file system.
+PORTABLE = re.compile(r"[^A-Za-z0-9._-]")
+#: Legend entries drawn inside the axes; more go beside them.
+INSIDE_LEGEND = 6
+
+
+def file_name(label: str) -> str:
+    """``label`` as a portable file name part: only ``[A-Za-z0-9._-]``.
+
+    A label that is already portable is kept as it is; any other has each other character
+    replaced by ``-`` and a digest of the whole label appended, so that two labels never
+    share a name (``module:Class`` and ``module-Class`` differ) and the same label always
+    gets the same one.
+    """
+    cleaned = PORTABLE.sub("-", label)
+    if cleaned == label and label not in ("", ".", ".."):
+        return label
+    digest = hashlib.sha256(label.encode("utf-8")).hexdigest()[:8]
+    return f"{cleaned.strip('.-') or 'x'}-{digest}"
+
+
 def _save(figure: Figure, path: Path) -> Path:
+    path = path.with_name(file_name(path.stem) + path.suffix)
     path.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(path, dpi=110, bbox_inches="tight")
     return path
+
+
+def place_legend(ax: Any, *, title: str | None = None, fontsize: float = 8) -> Any:
+    """A legend of ``ax``'s series that stays inside the figure: in the axes' best corner
+    for a few entries, to the right of the axes (in as many columns as it takes to stay
+    about as tall as them) for more. :func:`_save` crops to ``bbox_inches="tight"``, which
+    takes in a legend outside the axes. Returns the legend (None without labelled series)."""
+    handles, labels = ax.get_legend_handles_labels()
+    if not handles:
+        return None
+    if len(handles) <= INSIDE_LEGEND:
+        return ax.legend(fontsize=fontsize, title=title, title_fontsize=fontsize)
+    columns = -(-len(handles) // 14)
+    return ax.legend(
+        handles, labels, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
+        ncols=columns, fontsize=fontsize, title=title, title_fontsize=fontsize,
+    )  # fmt: skip
 
 
 def _values(results: Results, label: str, metric: str) -> np.ndarray:
@@ -47,8 +89,11 @@ def _series_name(coords: dict[str, Any], without: str) -> str:
 
 
 def scaling_plot(results: Results, path: Path, x: str = "n_robots") -> Path:
-    """Steps to completion and per-robot efficiency against team size: mean with its
-    bootstrap 95 % CI, one line per other coordinate (the policy)."""
+    """Steps to completion and per-robot efficiency against team size: median with its
+    bootstrap 95 % CI (the statistic the team-size analysis compares), one line per other
+    coordinate (the policy)."""
+    from experiments.studies.precision import median_interval
+
     lines: dict[str, list[tuple[float, Any]]] = {}
     for point in results.study.points:
         if x in point.coords:
@@ -59,24 +104,25 @@ def scaling_plot(results: Results, path: Path, x: str = "n_robots") -> Path:
     for ax, metric in zip(axes, ("steps", "efficiency"), strict=True):
         for name, members in lines.items():
             members.sort()
-            sizes, means, lows, highs = [], [], [], []
+            sizes, medians, lows, highs = [], [], [], []
             for size, label in members:
-                summary = stats.summarise(_values(results, label, metric))
-                if summary.n:
+                values = _values(results, label, metric)
+                if values.size:
+                    median, low, high = median_interval(values)
                     sizes.append(size)
-                    means.append(summary.mean)
-                    lows.append(summary.mean - summary.ci_low)
-                    highs.append(summary.ci_high - summary.mean)
-            ax.errorbar(sizes, means, yerr=[lows, highs], marker="o", capsize=3, label=name)
+                    medians.append(median)
+                    lows.append(median - low)
+                    highs.append(high - median)
+            ax.errorbar(sizes, medians, yerr=[lows, highs], marker="o", capsize=3, label=name)
         ax.set_xscale("log", base=2)
         ax.set_xticks(sorted({s for m in lines.values() for s, _ in m}))
         ax.get_xaxis().set_major_formatter("{x:.0f}")
         ax.set_xlabel("robots in the team")
-        ax.set_ylabel(METRIC_TITLES[metric] + " (mean, 95 % CI)")
+        ax.set_ylabel(METRIC_TITLES[metric] + " (median, 95 % CI)")
         ax.grid(alpha=0.3)
-    if any(ax.containers for ax in axes):
-        axes[0].legend()
-    figure.suptitle(f"{results.study.name}: scaling with team size")
+    if len(lines) > 1:
+        place_legend(axes[-1])
+    figure.suptitle(f"{results.study.name}: scaling with team size (median over seeds, 95 % CI)")
     return _save(figure, path)
 
 
@@ -94,7 +140,9 @@ def box_plots(results: Results, path: Path, metric: str | None = None) -> Path:
     for box, label in zip(boxes["boxes"], labels, strict=True):
         box.set_facecolor("0.8" if label in baselines else "white")
     ax.set_xticks(range(1, len(labels) + 1), labels, rotation=60, ha="right", fontsize=8)
-    ax.set_ylabel(METRIC_TITLES.get(metric, metric))
+    ax.set_ylabel(
+        f"{METRIC_TITLES.get(metric, metric)}\n(line: median, box: quartiles, ▲: mean)"
+    )
     ax.set_title(f"{results.study.name}: {METRIC_TITLES.get(metric, metric)} per configuration")
     ax.grid(axis="y", alpha=0.3)
     return _save(figure, path)
@@ -133,7 +181,10 @@ def heatmap(
     ax.set_ylabel(y)
     figure.colorbar(image, ax=ax, label=f"median {METRIC_TITLES.get(metric, metric)}")
     title = ", ".join(f"{k}={v}" for k, v in fixed.items())
-    ax.set_title(f"{results.study.name}" + (f" ({title})" if title else ""))
+    ax.set_title(
+        f"{results.study.name}: median {METRIC_TITLES.get(metric, metric)}"
+        + (f" ({title})" if title else "")
+    )
     return _save(figure, path)
 
 
@@ -164,16 +215,31 @@ def collection_curves(results: Results, path: Path, labels: Sequence[str] | None
         ]
         colour = f"C{colours.index(str(point.coords.get(last))) % 10}"
         style = ("-", "--", ":", "-.")[styles.index(_series_name(point.coords, last or "")) % 4]
-        ax.plot(steps, np.mean(shares, axis=0), color=colour, linestyle=style, label=point.label)
+        ax.plot(steps, np.mean(shares, axis=0), color=colour, linestyle=style)
     ax.set_xlabel("step")
     ax.set_ylabel("share of targets delivered (mean over seeds)")
     ax.set_xlim(0, horizon)
     ax.set_ylim(0, 1.02)
     ax.grid(alpha=0.3)
-    if ax.lines and len(points) <= 16:
-        ax.legend(fontsize=7)
-    ax.set_title(f"{study.name}: collection curves")
+    if ax.lines:
+        _curve_legend(ax, last, colours, styles)
+    ax.set_title(f"{study.name}: collection curves (mean over seeds)")
     return _save(figure, path)
+
+
+def _curve_legend(ax: Any, last: str | None, colours: list[str], styles: list[str]) -> None:
+    """The collection curves' key beside the axes: a colour per value of the last swept
+    dimension, a line style per combination of the others (when there are several)."""
+    from matplotlib.lines import Line2D
+
+    handles = [Line2D([], [], color=f"C{i % 10}", label=f"{last}={value}" if last else value)
+               for i, value in enumerate(colours)]  # fmt: skip
+    if len(styles) > 1:
+        handles += [Line2D([], [], color="0.3", linestyle=("-", "--", ":", "-.")[i % 4],
+                           label=name) for i, name in enumerate(styles)]  # fmt: skip
+    columns = -(-len(handles) // 14)
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
+              ncols=columns, fontsize=7)  # fmt: skip
 
 
 def pheromone_snapshot(env: Any, path: Path, title: str = "") -> Path:
@@ -249,13 +315,15 @@ def interaction_plot(
         ax.errorbar(
             positions, centres, yerr=[lows, highs], marker="o", capsize=3, label=f"{trace}={level}"
         )
-    ax.set_xticks(range(len(xs)), [str(v) for v in xs])
+    ticks = [str(v) for v in xs]
+    slanted = sum(len(tick) for tick in ticks) > 60  # long names would run into each other
+    ax.set_xticks(range(len(xs)), ticks, rotation=30 if slanted else 0,
+                  ha="right" if slanted else "center")  # fmt: skip
     ax.set_xlabel(x)
     ax.set_ylabel(f"{METRIC_TITLES.get(metric, metric)} (geometric mean, 95 % CI)")
     ax.grid(alpha=0.3)
-    if ax.containers:
-        ax.legend(fontsize=8)
-    ax.set_title(f"{results.study.name}: {x} × {trace}")
+    place_legend(ax)
+    ax.set_title(f"{results.study.name}: {x} × {trace} (geometric mean, 95 % CI)")
     return _save(figure, path)
 
 
@@ -294,12 +362,18 @@ def interference_plot(results: Results, path: Path, x: str = "n_robots") -> Path
                         color=f"C{index % 10}", label=name)  # fmt: skip
         ax.set_xscale("log", base=2)
         ax.get_xaxis().set_major_formatter("{x:.0f}")
-        ax.set_title(title, fontsize=9)
+        ax.set_title(textwrap.fill(title, 30), fontsize=9)
         ax.set_xlabel("robots in the team", fontsize=8)
         ax.grid(alpha=0.3)
     for ax in axes[len(panels) :]:
         ax.set_visible(False)
-    if axes[0].containers:
-        axes[0].legend(fontsize=7)
-    figure.suptitle(f"{results.study.name}: interference and timing against team size")
+    if len(lines) > 1:
+        # Beside every panel, in the figure: constrained layout makes room for it.
+        handles, labels = axes[0].get_legend_handles_labels()
+        figure.legend(handles, labels, loc="outside right upper", fontsize=7,
+                      ncols=-(-len(handles) // 24))  # fmt: skip
+    figure.suptitle(
+        f"{results.study.name}: interference and timing against team size "
+        "(mean over seeds, 95 % CI)"
+    )
     return _save(figure, path)

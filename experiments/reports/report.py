@@ -512,7 +512,7 @@ def write_figures(results: Results, folder: Path) -> list[Path]:
         values = [list(dict.fromkeys(p.coords[d] for p in study.points)) for d in others]
         for combination in itertools.islice(itertools.product(*values), 6):
             fixed = dict(zip(others, combination, strict=True))
-            suffix = "".join(f"_{k}-{v}" for k, v in fixed.items()).replace(" ", "")
+            suffix = "".join(f"_{k}-{coordinate_text(v)}" for k, v in fixed.items())
             written.append(
                 plots.heatmap(results, figures / f"heatmap{suffix}.png", x, y, fixed=fixed)
             )
