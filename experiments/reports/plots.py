@@ -140,9 +140,7 @@ def box_plots(results: Results, path: Path, metric: str | None = None) -> Path:
     for box, label in zip(boxes["boxes"], labels, strict=True):
         box.set_facecolor("0.8" if label in baselines else "white")
     ax.set_xticks(range(1, len(labels) + 1), labels, rotation=60, ha="right", fontsize=8)
-    ax.set_ylabel(
-        f"{METRIC_TITLES.get(metric, metric)}\n(line: median, box: quartiles, ▲: mean)"
-    )
+    ax.set_ylabel(f"{METRIC_TITLES.get(metric, metric)}\n(line: median, box: quartiles, ▲: mean)")
     ax.set_title(f"{results.study.name}: {METRIC_TITLES.get(metric, metric)} per configuration")
     ax.grid(axis="y", alpha=0.3)
     return _save(figure, path)
