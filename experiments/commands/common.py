@@ -189,6 +189,33 @@ def add_run_options(parser: argparse.ArgumentParser, default_results: str | None
     )  # fmt: skip
 
 
+def dry_run(study: Study, results: Path) -> int:
+    """Print what a run of ``study`` into ``results`` would do, running nothing: its
+    configurations, how many of its episodes are stored there already and how many would
+    run."""
+    from experiments.studies.execute import pending_trials
+    from experiments.studies.precision import replication_text
+    from experiments.studies.store import ResultStore
+
+    print(f"{study.name}: {len(study.points)} configurations × {replication_text(study)} seeds")
+    for point in study.points:
+        print(f"  {point.label}")
+    store_file = results / "results.sqlite" if results.is_dir() else results
+    if store_file.exists():
+        with ResultStore(results, read_only=True) as store:
+            pending, total = pending_trials(study, store)
+    else:
+        pending, total = [], len({trial.key for trial in study.trials()})
+        pending = [None] * total
+    stored = total - len(pending)
+    more = " (then more seeds until the precision is reached)" if study.precision else ""
+    print(
+        f"{total} episodes: {stored} already stored in {results}, {len(pending)} would run"
+        f"{more}; nothing was run (--dry-run)."
+    )
+    return 0
+
+
 def execute_and_report(study: Study, args: argparse.Namespace, results: Path) -> int:
     """Run what the study lacks, print its tables, write figures and report."""
     # Imported here: pandas and matplotlib are slow to import, and `stigmergy --version`

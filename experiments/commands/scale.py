@@ -16,6 +16,7 @@ from experiments.commands.common import (
     add_run_options,
     add_world_options,
     counting_number,
+    dry_run,
     execute_and_report,
     world_params,
 )
@@ -65,6 +66,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--root-seed", type=counting_number(0), default=2026, help="root of the replicate seeds"
     )
+    parser.add_argument(
+        "--dry-run", action="store_true",
+        help="list the configurations and count the episodes stored and still to run; "
+        "run nothing",
+    )  # fmt: skip
     add_world_options(parser)
     add_run_options(parser, default_results=DEFAULT_RESULTS)
     parser.set_defaults(handler=handle)
@@ -123,4 +129,7 @@ def handle(args: argparse.Namespace) -> int:
         precision=args.precision,
         max_episodes=args.max_episodes,
     )
-    return execute_and_report(study, args, args.results or Path(DEFAULT_RESULTS))
+    results = args.results or Path(DEFAULT_RESULTS)
+    if args.dry_run:
+        return dry_run(study, results)
+    return execute_and_report(study, args, results)

@@ -5,7 +5,12 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from experiments.commands.common import add_run_options, counting_number, execute_and_report
+from experiments.commands.common import (
+    add_run_options,
+    counting_number,
+    dry_run,
+    execute_and_report,
+)
 from experiments.studies.spec import load_study, safe_name
 
 
@@ -21,22 +26,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--replicates", type=counting_number(1), default=None, help="override the spec's"
     )
     parser.add_argument(
-        "--dry-run", action="store_true", help="validate the spec and list its configurations"
-    )
+        "--dry-run", action="store_true",
+        help="validate the spec, list its configurations and count the episodes stored and "
+        "still to run; run nothing",
+    )  # fmt: skip
     add_run_options(parser, default_results=None)
     parser.set_defaults(handler=handle)
 
 
 def handle(args: argparse.Namespace) -> int:
     study = load_study(args.spec, replicates=args.replicates, max_episodes=args.max_episodes)
-    if args.dry_run:
-        from experiments.studies.precision import replication_text
-
-        seeds = replication_text(study)
-        print(f"{study.name}: {len(study.points)} configurations × {seeds} seeds")
-        for point in study.points:
-            print(f"  {point.label}")
-        return 0
     # A name such as "../x" or "/tmp/x" must not write outside the results folder.
     results = args.results or Path("results") / safe_name(study.name)
+    if args.dry_run:
+        return dry_run(study, results)
     return execute_and_report(study, args, results)

@@ -9,6 +9,7 @@ its control, the factorial design — and its verdict words are those of
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Sequence
 from typing import Any
 
@@ -76,6 +77,11 @@ def _ratio(ratio: float, low: float, high: float) -> str:
     return f"{cell(float(ratio))} (95 % CI {cell(float(low))}–{cell(float(high))})"
 
 
+def _inverse(value: float) -> float:
+    """``1 / value``; an interval bound of 0 (too few pairs) turns into infinity."""
+    return math.inf if value == 0 else 1 / float(value)
+
+
 def _span(lows: Iterable[float], highs: Iterable[float]) -> str:
     """From the lowest CI bound to the highest, ``"0.63–1.6"``."""
     return f"{cell(float(min(lows)))}–{cell(float(max(highs)))}"
@@ -105,7 +111,11 @@ def team_size_line(analysis: scaling.TeamSizeAnalysis, metric: str) -> str:
     if smallest != analysis.fastest:
         row = analysis.against_fastest.set_index("size").loc[smallest]
         # The row is smallest / fastest: turned round, the fastest team's share of the time.
-        ratio, low, high = 1 / row["ratio"], 1 / row["ratio_ci_high"], 1 / row["ratio_ci_low"]
+        ratio, low, high = (
+            _inverse(row["ratio"]),
+            _inverse(row["ratio_ci_high"]),
+            _inverse(row["ratio_ci_low"]),
+        )
         line += (
             f"; {_robots([analysis.fastest])} need {cell(float(ratio))} × the {metric} of "
             f"{_robots([smallest])} (95 % CI {cell(float(low))}–{cell(float(high))}; "

@@ -70,10 +70,16 @@ def place_legend(ax: Any, *, title: str | None = None, fontsize: float = 8) -> A
     if len(handles) <= INSIDE_LEGEND:
         return ax.legend(fontsize=fontsize, title=title, title_fontsize=fontsize)
     columns = -(-len(handles) // 14)
-    return ax.legend(
+    legend = ax.legend(
         handles, labels, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
         ncols=columns, fontsize=fontsize, title=title, title_fontsize=fontsize,
     )  # fmt: skip
+    # Constrained layout shrinks the axes until the legend beside them fits in the figure;
+    # the figure widens by about the legend's width so that they keep theirs.
+    width, height = ax.figure.get_size_inches()
+    ax.figure.set_size_inches(width + 2.8 * columns, height)
+    ax.figure.set_layout_engine("constrained")
+    return legend
 
 
 def _values(results: Results, label: str, metric: str) -> np.ndarray:
@@ -238,6 +244,7 @@ def _curve_legend(ax: Any, last: str | None, colours: list[str], styles: list[st
     columns = -(-len(handles) // 14)
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
               ncols=columns, fontsize=7)  # fmt: skip
+    ax.figure.set_layout_engine("constrained")
 
 
 def pheromone_snapshot(env: Any, path: Path, title: str = "") -> Path:

@@ -180,7 +180,27 @@ def test_sweep_dry_run_lists_configurations(tmp_path, capsys):
     assert main(["sweep", str(spec), "--dry-run"]) == 0
     out = capsys.readouterr().out
     assert "4 configurations × 3 seeds" in out
+    assert "12 episodes: 0 already stored in results/tiny-sweep, 12 would run" in out
     assert not (tmp_path / "results").exists()
+
+
+def test_dry_runs_count_the_episodes_already_stored(tmp_path, capsys):
+    spec = tmp_path / "tiny.toml"
+    spec.write_text(SWEEP_SPEC, encoding="utf-8")
+    results = tmp_path / "out"
+    assert main(["sweep", str(spec), "--results", str(results), "--workers", "1",
+                 "--no-snapshot", "--replicates", "2"]) == 0  # fmt: skip
+    capsys.readouterr()
+    assert main(["sweep", str(spec), "--results", str(results), "--dry-run"]) == 0
+    out = capsys.readouterr().out
+    assert f"12 episodes: 8 already stored in {results}, 4 would run" in out
+    scale = ["scale", "--teams", "1", "2", "--policies", WANDER, "--replicates", "2",
+             "--max-cycles", "300", *TINY_SETS[:-1], "--results", str(tmp_path / "scale")]
+    assert main([*scale, "--workers", "1", "--no-snapshot"]) == 0
+    capsys.readouterr()
+    assert main([*scale, "--replicates", "3", "--dry-run"]) == 0
+    out = capsys.readouterr().out
+    assert f"6 episodes: 4 already stored in {tmp_path / 'scale'}, 2 would run" in out
 
 
 def test_a_bad_spec_is_reported_before_anything_runs(tmp_path, capsys, monkeypatch):
