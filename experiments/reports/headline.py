@@ -224,6 +224,10 @@ def family_line(results: Results, family: tables.Family, covered: set[frozenset[
     )
 
 
+def _than(word: str) -> str:
+    return "from" if word == verdicts.NO_DIFFERENCE else "than"
+
+
 def _group_text(
     word: str, ours: str, theirs: str, members: Sequence[tuple[int | None, Any]]
 ) -> str:
@@ -235,12 +239,12 @@ def _group_text(
         worst = max(float(row.p_holm) for _, row in members)
         sizes = sorted(int(size) for size, _ in members)
         return (
-            f"`{ours}` {word} than `{theirs}` at {_robots(sizes)} (ratios "
+            f"`{ours}` {word} {_than(word)} `{theirs}` at {_robots(sizes)} (ratios "
             f"{cell(min(ratios))}–{cell(max(ratios))}, Holm p ≤ {cell(worst)})"
         )
     ordered = sorted(members, key=lambda member: float(member[1].p_holm))
     shown = [
-        f"`{row.label}` {word} than `{row.baseline}` "
+        f"`{row.label}` {word} {_than(word)} `{row.baseline}` "
         f"({_ratio(row.ratio, row.ratio_ci_low, row.ratio_ci_high)}, "
         f"Holm p {cell(float(row.p_holm))})"
         for _, row in ordered[:LISTED]
