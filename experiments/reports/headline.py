@@ -26,7 +26,7 @@ LISTED = 4
 def headline_text(results: Results) -> str:
     """The headline of a study's report: a short Markdown paragraph and bullets answering
     its question with the numbers, the test and the family of each claim."""
-    from experiments.reports import density_report, report
+    from experiments.reports import density_report, gain, report
 
     study = results.study
     if results.episodes.empty:
@@ -50,12 +50,14 @@ def headline_text(results: Results) -> str:
         line = family_line(results, family, covered)
         if line:
             bullets.append(line)
+    gains = [line for line in gain.gain_text(results).split("\n\n") if line]
+    bullets += gains
     if not analyses:
         best = best_line(results)
         if best:
             bullets.append(best)
     analysis = report.design_analysis(results)
-    if analysis is not None:
+    if analysis is not None and not gains:  # the gain's own analysis answers a sweep's question
         bullets.append(design_line(analysis))
     if not bullets:
         bullets.append("nothing is compared: the study has a single configuration.")
@@ -219,9 +221,12 @@ def family_line(results: Results, family: tables.Family, covered: set[frozenset[
     if unsure:
         span = _span([r.ratio_ci_low for r in unsure], [r.ratio_ci_high for r in unsure])
         said.append(f"{len(unsure)} of {len(rows)} {verdicts.INCONCLUSIVE} (their CIs span {span})")
-    return f"{family.title} (family `{family.name}`, {len(family.table)} comparisons): " + (
-        "; ".join(said) + "."
-    )
+    if family.export == "declared":
+        opening = f"The spec's family `{family.name.removeprefix('declared: ')}`"
+    else:
+        opening = f"{family.title} (family `{family.name}`"
+    opening += (", " if family.export != "declared" else " (") + f"{len(family.table)} comparisons)"
+    return f"{opening}: " + "; ".join(said) + "."
 
 
 def _than(word: str) -> str:

@@ -18,7 +18,7 @@ import pandas as pd
 from experiments.analysis import design, ranks, scaling, stats, tables, verdicts
 from experiments.analysis.tables import Results
 from experiments.episodes.episode import simulate
-from experiments.reports import density_report, plots
+from experiments.reports import density_report, gain, plots
 from experiments.reports.headline import headline_text
 from experiments.reports.markdown import cell, markdown_table, percent
 from experiments.studies import precision
@@ -364,6 +364,7 @@ def results_text(results: Results) -> str:
     parts.append(markdown_table(summary_for_display(results), summary_columns))
     if results.study.comparisons:
         parts.append(declared_text(results))
+        parts.extend(t for t in (gain.invariant_text(results), gain.gain_text(results)) if t)
     else:
         parts.extend(own_comparisons_text(results))
     sizes = team_size_analyses(results)
@@ -463,10 +464,19 @@ def precision_text(results: Results) -> str:
 
 
 def design_analysis(results: Results) -> design.DesignAnalysis | None:
-    """The factorial analysis of a study of two or more swept dimensions, else None."""
+    """The factorial analysis of a study of two or more swept dimensions, else None.
+
+    The points of an ``[invariant]`` control are left out: their episodes are the same in
+    every cell, and fitted once per cell they would count as that many replicates.
+    """
     study = results.study
-    factors = design.swept_factors(study.dims, [p.coords for p in study.points])
-    return design.analyse(results.episodes, factors, study.metric)
+    points = [p for p in study.points if not (study.invariant and study.invariant.holds(p.coords))]
+    factors = design.swept_factors(study.dims, [p.coords for p in points])
+    labels = {p.label for p in points}
+    episodes = results.episodes
+    if len(points) < len(study.points) and not episodes.empty:
+        episodes = episodes[episodes["label"].isin(labels)]
+    return design.analyse(episodes, factors, study.metric)
 
 
 def design_text(analysis: design.DesignAnalysis) -> str:
