@@ -32,6 +32,40 @@ MAX_INTEGER = 2**31 - 1
 #: policies keep a table per level.
 MAX_DEPOSIT_LEVELS = 256
 
+#: The range of each numeric field, ``name → (least, most)``, both inclusive (``None``: no
+#: upper bound but :data:`MAX_INTEGER` and what :func:`check_bounded` allows). Validation
+#: and the documentation's table of fields both read it.
+RANGES: dict[str, tuple[float, float | None]] = {
+    "n_robots": (1, None),
+    "width": (2, None),
+    "height": (2, None),
+    "n_obstacles": (0, None),
+    "obstacle_size": (1, None),
+    "n_type_a": (1, None),
+    "n_type_b": (0, None),
+    "goal_length": (1, None),
+    "n_clusters": (1, None),
+    "cluster_radius": (0, None),
+    "n_deposit_levels": (1, None),
+    "pheromone_radius": (0, None),
+    "laser_range": (1, None),
+    "heat_radius": (1, None),
+    "max_cycles": (1, None),
+    "failure_window": (1, None),
+    "evaporation_rate": (0, 1),
+    "diffusion_rate": (0, 1),
+    "colour_noise": (0, 1),
+    "thermal_noise": (0, 1),
+    "odometry_drift": (0, 1),
+    "failure_fraction": (0, 1),
+    "pheromone_floor": (0, None),
+    "deposit_unit": (0, None),
+    "pile_exponent": (0, 10),
+}
+
+#: The values each field of a fixed set of choices may take.
+CHOICES: dict[str, tuple[str, ...]] = {"layout": LAYOUTS, "pheromone_storage": STORAGES}
+
 #: Largest pheromone value a float32 field can hold.
 FLOAT32_MAX = float(np.finfo(np.float32).max)
 
@@ -123,41 +157,13 @@ class ForagingConfig:
         for f in fields(self):
             # Plain Python values keep configs hashable, comparable and JSON-ready.
             object.__setattr__(self, f.name, _normalised(f.name, getattr(self, f.name), f.type))
-        _at_least("n_robots", self.n_robots, 1)
-        _at_least("width", self.width, 2)
-        _at_least("height", self.height, 2)
-        _at_least("n_obstacles", self.n_obstacles, 0)
-        _at_least("obstacle_size", self.obstacle_size, 1)
-        _at_least("n_type_a", self.n_type_a, 1)
-        _at_least("n_type_b", self.n_type_b, 0)
-        _at_least("goal_length", self.goal_length, 1)
-        _at_least("n_clusters", self.n_clusters, 1)
-        _at_least("cluster_radius", self.cluster_radius, 0)
-        _at_least("n_deposit_levels", self.n_deposit_levels, 1)
-        _at_least("pheromone_radius", self.pheromone_radius, 0)
-        _at_least("laser_range", self.laser_range, 1)
-        _at_least("heat_radius", self.heat_radius, 1)
-        _at_least("max_cycles", self.max_cycles, 1)
-        _at_least("failure_window", self.failure_window, 1)
-        unit_fields = (
-            "evaporation_rate", "diffusion_rate", "colour_noise", "thermal_noise",
-            "odometry_drift", "failure_fraction",
-        )  # fmt: skip
-        for name in unit_fields:
-            _in_unit_interval(name, getattr(self, name))
-        if self.pheromone_floor < 0:
-            raise ValueError(f"pheromone_floor={self.pheromone_floor!r}: must be >= 0")
-        if self.deposit_unit < 0:
-            raise ValueError(f"deposit_unit={self.deposit_unit!r}: must be >= 0")
-        if not 0.0 <= self.pile_exponent <= 10.0:
-            raise ValueError(f"pile_exponent={self.pile_exponent!r}: must lie in [0, 10]")
-        if self.layout not in LAYOUTS:
-            raise ValueError(f"layout={self.layout!r}: must be one of {', '.join(LAYOUTS)}")
-        if self.pheromone_storage not in STORAGES:
-            raise ValueError(
-                f"pheromone_storage={self.pheromone_storage!r}: must be one of "
-                f"{', '.join(STORAGES)}"
-            )
+        for name, (low, high) in RANGES.items():
+            _in_range(name, getattr(self, name), low, high)
+        for name, allowed in CHOICES.items():
+            if getattr(self, name) not in allowed:
+                raise ValueError(
+                    f"{name}={getattr(self, name)!r}: must be one of {', '.join(allowed)}"
+                )
         check_bounded(self)
         self._check_fits()
 
@@ -399,11 +405,9 @@ def _normalised(name: str, value: Any, annotation: Any) -> Any:
     raise TypeError(f"{name}={value!r}: must be a number")
 
 
-def _at_least(name: str, value: int, low: int) -> None:
-    if value < low:
+def _in_range(name: str, value: float, low: float, high: float | None) -> None:
+    """Refuse ``value`` outside ``[low, high]`` (``[low, ∞)`` without ``high``)."""
+    if high is None and value < low:
         raise ValueError(f"{name}={value!r}: must be >= {low}")
-
-
-def _in_unit_interval(name: str, value: float) -> None:
-    if not 0.0 <= value <= 1.0:
-        raise ValueError(f"{name}={value!r}: must lie in [0, 1]")
+    if high is not None and not low <= value <= high:
+        raise ValueError(f"{name}={value!r}: must lie in [{low}, {high}]")
