@@ -224,7 +224,7 @@ def test_the_fidelity_doc_names_every_switch_and_no_other():
     parameters = {p.name for p in ReactivePolicy.params}
     assert named <= parameters, f"docs/fidelity.md names no such parameter: {named - parameters}"
     # the readings of the paper's robot (variants of the stigmergic robot, such as the
-    # matched pheromone pair's, are documented with the controls in the README)
+    # matched pheromone pair's, are documented with the controls in docs/policies.md)
     presets = {
         p for policy, params, _ in agents.VARIANTS.values() if policy == "reactive" for p in params
     }

@@ -1,4 +1,5 @@
-"""The custom policy of the README, taken from the README itself, runs in a mixed team."""
+"""The custom policy of the policies page (docs/policies.md), taken from the page itself, runs
+in a mixed team; the environment example of the README runs."""
 
 import re
 import sys
@@ -8,11 +9,18 @@ import pytest
 
 from experiments import run_episode
 
-README = Path(__file__).resolve().parents[2] / "README.md"
+ROOT = Path(__file__).resolve().parents[2]
+README = ROOT / "README.md"
+POLICIES = ROOT / "docs" / "policies.md"
+
+
+def blocks(page):
+    return re.findall(r"```python\n(.*?)```", page.read_text(), flags=re.S)
 
 
 def readme_blocks():
-    return re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
+    """The python blocks of the policies page, which the README's section became."""
+    return blocks(POLICIES)
 
 
 @pytest.fixture
@@ -39,7 +47,7 @@ def test_readme_custom_policy_runs_beside_built_ins(readme_policy_module):
 
 
 def test_readme_environment_example_runs(capsys):
-    block = next(block for block in readme_blocks() if "stigmergy.parallel_env(" in block)
+    block = next(block for block in blocks(README) if "stigmergy.parallel_env(" in block)
     exec(compile(block, "README.md", "exec"), {})
     printed = capsys.readouterr().out
     assert "moves" in printed and "#" in printed
