@@ -276,6 +276,18 @@ OLD_README_HEADINGS = (
 MOVED = {
     "Experiments from the command line": "docs/experiments.md#the-command-line",
     "Layout": "docs/layout.md#layout-of-the-code",
+    # The results, regenerated from their stored runs, one section per shipped spec.
+    "The pheromone's own gain: ablation": "docs/results.md#ablation",
+    "Matched controls: the pheromone with memory held fixed, site fidelity, recruitment, "
+    "a random walk": "docs/results.md#controls",
+    "Under odometry drift and robot failures, the pheromone's gain does not grow":
+        "docs/results.md#drift",
+    "Density: the paper's world is fastest with 16–64 robots (least median at 32), and the "
+    "pheromone's edge does not reverse up to 256 robots there or 1024 on a larger arena":
+        "docs/results.md#density",
+    "The pheromone field: evaporation × diffusion": "docs/results.md#pheromone-sweep",
+    "The paper's robot": "docs/results.md#reproduction",
+    "Speed": "docs/benchmarks.md",
 }
 
 

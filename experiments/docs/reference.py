@@ -152,6 +152,9 @@ SPEC_KEY_MEANINGS = {
     "per_robot": "world counts derived from each point's team size (below)",
     "episode_time_limit": "seconds after which an episode is failed",
     "compare": "comparisons declared in advance (`[[compare]]`, below)",
+    "invariant": "a control the listed swept world fields cannot change (`[invariant]`: "
+    '`policy = "..."`, `fields = [...]`): its points keep them at the world\'s value and '
+    "run once per seed",
 }
 
 

@@ -55,6 +55,35 @@ def headline(archive: Archive) -> str:
     return f"{headline_text(archive.results())} ([tables](docs/{anchor}))"
 
 
+#: The studies whose headlines the README shows, in order, with the question each answers.
+README_STUDIES = (
+    ("scaling", "How far does adding robots help?"),
+    ("controls", "What does the pheromone add, against controls that lack only it?"),
+    ("pheromone_sweep", "Where does the pheromone help?"),
+    ("drift", "Does the pheromone matter more when odometry drifts?"),
+    ("failures", "Which team degrades gracefully when robots fail?"),
+)
+
+
+def readme_results(found: dict[str, Archive]) -> str:
+    """The README's results: each chosen study's headline bullets under its question,
+    with a link to its tables; how the words are meant, once."""
+    from experiments.analysis.verdicts import meaning_text
+    from experiments.reports.headline import headline_text
+
+    parts = [
+        "Comparisons are on seed-matched pairs (Wilcoxon signed-rank, Hodges–Lehmann "
+        "ratios with their 95 % CI, Holm within the family named). " + meaning_text()
+    ]
+    for name, question in README_STUDIES:
+        if name not in found:
+            continue
+        bullets = headline_text(found[name].results()).split("\n\n", 1)[-1]
+        anchor = name.replace("_", "-")
+        parts.append(f"**{question}** ([tables](docs/{PAGE}#{anchor}))\n\n{bullets}")
+    return "\n\n".join(parts)
+
+
 def _day(stamp: str) -> str:
     return stamp[:16].replace("T", " ") + " UTC"
 
@@ -62,7 +91,9 @@ def _day(stamp: str) -> str:
 def generators(root: Path) -> dict[str, Generator]:
     """Two parts for each archive of the repository at ``root``."""
     found: dict[str, Generator] = {}
-    for name, archive in archives(root).items():
+    kept = archives(root)
+    for name, archive in kept.items():
         found[f"results/{name}"] = lambda _root, a=archive: tables_text(a)
         found[f"results/{name}/headline"] = lambda _root, a=archive: headline(a)
+    found["results/readme"] = lambda _root: readme_results(kept)
     return found

@@ -20,6 +20,8 @@ from experiments.studies.spec import coordinate_text
 
 #: The level below which a term is said to matter.
 ALPHA = 0.05
+#: Fewest cells a comparison must be made at for its gain to be analysed across them.
+MIN_CELLS = 3
 
 
 def gain_pairs(results: Results, comparison: DeclaredComparison) -> pd.DataFrame:
@@ -49,8 +51,8 @@ def gain_pairs(results: Results, comparison: DeclaredComparison) -> pd.DataFrame
 
 
 def gain_analyses(results: Results) -> list[tuple[DeclaredComparison, design.DesignAnalysis]]:
-    """The gain analysis of each declared comparison made at cells that differ in some
-    swept field."""
+    """The gain analysis of each declared comparison made at :data:`MIN_CELLS` or more
+    cells that differ in some swept field."""
     study = results.study
     found = []
     for comparison in study.comparisons:
@@ -61,6 +63,9 @@ def gain_analyses(results: Results) -> list[tuple[DeclaredComparison, design.Des
             d for d in study.dims
             if d != comparison.dim and pairs[f"coord.{d}"].map(repr).nunique() > 1
         ]  # fmt: skip
+        cells = pairs[[f"coord.{d}" for d in factors]].map(repr).drop_duplicates()
+        if len(cells) < MIN_CELLS:
+            continue  # two cells: their two comparisons already say it
         analysis = design.analyse_gain(
             pairs, factors, f"log({study.metric} ratio)"
         )
