@@ -50,7 +50,9 @@ def gain_pairs(results: Results, comparison: DeclaredComparison) -> pd.DataFrame
     return pd.DataFrame(rows)
 
 
-def gain_analyses(results: Results) -> list[tuple[DeclaredComparison, design.DesignAnalysis]]:
+def gain_analyses(
+    results: Results,
+) -> list[tuple[DeclaredComparison, design.DesignAnalysis, pd.DataFrame]]:
     """The gain analysis of each declared comparison made at :data:`MIN_CELLS` or more
     cells that differ in some swept field."""
     study = results.study
@@ -70,7 +72,7 @@ def gain_analyses(results: Results) -> list[tuple[DeclaredComparison, design.Des
             pairs, factors, f"log({study.metric} ratio)"
         )
         if analysis is not None:
-            found.append((comparison, analysis))
+            found.append((comparison, analysis, pairs))
     return found
 
 
@@ -78,7 +80,7 @@ def gain_text(results: Results) -> str:
     """One sentence per gain analysis saying, for each swept field and interaction,
     whether the gain depends on it ("" when the study has none)."""
     sentences = []
-    for comparison, analysis in gain_analyses(results):
+    for comparison, analysis, pairs in gain_analyses(results):
         terms = analysis.table[~analysis.table["term"].isin(("seed (block)", "residual"))]
         residual = analysis.table.set_index("term").loc["residual", "df"]
         said = []
@@ -90,7 +92,7 @@ def gain_text(results: Results) -> str:
             if design.INTERACTION in name:
                 name = "the interaction " + name
             verdict = "depends on" if row["p"] < ALPHA else "does not detectably depend on"
-            said.append(f"{verdict} {name} ({statistic})")
+            said.append(f"{verdict} {name} ({statistic}{_levels(pairs, row)})")
         what = (
             f"{comparison.dim} {coordinate_text(comparison.value)} against "
             f"{coordinate_text(comparison.against)}"
@@ -103,6 +105,19 @@ def gain_text(results: Results) -> str:
             + f", type II ANOVA, a term said to matter at p < {ALPHA}."
         )
     return "\n\n".join(sentences)
+
+
+def _levels(pairs: pd.DataFrame, row: dict) -> str:
+    """For a main effect that matters: the ratio (geometric mean over its pairs) at each
+    level of the factor, in the order swept."""
+    if row["p"] >= ALPHA or design.INTERACTION in row["term"]:
+        return ""
+    column = f"coord.{row['term']}"
+    by_level = pairs.groupby(column, sort=False)["log_ratio"].mean()
+    return "; ratio " + ", ".join(
+        f"{cell(float(np.exp(value)))} at {coordinate_text(level)}"
+        for level, value in by_level.items()
+    )
 
 
 def invariant_text(results: Results) -> str:

@@ -89,7 +89,8 @@ def test_the_report_says_whether_the_gain_depends_on_each_swept_field(tmp_path):
     with ResultStore(tmp_path) as store:
         run_study(study, store, workers=1, progress=False)
     results = load(tmp_path)
-    ((comparison, analysis),) = gain_analyses(results)
+    ((comparison, analysis, pairs),) = gain_analyses(results)
+    assert len(pairs) == 4 * 4
     assert analysis.factors == ("evaporation_rate", "diffusion_rate")
     assert analysis.n == 4 * 4 and analysis.blocked
     text = gain_text(results)
