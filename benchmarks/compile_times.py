@@ -12,11 +12,12 @@ empty caches, run as a newcomer and a contributor would run it.
 each beside the files its run added to the caches (compiled modules and numba's
 entries), so that "recompiles nothing" is counted, not inferred from a time::
 
-    python benchmarks/compile_times.py
+    python benchmarks/compile_times.py --json docs/data/benchmarks/compile_times.json
 """
 
 from __future__ import annotations
 
+import argparse
 import os
 import re
 import shutil
@@ -84,33 +85,49 @@ class Copy:
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--json", help="also store the run in this file")
+    args = parser.parse_args()
+    from experiments.bench.record import metadata, write_run
+
+    meta = metadata()
     with tempfile.TemporaryDirectory() as folder:
         copy = Copy(Path(folder))
         run = ("run", "--team", "reactive", "--robots", "4")
         stigmergic = ("run", "--team", "stigmergic", "--robots", "4")
         wanderer = ("run", "--team", "wanderer:Wanderer", "--robots", "4")
-        rows = [
-            ("first `stigmergy run --team reactive --robots 4`, cold", copy.run("a", *run)),
-            ("the same again", copy.run("a", *run)),
-            ("first `stigmergy scale`, cold", copy.run("b", "scale", "--results", "s1")),
-            ("`stigmergy scale` again (new results folder)",
+        rows = [  # (key, what was run, (wall s, CPU s, cache files added))
+            ("run_cold", "first `stigmergy run --team reactive --robots 4`, cold",
+             copy.run("a", *run)),
+            ("run_again", "the same again", copy.run("a", *run)),
+            ("scale_cold", "first `stigmergy scale`, cold",
+             copy.run("b", "scale", "--results", "s1")),
+            ("scale_again", "`stigmergy scale` again (new results folder)",
              copy.run("b", "scale", "--results", "s2")),
         ]  # fmt: skip
         copy.run("a", *stigmergic)
         copy.run("a", *wanderer)
-        rows.append(("`stigmergy run --team stigmergic`, warm", copy.run("a", *stigmergic)))
+        rows.append(("stigmergic_warm", "`stigmergy run --team stigmergic`, warm",
+                     copy.run("a", *stigmergic)))  # fmt: skip
         copy.edit("agents/rules/stigmergic.py", "LOOK_ROUND = 6", "LOOK_ROUND = 8")
-        rows.append(("… after editing one built-in rule", copy.run("a", *stigmergic)))
+        rows.append(("rule_edited", "… after editing one built-in rule",
+                     copy.run("a", *stigmergic)))  # fmt: skip
         copy.edit("experiments/reports/plots.py", "\ndef _save(", "\nASPECT = 1.0\n\n\ndef _save(")
-        rows.append(("… after editing a plot", copy.run("a", *stigmergic)))
-        rows.append(("`stigmergy run --team wanderer:Wanderer`, warm", copy.run("a", *wanderer)))
+        rows.append(("plot_edited", "… after editing a plot", copy.run("a", *stigmergic)))
+        rows.append(("wanderer_warm", "`stigmergy run --team wanderer:Wanderer`, warm",
+                     copy.run("a", *wanderer)))  # fmt: skip
         copy.edit("wanderer.py", "draws.uniform(rng) < 0.5", "draws.uniform(rng) < 0.4")
-        rows.append(("… after editing the user's policy", copy.run("a", *wanderer)))
+        rows.append(("policy_edited", "… after editing the user's policy",
+                     copy.run("a", *wanderer)))  # fmt: skip
     print("| command | wall s | CPU s | cache files added |")
     print("|---|---:|---:|---:|")
-    for name, (wall, cpu, added) in rows:
+    for _, name, (wall, cpu, added) in rows:
         print(f"| {name} | {wall:.1f} | {cpu:.1f} | {added} |")
-
+    if args.json:
+        write_run(args.json, "compile_times", {"rows": [
+            {"key": key, "command": name, "wall_s": wall, "cpu_s": cpu, "cache_files_added": added}
+            for key, name, (wall, cpu, added) in rows
+        ]}, meta=meta)  # fmt: skip
 
 if __name__ == "__main__":
     main()

@@ -8,6 +8,8 @@ for stigmergic robots with their deposit levels (straight runs: the longest trai
 Times are CPU time per step (world step and every robot's sensors)::
 
     python benchmarks/swarm_tiles.py                   # 1024 robots, 400×400, 2000 steps
+    python benchmarks/swarm_tiles.py --steps 1000 --scaling 8 32 128 512 1024 \
+        --json docs/data/benchmarks/swarm_tiles.json
     python benchmarks/swarm_tiles.py --robots 256 --side 200 --steps 500
     python benchmarks/swarm_tiles.py --scaling 8 32 128 512 1024
     python benchmarks/swarm_tiles.py --crossover 50 100 150 200 300 --robots 32 --steps 1200
@@ -68,8 +70,11 @@ def main() -> None:
     parser.add_argument("--scaling", type=int, nargs="*", default=[], help="team sizes")
     parser.add_argument("--crossover", type=int, nargs="*", default=[], help="arena sides")
     parser.add_argument("--only-scaling", action="store_true", help="run the --scaling sizes alone")
-    parser.add_argument("--json", help="also write the figures to this file")
+    parser.add_argument("--json", help="also store the run in this file")
     args = parser.parse_args()
+    from experiments.bench.record import metadata, write_run
+
+    meta = metadata()
     run(2, 20, "tiled", 3, 0)  # fills numba's cache, whose compiling would count as memory
     if args.crossover:
         crossover(args.robots, args.crossover, args.steps)
@@ -107,8 +112,7 @@ def main() -> None:
     if args.scaling:
         figures.update(scaling(args.scaling, side, args.steps, every))
     if args.json:
-        with open(args.json, "w") as file:
-            json.dump(figures, file, indent=2)
+        write_run(args.json, "swarm_tiles", figures, meta=meta)
 
 
 def scaling(team_sizes: list[int], side: int, steps: int, every: int) -> dict:

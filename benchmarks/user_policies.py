@@ -11,7 +11,7 @@ built-ins, measured side by side in one process.
 Each is the best of ``--repeats`` episodes of the same seeds on the paper's world,
 compiled beforehand (the first episode of each is not timed); CPU time of this process::
 
-    python benchmarks/user_policies.py --robots 64
+    python benchmarks/user_policies.py --robots 64 --json docs/data/benchmarks/user_policies.json
 """
 
 from __future__ import annotations
@@ -73,7 +73,11 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--max-cycles", type=int, default=3000)
+    parser.add_argument("--json", help="also store the run in this file")
     args = parser.parse_args()
+    from experiments.bench.record import metadata, write_run
+
+    meta = metadata()
     world = {"n_robots": args.robots, "max_cycles": args.max_cycles}
     seeds = range(1, 1 + args.seeds)
     wanderer = _wanderer_module()
@@ -92,6 +96,13 @@ def main() -> None:
     for name, _, base in cases:
         us = times[name]
         print(f"| {name} | {us:.3f} | {base} | {us / times[base]:.2f} |")
+    if args.json:
+        write_run(args.json, "user_policies", {
+            "robots": args.robots, "seeds": args.seeds, "repeats": args.repeats,
+            "max_cycles": args.max_cycles,
+            "rows": [{"policy": name, "us_per_robot_step": times[name], "against": base}
+                     for name, _, base in cases],
+        }, meta=meta)  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -4,7 +4,8 @@ worlds, and — with ``--rivals-python`` — of Jumanji's LevelBasedForaging and
 discovery (benchmarks/rivals.py, in an environment of their own); and the TorchRL path's
 agent-steps per CPU-second, beside TorchRL's ``PettingZooWrapper`` over the parallel env.
 
-    python benchmarks/vector_env.py --rivals-python rivals/bin/python
+    python benchmarks/vector_env.py --rivals-python rivals/bin/python \
+        --json docs/data/benchmarks/vector_env.json
 
 Worlds of 24×24 cells with one obstacle, random actions (deposits included), no episode
 end within the timing. Each figure is the best of ``--repeats`` timings of ``--steps``
@@ -98,8 +99,11 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=200)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--rivals-python", type=Path, help="a Python with jax, jumanji, vmas")
-    parser.add_argument("--json", type=Path, help="also write the figures here")
+    parser.add_argument("--json", type=Path, help="also store the run in this file")
     args = parser.parse_args()
+    from experiments.bench.record import metadata, write_run
+
+    meta = metadata()
 
     rows: dict[str, dict[str, float]] = {}
     for worlds in args.worlds:
@@ -138,8 +142,11 @@ def main() -> None:
     for name, rate in rates.items():
         print(f"| {name} | {rate:,.0f} |")
     if args.json:
-        args.json.write_text(json.dumps({"us_per_agent_step": rows, "torchrl": rates,
-                                         "versions": versions}, indent=2))
+        write_run(args.json, "vector_env", {
+            "world": WORLD, "steps": args.steps, "repeats": args.repeats, "torchrl_robots": 16,
+            "us_per_agent_step": rows, "torchrl_agent_steps_per_cpu_s": rates,
+            "rivals_versions": versions,
+        }, meta=meta)  # fmt: skip
     sys.stdout.flush()
 
 

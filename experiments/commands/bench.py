@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import argparse
 import datetime
+import json
 import re
 from pathlib import Path
 
-from experiments.bench.bench import format_table, run_bench, to_json
+from experiments.bench.bench import BenchResult, format_table, run_bench, to_json
+from experiments.bench.record import metadata, write_run
 
 BEGIN, END = "<!-- bench:begin -->", "<!-- bench:end -->"
 
@@ -23,14 +25,22 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--no-others", action="store_true", help="skip pursuit and MAgent2")
     parser.add_argument("--json", action="store_true", help="print the measurements as JSON")
     parser.add_argument(
+        "--out", type=Path, metavar="FILE",
+        help="also store the run (measurements, command, date, versions, commit) in FILE, "
+        "e.g. docs/data/benchmarks/bench.json, which BENCHMARKS.md is generated from",
+    )  # fmt: skip
+    parser.add_argument(
         "--write", type=Path, metavar="FILE",
-        help="also write the table between the bench markers of FILE (e.g. BENCHMARKS.md)",
+        help="also write the table between the bench markers of FILE",
     )  # fmt: skip
     parser.set_defaults(handler=handle)
 
 
 def handle(args: argparse.Namespace) -> int:
+    meta = metadata() if args.out else None
     result = run_bench(quick=args.quick, others=not args.no_others)
+    if args.out:
+        store(args.out, result, meta=meta)
     if args.json:
         print(to_json(result))
         return 0
@@ -75,3 +85,8 @@ def write_block(path: Path, block: str) -> None:
     else:
         text = text.rstrip() + "\n\n" + block + "\n"
     path.write_text(text)
+
+
+def store(path: Path, result: BenchResult, *, meta: dict) -> None:
+    """Write a run of the bench as a stored run (see :mod:`experiments.bench.record`)."""
+    write_run(path, "bench", json.loads(to_json(result)), meta=meta)
