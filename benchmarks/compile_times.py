@@ -129,5 +129,6 @@ def main() -> None:
             for key, name, (wall, cpu, added) in rows
         ]}, meta=meta)  # fmt: skip
 
+
 if __name__ == "__main__":
     main()

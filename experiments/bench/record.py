@@ -44,7 +44,8 @@ CODE_ROOT = Path(__file__).resolve().parents[2]
 #: Where the documentation expects stored runs, under the repository's root.
 RUNS = Path("docs") / "data" / "benchmarks"
 
-SOURCES = ("stigmergy", "agents", "experiments", "benchmarks")
+#: The measured code: the packages and the benchmark scripts (not the docs' generators).
+SOURCES = ("stigmergy", "agents", "experiments", "benchmarks", ":(exclude)experiments/docs")
 
 
 def _git(*arguments: str) -> str | None:
