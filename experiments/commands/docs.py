@@ -8,11 +8,12 @@ from pathlib import Path
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
-        "docs", help="rewrite the generated parts of README.md and docs/ from their sources",
+        "docs", help="rewrite the generated parts of README.md, BENCHMARKS.md and docs/",
         description=(
-            "Rewrite every generated part of README.md and docs/ (tables of the code's "
-            "sensors, counters, controls and settings; results from the stored runs in "
-            "docs/data/; benchmark figures from stored `stigmergy bench --json` runs)."
+            "Rewrite every generated part of README.md, BENCHMARKS.md and docs/ (tables of "
+            "the code's sensors, counters, controls and settings; results from the stored "
+            "runs in docs/data/; benchmark figures from the stored benchmark runs in "
+            "docs/data/benchmarks/)."
         ),
     )  # fmt: skip
     parser.add_argument(

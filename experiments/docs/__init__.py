@@ -7,6 +7,7 @@ A Markdown page holds a generated part between two comments::
     ...written by the generator, never by hand...
     <!-- end generated -->
 
-``stigmergy docs`` rewrites every such part of ``README.md`` and ``docs/``;
+``stigmergy docs`` rewrites every such part of ``README.md``, ``BENCHMARKS.md`` and
+``docs/``;
 ``stigmergy docs --check`` says which pages differ from what their sources give.
 """

@@ -48,3 +48,13 @@ def outside(text: str) -> str:
     """The page with its generated parts and code blocks taken out: what was typed."""
     text = PART.sub("", text)
     return re.sub(r"```.*?```", "", text, flags=re.S)
+
+
+def typed_figures(text: str) -> list[str]:
+    """The lines of a page that hold a digit outside its generated parts and code blocks:
+    figures typed by hand, which a page generated from stored runs must not have.
+
+    A fenced code block (a command to run) and a generated part are exempt; inline code
+    is not, so that a figure cannot hide in backticks.
+    """
+    return [line.strip() for line in outside(text).splitlines() if re.search(r"\d", line)]

@@ -32,8 +32,9 @@ def generators() -> dict[str, Generator]:
 
 
 def pages(root: Path = ROOT) -> list[Path]:
-    """The Markdown pages that may hold generated parts: the README and ``docs/``."""
-    return [root / "README.md", *sorted((root / "docs").rglob("*.md"))]
+    """The Markdown pages that may hold generated parts: the README, BENCHMARKS.md and
+    ``docs/``."""
+    return [root / "README.md", root / "BENCHMARKS.md", *sorted((root / "docs").rglob("*.md"))]
 
 
 def regenerate(root: Path = ROOT, *, write: bool = True) -> list[Stale]:
