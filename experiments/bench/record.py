@@ -20,6 +20,7 @@ import platform
 import shlex
 import subprocess
 import sys
+import tomllib
 from pathlib import Path
 from typing import Any
 
@@ -72,12 +73,22 @@ def command_line(argv: list[str] | None = None) -> str:
     return shlex.join(["python", shown, *arguments])
 
 
+def package_version() -> str:
+    """The version the measured checkout declares (its ``pyproject.toml``), which an
+    installed distribution of another checkout cannot mask; else the installed one's."""
+    pyproject = CODE_ROOT / "pyproject.toml"
+    if pyproject.is_file():
+        with pyproject.open("rb") as file:
+            return tomllib.load(file)["project"]["version"]
+    from stigmergy import __version__
+
+    return __version__
+
+
 def metadata(argv: list[str] | None = None) -> dict[str, Any]:
     """What made a run: the command, when, where, and the versions of what it measured."""
     import numba
     import numpy
-
-    from stigmergy import __version__
 
     modified = _git("status", "--porcelain", "--", *SOURCES)
     return {
@@ -89,7 +100,7 @@ def metadata(argv: list[str] | None = None) -> dict[str, Any]:
         "python": f"{platform.python_implementation()} {platform.python_version()}",
         "numpy": numpy.__version__,
         "numba": numba.__version__,
-        "package_version": __version__,
+        "package_version": package_version(),
         "commit": _git("rev-parse", "--short=12", "HEAD"),
         "sources_modified": None if modified is None else bool(modified),
     }
