@@ -2,7 +2,8 @@
 
 Every figure of a table comes from the same run, so ratios between them hold even
 on a shared, noisy machine. :func:`run_bench` returns the rows; the ``bench``
-command prints them and can write them into ``BENCHMARKS.md``.
+command prints them and, with ``--out``, stores the run that ``BENCHMARKS.md`` is
+generated from.
 """
 
 from __future__ import annotations

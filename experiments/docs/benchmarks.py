@@ -54,6 +54,7 @@ WHOLE_EPISODE_SPEEDUP = 10.0  # compiled loop over the per-robot PettingZoo path
 RESET_US = 300.0  # a reset of the paper's world
 PHEROMONE_OVER_COPY = 3.0  # the pheromone update against a copy of its arrays
 MAGENT_SHARE = 0.5  # 64 robots, env and reactive policy, against MAgent2's battle env
+DECISION_CHECK_COST = 0.05  # the compiled loop's check of every decision, share of a step
 
 
 def load(root: Path, name: str) -> dict[str, Any]:
@@ -161,7 +162,8 @@ def bench_targets(root: Path) -> str:
             ratio = slow.us_per_step / fast.us_per_step
             equal = "records equal" if "records equal" in fast.note else "records DIFFER"
             found.append((
-                f"{n} reactive robot(s), whole episode of the paper's world: compiled loop "
+                f"{n} reactive robot{'s' if n > 1 else ''}, whole episode of the paper's "
+                "world: compiled loop "
                 f"≥ {WHOLE_EPISODE_SPEEDUP:g}× faster than the per-robot PettingZoo path",
                 f"{times(ratio)} ({num(fast.us_per_step)} against {num(slow.us_per_step)} µs "
                 f"per step), {equal}",
@@ -184,6 +186,14 @@ def bench_targets(root: Path) -> str:
                 f"pheromone update of {label} ≤ {PHEROMONE_OVER_COPY:g}× a copy of its arrays",
                 f"{times(ratio)} ({num(update.us_per_step)} against {num(copy.us_per_step)} µs)",
                 at_most(ratio, PHEROMONE_OVER_COPY),
+            ))  # fmt: skip
+    for team in ("reactive", "stigmergic"):
+        cost = result.facts.get(f"decision_check_cost_{team}")
+        if cost is not None:
+            found.append((
+                f"the compiled loop's check of every decision, 64 {team} robots on 50×50: "
+                f"≤ {DECISION_CHECK_COST:.0%} of a step",
+                f"{cost:+.1%}", at_most(cost, DECISION_CHECK_COST),
             ))  # fmt: skip
     if "exponent_robots" in result.facts:
         exponent = result.facts["exponent_robots"]
@@ -210,11 +220,7 @@ def bench_targets(root: Path) -> str:
         found.append((target, times(share), at_most(share, MAGENT_SHARE)))
     else:
         found.append((target, "not measured: MAgent2 was not installed for this run", "unknown"))
-    return part(
-        f"Judged on the run above ({run['meta']['date_utc']} UTC), each ratio between two "
-        "of its rows:",
-        targets(found),
-    )
+    return part(provenance(run), "Each ratio is between two rows of that one run.", targets(found))
 
 
 # --- the vector env against Jumanji and VMAS --------------------------------------------
@@ -234,8 +240,8 @@ def vector_env(root: Path) -> str:
     world = results["world"]
     versions = ", ".join(f"{k} {v}" for k, v in results["rivals_versions"].items() if v)
     setup = (
-        f"Worlds of {world['width']}×{world['height']} cells with {world['n_obstacles']} "
-        f"obstacle(s), random actions, the best of {results['repeats']} timings of "
+        f"Worlds of {world['width']}×{world['height']} cells, obstacles "
+        f"{world['n_obstacles']}, random actions, the best of {results['repeats']} timings of "
         f"{results['steps']} steps; µs per agent-step (worlds × agents), lower is faster."
         + (f" Rivals: {versions}." if versions else " The rivals were not run.")
     )
@@ -272,7 +278,7 @@ def torchrl(root: Path) -> str:
     run = load(root, "vector_env")
     rates = run["results"]["torchrl_agent_steps_per_cpu_s"]
     robots = run["results"]["torchrl_robots"]
-    rows = [[f"`{name}`", f"{rate:,.0f}"] for name, rate in rates.items()]
+    rows = [[name, f"{rate:,.0f}"] for name, rate in rates.items()]
     one = rates["torchrl_env, 1 world(s)"]
     wrapper = rates["PettingZooWrapper(parallel_env), 1 world"]
     needed = TORCHRL_FACTOR * TORCHRL_ISSUE_BASELINE
@@ -354,12 +360,21 @@ def compile_times(root: Path) -> str:
         checks.append(("a run after editing a plot compiles nothing",
                        f"{added} files compiled ({rows['plot_edited']['wall_s']:.1f} s)",
                        "met" if added == 0 else "**missed**"))  # fmt: skip
+    wall = sum(r["wall_s"] for r in rows.values())
+    cpu = sum(r["cpu_s"] for r in rows.values())
+    waited = (
+        f"Over the whole run the commands took {times(wall / cpu)} as long in wall time as "
+        "they used CPU time: they waited for cores that other work held, so the wall "
+        "times, and the verdicts on them, are those of a busy machine."
+        if wall > 1.2 * cpu else ""
+    )  # fmt: skip
     return part(
         provenance(run),
         "Each command in a process of its own, in a copy of the packages with caches of "
         "its own: wall seconds, CPU seconds of its processes, and the files it added to the "
         "caches (none: nothing was compiled).",
         table(["command", "wall s", "CPU s", "cache files added"], shown, "lrrr"),
+        waited,
         targets(checks),
     )
 
@@ -372,7 +387,8 @@ def scale_time(root: Path) -> str:
         f"{run['meta']['cpu_count']} CPUs, load average {run['meta']['load_average']:.1f} as "
         f"it began): the default `stigmergy scale` with its caches warm took "
         f"{again['wall_s']:.1f} s wall and {again['cpu_s']:.1f} CPU-s, compiling "
-        f"{again['cache_files_added']} files.",
+        f"{again['cache_files_added']} files (the first time, with cold caches: "
+        f"{rows['scale_cold']['wall_s']:.1f} s wall, {rows['scale_cold']['cpu_s']:.1f} CPU-s).",
         targets([(
             f"the default `stigmergy scale`, warm, on two cores: ≤ {DEFAULT_SCALE_S:g} s",
             f"{again['wall_s']:.1f} s", at_most(again["wall_s"], DEFAULT_SCALE_S),
