@@ -283,7 +283,8 @@ def torchrl(root: Path) -> str:
     wrapper = rates["PettingZooWrapper(parallel_env), 1 world"]
     needed = TORCHRL_FACTOR * TORCHRL_ISSUE_BASELINE
     return part(
-        f"Same run, {robots} robots, agent-steps per CPU-second (higher is faster):",
+        f"Same run ({run['meta']['date_utc']} UTC), {robots} robots, agent-steps per "
+        "CPU-second (higher is faster):",
         table(["path", "agent-steps per CPU-s"], rows, "lr"),
         targets([(
             f"`torchrl_env`, one world: ≥ {TORCHRL_FACTOR}× the {TORCHRL_ISSUE_BASELINE} "
@@ -432,7 +433,6 @@ def swarm_tiles(root: Path) -> str:
     r = run["results"]
     tiled, dense, stack = r["tiled"], r["dense"], r["stack_mb"]
     above = tiled["peak_mb"] - tiled["floor_mb"]
-    cells = r["robots"] * r["side"] ** 2
     rows = [
         ["step, steady state (ms)", num(r["tiled_us"] / 1e3), num(r["dense_us"] / 1e3)],
         ["steps run", str(r["steps"]), str(len(dense["times"]))],
@@ -465,16 +465,26 @@ def swarm_tiles(root: Path) -> str:
             f"{GROWTH_EXPONENT:g}", f"{r['exponent']:.2f}", at_most(r["exponent"], GROWTH_EXPONENT),
         ))  # fmt: skip
     shorter = (
-        f" The targets speak of a {TILES_EPISODE_STEPS}-step episode; this run's tiled "
-        f"episode has {r['steps']} steps, to keep the run short, and its trails (hence its "
-        "memory and step time) grow over an episode's first part only."
+        f" The targets speak of a {TILES_EPISODE_STEPS}-step episode; to keep the run short "
+        f"this one's tiled episode has {r['steps']} steps."
         if r["steps"] < TILES_EPISODE_STEPS else ""
+    )  # fmt: skip
+    samples = tiled["times"]
+    settled = len(samples) >= 2 and abs(samples[-1] / samples[-2] - 1) <= 0.05
+    growth = (
+        f"The tiled step's CPU ms, averaged over each of {len(samples)} equal spans of its "
+        "episode: " + ", ".join(num(t / 1e3) for t in samples) + (
+            " — within 5 % over the last two spans: the trails had stopped growing."
+            if settled else " — still changing at the end: the trails had not settled."
+        )
     )  # fmt: skip
     return part(
         provenance(run),
-        f"{r['robots']} robots on {r['side']}×{r['side']} ({cells:,} cells of field); each "
-        f"storage in a fresh process; CPU time per step.{shorter}",
+        f"{r['robots']} robots on {r['side']}×{r['side']}; each storage in a fresh process; "
+        f"CPU time per step.{shorter}",
         table(["figure", "tiled", "dense"], rows, "lrr"),
+        growth,
+        "The tiled step time at other team sizes, same arena and steps:" if scaling else "",
         scaling,
         targets(checks),
     )
