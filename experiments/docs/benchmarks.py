@@ -264,11 +264,12 @@ def vector_env(root: Path) -> str:
             )  # fmt: skip
         measured = f"{num(us)} µs" + (f" ({'; '.join(beside)})" if beside else "")
         checks.append((f"{label}: ≤ {target:g} µs per agent-step", measured, at_most(us, target)))
+    verdicts = targets(checks) if checks else (
+        "This run measured neither configuration the targets are set for (one world and "
+        "sixty-four worlds, each of sixteen robots)."
+    )  # fmt: skip
     return part(
-        provenance(run),
-        setup,
-        table(["env", *labels], rows, "l" + "r" * len(labels)),
-        targets(checks),
+        provenance(run), setup, table(["env", *labels], rows, "l" + "r" * len(labels)), verdicts
     )
 
 
@@ -446,7 +447,7 @@ def swarm_tiles(root: Path) -> str:
     speedup = r["dense_us"] / r["tiled_us"]
     share = above / stack
     checks = [
-        (f"peak above the floor ≤ {TILES_PEAK_SHARE:.0%} of one dense stack ({stack:.0f} MB)",
+        (f"peak above the floor ≤ {TILES_PEAK_SHARE:.0%} of one dense stack ({num(stack)} MB)",
          f"{share:.0%}", at_most(share, TILES_PEAK_SHARE)),
         (f"step ≥ {TILES_SPEEDUP:g}× faster than dense", times(speedup),
          at_least(speedup, TILES_SPEEDUP)),

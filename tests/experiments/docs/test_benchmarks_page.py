@@ -96,3 +96,33 @@ def test_the_bench_command_stores_its_run(tmp_path):
     run = read_run(tmp_path / "bench.json")
     assert run["results"]["rows"][0]["us_per_step"] == 5.0
     assert run["results"]["facts"] == {"exponent_cells": 0.1}
+
+
+def _run_script(name: str, *arguments: str) -> None:
+    import os
+    import subprocess
+
+    environment = dict(os.environ, PYTHONPATH=str(ROOT))
+    subprocess.run([sys.executable, str(ROOT / "benchmarks" / name), *arguments],
+                   check=True, capture_output=True, env=environment, timeout=300)  # fmt: skip
+
+
+def test_the_tiles_script_stores_a_run_its_generator_reads(tmp_path):
+    path = tmp_path / RUNS / "swarm_tiles.json"
+    _run_script("swarm_tiles.py", "--robots", "8", "--side", "40", "--steps", "20",
+                "--dense-steps", "3", "--scaling", "4", "8", "--json", str(path))  # fmt: skip
+    run = read_run(path)
+    assert run["results"]["robots"] == 8 and set(run["results"]["scaling"]) == {"4", "8"}
+    text = benchmarks.swarm_tiles(tmp_path)
+    assert "8 robots on 40×40" in text and "4 → 8: exponent" in text
+
+
+def test_the_vector_env_script_stores_a_run_its_generators_read(tmp_path):
+    path = tmp_path / RUNS / "vector_env.json"
+    _run_script("vector_env.py", "--worlds", "1", "--robots", "2", "--steps", "5",
+                "--repeats", "1", "--json", str(path))  # fmt: skip
+    results = read_run(path)["results"]
+    assert set(results["us_per_agent_step"]) == {"1 × 2"}
+    assert len(results["torchrl_agent_steps_per_cpu_s"]) == 3
+    assert "neither configuration" in benchmarks.vector_env(tmp_path)
+    assert "742" in benchmarks.torchrl(tmp_path)
