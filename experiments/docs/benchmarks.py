@@ -16,6 +16,7 @@ from typing import Any
 from experiments.bench.bench import BenchResult, Row, format_table
 from experiments.bench.record import RUNS, read_run
 from experiments.docs.blocks import Generator
+from experiments.docs.markdown import at_least, at_most, num, part, table, targets, times
 
 # The vector env's targets, as the issue that asked for it set them.
 #: µs per agent-step, 64 worlds × 16 robots.
@@ -72,47 +73,6 @@ def provenance(run: dict[str, Any]) -> str:
         f"{meta['python']}, numpy {meta['numpy']}, numba {meta['numba']}; {meta['machine']}, "
         f"{meta['cpu_count']} CPUs, load average {meta['load_average']:.1f} as it began.*"
     )
-
-
-def num(value: float) -> str:
-    """A measurement to three significant figures or so, thousands grouped."""
-    if abs(value) >= 100:
-        return f"{value:,.0f}"
-    if abs(value) >= 10:
-        return f"{value:.1f}"
-    if abs(value) >= 1:
-        return f"{value:.2f}"
-    return f"{value:.3f}"
-
-
-def times(ratio: float) -> str:
-    return f"{ratio:.2f}×" if ratio < 10 else f"{ratio:.1f}×"
-
-
-def at_most(value: float, target: float) -> str:
-    """``met``, or by how much a value that should stay under ``target`` missed it."""
-    return "met" if value <= target else f"**missed** by {times(value / target)}"
-
-
-def at_least(value: float, target: float) -> str:
-    """``met``, or by how much a value that should reach ``target`` fell short."""
-    return "met" if value >= target else f"**missed** by {times(target / value)}"
-
-
-def table(header: list[str], rows: list[list[str]], align: str = "") -> str:
-    """A Markdown table; ``align`` holds ``l`` or ``r`` per column (left by default)."""
-    marks = ["---:" if a == "r" else "---" for a in align.ljust(len(header), "l")]
-    lines = ["| " + " | ".join(header) + " |", "|" + "|".join(marks) + "|"]
-    lines += ["| " + " | ".join(row) + " |" for row in rows]
-    return "\n".join(lines)
-
-
-def targets(rows: list[tuple[str, str, str]]) -> str:
-    return table(["target", "measured", "verdict"], [list(row) for row in rows])
-
-
-def part(*blocks: str) -> str:
-    return "\n\n".join(block for block in blocks if block) + "\n"
 
 
 # --- stigmergy bench -------------------------------------------------------------------
@@ -491,6 +451,29 @@ def swarm_tiles(root: Path) -> str:
     )
 
 
+def compiled_stigmergic(root: Path) -> str:
+    """Whole stigmergic episodes on both paths, per robot-step, and the speed-up."""
+    run = load(root, "compiled_stigmergic")
+    results = run["results"]
+    rows = []
+    for r in results["rows"]:
+        robot_steps = r["steps"] * r["robots"]
+        slow, fast = r["per_robot_s"] / robot_steps * 1e6, r["compiled_s"] / robot_steps * 1e6
+        rows.append([
+            r["layout"], str(r["robots"]), str(r["steps"]), num(slow), num(fast),
+            times(slow / fast), "equal" if r["records_equal"] else "**differ**",
+        ])  # fmt: skip
+    speedups = [r["per_robot_s"] / r["compiled_s"] for r in results["rows"]]
+    header = ["layout", "robots", "steps", "per-robot path", "compiled loop", "speed-up", "records"]
+    return part(
+        provenance(run),
+        f"`{results['policy']}` on the {results['world']}, seed {results['seed']}: one "
+        "episode on each path per row, wall µs per robot-step.",
+        table(header, rows, "lrrrrrl"),
+        f"The compiled loop ran {times(min(speedups))} to {times(max(speedups))} faster.",
+    )
+
+
 GENERATORS: dict[str, Generator] = {
     "bench-table": bench_table,
     "bench-targets": bench_targets,
@@ -501,6 +484,7 @@ GENERATORS: dict[str, Generator] = {
     "scale-time": scale_time,
     "user-policies": user_policies,
     "swarm-tiles": swarm_tiles,
+    "compiled-stigmergic": compiled_stigmergic,
 }
 
 #: The stored runs each part is written from.
@@ -514,4 +498,5 @@ RUNS_OF: dict[str, tuple[str, ...]] = {
     "scale-time": ("compile_times",),
     "user-policies": ("user_policies",),
     "swarm-tiles": ("swarm_tiles",),
+    "compiled-stigmergic": ("compiled_stigmergic",),
 }

@@ -11,6 +11,7 @@ from experiments.bench.record import META_KEYS, RUNS, read_run, write_run
 from experiments.docs import benchmarks
 from experiments.docs.blocks import parts, typed_figures
 from experiments.docs.build import ROOT, regenerate
+from experiments.docs.markdown import at_least, at_most
 
 PAGE = ROOT / "BENCHMARKS.md"
 
@@ -57,10 +58,10 @@ def test_a_stored_run_carries_its_metadata_and_a_run_without_it_is_refused(tmp_p
 
 
 def test_verdicts_say_by_how_much_a_target_was_missed():
-    assert benchmarks.at_most(0.3, 0.35) == "met"
-    assert benchmarks.at_most(1.4, 0.35) == "**missed** by 4.00×"
-    assert benchmarks.at_least(20_000, 742 * 20) == "met"
-    assert benchmarks.at_least(7420, 742 * 20) == "**missed** by 2.00×"
+    assert at_most(0.3, 0.35) == "met"
+    assert at_most(1.4, 0.35) == "**missed** by 4.00×"
+    assert at_least(20_000, 742 * 20) == "met"
+    assert at_least(7420, 742 * 20) == "**missed** by 2.00×"
 
 
 def test_a_target_missed_in_a_stored_run_is_reported_with_its_number(tmp_path):
