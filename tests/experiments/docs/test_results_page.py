@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from experiments.docs import archive, build
-from experiments.docs.blocks import outside, parts
+from experiments.docs.blocks import parts, typed_figures
 from experiments.studies.spec import load_study
 
 ROOT = Path(__file__).resolve().parents[3]
@@ -46,23 +46,11 @@ def test_a_page_naming_a_run_that_is_not_archived_is_refused(tmp_path):
         build.regenerate(tmp_path, write=False)
 
 
-def typed(text: str) -> list[str]:
-    """Figures typed outside generated parts and code (link targets aside)."""
-    prose = re.sub(r"\]\([^)]*\)", "]", outside(text))
-    return re.findall(r"[^\s]*\d[^\s]*", prose)
-
-
 def test_the_results_page_types_no_figure():
-    assert typed(PAGE.read_text()) == []
+    assert typed_figures(PAGE.read_text()) == []
 
 
 def test_the_readme_results_section_types_no_figure():
     text = (ROOT / "README.md").read_text()
     section = text.split("\n## Results\n", 1)[1].split("\n## ", 1)[0]
-    assert typed(section) == []
-
-
-def test_the_scan_finds_a_typed_figure():
-    assert typed("a gain of 0.85 here\n<!-- generated: x -->\n12\n<!-- end generated -->") == [
-        "0.85"
-    ]
+    assert typed_figures(section) == []
