@@ -1,7 +1,6 @@
 """The results page is what its archived runs give, names only runs and specs that exist,
 and holds no figure typed by hand."""
 
-import re
 from pathlib import Path
 
 import pytest
