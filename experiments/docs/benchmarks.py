@@ -358,6 +358,35 @@ def scale_time(root: Path) -> str:
     )  # fmt: skip
 
 
+def quickstart_scale(root: Path) -> str:
+    """The quick start's main job as a user sees it: the whole command, warm and cold."""
+    run, rows = _compile_rows(root)
+    meta = run["meta"]
+    return (
+        f"As a user sees it, the whole command took {rows['scale_again']['wall_s']:.0f} s with "
+        f"its caches warm and {rows['scale_cold']['wall_s']:.0f} s with them empty, as on a "
+        "fresh clone, whose first run also compiles the robots' team steps and the world's "
+        f"episode loop (installing aside; `{meta['command']}`, {meta['date_utc']} UTC, "
+        f"{meta['cpu_count']} CPUs, load average {meta['load_average']:.1f} as it began). The "
+        "time the command prints at its end is the episodes' own, shorter."
+    )
+
+
+def quickstart_tests(root: Path) -> str:
+    """The README's test command: how many tests, how long."""
+    run = load(root, "test_suite")
+    meta, results = run["meta"], run["results"]
+    counts = results["counts"]
+    others = ", ".join(f"{n} {outcome}" for outcome, n in counts.items() if outcome != "passed")
+    return (
+        f"The suite is {sum(counts.values())} tests: {counts.get('passed', 0)} passed"
+        + (f", {others}" if others else "")
+        + f" in {results['wall_s'] / 60:.1f} minutes on {meta['cpu_count']} CPUs (load average "
+        f"{meta['load_average']:.1f} as it began; `{meta['command']}`, {meta['date_utc']} UTC, "
+        f"commit `{meta['commit']}`)."
+    )
+
+
 # --- users' policies, tiled fields --------------------------------------------------------
 
 
@@ -482,6 +511,8 @@ GENERATORS: dict[str, Generator] = {
     "startup": startup,
     "compile-times": compile_times,
     "scale-time": scale_time,
+    "quickstart-scale": quickstart_scale,
+    "quickstart-tests": quickstart_tests,
     "user-policies": user_policies,
     "swarm-tiles": swarm_tiles,
     "compiled-stigmergic": compiled_stigmergic,
@@ -494,6 +525,8 @@ RUNS_OF: dict[str, tuple[str, ...]] = {
     "vector-env": ("vector_env",),
     "torchrl": ("vector_env",),
     "startup": ("startup",),
+    "quickstart-scale": ("compile_times",),
+    "quickstart-tests": ("test_suite",),
     "compile-times": ("compile_times",),
     "scale-time": ("compile_times",),
     "user-policies": ("user_policies",),

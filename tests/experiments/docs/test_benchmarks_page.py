@@ -24,7 +24,10 @@ def test_the_generated_parts_equal_what_the_stored_runs_give():
 def test_every_part_of_the_page_has_a_generator_and_a_stored_run_with_its_metadata():
     names = [name for name, _ in parts(PAGE.read_text(encoding="utf-8"))]
     assert names, "BENCHMARKS.md has no generated parts"
-    assert set(names) == set(benchmarks.GENERATORS) == set(benchmarks.RUNS_OF)
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    quick = [name for name, _ in parts(readme) if name in benchmarks.GENERATORS]
+    assert set(names) | set(quick) == set(benchmarks.GENERATORS) == set(benchmarks.RUNS_OF)
+    names += quick
     for name in names:
         for run_name in benchmarks.RUNS_OF[name]:
             run = read_run(ROOT / RUNS / f"{run_name}.json")  # raises if metadata is missing
