@@ -86,7 +86,8 @@ def gain_text(results: Results) -> str:
         said = []
         for row in terms.to_dict("records"):
             statistic = (
-                f"F({row['df']:.0f}, {residual:.0f}) = {cell(row['F'])}, p = {cell(row['p'])}"
+                f"F({row['df']:.0f}, {residual:.0f}) = {cell(row['F'])}, p "
+                + ("< 1e-300" if row["p"] < 1e-300 else f"= {cell(row['p'])}")
             )
             name = row["term"]
             if design.INTERACTION in name:

@@ -229,8 +229,36 @@ def family_line(results: Results, family: tables.Family, covered: set[frozenset[
     return f"{opening}: " + "; ".join(said) + "."
 
 
-def _than(word: str) -> str:
-    return "from" if word == verdicts.NO_DIFFERENCE else "than"
+def _predicate(word: str) -> str:
+    """A verdict word as what one configuration is to another: "is faster than"."""
+    if word == verdicts.NO_DIFFERENCE:
+        return f"shows {word} from"
+    return f"is {word} than"
+
+
+def _pair_words(label: str, baseline: str) -> tuple[str, str, str]:
+    """Two labels as what tells them apart and what they share: ``("stigmergic",
+    "memory_only", "n_robots=16, layout=uniform: ")``."""
+    mine, other = _coords(label), _coords(baseline)
+    if mine is None or other is None:
+        return label, baseline, ""
+    differ = [k for k in mine if mine[k] != other.get(k)]
+    shared = [f"{k}={mine[k]}" for k in mine if k not in differ]
+
+    def words(coords: dict[str, str]) -> str:
+        return ", ".join(v if k in ("policy", "variant") else f"{k}={v}"
+                         for k, v in coords.items() if k in differ)  # fmt: skip
+
+    where = ", ".join(shared) + ": " if shared else ""
+    return words(mine) or label, words(other) or baseline, where
+
+
+def _coords(label: str) -> dict[str, str] | None:
+    """``"policy=a, n_robots=4"`` as its coordinates; None for a label of another form."""
+    pairs = [part.partition("=") for part in label.split(", ")]
+    if not all(sep for _, sep, _ in pairs):
+        return None
+    return {key: value for key, _, value in pairs}
 
 
 def _group_text(
@@ -244,16 +272,18 @@ def _group_text(
         worst = max(float(row.p_holm) for _, row in members)
         sizes = sorted(int(size) for size, _ in members)
         return (
-            f"`{ours}` {word} {_than(word)} `{theirs}` at {_robots(sizes)} (ratios "
+            f"`{ours}` {_predicate(word)} `{theirs}` at {_robots(sizes)} (ratios "
             f"{cell(min(ratios))}–{cell(max(ratios))}, Holm p ≤ {cell(worst)})"
         )
     ordered = sorted(members, key=lambda member: float(member[1].p_holm))
-    shown = [
-        f"`{row.label}` {word} {_than(word)} `{row.baseline}` "
-        f"({_ratio(row.ratio, row.ratio_ci_low, row.ratio_ci_high)}, "
-        f"Holm p {cell(float(row.p_holm))})"
-        for _, row in ordered[:LISTED]
-    ]
+    shown = []
+    for _, row in ordered[:LISTED]:
+        mine, other, where = _pair_words(row.label, row.baseline)
+        shown.append(
+            f"`{mine}` {_predicate(word)} `{other}` ({where}"
+            f"{_ratio(row.ratio, row.ratio_ci_low, row.ratio_ci_high)}, "
+            f"Holm p {cell(float(row.p_holm))})"
+        )
     if len(ordered) > LISTED:
         shown.append(f"{len(ordered) - LISTED} more {word}")
     return "; ".join(shown)
@@ -277,6 +307,11 @@ def best_line(results: Results) -> str:
     )
 
 
+def _p(p: float) -> str:
+    """A p-value; one below the smallest double (an F far in the tail) as a bound."""
+    return "< 1e-300" if p < 1e-300 else cell(p)
+
+
 def design_line(analysis: Any) -> str:
     """Which factors and interactions of the grid matter, by the ANOVA of the design."""
     table = analysis.table
@@ -284,7 +319,7 @@ def design_line(analysis: Any) -> str:
     matter = terms[terms["p"] < stats.ALPHA].sort_values("share", ascending=False)
     rest = terms[~(terms["p"] < stats.ALPHA)]
     said = [
-        f"{r.term} ({100 * float(r.share):.0f} % of the variance, p {cell(float(r.p))})"
+        f"{r.term} ({100 * float(r.share):.0f} % of the variance, p {_p(float(r.p))})"
         for r in matter.itertuples(index=False)
     ]
     line = f"The grid as a design (type II ANOVA of {analysis.response}, p < {stats.ALPHA}): " + (
