@@ -9,6 +9,8 @@ design analysis fits ``log(ratio) ~ A + B + A:B + seed`` (see
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 
@@ -135,3 +137,57 @@ def invariant_text(results: Results) -> str:
         f"world's value, which its episodes do not depend on: its {len(points)} cells "
         f"share {distinct} episodes (one per seed), and every cell is compared with them."
     )
+
+
+def gain_figures(results: Results, folder: Path) -> list[Path]:
+    """For each gain analysis: the gain (Hodges–Lehmann ratio of the declared comparison,
+    with the 95 % CI the test inverts) against the swept field of most levels, one line
+    per level of the next field; below 1 the compared configuration needs less."""
+    from matplotlib.figure import Figure
+
+    from experiments.analysis import tables
+    from experiments.reports.plots import _save, place_legend
+
+    study = results.study
+    declared = tables.declared_table(results)
+    written = []
+    for comparison, analysis, _ in gain_analyses(results):
+        levels = {
+            f: list(dict.fromkeys(p.coords[f] for p in study.points)) for f in analysis.factors
+        }
+        x, *rest = sorted(analysis.factors, key=lambda f: -len(levels[f]))
+        trace = rest[0] if rest else None
+        labels = {p.label: p for p in study.points}
+        compared = [
+            family == comparison.family and labels[label].coords[comparison.dim] == comparison.value
+            for family, label in zip(declared["family"], declared["label"], strict=True)
+        ]
+        rows = declared[compared]
+        figure = Figure(figsize=(max(5.5, 0.9 * len(levels[x]) + 3), 4.5))
+        ax = figure.subplots()
+        traces = levels[trace] if trace else [None]
+        for index, level in enumerate(traces):
+            chosen = [
+                row for row in rows.itertuples(index=False)
+                if trace is None or labels[row.label].coords[trace] == level
+            ]  # fmt: skip
+            positions, centres, lows, highs = [], [], [], []
+            for row in chosen:
+                place = levels[x].index(labels[row.label].coords[x])
+                positions.append(place + 0.05 * (index - (len(traces) - 1) / 2))
+                centres.append(float(row.ratio))
+                lows.append(float(row.ratio) - float(row.ratio_ci_low))
+                highs.append(float(row.ratio_ci_high) - float(row.ratio))
+            ax.errorbar(positions, centres, yerr=[lows, highs], marker="o", capsize=3,
+                        label=None if trace is None else f"{trace}={level}")  # fmt: skip
+        ax.axhline(1.0, color="grey", linewidth=0.8, linestyle="--")
+        ax.set_xticks(range(len(levels[x])), [coordinate_text(v) for v in levels[x]])
+        ax.set_xlabel(x)
+        what = f"{coordinate_text(comparison.value)} / {coordinate_text(comparison.against)}"
+        ax.set_ylabel(f"ratio of {study.metric} (Hodges–Lehmann, 95 % CI)")
+        ax.set_title(f"{study.name}: {what}\nper-seed ratio against {x}", fontsize=10)
+        ax.grid(alpha=0.3)
+        place_legend(ax)
+        name = f"gain_{comparison.dim}-{coordinate_text(comparison.value)}_{x}.png"
+        written.append(_save(figure, folder / "figures" / name))
+    return written

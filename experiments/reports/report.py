@@ -526,6 +526,7 @@ def write_figures(results: Results, folder: Path) -> list[Path]:
             written.append(
                 plots.heatmap(results, figures / f"heatmap{suffix}.png", x, y, fixed=fixed)
             )
+    written += gain.gain_figures(results, folder)
     return written
 
 

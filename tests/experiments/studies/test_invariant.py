@@ -100,3 +100,17 @@ def test_the_report_says_whether_the_gain_depends_on_each_swept_field(tmp_path):
     assert text.count("depend") == 3
     said = invariant_text(results)
     assert "its 4 cells share 4 episodes (one per seed)" in said
+
+
+def test_the_gain_is_drawn_against_the_swept_field_with_its_legend_inside(tmp_path):
+    from experiments.reports.gain import gain_figures
+
+    study = build_study(sweep(grid={
+        "policy": ["pheromone_matched", "pheromone_matched_off"],
+        "evaporation_rate": [0.0, 0.01, 0.05], "diffusion_rate": [0.0, 0.2],
+    }))  # fmt: skip
+    with ResultStore(tmp_path / "store") as store:
+        run_study(study, store, workers=1, progress=False)
+    (path,) = gain_figures(load(tmp_path / "store"), tmp_path)
+    assert path.name == "gain_policy-pheromone_matched_evaporation_rate.png"
+    assert path.stat().st_size > 10_000
