@@ -102,7 +102,7 @@ def test_the_report_says_whether_the_gain_depends_on_each_swept_field(tmp_path):
     assert "its 4 cells share 4 episodes (one per seed)" in said
 
 
-def test_the_gain_is_drawn_against_the_swept_field_with_its_legend_inside(tmp_path):
+def test_the_gain_is_drawn_against_the_swept_field_of_most_levels(tmp_path):
     from experiments.reports.gain import gain_figures
 
     study = build_study(sweep(grid={
