@@ -58,7 +58,8 @@ def headline(archive: Archive) -> str:
 #: The studies whose headlines the README shows, in order, with the question each answers.
 README_STUDIES = (
     ("scaling", "How far does adding robots help?"),
-    ("controls", "What does the pheromone add, against controls that lack only it?"),
+    ("clean_ablation", "What does the pheromone add, one mechanism at a time?"),
+    ("controls", "Matched controls, and the random walk of the density literature"),
     ("pheromone_sweep", "Where does the pheromone help?"),
     ("drift", "Does the pheromone matter more when odometry drifts?"),
     ("failures", "Which team degrades gracefully when robots fail?"),
