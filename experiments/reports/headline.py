@@ -34,7 +34,10 @@ def headline_text(results: Results) -> str:
     metric = study.metric
     bullets: list[str] = []
     analyses = report.team_size_analyses(results)
-    bullets += [team_size_line(analysis, metric) for analysis in analyses]
+    if len(analyses) > LISTED:
+        bullets += team_size_groups(analyses, metric)
+    else:
+        bullets += [team_size_line(analysis, metric) for analysis in analyses]
     families = tables.comparison_families(results)
     pheromone = density_report.pheromone_table(results)
     covered: set[frozenset[str]] = set()
@@ -128,6 +131,48 @@ def team_size_line(analysis: scaling.TeamSizeAnalysis, metric: str) -> str:
     if analysis.truncated_sizes:
         line += f"; sizes with truncated episodes left out: {_robots(analysis.truncated_sizes)}"
     return line + f" ({family}, {analysis.seeds} seeds)."
+
+
+def team_size_groups(analyses: Sequence[scaling.TeamSizeAnalysis], metric: str) -> list[str]:
+    """Many series in few lines: the series that share their fastest sizes, each group
+    with the range of its fastest team's share of the smallest team's time."""
+    groups: dict[tuple, list[scaling.TeamSizeAnalysis]] = {}
+    for analysis in analyses:
+        key = (analysis.not_slower, analysis.fastest, analysis.slows_after is not None)
+        groups.setdefault(key, []).append(analysis)
+    lines = []
+    for (not_slower, fastest, slows), members in groups.items():
+        names = ", ".join(f"`{a.series}`" for a in members)
+        if len(not_slower) == 1:
+            which = f"fastest with {_robots([fastest])}, every other size detectably slower"
+        else:
+            sizes = sorted({fastest, *members[0].against_fastest["size"]})
+            which = (
+                f"fastest with {scaling.sizes_text(not_slower, sizes)} robots (the least median "
+                f"at {fastest}; the others of that set not detectably slower)"
+            )
+        shares, worst = [], 0.0
+        for a in members:
+            sizes = sorted([a.fastest, *a.against_fastest["size"]])
+            if sizes[0] != a.fastest:
+                row = a.against_fastest.set_index("size").loc[sizes[0]]
+                shares.append(_inverse(row["ratio"]))
+                worst = max(worst, float(row["p_holm"]))
+        line = f"{names}: {which}"
+        if shares:
+            smallest = sorted([members[0].fastest, *members[0].against_fastest["size"]])[0]
+            line += (
+                f"; {_robots([fastest])} need {cell(min(shares))}–{cell(max(shares))} × the "
+                f"{metric} of {_robots([smallest])} (Holm p ≤ {cell(worst)})"
+            )
+        if slows:
+            line += f"; adding robots beyond {fastest} slows each" if len(members) > 1 else ""
+        seeds = sorted({a.seeds for a in members})
+        line += f" (a family per series, {seeds[0]}–{seeds[-1]} seeds)." if len(seeds) > 1 else (
+            f" (a family per series, {seeds[0]} seeds)."
+        )
+        lines.append(line)
+    return lines
 
 
 def pheromone_pairs(results: Results) -> list[frozenset[str]]:
