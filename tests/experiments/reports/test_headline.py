@@ -182,3 +182,15 @@ def test_the_report_opens_with_the_headline_and_agrees_with_its_tables(stored):
                     if line.startswith(f"| {row.label} | {row.baseline} |")
                 )  # fmt: skip
                 assert "inconclusive" in line
+
+
+def test_many_series_sharing_their_fastest_sizes_are_told_in_one_line():
+    from experiments.reports.headline import LISTED, team_size_groups
+
+    analyses = report.team_size_analyses(synthetic())
+    many = [analyses[i % len(analyses)] for i in range(LISTED + 2)]
+    lines = team_size_groups(many, "steps")
+    assert len(lines) == 1  # all fastest at 10 robots
+    shares = [1 / float(a.against_fastest.set_index("size").loc[1, "ratio"]) for a in analyses]
+    assert f"need {cell(min(shares))}–{cell(max(shares))} × the steps of 1 robot" in lines[0]
+    assert all(f"`{a.series}`" in lines[0] for a in analyses)
