@@ -133,6 +133,11 @@ def team_size_line(analysis: scaling.TeamSizeAnalysis, metric: str) -> str:
     return line + f" ({family}, {analysis.seeds} seeds)."
 
 
+def _range(values: Sequence[float]) -> str:
+    low, high = cell(float(min(values))), cell(float(max(values)))
+    return low if low == high else f"{low}–{high}"
+
+
 def team_size_groups(analyses: Sequence[scaling.TeamSizeAnalysis], metric: str) -> list[str]:
     """Many series in few lines: the series that share their fastest sizes, each group
     with the range of its fastest team's share of the smallest team's time."""
@@ -162,7 +167,7 @@ def team_size_groups(analyses: Sequence[scaling.TeamSizeAnalysis], metric: str) 
         if shares:
             smallest = sorted([members[0].fastest, *members[0].against_fastest["size"]])[0]
             line += (
-                f"; {_robots([fastest])} need {cell(min(shares))}–{cell(max(shares))} × the "
+                f"; {_robots([fastest])} need {_range(shares)} × the "
                 f"{metric} of {_robots([smallest])} (Holm p ≤ {cell(worst)})"
             )
         if slows:

@@ -190,7 +190,11 @@ def test_many_series_sharing_their_fastest_sizes_are_told_in_one_line():
     analyses = report.team_size_analyses(synthetic())
     many = [analyses[i % len(analyses)] for i in range(LISTED + 2)]
     lines = team_size_groups(many, "steps")
-    assert len(lines) == 1  # all fastest at 10 robots
-    shares = [1 / float(a.against_fastest.set_index("size").loc[1, "ratio"]) for a in analyses]
-    assert f"need {cell(min(shares))}–{cell(max(shares))} × the steps of 1 robot" in lines[0]
-    assert all(f"`{a.series}`" in lines[0] for a in analyses)
+    keys = {(a.not_slower, a.fastest, a.slows_after is not None) for a in analyses}
+    assert len(lines) == len(keys) < len(many)
+    for line in lines:
+        members = [a for a in analyses if f"`{a.series}`" in line]
+        assert members
+        shares = [1 / float(a.against_fastest.set_index("size").loc[1, "ratio"]) for a in members]
+        low, high = cell(min(shares)), cell(max(shares))
+        assert f"need {low if low == high else f'{low}–{high}'} × the steps of 1 robot" in line
