@@ -188,6 +188,9 @@ def gain_figures(results: Results, folder: Path) -> list[Path]:
         ax.set_title(f"{study.name}: {what}\nper-seed ratio against {x}", fontsize=10)
         ax.grid(alpha=0.3)
         place_legend(ax)
-        name = f"gain_{comparison.dim}-{coordinate_text(comparison.value)}_{x}.png"
+        name = (
+            f"gain_{comparison.dim}-{coordinate_text(comparison.value)}"
+            f"-vs-{coordinate_text(comparison.against)}_{x}.png"
+        )
         written.append(_save(figure, folder / "figures" / name))
     return written
