@@ -112,5 +112,6 @@ def test_the_gain_is_drawn_against_the_swept_field_of_most_levels(tmp_path):
     with ResultStore(tmp_path / "store") as store:
         run_study(study, store, workers=1, progress=False)
     (path,) = gain_figures(load(tmp_path / "store"), tmp_path)
-    assert path.name == "gain_policy-pheromone_matched-vs-pheromone_matched_off_evaporation_rate.png"
+    name = "gain_policy-pheromone_matched-vs-pheromone_matched_off_evaporation_rate.png"
+    assert path.name == name
     assert path.stat().st_size > 10_000
