@@ -373,7 +373,9 @@ def quickstart_scale(root: Path) -> str:
 
 
 def quickstart_tests(root: Path) -> str:
-    """The README's test command: how many tests, how long."""
+    """The README's test command: how many tests, how long (once measured)."""
+    if not (root / RUNS / "test_suite.json").is_file():
+        return "Its size and duration are not measured yet (`python benchmarks/test_suite.py`)."
     run = load(root, "test_suite")
     meta, results = run["meta"], run["results"]
     counts = results["counts"]
