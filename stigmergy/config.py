@@ -56,6 +56,7 @@ RANGES: dict[str, tuple[float, float | None]] = {
     "diffusion_rate": (0, 1),
     "colour_noise": (0, 1),
     "thermal_noise": (0, 1),
+    "pheromone_noise": (0, 1),
     "odometry_drift": (0, 1),
     "failure_fraction": (0, 1),
     "pheromone_floor": (0, None),
@@ -107,6 +108,9 @@ class ForagingConfig:
             share of their full scale (10).
         thermal_noise: Half-width of the thermal sensor's uniform multiplicative
             noise per cell (0.1 is ±10 %).
+        pheromone_noise: Half-width of the uniform multiplicative noise of every cell
+            of both pheromone windows a robot reads (0.2 is ±20 %); 0, the default,
+            reads the fields exactly. An empty cell reads empty.
         heat_radius: Distance (Euclidean, cells) beyond which a resource's heat
             gradient is zero.
         odometry_drift: Probability per forward move that a robot's odometry
@@ -146,6 +150,7 @@ class ForagingConfig:
     laser_range: int = 6
     colour_noise: float = 0.02
     thermal_noise: float = 0.10
+    pheromone_noise: float = 0.0
     heat_radius: int = 4
     odometry_drift: float = 0.0
     failure_fraction: float = 0.0

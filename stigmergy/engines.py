@@ -169,6 +169,10 @@ class FastEngine:
         self._tables = tuple(self.tables)
         self._colour = np.zeros((n, 2))
         self._thermal = np.zeros((n if config.thermal_noise > 0 else 0, sensors.THERMAL_DEPTH * 3))
+        noisy = n if config.pheromone_noise > 0 else 0
+        self._own_noise, self._others_noise = np.zeros((noisy, side * side)), np.zeros(
+            (noisy, side * side)
+        )
         self._step_args, self._noise = self._compiled_arguments(world)
         # The same, flattened for the calls from Python (see _flat_entry_point).
         self._step_flat = tuple(value for group in self._step_args for value in group)
@@ -198,6 +202,9 @@ class FastEngine:
                 # numpy's uniform(low, high) is low + (high - low) · random(): this sum
                 1.0 - noise, (1.0 + noise) - (1.0 - noise), self._colour, self._thermal,
                 config.collect_type_b, config.n_type_a,
+                1.0 - config.pheromone_noise,
+                (1.0 + config.pheromone_noise) - (1.0 - config.pheromone_noise),
+                self._own_noise, self._others_noise,
             )
         )  # fmt: skip
         return step_args, noise_args
@@ -234,6 +241,8 @@ class FastEngine:
             noise = draw_noise(self._noisy, config, world.streams.sensors, n)
             self._colour[:] = noise["colour"]
             self._thermal[:] = noise.get("thermal", self._thermal)
+            self._own_noise[:] = noise.get("pheromone_own", self._own_noise)
+            self._others_noise[:] = noise.get("pheromone_others", self._others_noise)
         fused = [np.empty(shape, dtype=dtype) for shape, dtype in self._fused_outputs]
         self._observe(
             _NO_STACK if self.tiled else state.pheromone, self.total, *self._observe_flat,
@@ -246,6 +255,9 @@ class FastEngine:
                 state.robot_pos, state.robot_heading, self.tables.window, state.solid.shape,
                 fused[_OWN].reshape(n, -1), fused[_OTHERS].reshape(n, -1),
             )  # fmt: skip
+            if self._own_noise.shape[0]:
+                fused[_OWN][:] = sensors.noisy_window(fused[_OWN], self._own_noise)
+                fused[_OTHERS][:] = sensors.noisy_window(fused[_OTHERS], self._others_noise)
         readings = dict(zip(_FUSED, fused, strict=True))
         if self._in_kernel_order:
             return readings
@@ -326,7 +338,7 @@ def _frozen(values: np.ndarray) -> np.ndarray:
 
 
 #: The noisy sensors whose draws the compiled observation makes, in table order.
-_COMPILED_NOISE = ("colour", "thermal")
+_COMPILED_NOISE = ("colour", "thermal", "pheromone_own", "pheromone_others")
 
 #: The arguments of the compiled step and observation after their leading ones, in
 #: groups that :mod:`stigmergy.stepping` takes as tuples.

@@ -111,7 +111,10 @@ def _window(config: ForagingConfig) -> tuple[int, int]:
 
 
 def _pheromone_space(config: ForagingConfig) -> spaces.Box:
-    return real_box(max_pheromone(config), _window(config))
+    # A reading is a cell's value times a factor of at most 1 + pheromone_noise.
+    high = max_pheromone(config) * (1.0 + config.pheromone_noise)
+    high = min(high, float(np.finfo(np.float32).max))
+    return real_box(high, _window(config))
 
 
 def _odometry_space(config: ForagingConfig) -> spaces.Box:
@@ -124,12 +127,21 @@ def _stage(state: WorldState, config: ForagingConfig, noise: None) -> np.ndarray
     return np.full((state.n_robots, 1), int(type_b_is_target(state, config)), dtype=np.int64)
 
 
-def _pheromone_own(state: WorldState, config: ForagingConfig, noise: None) -> np.ndarray:
-    return sensors.pheromone_window(state, config.pheromone_radius)[0]
+def _pheromone_own(
+    state: WorldState, config: ForagingConfig, noise: np.ndarray | None
+) -> np.ndarray:
+    return sensors.noisy_window(sensors.pheromone_window(state, config.pheromone_radius)[0], noise)
 
 
-def _pheromone_others(state: WorldState, config: ForagingConfig, noise: None) -> np.ndarray:
-    return sensors.pheromone_window(state, config.pheromone_radius)[1]
+def _pheromone_others(
+    state: WorldState, config: ForagingConfig, noise: np.ndarray | None
+) -> np.ndarray:
+    return sensors.noisy_window(sensors.pheromone_window(state, config.pheromone_radius)[1], noise)
+
+
+def _window_noise(config: ForagingConfig, rng: np.random.Generator, n: int) -> np.ndarray | None:
+    side = 2 * config.pheromone_radius + 1
+    return sensors.pheromone_noise(config.pheromone_noise, rng, n, side * side)
 
 
 SENSORS: tuple[Sensor, ...] = (
@@ -181,12 +193,14 @@ SENSORS: tuple[Sensor, ...] = (
         "pheromone_own", "(k, k)", "own field around the robot, row 0 ahead",
         space=_pheromone_space,
         reference=_pheromone_own,
+        noise=_window_noise,
         fused=True,
     ),
     Sensor(
         "pheromone_others", "(k, k)", "sum of the other robots' fields, same window",
         space=_pheromone_space,
         reference=_pheromone_others,
+        noise=_window_noise,
         fused=True,
     ),
     Sensor(

@@ -151,6 +151,24 @@ def thermal_noise(noise: float, rng: np.random.Generator, n_robots: int) -> np.n
     return rng.uniform(1.0 - noise, 1.0 + noise, size=(n_robots, THERMAL_DEPTH * 3))
 
 
+def pheromone_noise(
+    noise: float, rng: np.random.Generator, n_robots: int, cells: int
+) -> np.ndarray | None:
+    """(n, cells) float64 factors in ``1 ± noise`` of one pheromone window's cells;
+    None without noise."""
+    if not noise:
+        return None
+    return rng.uniform(1.0 - noise, 1.0 + noise, size=(n_robots, cells))
+
+
+def noisy_window(window: np.ndarray, noise: np.ndarray | None) -> np.ndarray:
+    """(n, k, k) float32 ``window`` times its factors (``noise`` (n, k²)), computed in
+    float64 as the compiled engine does; the window itself without noise."""
+    if noise is None:
+        return window
+    return (window.astype(np.float64) * noise.reshape(window.shape)).astype(np.float32)
+
+
 def thermal(state: WorldState, noise: np.ndarray | None) -> np.ndarray:
     """(n, 3, 3) float32 heat ahead; rows far to near, columns left to right.
 

@@ -130,6 +130,10 @@ class Noise(NamedTuple):
     thermal: np.ndarray  # (n, 9) float64, or (0, 9): no thermal noise
     collect_b: bool
     n_type_a: int
+    pheromone_low: float  # uniform(low, low + span) factors of the pheromone windows
+    pheromone_span: float
+    own: np.ndarray  # (n, k²) float64 factors of the own window, or (0, k²): no noise
+    others: np.ndarray  # (n, k²) float64 factors of the others' window, or (0, k²)
 
 
 @njit(nogil=True, inline="always")
@@ -245,10 +249,12 @@ def observe_world(fields, total, noise, world, tables, readings):
             its ``SensorTables`` and the ``SensorReadings`` to write, as tuples.
     """
     draw, streams, colour_scale, thermal_low, thermal_span = noise[:5]
-    colour, thermal, collect_b, n_type_a = noise[5:]
+    colour, thermal, collect_b, n_type_a = noise[5:9]
+    pheromone_low, pheromone_span, own, others = noise[9:]
     if draw:
-        # In the order of sensor_table.draw_noise: every colour value, then every
-        # thermal factor (numpy's normal(0, s) is 0 + s·z, uniform(a, b) a + (b-a)·u).
+        # In the order of sensor_table.draw_noise: every colour value, every thermal
+        # factor, then the factors of the own and the others' pheromone windows
+        # (numpy's normal(0, s) is 0 + s·z, uniform(a, b) a + (b-a)·u).
         stream = streams[SENSOR_STREAM]
         for i in range(colour.shape[0]):
             for c in range(colour.shape[1]):
@@ -256,8 +262,28 @@ def observe_world(fields, total, noise, world, tables, readings):
         for i in range(thermal.shape[0]):
             for c in range(thermal.shape[1]):
                 thermal[i, c] = thermal_low + thermal_span * draws.uniform(stream)
+        for factors in (own, others):
+            for i in range(factors.shape[0]):
+                for c in range(factors.shape[1]):
+                    factors[i, c] = pheromone_low + pheromone_span * draws.uniform(stream)
     stage = 1 if type_b_is_target(world[4], world[5], collect_b, n_type_a) else 0
     kernels.read_sensors(fields, total, colour, thermal, stage, *world, *tables, *readings)
+    if fields.shape[0] > 0:  # dense: the windows are read; tiles: the caller reads them
+        noisy_windows(own, others, readings[7], readings[8])
+
+
+@njit(nogil=True, inline="always")
+def noisy_windows(own_noise, others_noise, own, others):
+    """The pheromone windows times their factors, in place (float64 products rounded to
+    float32, as :func:`stigmergy.sensors.noisy_window`); nothing without noise."""
+    n = own_noise.shape[0]
+    if n == 0:
+        return
+    flat_own, flat_others = own.reshape(n, -1), others.reshape(n, -1)
+    for i in range(n):
+        for c in range(own_noise.shape[1]):
+            flat_own[i, c] = np.float32(np.float64(flat_own[i, c]) * own_noise[i, c])
+            flat_others[i, c] = np.float32(np.float64(flat_others[i, c]) * others_noise[i, c])
 
 
 @njit(nogil=True, inline="always")

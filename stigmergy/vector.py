@@ -299,7 +299,9 @@ class VectorForagingEnv(VectorEnv):
         self._rules = (stack(near_goal), laser, heat_offsets, heat_gradient, heat_shifts,
                        stack(priority), stack(streams), rules[7], rules[8], rules[9])  # fmt: skip
         draw, _, colour_scale, low, span, colour, thermal = engine._noise[:7]
-        self._noise = (draw, colour_scale, low, span, stack(colour), stack(thermal))
+        pheromone_low, pheromone_span, own, others = engine._noise[9:]
+        self._noise = (draw, colour_scale, low, span, stack(colour), stack(thermal),
+                       pheromone_low, pheromone_span, stack(own), stack(others))  # fmt: skip
         self._tables = tuple(engine.tables)
         layouts = engine._fused_outputs
         self._readings = tuple(np.zeros((B, *shape), dtype=dtype) for shape, dtype in layouts)
@@ -441,9 +443,10 @@ def arguments(b, physics, rules, world, noise, readings):
     phys = {physics}
     rule = {rules}
     arrays = {world}
-    draw, scale, low, span, colour, thermal = noise
+    draw, scale, low, span, colour, thermal, p_low, p_span, own, others = noise
     streams, collect_b, n_type_a = rules[6], rules[7], rules[8]
-    sensing = (draw, streams[b], scale, low, span, colour[b], thermal[b], collect_b, n_type_a)
+    sensing = (draw, streams[b], scale, low, span, colour[b], thermal[b], collect_b, n_type_a,
+               p_low, p_span, own[b], others[b])
     return phys, rule, arrays, sensing, {readings}
 """
 

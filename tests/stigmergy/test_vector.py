@@ -31,9 +31,13 @@ def vector():
 
 #: The realism knobs on: drifting odometry and robots that fail.
 REALISTIC = WORLD | {"odometry_drift": 0.2, "failure_fraction": 0.5, "failure_window": 20}
+#: Every pheromone window read with noise.
+NOISY = WORLD | {"pheromone_noise": 0.3}
 
 
-@pytest.mark.parametrize("world", [WORLD, REALISTIC], ids=["ideal", "drift-and-failures"])
+@pytest.mark.parametrize(
+    "world", [WORLD, REALISTIC, NOISY], ids=["ideal", "drift-and-failures", "pheromone-noise"]
+)
 def test_each_world_is_a_batched_env_through_its_autoresets(world):
     """World b follows a batched env reset with world_seeds(seed, B)[b], then reset
     without a seed at each end; the final observation and info are that env's last."""
