@@ -139,6 +139,22 @@ def invariant_text(results: Results) -> str:
     )
 
 
+def comparison_rows(
+    declared: pd.DataFrame, comparison: DeclaredComparison, labels: dict
+) -> pd.DataFrame:
+    """The rows of the declared table that are ``comparison``'s: its family, its value
+    against its ``against`` (two comparisons may share a value)."""
+    mine = [
+        family == comparison.family
+        and labels[label].coords[comparison.dim] == comparison.value
+        and labels[baseline].coords[comparison.dim] == comparison.against
+        for family, label, baseline in zip(
+            declared["family"], declared["label"], declared["baseline"], strict=True
+        )
+    ]
+    return declared[mine]
+
+
 def gain_figures(results: Results, folder: Path) -> list[Path]:
     """For each gain analysis: the gain (Hodges–Lehmann ratio of the declared comparison,
     with the 95 % CI the test inverts) against the swept field of most levels, one line
@@ -158,11 +174,7 @@ def gain_figures(results: Results, folder: Path) -> list[Path]:
         x, *rest = sorted(analysis.factors, key=lambda f: -len(levels[f]))
         trace = rest[0] if rest else None
         labels = {p.label: p for p in study.points}
-        compared = [
-            family == comparison.family and labels[label].coords[comparison.dim] == comparison.value
-            for family, label in zip(declared["family"], declared["label"], strict=True)
-        ]
-        rows = declared[compared]
+        rows = comparison_rows(declared, comparison, labels)
         figure = Figure(figsize=(max(5.5, 0.9 * len(levels[x]) + 3), 4.5))
         ax = figure.subplots()
         traces = levels[trace] if trace else [None]

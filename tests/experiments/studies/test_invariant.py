@@ -115,3 +115,28 @@ def test_the_gain_is_drawn_against_the_swept_field_of_most_levels(tmp_path):
     name = "gain_policy-pheromone_matched-vs-pheromone_matched_off_evaporation_rate.png"
     assert path.name == name
     assert path.stat().st_size > 10_000
+
+
+def test_two_comparisons_of_one_policy_keep_their_own_rows_and_figures(tmp_path):
+    from experiments.analysis.tables import declared_table
+    from experiments.reports.gain import comparison_rows, gain_figures
+
+    table = sweep(
+        grid={"policy": ["pheromone_matched", "pheromone_matched_off", "memory_only"],
+              "evaporation_rate": [0.0, 0.01, 0.05]},
+        compare=[{"policy": "pheromone_matched", "against": "pheromone_matched_off"},
+                 {"policy": "pheromone_matched", "against": "memory_only"}],
+        invariant={"policy": "pheromone_matched_off", "fields": ["evaporation_rate"]},
+    )  # fmt: skip
+    study = build_study(table)
+    with ResultStore(tmp_path / "store") as store:
+        run_study(study, store, workers=1, progress=False)
+    results = load(tmp_path / "store")
+    labels = {p.label: p for p in study.points}
+    declared = declared_table(results)
+    for comparison in study.comparisons:
+        rows = comparison_rows(declared, comparison, labels)
+        assert len(rows) == 3
+        assert {labels[b].coords["policy"] for b in rows["baseline"]} == {comparison.against}
+    paths = gain_figures(results, tmp_path)
+    assert len({p.name for p in paths}) == 2
