@@ -16,14 +16,17 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 #: The README's test command, after the install.
-COMMAND = ("-m", "pytest", "-n", "2", "-q", "-p", "no:cacheprovider")
+COMMAND = ("-m", "pytest", "-n", "2", "-q", "-rfE", "-p", "no:cacheprovider")
 #: pytest's last line: "1110 passed, 3 skipped in 530.12s (0:08:50)".
 SUMMARY = re.compile(r"(?P<count>\d+) (?P<outcome>passed|failed|skipped|errors?|xfailed|xpassed)")
 
 
 def summary(output: str) -> dict[str, int]:
-    """Outcome counts of pytest's last summary line."""
-    lines = [line for line in output.strip().splitlines() if " in " in line and "=" in line]
+    """Outcome counts of pytest's last summary line ("... passed ... in 12.3s")."""
+    lines = [
+        line for line in output.strip().splitlines()
+        if " in " in line and SUMMARY.search(line)
+    ]  # fmt: skip
     if not lines:
         raise ValueError("pytest printed no summary line")
     return {m["outcome"]: int(m["count"]) for m in SUMMARY.finditer(lines[-1])}
@@ -43,6 +46,8 @@ def main() -> None:
     )
     wall = time.perf_counter() - started
     counts = summary(done.stdout)
+    failed = [line for line in done.stdout.splitlines() if line.startswith(("FAILED", "ERROR"))]
+    print("\n".join(failed))
     print(f"{counts} in {wall:.0f} s (exit {done.returncode})")
     if args.json:
         write_run(args.json, "test_suite", {"counts": counts, "wall_s": round(wall, 1),
