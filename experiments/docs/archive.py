@@ -13,6 +13,7 @@ from __future__ import annotations
 import gzip
 import json
 import math
+import re
 import subprocess
 from dataclasses import dataclass
 from pathlib import Path
@@ -145,7 +146,23 @@ def spec_changes(stored: Study, current: Study) -> list[str]:
     aside (every code change moves the fingerprint): ``[]`` when the spec still holds."""
     changes: list[str] = []
     _differences(_without_code(stored.to_dict()), _without_code(current.to_dict()), "", changes)
-    return changes
+    return [change for change in changes if not _added_at_default(change, current)]
+
+
+def _added_at_default(change: str, current: Study) -> bool:
+    """A world field added to the code after the run, at its default value, which is the
+    behaviour the run had: ``/points[3]/config/pheromone_noise only now``."""
+    from stigmergy.config import ForagingConfig
+
+    found = re.fullmatch(r"/points\[(\d+)\]/config/(\w+) only now", change)
+    if not found:
+        return False
+    index, name = int(found[1]), found[2]
+    default = getattr(ForagingConfig(), name, _MISSING)
+    return current.points[index].config.get(name, _MISSING) == default
+
+
+_MISSING = object()
 
 
 def _without_code(study: dict[str, Any]) -> dict[str, Any]:

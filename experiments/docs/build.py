@@ -37,7 +37,8 @@ def generators(root: Path = ROOT) -> dict[str, Generator]:
 def pages(root: Path = ROOT) -> list[Path]:
     """The Markdown pages that may hold generated parts: the README, BENCHMARKS.md and
     ``docs/``."""
-    return [root / "README.md", root / "BENCHMARKS.md", *sorted((root / "docs").rglob("*.md"))]
+    top = [root / name for name in ("README.md", "BENCHMARKS.md") if (root / name).is_file()]
+    return [*top, *sorted((root / "docs").rglob("*.md"))]
 
 
 def regenerate(root: Path = ROOT, *, write: bool = True) -> list[Stale]:

@@ -26,7 +26,8 @@ LISTED = 4
 def headline_text(results: Results) -> str:
     """The headline of a study's report: a short Markdown paragraph and bullets answering
     its question with the numbers, the test and the family of each claim."""
-    from experiments.reports import density_report, gain, report
+    from experiments.reports import analyses as report
+    from experiments.reports import density_report, gain
 
     study = results.study
     if results.episodes.empty:

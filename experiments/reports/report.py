@@ -6,7 +6,6 @@ episode (deterministically) to draw the pheromone fields at its end.
 
 from __future__ import annotations
 
-import dataclasses
 import itertools
 import math
 from collections.abc import Mapping, Sequence
@@ -19,6 +18,7 @@ from experiments.analysis import design, ranks, scaling, stats, tables, verdicts
 from experiments.analysis.tables import Results
 from experiments.episodes.episode import simulate
 from experiments.reports import density_report, gain, plots
+from experiments.reports.analyses import design_analysis, team_size_analyses
 from experiments.reports.headline import headline_text
 from experiments.reports.markdown import cell, markdown_table, percent
 from experiments.studies import precision
@@ -242,29 +242,6 @@ def policies_text(
     return "\n\n".join(part for part in (intro, table) if part)
 
 
-def team_size_analyses(results: Results) -> list[scaling.TeamSizeAnalysis]:
-    """One analysis per series of a study that sweeps ``n_robots`` over three or more sizes."""
-    study = results.study
-    if "n_robots" not in study.dims or results.episodes.empty:
-        return []
-    series: dict[str, dict[int, str]] = {}
-    for point in study.points:
-        rest = ", ".join(f"{v}" for k, v in point.coords.items() if k != "n_robots")
-        series.setdefault(rest or "team", {})[int(point.coords["n_robots"])] = point.label
-    analyses = []
-    episodes = results.episodes
-    truncated = set(episodes.loc[episodes["truncated"].astype(bool), "label"])
-    for name, every in series.items():
-        # A truncated episode's steps are the horizon, not a time: its size is left out.
-        labels = {size: label for size, label in every.items() if label not in truncated}
-        if len(labels) >= 3:
-            analysis = scaling.analyse_team_sizes(episodes, labels, study.metric, name)
-            if analysis is not None:
-                left_out = tuple(sorted(set(every) - set(labels)))
-                analyses.append(dataclasses.replace(analysis, truncated_sizes=left_out))
-    return analyses
-
-
 def team_size_text(analyses: Sequence[scaling.TeamSizeAnalysis]) -> str:
     """The fastest team sizes of each series, and where more robots slow it."""
     rows, steps = [], []
@@ -461,22 +438,6 @@ def precision_text(results: Results) -> str:
         ("ci", "95 % CI of the median"), ("half_width", "CI half-width"), ("stopped", "stopped"),
     )  # fmt: skip
     return intro + "\n\n" + markdown_table(pd.DataFrame(rows), columns)
-
-
-def design_analysis(results: Results) -> design.DesignAnalysis | None:
-    """The factorial analysis of a study of two or more swept dimensions, else None.
-
-    The points of an ``[invariant]`` control are left out: their episodes are the same in
-    every cell, and fitted once per cell they would count as that many replicates.
-    """
-    study = results.study
-    points = [p for p in study.points if not (study.invariant and study.invariant.holds(p.coords))]
-    factors = design.swept_factors(study.dims, [p.coords for p in points])
-    labels = {p.label for p in points}
-    episodes = results.episodes
-    if len(points) < len(study.points) and not episodes.empty:
-        episodes = episodes[episodes["label"].isin(labels)]
-    return design.analyse(episodes, factors, study.metric)
 
 
 def design_text(analysis: design.DesignAnalysis) -> str:
