@@ -1,8 +1,9 @@
 """The results pages' tables, written from the archived runs of the shipped specs.
 
 Part ``results/<spec>`` is a study's provenance (its spec, seeds, episodes, release,
-commit, code fingerprint and dates) followed by the tables ``stigmergy report`` prints
-for it; part ``results/<spec>/headline`` is the report's headline alone, for the README.
+commit, code fingerprint and dates) followed by the headline and the tables
+``stigmergy report`` prints for it; part ``results/readme`` is the chosen studies'
+headlines, for the README.
 Both come from ``docs/data/results/<spec>.json.gz`` (see :mod:`experiments.docs.archive`).
 """
 
@@ -47,14 +48,6 @@ def tables_text(archive: Archive) -> str:
     )
 
 
-def headline(archive: Archive) -> str:
-    """The archived study's headline, pointing at its tables."""
-    from experiments.reports.headline import headline_text
-
-    anchor = f"{PAGE}#{archive.name.replace('_', '-')}"
-    return f"{headline_text(archive.results())} ([tables](docs/{anchor}))"
-
-
 #: The studies whose headlines the README shows, in order, with the question each answers.
 README_STUDIES = (
     ("scaling", "How far does adding robots help?"),
@@ -90,11 +83,10 @@ def _day(stamp: str) -> str:
 
 
 def generators(root: Path) -> dict[str, Generator]:
-    """Two parts for each archive of the repository at ``root``."""
+    """A part for each archive of the repository at ``root``, and the README's."""
     found: dict[str, Generator] = {}
     kept = archives(root)
     for name, archive in kept.items():
         found[f"results/{name}"] = lambda _root, a=archive: tables_text(a)
-        found[f"results/{name}/headline"] = lambda _root, a=archive: headline(a)
     found["results/readme"] = lambda _root: readme_results(kept)
     return found
