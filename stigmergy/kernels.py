@@ -269,8 +269,9 @@ def _grab_and_drop(world, motion, type_b_target, rewards, buffers):
 
 @njit(cache=True, nogil=True, inline="always")
 def _diffuse_row(above, here, below, w_keep, w_share, flush_below, row, check):
-    """One interior row of the physics: ``row[1:-1]`` from the rows around it. Returns,
-    if ``check``, whether any value it wrote is non-zero, else False."""
+    """``row[1:-1]`` from the rows around it, cell ``j + 1`` weighted by ``w_keep[j]``
+    and ``w_share[j]``; the stencil of :func:`_diffuse_field`. Returns, if ``check``,
+    whether any value it wrote is non-zero, else False."""
     zero = row.dtype.type(0.0)
     written = False
     # Same order of additions as the numpy path, so both give the same floats.
@@ -289,6 +290,27 @@ def _diffuse_row(above, here, below, w_keep, w_share, flush_below, row, check):
     return written
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _diffuse_field(old, new, keep, share, flush_below, check):
+    """One physics step of the (H, W) field ``old`` into ``new``, whose border is 0.
+
+    The grid is swept as one flat row, from the first interior cell to the last:
+    the walls' cells between two interior rows are written too, and their zero
+    weights keep them 0 (no value is negative or infinite). One long loop is
+    vectorised where rows of a small arena, each with its tail, were not (2.2× faster
+    at 16 fields of 24 × 24). Returns, if ``check``, whether any value is non-zero."""
+    width = old.shape[1]
+    flat_old, flat_new = old.reshape(-1), new.reshape(-1)
+    flat_keep, flat_share = keep.reshape(-1), share.reshape(-1)
+    start = width + 1
+    # The row ``_diffuse_row`` writes is flat_new[start - 1 : -start + 1].
+    return _diffuse_row(
+        flat_old, flat_old[width:], flat_old[2 * width:], flat_keep[start:],
+        flat_share[start:], flush_below, flat_new[start - 1 : flat_new.shape[0] - start + 1],
+        check,
+    )  # fmt: skip
+
+
 @njit(cache=True, nogil=True)
 def deposit_and_diffuse(
     fields, out, live, robot_pos, deposit_level, deposit_unit, keep, share, flush_below, total
@@ -300,10 +322,11 @@ def deposit_and_diffuse(
     lets the stencil read and write whole rows straight away, or an empty
     ``(0, 0, 0)`` array, and then the step is done in place with copies of two rows
     at a time, for stacks too large to keep twice. ``keep`` and ``share`` are the
-    interior weights of :class:`~stigmergy.pheromone.PheromonePhysics` (evaporation
-    folded in); values below ``flush_below`` become 0. When ``total`` has the shape of
-    a field it receives, in float64, the sum of all fields after the step (fields
-    added in order), which the sensors of a large team read instead of every field.
+    (H, W) weights of :class:`~stigmergy.pheromone.PheromonePhysics` (evaporation
+    folded in, 0 on solid cells); values below ``flush_below`` become 0. When
+    ``total`` has the shape of a field it receives, in float64, the sum of all fields
+    after the step (fields added in order), which the sensors of a large team read
+    instead of every field.
 
     ``live`` ((n,) bool, updated in place) says which fields may hold a non-zero
     value: a field that is not live is all zero in ``fields`` and in ``out``. The
@@ -335,12 +358,7 @@ def deposit_and_diffuse(
                 continue
             old, new = fields[k], out[k]
             check = deposit_level[k] == 0
-            written = False
-            for i in range(1, height - 1):
-                written |= _diffuse_row(
-                    old[i - 1], old[i], old[i + 1], keep[i - 1], share[i - 1], flush_below,
-                    new[i], check and not written,
-                )  # fmt: skip
+            written = _diffuse_field(old, new, keep, share, flush_below, check)
             if check and not written:
                 live[k] = False
                 old[:] = 0.0
@@ -374,7 +392,7 @@ def _diffuse_in_place(fields, live, deposit_level, keep, share, flush_below):
         for i in range(1, fields.shape[1] - 1):
             _copy_row(field[i], here)
             written |= _diffuse_row(
-                above, here, field[i + 1], keep[i - 1], share[i - 1], flush_below, field[i],
+                above, here, field[i + 1], keep[i, 1:], share[i, 1:], flush_below, field[i],
                 check and not written,
             )  # fmt: skip
             _copy_row(here, above)

@@ -100,12 +100,14 @@ class PheromonePhysics:
         if not (solid[[0, -1], :].all() and solid[:, [0, -1]].all()):
             raise ValueError("the border of the grid must be solid")
         decay = 1.0 - evaporation_rate
-        interior = ~solid[1:-1, 1:-1]
-        kept = 1.0 - diffusion_rate * free_neighbours(solid)[1:-1, 1:-1] / 8
+        free = ~solid
+        kept = 1.0 - diffusion_rate * free_neighbours(solid) / 8
         # Evaporation and the obstacle mask fold into the weights of the stencil.
-        #: (H-2, W-2) float32 weights of a cell's own value and of each neighbour's.
-        self.keep = np.where(interior, kept * decay, 0.0).astype(np.float32)
-        self.share = np.where(interior, diffusion_rate / 8 * decay, 0.0).astype(np.float32)
+        #: (H, W) float32 weights of a cell's own value and of each neighbour's: 0 on
+        #: every solid cell, the border included, which keeps those cells at 0.
+        self.keep = np.where(free, kept * decay, 0.0).astype(np.float32)
+        self.share = np.where(free, diffusion_rate / 8 * decay, 0.0).astype(np.float32)
+        self._inner = (self.keep[1:-1, 1:-1], self.share[1:-1, 1:-1])
         self.flush_below = np.float32(flush_below)
         self._scratch: np.ndarray | None = None
 
@@ -121,9 +123,10 @@ class PheromonePhysics:
         np.add(acc, fields[:, 2:, :-2], out=acc)
         np.add(acc, fields[:, 2:, 1:-1], out=acc)
         np.add(acc, fields[:, 2:, 2:], out=acc)
-        np.multiply(acc, self.share, out=acc)
+        keep, share = self._inner
+        np.multiply(acc, share, out=acc)
         centre = fields[:, 1:-1, 1:-1]
-        np.multiply(centre, self.keep, out=centre)
+        np.multiply(centre, keep, out=centre)
         np.add(centre, acc, out=centre)
         centre[centre < self.flush_below] = 0.0
 

@@ -96,8 +96,8 @@ class Physics(NamedTuple):
 
     live: np.ndarray  # (n,) bool, updated in place
     total: np.ndarray  # (H, W) float64 sum of the fields, or (1, 1): none kept
-    keep: np.ndarray  # (H-2, W-2) float32
-    share: np.ndarray  # (H-2, W-2) float32
+    keep: np.ndarray  # (H, W) float32, 0 on solid cells
+    share: np.ndarray  # (H, W) float32, 0 on solid cells
     flush_below: np.float32
     deposit_unit: np.float32
 

@@ -118,8 +118,9 @@ class TiledFields:
     Args:
         n_robots: Fields in the store.
         shape: (H, W) of the grid, walls included.
-        keep, share: (H-2, W-2) float32 interior weights of
-            :class:`~stigmergy.pheromone.PheromonePhysics` (evaporation folded in).
+        keep, share: (H, W) float32 weights of
+            :class:`~stigmergy.pheromone.PheromonePhysics` (evaporation folded in, 0 on
+            solid cells).
         flush_below: Values below it become 0 (``pheromone_floor``).
 
     Attributes:
@@ -151,8 +152,8 @@ class TiledFields:
         # which keeps those cells at 0 exactly as the dense stack never writes them. Kept
         # per tile, (rows, cols, TILE, TILE), so that a tile reads its weights in a block.
         weights = np.zeros((2, rows * TILE, cols * TILE), dtype=np.float32)
-        weights[0, 1 : height - 1, 1 : width - 1] = keep
-        weights[1, 1 : height - 1, 1 : width - 1] = share
+        weights[0, :height, :width] = keep
+        weights[1, :height, :width] = share
         blocks = weights.reshape(2, rows, TILE, cols, TILE).transpose(0, 1, 3, 2, 4)
         self.keep, self.share = np.ascontiguousarray(blocks[0]), np.ascontiguousarray(blocks[1])
         self.flush_below = np.float32(flush_below)

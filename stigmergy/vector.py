@@ -62,12 +62,15 @@ from __future__ import annotations
 
 import os
 from functools import cache
+from types import SimpleNamespace
 from typing import Any
 
 import numba
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
+from numba import njit, types
+from numba.experimental import structref
 
 from stigmergy import jit_cache, stepping
 from stigmergy.batched import BatchedForagingEnv, episode_streams
@@ -95,6 +98,52 @@ def world_seeds(seed: int, num_worlds: int) -> list[int]:
     ``b``'s is drawn from ``numpy.random.SeedSequence(seed).spawn(num_worlds)[b]``."""
     children = np.random.SeedSequence(seed).spawn(num_worlds)
     return [int(child.generate_state(1, np.uint64)[0] >> np.uint64(1)) for child in children]
+
+
+#: What the compiled step over worlds reads, in the order of its arguments.
+_STATE_FIELDS = (
+    "actions", "n_actions", "motion", "level", "rewards", "ended", "terminated", "truncated",
+    "step_of", "fields", "spare", "parity", "physics", "rules", "world", "buffers", "noise",
+    "tables", "readings", "status", "max_cycles",
+)  # fmt: skip
+
+
+@structref.register
+class _StateType(types.StructRef):
+    def preprocess_fields(self, fields: Any) -> tuple:
+        return tuple((name, types.unliteral(kind)) for name, kind in fields)
+
+
+class _VectorState(structref.StructRefProxy):
+    """Every buffer of a vector env (``_STATE_FIELDS``) as one object its compiled
+    step reads: numba checks and unpacks one argument per call, not the 61 arrays, which
+    cost a third of a 16-robot world's step."""
+
+
+structref.define_proxy(_VectorState, _StateType, list(_STATE_FIELDS))
+
+
+@njit(cache=True)
+def _new_state(
+    actions, n_actions, motion, level, rewards, ended, terminated, truncated, step_of, fields,
+    spare, parity, physics, rules, world, buffers, noise, tables, readings, status, max_cycles,
+):  # fmt: skip
+    # Built in compiled code, whose machine code is cached: the proxy's own constructor
+    # is compiled afresh in every process (seconds).
+    return _VectorState(
+        actions, n_actions, motion, level, rewards, ended, terminated, truncated, step_of,
+        fields, spare, parity, physics, rules, world, buffers, noise, tables, readings, status,
+        max_cycles,
+    )  # fmt: skip
+
+
+def _state_of(values: dict[str, Any]) -> Any:
+    """The ``_VectorState`` of ``values`` (one per ``_STATE_FIELDS``); a plain
+    namespace where numba compiles nothing (``NUMBA_DISABLE_JIT``)."""
+    ordered = [values[name] for name in _STATE_FIELDS]
+    if numba.config.DISABLE_JIT:
+        return SimpleNamespace(**dict(zip(_STATE_FIELDS, ordered, strict=True)))
+    return _new_state(*ordered)
 
 
 class VectorForagingEnv(VectorEnv):
@@ -197,23 +246,30 @@ class VectorForagingEnv(VectorEnv):
         """
         if not self._started:
             raise RuntimeError("call reset() before step()")
-        if self._ended.any():  # only without autoreset
+        if not self.autoreset and self._ended.any():
             b = int(np.flatnonzero(self._ended)[0])
             raise RuntimeError(
                 f"the episode of world {b} is over; reset it (reset_worlds) before the next step"
             )
-        self._flat["actions"][:] = self._checked(actions)
-        numba.set_num_threads(self.threads)
-        self._step_kernel(
-            self._actions, self._motion, self._level, self._rewards, self._ended,
-            self._terminated, self._truncated, self._step_of, self._fields, self._spare,
-            self._parity, self._physics, self._rules, self._world, self._buffers, self._noise,
-            self._tables, self._readings, self._status, self.config.max_cycles,
-        )  # fmt: skip
+        ids = actions if type(actions) is np.ndarray else np.asarray(actions)
+        if ids.shape != self._actions.shape and ids.shape != self._flat_shape:
+            raise ValueError(
+                f"actions must be one action id per robot of every world, shape "
+                f"({self.num_envs},) or ({self.num_worlds}, {self.n_robots}); got shape {ids.shape}"
+            )
+        if ids.dtype.kind not in "iu":
+            raise ValueError(f"actions must be integer action ids; got dtype {ids.dtype}")
+        # Cast as numpy casts (a negative or huge id stays out of range); the kernel
+        # checks every id before it steps any world.
+        self._actions[...] = ids.reshape(self._actions.shape)
+        if self.threads > 1:
+            numba.set_num_threads(self.threads)
+        ended = self._step_kernel(self._state)
+        if ended < 0:
+            self._refuse(ids.reshape(-1), -1 - ended)
         infos = self._infos()
-        ended = np.flatnonzero(self._ended)
-        if ended.size and self.autoreset:
-            self._autoreset(ended, infos)
+        if ended and self.autoreset:
+            self._autoreset(np.flatnonzero(self._ended), infos)
         flat = self._flat
         return self._observations(), flat["rewards"], flat["terminated"], flat["truncated"], infos
 
@@ -316,6 +372,7 @@ class VectorForagingEnv(VectorEnv):
         self._terminated = np.zeros((B, n), dtype=np.bool_)
         self._truncated = np.zeros((B, n), dtype=np.bool_)
         self._step_of = np.zeros((B, n), dtype=np.int64)
+        self._flat_shape = (B * n,)
         # What a step returns: views of the buffers, one row per robot, made once.
         pairs = zip(SensorReadings._fields, self._readings, strict=True)
         self._views = {key: r.reshape(B * n, *r.shape[2:]) for key, r in pairs}
@@ -323,8 +380,17 @@ class VectorForagingEnv(VectorEnv):
             "rewards": self._rewards.reshape(-1), "terminated": self._terminated.reshape(-1),
             "truncated": self._truncated.reshape(-1), "step": self._step_of.reshape(-1),
             "counters": WorldArrays(*self._world).counters.reshape(B * n, -1),
-            "actions": self._actions.reshape(-1),
         }  # fmt: skip
+        self._state = _state_of({
+            "actions": self._actions, "n_actions": self.n_actions, "motion": self._motion,
+            "level": self._level, "rewards": self._rewards, "ended": self._ended,
+            "terminated": self._terminated, "truncated": self._truncated,
+            "step_of": self._step_of, "fields": self._fields, "spare": self._spare,
+            "parity": self._parity, "physics": self._physics, "rules": self._rules,
+            "world": self._world, "buffers": self._buffers, "noise": self._noise,
+            "tables": self._tables, "readings": self._readings, "status": self._status,
+            "max_cycles": int(self.config.max_cycles),
+        })  # fmt: skip
 
     def _load(self, b: int, world: World) -> None:
         """Put ``world`` (just reset) into slot ``b`` of the stacks."""
@@ -344,11 +410,9 @@ class VectorForagingEnv(VectorEnv):
         self._ended[b] = RUNNING  # its flags keep saying how the last episode ended
 
     def _observe(self, which: np.ndarray) -> None:
-        numba.set_num_threads(self.threads)
-        self._observe_kernel(
-            which, self._fields, self._spare, self._parity, self._physics, self._rules,
-            self._world, self._noise, self._tables, self._readings,
-        )  # fmt: skip
+        if self.threads > 1:
+            numba.set_num_threads(self.threads)
+        self._observe_kernel(which, self._state)
 
     def _autoreset(self, ended: np.ndarray, infos: dict[str, Any]) -> None:
         """Reset the worlds that ended this step, keeping their last observation and info."""
@@ -378,25 +442,13 @@ class VectorForagingEnv(VectorEnv):
 
     # -- outputs ---------------------------------------------------------------------------
 
-    def _checked(self, actions: Any) -> np.ndarray:
-        ids = np.asarray(actions)
-        if ids.shape not in ((self.num_envs,), (self.num_worlds, self.n_robots)):
-            raise ValueError(
-                f"actions must be one action id per robot of every world, shape "
-                f"({self.num_envs},) or ({self.num_worlds}, {self.n_robots}); got shape {ids.shape}"
-            )
-        if ids.dtype.kind not in "iu":
-            raise ValueError(f"actions must be integer action ids; got dtype {ids.dtype}")
-        ids = ids.reshape(-1)
-        # Seen as unsigned, a negative id is huge: one reduction checks both ends.
-        if int(ids.astype(np.int64, copy=False).view(np.uint64).max()) >= self.n_actions:
-            k = int(np.argmax((ids < 0) | (ids >= self.n_actions)))
-            b, i = divmod(k, self.n_robots)
-            raise ValueError(
-                f"action {ids[k]} of robot {i} of world {b} (sub-env {k}) is outside "
-                f"Discrete({self.n_actions}): give an integer 0…{self.n_actions - 1}"
-            )
-        return ids
+    def _refuse(self, ids: np.ndarray, k: int) -> None:
+        """Raise the error of sub-env ``k``'s action id, the first the kernel refused."""
+        b, i = divmod(k, self.n_robots)
+        raise ValueError(
+            f"action {ids[k]} of robot {i} of world {b} (sub-env {k}) is outside "
+            f"Discrete({self.n_actions}): give an integer 0…{self.n_actions - 1}"
+        )
 
     def _observations(self) -> Any:
         if self.observation_form != "dict":
@@ -456,10 +508,20 @@ def arguments(b, physics, rules, world, noise, readings):
 _OVER_WORLDS = """
 
 @njit(cache=CACHE, nogil=True{options})
-def step{suffix}(actions, motion, level, rewards, ended, terminated, truncated, step_of,
-                 fields, spare, parity, physics, rules, world, buffers, noise, tables,
-                 readings, status, max_cycles):
+def step{suffix}(state):
+    actions, n_actions, motion, level = state.actions, state.n_actions, state.motion, state.level
+    rewards, ended, terminated, truncated = (state.rewards, state.ended, state.terminated,
+                                             state.truncated)
+    step_of, fields, spare, parity = state.step_of, state.fields, state.spare, state.parity
+    physics, rules, world, buffers = state.physics, state.rules, state.world, state.buffers
+    noise, tables, readings, status = state.noise, state.tables, state.readings, state.status
+    max_cycles = state.max_cycles
     n = actions.shape[1]
+    # Every id is checked before any world moves: -1 - k names the first refused.
+    for b in range(actions.shape[0]):
+        for i in range(n):
+            if not 0 <= actions[b, i] < n_actions:
+                return -1 - (b * n + i)
     for b in prange(actions.shape[0]):
         for i in range(n):
             level[b, i], motion[b, i] = divmod(actions[b, i], N_MOTIONS)
@@ -481,11 +543,18 @@ def step{suffix}(actions, motion, level, rewards, ended, terminated, truncated, 
             terminated[b, i] = done == 1
             truncated[b, i] = done == 2
             step_of[b, i] = status[b, 0]
+    n_ended = 0
+    for b in range(actions.shape[0]):
+        if ended[b] != 0:
+            n_ended += 1
+    return n_ended
 
 
 @njit(cache=CACHE, nogil=True{options})
-def observe{suffix}(which, fields, spare, parity, physics, rules, world, noise, tables,
-                    readings):
+def observe{suffix}(which, state):
+    fields, spare, parity, physics = state.fields, state.spare, state.parity, state.physics
+    rules, world, noise, tables = state.rules, state.world, state.noise, state.tables
+    readings = state.readings
     for b in prange(which.shape[0]):
         if which[b]:
             phys, _, arrays, sensing, reading = arguments(b, physics, rules, world, noise,
