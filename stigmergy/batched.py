@@ -228,10 +228,10 @@ class BatchedForagingEnv:
             deposit_level: (n_robots,) int64 levels, 0 … n_deposit_levels − 1.
         """
         world = self._require_running()
-        events = world.step(motion, deposit_level)
+        events, readings = world.advance(motion, deposit_level)
         finished = world.targets_left == 0
         truncated = not finished and world.state.step >= self.config.max_cycles
-        observations = self._observations()
+        observations = self._observations(readings)
         info = self._info()
         self.episode_over = finished or truncated
         if self.render_mode == "human":
@@ -361,8 +361,12 @@ class BatchedForagingEnv:
             )
         return ids
 
-    def _observations(self) -> dict[str, np.ndarray] | np.ndarray:
-        batch = self._require_world().observe()
+    def _observations(
+        self, batch: dict[str, np.ndarray] | None = None
+    ) -> dict[str, np.ndarray] | np.ndarray:
+        """The observations of ``batch`` (the world's readings; read now when None)."""
+        if batch is None:
+            batch = self._require_world().observe()
         if self.observation_form != "dict":
             return encode(self.observation_form, batch, self._readings)
         if self.action_masks:

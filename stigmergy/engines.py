@@ -23,7 +23,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from stigmergy import jit_cache, kernels, sensors, stepping
+from stigmergy import bundles, jit_cache, kernels, sensors, stepping
 from stigmergy.constants import COLOUR_FULL_SCALE, COLOUR_SIGNATURES, N_MOTIONS
 from stigmergy.dynamics import (
     StepEvents,
@@ -60,6 +60,12 @@ class Engine(Protocol):
         """Every robot's readings of every sensor, one row per robot, in fresh arrays."""
         ...
 
+    def advance(
+        self, world: Any, motion: np.ndarray, deposit_level: np.ndarray
+    ) -> tuple[StepEvents, dict[str, np.ndarray]]:
+        """:meth:`step`, then :meth:`observe`: in one compiled call where it can."""
+        ...
+
     def run_unavailable(self, world: Any) -> str | None:
         """Why the engine cannot run ``world``'s episode compiled, or None if it can."""
         ...
@@ -91,6 +97,11 @@ class ReferenceEngine:
         state, config = world.state, world.config
         noise = draw_noise(self.table, config, world.streams.sensors, state.n_robots)
         return {s.name: s.reference(state, config, noise.get(s.name)) for s in self.table}
+
+    def advance(
+        self, world: Any, motion: np.ndarray, deposit_level: np.ndarray
+    ) -> tuple[StepEvents, dict[str, np.ndarray]]:
+        return self.step(world, motion, deposit_level), self.observe(world)
 
     def run_unavailable(self, world: Any) -> str | None:
         return "engine='reference' steps the world in numpy; the compiled loop is the fast engine's"
@@ -165,7 +176,7 @@ class FastEngine:
         self._compiled_noise = tuple(s.name for s in self._noisy) == _COMPILED_NOISE and all(
             s.fused for s in self._noisy
         )
-        self._step, self._observe = step_entry_points()
+        self._step, self._observe, self._advance = step_entry_points()
         self._tables = tuple(self.tables)
         self._colour = np.zeros((n, 2))
         self._thermal = np.zeros((n if config.thermal_noise > 0 else 0, sensors.THERMAL_DEPTH * 3))
@@ -174,9 +185,12 @@ class FastEngine:
             (noisy, side * side)
         )
         self._step_args, self._noise = self._compiled_arguments(world)
-        # The same, flattened for the calls from Python (see _flat_entry_point).
-        self._step_flat = tuple(value for group in self._step_args for value in group)
-        self._observe_flat = (*self._noise, *self.arrays, *self.tables)
+        # The same, as the one argument of the calls from Python (stigmergy.bundles).
+        physics, rules, arrays, step_buffers = self._step_args
+        self._bundle = bundles.engine_bundle(
+            physics=physics, rules=rules, world=arrays, buffers=step_buffers, noise=self._noise,
+            tables=self._tables,
+        )  # fmt: skip
 
     def _compiled_arguments(self, world: Any) -> tuple[tuple, tuple]:
         """The arguments of the compiled step after its fields, and the noise of the
@@ -210,13 +224,36 @@ class FastEngine:
         return step_args, noise_args
 
     def step(self, world: Any, motion: np.ndarray, deposit_level: np.ndarray) -> StepEvents:
-        state, buffers = world.state, self.buffers
-        rewards = np.empty(len(buffers.delivered), dtype=np.float32)
+        state = world.state
+        rewards = np.empty(len(self.buffers.delivered), dtype=np.float32)
         world.packed_streams()  # up to date with any draw Python made
         floor_changed, deliveries = self._step(
             motion, deposit_level, rewards, IN_PLACE if self.tiled else state.pheromone,
-            self.spare_pheromone, *self._step_flat,
+            self.spare_pheromone, self._bundle,
         )  # fmt: skip
+        return self._stepped(world, deposit_level, rewards, floor_changed, deliveries)
+
+    def advance(
+        self, world: Any, motion: np.ndarray, deposit_level: np.ndarray
+    ) -> tuple[StepEvents, dict[str, np.ndarray]]:
+        if self.tiled or not (self._in_kernel_order and self._compiled_noise):
+            return self.step(world, motion, deposit_level), self.observe(world)
+        rewards = np.empty(len(self.buffers.delivered), dtype=np.float32)
+        world.packed_streams()
+        fused = [np.empty(shape, dtype) for shape, dtype in self._fused_outputs]
+        floor_changed, deliveries = self._advance(
+            motion, deposit_level, rewards, world.state.pheromone, self.spare_pheromone,
+            self._bundle, *fused,
+        )  # fmt: skip
+        events = self._stepped(world, deposit_level, rewards, floor_changed, deliveries)
+        return events, dict(zip(_FUSED, fused, strict=True))
+
+    def _stepped(
+        self, world: Any, deposit_level: np.ndarray, rewards: np.ndarray, floor_changed: bool,
+        deliveries: int,
+    ) -> StepEvents:  # fmt: skip
+        """The world's bookkeeping after a compiled step, and the step's events."""
+        state, buffers = world.state, self.buffers
         state.step += 1
         world.targets_left -= deliveries
         if self.tiled:
@@ -245,9 +282,8 @@ class FastEngine:
             self._others_noise[:] = noise.get("pheromone_others", self._others_noise)
         fused = [np.empty(shape, dtype=dtype) for shape, dtype in self._fused_outputs]
         self._observe(
-            _NO_STACK if self.tiled else state.pheromone, self.total, *self._observe_flat,
-            *fused,
-        )  # fmt: skip
+            _NO_STACK if self.tiled else state.pheromone, self.total, self._bundle, *fused
+        )
         if self.tiled:
             tiles = state.pheromone
             read_windows(
@@ -340,28 +376,29 @@ def _frozen(values: np.ndarray) -> np.ndarray:
 #: The noisy sensors whose draws the compiled observation makes, in table order.
 _COMPILED_NOISE = ("colour", "thermal", "pheromone_own", "pheromone_others")
 
-#: The arguments of the compiled step and observation after their leading ones, in
-#: groups that :mod:`stigmergy.stepping` takes as tuples.
-_STEP_GROUPS = (
-    ("physics", len(stepping.Physics._fields)), ("rules", len(stepping.Rules._fields)),
-    ("world", len(kernels.WorldArrays._fields)), ("buffers", len(kernels.StepBuffers._fields)),
-)  # fmt: skip
-_OBSERVE_GROUPS = (
-    ("noise", len(stepping.Noise._fields)), ("world", len(kernels.WorldArrays._fields)),
-    ("tables", len(kernels.SensorTables._fields)), ("readings", len(_FUSED)),
-)  # fmt: skip
+#: The compiled step and observation called from Python: their arguments but the
+#: leading ones come in a bundle (:mod:`stigmergy.bundles`), the readings one by one.
+_ENTRY_POINTS = """
+@njit(cache=CACHE, nogil=True)
+def step(motion, level, rewards, fields, spare, bundle):
+    return step_world(motion, level, rewards, fields, spare, bundle.physics, bundle.rules,
+                      bundle.world, bundle.buffers)
 
 
-def _flat_entry_point(name: str, callee: str, leading: str, groups: tuple) -> str:
-    """The text of ``name(leading, g_0, g_1, …)``, which calls ``callee(leading, (g_0,
-    …), …)``: one parameter per array, which numba types from Python faster than tuples."""
-    tuples = [[f"{group}_{k}" for k in range(size)] for group, size in groups]
-    parameters = ", ".join([leading, *(p for group in tuples for p in group)])
-    arguments = ", ".join([leading, *(f"({', '.join(group)},)" for group in tuples)])
-    return (
-        f"@njit(cache=CACHE, nogil=True)\ndef {name}({parameters}):\n"
-        f"    return {callee}({arguments})\n"
-    )
+@njit(cache=CACHE, nogil=True)
+def observe(fields, total, bundle, {readings}):
+    observe_world(fields, total, bundle.noise, bundle.world, bundle.tables, ({readings},))
+
+
+@njit(cache=CACHE, nogil=True)
+def advance(motion, level, rewards, fields, spare, bundle, {readings}):
+    physics = bundle.physics
+    result = step_world(motion, level, rewards, fields, spare, physics, bundle.rules,
+                        bundle.world, bundle.buffers)
+    now = spare if spare.shape[0] > 0 else fields  # the stack the physics wrote
+    observe_world(now, physics[1], bundle.noise, bundle.world, bundle.tables, ({readings},))
+    return result
+"""
 
 
 _LOOP_ENTRY_POINT = """from stigmergy.kernels import WorldArrays
@@ -389,17 +426,16 @@ def run(fields, spare, step_args, observe_args, readings, counts, codes, log, st
 
 
 @cache
-def step_entry_points() -> tuple[Any, Any]:
-    """The compiled ``step`` and ``observe`` of :mod:`stigmergy.stepping`, cached on
-    disk under the sources they compile (:mod:`stigmergy.jit_cache`)."""
-    names = {"step_world": stepping.step_world, "observe_world": stepping.observe_world}
-    leading = "motion, level, rewards, fields, spare"
-    body = "\n\n".join([
-        _flat_entry_point("step", "step_world", leading, _STEP_GROUPS),
-        _flat_entry_point("observe", "observe_world", "fields, total", _OBSERVE_GROUPS),
-    ])  # fmt: skip
+def step_entry_points() -> tuple[Any, Any, Any]:
+    """The compiled ``step`` and ``observe`` of :mod:`stigmergy.stepping`, and
+    ``advance``, the one then the other, cached on disk under the sources they compile
+    (:mod:`stigmergy.jit_cache`)."""
+    # The bundle's class keys the module too: its file defines the type the body reads.
+    names = {"step_world": stepping.step_world, "observe_world": stepping.observe_world,
+             "EngineBundle": bundles.EngineBundle}  # fmt: skip
+    body = _ENTRY_POINTS.format(readings=", ".join(f"reading_{k}" for k in range(len(_FUSED))))
     module = jit_cache.compile_module("world_step", body, names)
-    return module.step, module.observe
+    return module.step, module.observe, module.advance
 
 
 def loop_entry_point(act: Any, table: tuple[Sensor, ...], state_size: int) -> Any:

@@ -76,6 +76,10 @@ if TYPE_CHECKING:
     from stigmergy.world import World
 
 
+#: The types of action ids :func:`decode_actions` takes without a look at their kind.
+_PLAIN_IDS = frozenset({int, np.int64, np.int32, np.intp})
+
+
 def decode_actions(values: list[Any], n_levels: int) -> tuple[np.ndarray, np.ndarray, bool]:
     """Motions and deposit levels from integer action ids or (motion, level) pairs.
 
@@ -86,6 +90,15 @@ def decode_actions(values: list[Any], n_levels: int) -> tuple[np.ndarray, np.nda
     Raises:
         ValueError: for values that are neither (a float that is not whole, a string).
     """
+    limit = N_MOTIONS * n_levels
+    if all(type(value) in _PLAIN_IDS and 0 <= value < limit for value in values):
+        # The common case, action ids in range: no checks left to make. For a few
+        # robots, Python's arithmetic costs less than numpy's call of one ufunc.
+        if len(values) <= 8:
+            motion = np.array([value % N_MOTIONS for value in values], dtype=np.int64)
+            return motion, np.array([value // N_MOTIONS for value in values], np.int64), True
+        level, motion = np.divmod(np.array(values, dtype=np.int64), N_MOTIONS)
+        return motion, level, True
     kinds = set(map(type, values))
     if bool in kinds or np.bool_ in kinds:  # True is an int to numpy, never an action here
         raise ValueError(f"actions must be integers, not booleans; got {values!r}")

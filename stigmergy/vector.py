@@ -62,17 +62,14 @@ from __future__ import annotations
 
 import os
 from functools import cache
-from types import SimpleNamespace
 from typing import Any
 
 import numba
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
-from numba import njit, types
-from numba.experimental import structref
 
-from stigmergy import jit_cache, stepping
+from stigmergy import bundles, jit_cache, stepping
 from stigmergy.batched import BatchedForagingEnv, episode_streams
 from stigmergy.config import ForagingConfig
 from stigmergy.constants import N_MOTIONS
@@ -98,52 +95,6 @@ def world_seeds(seed: int, num_worlds: int) -> list[int]:
     ``b``'s is drawn from ``numpy.random.SeedSequence(seed).spawn(num_worlds)[b]``."""
     children = np.random.SeedSequence(seed).spawn(num_worlds)
     return [int(child.generate_state(1, np.uint64)[0] >> np.uint64(1)) for child in children]
-
-
-#: What the compiled step over worlds reads, in the order of its arguments.
-_STATE_FIELDS = (
-    "actions", "n_actions", "motion", "level", "rewards", "ended", "terminated", "truncated",
-    "step_of", "fields", "spare", "parity", "physics", "rules", "world", "buffers", "noise",
-    "tables", "readings", "status", "max_cycles",
-)  # fmt: skip
-
-
-@structref.register
-class _StateType(types.StructRef):
-    def preprocess_fields(self, fields: Any) -> tuple:
-        return tuple((name, types.unliteral(kind)) for name, kind in fields)
-
-
-class _VectorState(structref.StructRefProxy):
-    """Every buffer of a vector env (``_STATE_FIELDS``) as one object its compiled
-    step reads: numba checks and unpacks one argument per call, not the 61 arrays, which
-    cost a third of a 16-robot world's step."""
-
-
-structref.define_proxy(_VectorState, _StateType, list(_STATE_FIELDS))
-
-
-@njit(cache=True)
-def _new_state(
-    actions, n_actions, motion, level, rewards, ended, terminated, truncated, step_of, fields,
-    spare, parity, physics, rules, world, buffers, noise, tables, readings, status, max_cycles,
-):  # fmt: skip
-    # Built in compiled code, whose machine code is cached: the proxy's own constructor
-    # is compiled afresh in every process (seconds).
-    return _VectorState(
-        actions, n_actions, motion, level, rewards, ended, terminated, truncated, step_of,
-        fields, spare, parity, physics, rules, world, buffers, noise, tables, readings, status,
-        max_cycles,
-    )  # fmt: skip
-
-
-def _state_of(values: dict[str, Any]) -> Any:
-    """The ``_VectorState`` of ``values`` (one per ``_STATE_FIELDS``); a plain
-    namespace where numba compiles nothing (``NUMBA_DISABLE_JIT``)."""
-    ordered = [values[name] for name in _STATE_FIELDS]
-    if numba.config.DISABLE_JIT:
-        return SimpleNamespace(**dict(zip(_STATE_FIELDS, ordered, strict=True)))
-    return _new_state(*ordered)
 
 
 class VectorForagingEnv(VectorEnv):
@@ -381,16 +332,16 @@ class VectorForagingEnv(VectorEnv):
             "truncated": self._truncated.reshape(-1), "step": self._step_of.reshape(-1),
             "counters": WorldArrays(*self._world).counters.reshape(B * n, -1),
         }  # fmt: skip
-        self._state = _state_of({
-            "actions": self._actions, "n_actions": self.n_actions, "motion": self._motion,
-            "level": self._level, "rewards": self._rewards, "ended": self._ended,
-            "terminated": self._terminated, "truncated": self._truncated,
-            "step_of": self._step_of, "fields": self._fields, "spare": self._spare,
-            "parity": self._parity, "physics": self._physics, "rules": self._rules,
-            "world": self._world, "buffers": self._buffers, "noise": self._noise,
-            "tables": self._tables, "readings": self._readings, "status": self._status,
-            "max_cycles": int(self.config.max_cycles),
-        })  # fmt: skip
+        # Every buffer above, as the one argument of the compiled step (stigmergy.bundles).
+        self._state = bundles.vector_bundle(
+            actions=self._actions, n_actions=self.n_actions, motion=self._motion,
+            level=self._level, rewards=self._rewards, ended=self._ended,
+            terminated=self._terminated, truncated=self._truncated, step_of=self._step_of,
+            fields=self._fields, spare=self._spare, parity=self._parity, physics=self._physics,
+            rules=self._rules, world=self._world, buffers=self._buffers, noise=self._noise,
+            tables=self._tables, readings=self._readings, status=self._status,
+            max_cycles=int(self.config.max_cycles),
+        )  # fmt: skip
 
     def _load(self, b: int, world: World) -> None:
         """Put ``world`` (just reset) into slot ``b`` of the stacks."""
@@ -580,6 +531,8 @@ def vector_kernels() -> tuple[Any, Any, Any, Any]:
         _OVER_WORLDS.format(options=options, suffix=suffix, buffers=slots["buffers"])
         for options, suffix in ((", parallel=True", ""), ("", "_serial"))
     )
-    names = {"step_world": stepping.step_world, "observe_world": stepping.observe_world}
+    # The bundle's class keys the module too: its file defines the type the body reads.
+    names = {"step_world": stepping.step_world, "observe_world": stepping.observe_world,
+             "VectorBundle": bundles.VectorBundle}  # fmt: skip
     module = jit_cache.compile_module("vector_step", body, names)
     return module.step, module.observe, module.step_serial, module.observe_serial

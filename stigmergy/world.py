@@ -161,7 +161,18 @@ class World:
             motion: (n,) int64 motions.
             deposit_level: (n,) int64 deposit levels, 0 … n_deposit_levels − 1.
         """
-        events = self.engine.step(self, motion, deposit_level)
+        return self._logged(self.engine.step(self, motion, deposit_level))
+
+    def advance(
+        self, motion: np.ndarray, deposit_level: np.ndarray
+    ) -> tuple[StepEvents, dict[str, np.ndarray]]:
+        """:meth:`step`, then :meth:`observe`, in one compiled call on the fast engine
+        (one call from Python, not two, for an env's step)."""
+        events, readings = self.engine.advance(self, motion, deposit_level)
+        return self._logged(events), readings
+
+    def _logged(self, events: StepEvents) -> StepEvents:
+        """``events``, their deliveries added to the log."""
         if events.deliveries:
             step = self.state.step
             for robot in np.flatnonzero(events.delivered).tolist():

@@ -53,6 +53,7 @@ GROWTH_EXPONENT = 1.1  # step time against robots: no faster than linear, this m
 # Targets of ``stigmergy bench`` (the issue on the simulator's speed).
 WHOLE_EPISODE_SPEEDUP = 10.0  # compiled loop over the per-robot PettingZoo path
 RESET_US = 300.0  # a reset of the paper's world
+PETTINGZOO_OVER_TRIVIAL = 5.0  # one robot's PettingZoo step against the API floor's
 PHEROMONE_OVER_COPY = 3.0  # the pheromone update against a copy of its arrays
 MAGENT_SHARE = 0.5  # 64 robots, env and reactive policy, against MAgent2's battle env
 DECISION_CHECK_COST = 0.05  # the compiled loop's check of every decision, share of a step
@@ -129,6 +130,16 @@ def bench_targets(root: Path) -> str:
                 f"per step), {equal}",
                 at_least(ratio, WHOLE_EPISODE_SPEEDUP) if "DIFFER" not in equal else "**failed**",
             ))  # fmt: skip
+    one = _row(result, "env, random actions", "50×50", 1)
+    floor = _row(result, "API floor", "trivial parallel env", 1)
+    if one and floor:
+        ratio = one.us_per_step / floor.us_per_step
+        found.append((
+            f"one robot's PettingZoo step on the paper's world ≤ {PETTINGZOO_OVER_TRIVIAL:g}× "
+            "a trivial parallel env's with the same Dict observations",
+            f"{times(ratio)} ({num(one.us_per_step)} against {num(floor.us_per_step)} µs)",
+            at_most(ratio, PETTINGZOO_OVER_TRIVIAL),
+        ))  # fmt: skip
     reset = _row(result, "reset of the paper's world, PettingZoo env", "50×50", 1)
     if reset:
         found.append((
