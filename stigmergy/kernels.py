@@ -291,23 +291,20 @@ def _diffuse_row(above, here, below, w_keep, w_share, flush_below, row, check):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _diffuse_field(old, new, keep, share, flush_below, check):
-    """One physics step of the (H, W) field ``old`` into ``new``, whose border is 0.
+def _diffuse_field(old, new, keep, share, flush_below, width, check):
+    """One physics step of a field ``old`` into ``new``, whose border is 0: both, and
+    the weights, flat ``(H · W,)`` views of a grid ``width`` cells wide.
 
     The grid is swept as one flat row, from the first interior cell to the last:
     the walls' cells between two interior rows are written too, and their zero
     weights keep them 0 (no value is negative or infinite). One long loop is
-    vectorised where rows of a small arena, each with its tail, were not (2.2× faster
-    at 16 fields of 24 × 24). Returns, if ``check``, whether any value is non-zero."""
-    width = old.shape[1]
-    flat_old, flat_new = old.reshape(-1), new.reshape(-1)
-    flat_keep, flat_share = keep.reshape(-1), share.reshape(-1)
+    vectorised where rows of a small arena, each with its tail, were not. Returns, if
+    ``check``, whether any value is non-zero."""
     start = width + 1
-    # The row ``_diffuse_row`` writes is flat_new[start - 1 : -start + 1].
+    # The row ``_diffuse_row`` writes is new[start - 1 : -start + 1].
     return _diffuse_row(
-        flat_old, flat_old[width:], flat_old[2 * width:], flat_keep[start:],
-        flat_share[start:], flush_below, flat_new[start - 1 : flat_new.shape[0] - start + 1],
-        check,
+        old, old[width:], old[2 * width:], keep[start:], share[start:], flush_below,
+        new[start - 1 : new.shape[0] - start + 1], check,
     )  # fmt: skip
 
 
@@ -353,12 +350,17 @@ def deposit_and_diffuse(
     if out.shape[0] == 0:
         _diffuse_in_place(fields, live, deposit_level, keep, share, flush_below)
     else:
+        # Flat views made once per call: a view per field costs a tenth of its step.
+        flat_fields, flat_out = fields.reshape(n, -1), out.reshape(n, -1)
+        flat_keep, flat_share = keep.reshape(-1), share.reshape(-1)
         for k in range(n):
             if not live[k]:
                 continue
-            old, new = fields[k], out[k]
+            old = flat_fields[k]
             check = deposit_level[k] == 0
-            written = _diffuse_field(old, new, keep, share, flush_below, check)
+            written = _diffuse_field(
+                old, flat_out[k], flat_keep, flat_share, flush_below, width, check
+            )
             if check and not written:
                 live[k] = False
                 old[:] = 0.0

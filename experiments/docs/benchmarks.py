@@ -244,6 +244,25 @@ def vector_env(root: Path) -> str:
     )
 
 
+def vector_parts(root: Path) -> str:
+    """µs per world-step of each part of a world's step inside the vector env."""
+    run = load(root, "vector_parts")
+    results = run["results"]
+    parts = results["us_per_world_step"]
+    whole = parts["step and observation"]
+    rows = [[name, num(us), f"{us / whole:.0%}"] for name, us in parts.items()]
+    setup = (
+        f"{results['worlds']} worlds × {results['robots']} robots of "
+        f"{results['world']['width']}×{results['world']['height']} cells, one thread, "
+        f"random actions, the best of {results['repeats']} runs of {results['steps']} steps "
+        f"after {results['warm']}; CPU µs per world-step, and the share of the whole."
+    )
+    return part(
+        provenance(run), setup,
+        table(["part", "µs per world-step", "of the whole"], rows, "lrr"),
+    )  # fmt: skip
+
+
 def torchrl(root: Path) -> str:
     """Agent-steps per CPU-second on the TorchRL paths, and the target against the issue's
     measurement of TorchRL's PettingZoo wrapper."""
@@ -520,6 +539,7 @@ GENERATORS: dict[str, Generator] = {
     "bench-table": bench_table,
     "bench-targets": bench_targets,
     "vector-env": vector_env,
+    "vector-parts": vector_parts,
     "torchrl": torchrl,
     "startup": startup,
     "compile-times": compile_times,
@@ -536,6 +556,7 @@ RUNS_OF: dict[str, tuple[str, ...]] = {
     "bench-table": ("bench",),
     "bench-targets": ("bench",),
     "vector-env": ("vector_env",),
+    "vector-parts": ("vector_parts",),
     "torchrl": ("vector_env",),
     "startup": ("startup",),
     "quickstart-scale": ("compile_times",),
