@@ -164,6 +164,23 @@ def test_bad_actions_are_one_line_and_change_nothing(vector):
     assert all(np.array_equal(obs[key], before[key]) for key in obs)
 
 
+def test_ids_below_zero_or_past_int64_are_refused_in_the_kernel(vector):
+    """The kernel checks every id before any world moves: a negative id, and an unsigned
+    one that wraps to a negative int64, are named as given."""
+    obs, _ = vector.reset(seed=4)
+    before = {key: value.copy() for key, value in obs.items()}
+    actions = np.zeros(vector.num_envs, dtype=np.int64)
+    actions[2] = -1
+    with pytest.raises(ValueError, match=r"^action -1 of robot 2 of world 0 \(sub-env 2\)"):
+        vector.step(actions)
+    huge = np.zeros(vector.num_envs, dtype=np.uint64)
+    huge[7] = 2**63
+    with pytest.raises(ValueError, match=rf"^action {2**63} of robot 1 of world 2 \(sub-env 7\)"):
+        vector.step(huge)
+    assert all(np.array_equal(obs[key], before[key]) for key in obs)
+    assert vector.step(np.ones(vector.num_envs, dtype=np.int32))[0] is obs  # the same buffers
+
+
 @pytest.mark.parametrize(
     ("keywords", "message"),
     [
