@@ -3,6 +3,7 @@ a team member by the experiments, with its own seeded draws and its model file's
 
 import hashlib
 import importlib.util
+import json
 import shutil
 import sys
 from pathlib import Path
@@ -116,6 +117,20 @@ def test_a_row_has_the_same_logits_in_a_batch_as_alone(trained):
     observations = episode_observations(200)
     alone = np.concatenate([actor.logits(row[None]) for row in observations])
     np.testing.assert_array_equal(actor.logits(observations), alone)
+
+
+def test_the_example_writes_its_learning_curve(example, tmp_path, capsys):
+    """Two rollouts of one world (4 robots × 128 steps each): its first episode ends
+    in the second, 200 steps in, and is the curve's one point."""
+    curve, plot = tmp_path / "curve.json", tmp_path / "curve.png"
+    options = "--steps 1024 --copies 1 --replicates 1 --workers 1 --algo maskable".split()
+    outputs = ["--results", str(tmp_path / "out"), "--curve", str(curve), "--plot", str(plot)]
+    assert example.main(options + outputs) == 0
+    [point] = json.loads(curve.read_text())
+    assert point["robot_steps"] == 1024 and point["episodes"] == 1
+    assert 0 <= point["mean_return"] <= example.WORLD["n_type_a"]
+    assert plot.stat().st_size > 0
+    assert "trained maskable on the vector env for 1024 robot-steps" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("form", ["normalised", "gymnasium"])
