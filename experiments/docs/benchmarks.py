@@ -111,6 +111,21 @@ def _row(result: BenchResult, group: str, name: str, agents: int) -> Row | None:
     return result.find(group, name, agents)
 
 
+def _api_floor_target(result: BenchResult) -> list[tuple[str, str, str]]:
+    """One robot's PettingZoo step against the trivial env's, if both were measured."""
+    one = _row(result, "env, random actions", "50×50", 1)
+    floor = _row(result, "API floor", "trivial parallel env", 1)
+    if not (one and floor):
+        return []
+    ratio = one.us_per_step / floor.us_per_step
+    return [(
+        f"one robot's PettingZoo step on the paper's world ≤ {PETTINGZOO_OVER_TRIVIAL:g}× "
+        "a trivial parallel env's with the same Dict observations",
+        f"{times(ratio)} ({num(one.us_per_step)} against {num(floor.us_per_step)} µs)",
+        at_most(ratio, PETTINGZOO_OVER_TRIVIAL),
+    )]  # fmt: skip
+
+
 def bench_targets(root: Path) -> str:
     """The bench's targets, judged on rows of its one stored run."""
     run, result = bench_result(root)
@@ -130,16 +145,7 @@ def bench_targets(root: Path) -> str:
                 f"per step), {equal}",
                 at_least(ratio, WHOLE_EPISODE_SPEEDUP) if "DIFFER" not in equal else "**failed**",
             ))  # fmt: skip
-    one = _row(result, "env, random actions", "50×50", 1)
-    floor = _row(result, "API floor", "trivial parallel env", 1)
-    if one and floor:
-        ratio = one.us_per_step / floor.us_per_step
-        found.append((
-            f"one robot's PettingZoo step on the paper's world ≤ {PETTINGZOO_OVER_TRIVIAL:g}× "
-            "a trivial parallel env's with the same Dict observations",
-            f"{times(ratio)} ({num(one.us_per_step)} against {num(floor.us_per_step)} µs)",
-            at_most(ratio, PETTINGZOO_OVER_TRIVIAL),
-        ))  # fmt: skip
+    found.extend(_api_floor_target(result))
     reset = _row(result, "reset of the paper's world, PettingZoo env", "50×50", 1)
     if reset:
         found.append((
