@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import signal
 import sys
@@ -218,10 +219,7 @@ def dry_run(study: Study, results: Path) -> int:
 
 def execute_and_report(study: Study, args: argparse.Namespace, results: Path) -> int:
     """Run what the study lacks, print its tables, write figures and report."""
-    # Imported here: pandas and matplotlib are slow to import, and `stigmergy --version`
-    # or `stigmergy run` need neither.
-    from experiments.analysis.tables import load
-    from experiments.reports.report import results_text, write_report
+    from experiments.studies.execute import stops_ignored
     from experiments.studies.precision import run_replicated
     from experiments.studies.store import ResultStore
 
@@ -239,6 +237,21 @@ def execute_and_report(study: Study, args: argparse.Namespace, results: Path) ->
             progress=args.progress, episode_time_limit=limit or None, verify=args.verify,
         )  # fmt: skip
     elapsed = time.perf_counter() - started
+    # After a stop, what was stored is reported whatever else arrives: a second Ctrl-C or
+    # SIGTERM during the report would cut short the line that says how to resume.
+    with stops_ignored() if summary.interrupted else contextlib.nullcontext():
+        return _report(study, args, results, summary, elapsed)
+
+
+def _report(
+    study: Study, args: argparse.Namespace, results: Path, summary: Any, elapsed: float
+) -> int:
+    """Print a sweep's tables, write its figures and report, and say how it ended."""
+    # Imported here: pandas and matplotlib are slow to import, and `stigmergy --version`
+    # or `stigmergy run` need neither.
+    from experiments.analysis.tables import load
+    from experiments.reports.report import results_text, write_report
+
     print(_summary_line(study, summary, elapsed, results))
     loaded = load(results, study.study_id)
     print()

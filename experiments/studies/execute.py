@@ -346,7 +346,7 @@ def run_study(
     except BackendLost as lost:
         summary.stopped = str(lost)
     finally:
-        with _stops_ignored():  # a second Ctrl-C or SIGTERM does not cut the cleanup short
+        with stops_ignored():  # a second Ctrl-C or SIGTERM does not cut the cleanup short
             backend.close()
             bar.close()
             with contextlib.suppress(StoreError):
@@ -526,7 +526,7 @@ def _stops_enabled() -> Iterator[None]:
 
 
 @contextlib.contextmanager
-def _stops_ignored() -> Iterator[None]:
+def stops_ignored() -> Iterator[None]:
     """Ignore the stop signals (a stop is under way) until the block ends."""
     if threading.current_thread() is not threading.main_thread():
         yield
