@@ -23,9 +23,9 @@ sources they compile.
 The arguments are plain tuples in the field order of the named tuples below and of
 :mod:`stigmergy.kernels` (:class:`~stigmergy.kernels.WorldArrays`,
 :class:`~stigmergy.kernels.StepBuffers`, :class:`~stigmergy.kernels.SensorTables`,
-:class:`~stigmergy.kernels.SensorReadings`): numba types a tuple of arrays from Python
-as fast as plain arguments, a named tuple several times slower, and star arguments cost
-seconds of compilation.
+:class:`~stigmergy.kernels.SensorReadings`): a named tuple is several times slower to
+type, and star arguments cost seconds of compilation. Calls from Python hand them over
+in one bundle (:mod:`stigmergy.bundles`), which numba checks once, not array by array.
 """
 
 from __future__ import annotations
