@@ -177,6 +177,8 @@ class FastEngine:
             s.fused for s in self._noisy
         )
         self._step, self._observe, self._advance = step_entry_points()
+        # Whether a step and its observation can run as one compiled call (advance).
+        self._one_call = not self.tiled and self._in_kernel_order and self._compiled_noise
         self._tables = tuple(self.tables)
         self._colour = np.zeros((n, 2))
         self._thermal = np.zeros((n if config.thermal_noise > 0 else 0, sensors.THERMAL_DEPTH * 3))
@@ -236,17 +238,21 @@ class FastEngine:
     def advance(
         self, world: Any, motion: np.ndarray, deposit_level: np.ndarray
     ) -> tuple[StepEvents, dict[str, np.ndarray]]:
-        if self.tiled or not (self._in_kernel_order and self._compiled_noise):
+        if not self._one_call:
             return self.step(world, motion, deposit_level), self.observe(world)
         rewards = np.empty(len(self.buffers.delivered), dtype=np.float32)
         world.packed_streams()
-        fused = [np.empty(shape, dtype) for shape, dtype in self._fused_outputs]
+        fused = self._fresh_readings()
         floor_changed, deliveries = self._advance(
             motion, deposit_level, rewards, world.state.pheromone, self.spare_pheromone,
             self._bundle, *fused,
         )  # fmt: skip
         events = self._stepped(world, deposit_level, rewards, floor_changed, deliveries)
         return events, dict(zip(_FUSED, fused, strict=True))
+
+    def _fresh_readings(self) -> list[np.ndarray]:
+        """New arrays for the fused sensors' readings, in kernel order."""
+        return [np.empty(shape, dtype) for shape, dtype in self._fused_outputs]
 
     def _stepped(
         self, world: Any, deposit_level: np.ndarray, rewards: np.ndarray, floor_changed: bool,
@@ -280,7 +286,7 @@ class FastEngine:
             self._thermal[:] = noise.get("thermal", self._thermal)
             self._own_noise[:] = noise.get("pheromone_own", self._own_noise)
             self._others_noise[:] = noise.get("pheromone_others", self._others_noise)
-        fused = [np.empty(shape, dtype=dtype) for shape, dtype in self._fused_outputs]
+        fused = self._fresh_readings()
         self._observe(
             _NO_STACK if self.tiled else state.pheromone, self.total, self._bundle, *fused
         )
